@@ -1,0 +1,65 @@
+"""rbfnn: adaptive feedforward RBF neural-network control for robot arms loaded from URDF.
+
+The paper's controller (RBFNN-O: Gaussian nodes placed by K-means along the periodic desired
+trajectory, weights adapted online with a switching delta-modification) beside the usual
+baselines, on any fixed-base arm Pinocchio can load.
+
+>>> import rbfnn
+>>> robot = rbfnn.robots.load("paper_2dof")
+>>> traj = rbfnn.trajectories.paper_trajectory()
+>>> res = rbfnn.simulate(robot, "rbfnn-o", traj, duration=20.0, control_dt=0.01)
+
+``import rbfnn`` imports Pinocchio and NumPy only; plotting and the viewer load on first use.
+"""
+
+from __future__ import annotations
+
+from . import robots, trajectories
+from .controllers import (
+    MBFF,
+    PID,
+    RBFNN,
+    ComputedTorque,
+    Controller,
+    PDController,
+    controllers,
+    make_controller,
+)
+from .errors import (
+    ParameterError,
+    RbfnnError,
+    SimulationDiverged,
+    TrajectoryError,
+    URDFError,
+)
+from .metrics import compute_metrics
+from .rbf import GaussianRBF
+from .result import Result
+from .robots import Robot
+from .simulator import Plant, simulate
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "robots",
+    "trajectories",
+    "Robot",
+    "Plant",
+    "simulate",
+    "Result",
+    "GaussianRBF",
+    "Controller",
+    "PDController",
+    "PID",
+    "MBFF",
+    "ComputedTorque",
+    "RBFNN",
+    "controllers",
+    "make_controller",
+    "compute_metrics",
+    "RbfnnError",
+    "URDFError",
+    "TrajectoryError",
+    "ParameterError",
+    "SimulationDiverged",
+]

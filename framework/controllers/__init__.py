@@ -1,0 +1,79 @@
+"""Controllers and their registry by name.
+
+``controllers["rbfnn-o"]`` is a factory; :func:`make_controller` builds one from a name and
+keyword parameters, and accepts a class or an instance too.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from functools import partial
+from typing import Any
+
+from ..errors import ParameterError
+from .base import Controller, PDController
+from .ctc import ComputedTorque
+from .mbff import MBFF
+from .pid import PID
+from .rbfnn import RBFNN
+
+__all__ = [
+    "Controller",
+    "PDController",
+    "PID",
+    "MBFF",
+    "ComputedTorque",
+    "RBFNN",
+    "controllers",
+    "make_controller",
+]
+
+#: Controller factories by name (the CLI and sweeps use these).
+controllers: dict[str, Callable[..., Controller]] = {
+    "pd": PDController,
+    "pid": PID,
+    "mbff": MBFF,
+    "mbff-avg": partial(MBFF, average=True),
+    "ctc": ComputedTorque,
+    "rbfnn": RBFNN,
+    "rbfnn-o": partial(RBFNN, centers="kmeans"),
+    "rbfnn-l": partial(RBFNN, centers="lattice"),
+}
+
+
+def make_controller(spec: str | type | Controller, **params: Any) -> Controller:
+    """Build a controller from a registry name, a class, or return an instance as is.
+
+    Parameters
+    ----------
+    spec : str, type or Controller
+        E.g. ``"rbfnn-o"`` (case-insensitive), ``RBFNN``, or ``RBFNN(...)``.
+    **params
+        Keyword parameters of the controller.
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        Unknown name, or parameters the controller does not take.
+    """
+    if isinstance(spec, Controller):
+        if params:
+            raise ParameterError("make_controller got an instance and parameters; pass one.")
+        return spec
+    if isinstance(spec, str):
+        key = spec.lower()
+        if key not in controllers:
+            raise ParameterError(
+                f"Unknown controller {spec!r}; expected one of {', '.join(sorted(controllers))}."
+            )
+        factory = controllers[key]
+    elif isinstance(spec, type) and issubclass(spec, Controller):
+        factory = spec
+    else:
+        raise ParameterError(
+            f"A controller must be a name, a Controller class or instance. Got {spec!r} instead."
+        )
+    try:
+        return factory(**params)
+    except TypeError as exc:
+        raise ParameterError(f"Bad parameters for controller {spec!r}: {exc}") from None

@@ -1,0 +1,210 @@
+"""The calling convention every controller follows.
+
+A controller is set up once for a robot, a trajectory and a control period, then stepped once
+per control tick. What depends only on the reference (the RBF features ``S(Z_d)``, an RNEA
+feedforward at the desired state) is computed ahead of the loop in vectorised chunks by
+:meth:`Controller.features`; :meth:`Controller.step` then does the per-tick work.
+
+Parameters are plain attributes set in ``__init__`` and validated there; what a controller learns
+or accumulates ends in an underscore (``weights_``, ``integral_``) and :meth:`Controller.reset`
+clears it.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..validation import as_gain, check_positive_scalar
+
+if TYPE_CHECKING:
+    from rbfnn.robots import Robot
+    from rbfnn.trajectories import PeriodicTrajectory
+
+__all__ = ["Controller", "PDController"]
+
+
+class Controller:
+    """Base class: the calling convention of all controllers.
+
+    Subclasses implement :meth:`_setup`, :meth:`reset`, :meth:`features` and :meth:`step`.
+
+    Attributes
+    ----------
+    robot_ : Robot
+        The robot the controller was set up for (its nominal model, for model-based ones).
+    trajectory_ : PeriodicTrajectory
+    dt_ : float
+        Control period in s.
+    """
+
+    name = "controller"
+
+    def setup(self, robot: Robot, trajectory: PeriodicTrajectory, dt: float) -> Controller:
+        """Bind the controller to a robot, a reference and a control period, then reset it.
+
+        Parameters
+        ----------
+        robot : Robot
+            The robot the controller drives (model-based controllers use their own nominal
+            model when one was given).
+        trajectory : PeriodicTrajectory
+            The reference, with ``trajectory.n == robot.nv``.
+        dt : float
+            Control period in s.
+
+        Returns
+        -------
+        Controller
+            ``self``.
+        """
+        if trajectory.n != robot.nv:
+            raise ParameterError(
+                f"The trajectory has {trajectory.n} joints but the robot {robot.name!r} has "
+                f"nv = {robot.nv}; expected one reference per joint."
+            )
+        self.robot_ = robot
+        self.trajectory_ = trajectory
+        self.dt_ = check_positive_scalar(dt, "dt", type(self).__name__)
+        self._setup(robot, trajectory, self.dt_)
+        self.reset()
+        return self
+
+    def _setup(self, robot: Robot, trajectory: PeriodicTrajectory, dt: float) -> None:
+        """Size gains and state for ``robot``."""
+
+    def reset(self) -> None:
+        """Forget what was learned or accumulated."""
+
+    def features(
+        self, t: np.ndarray, q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray
+    ) -> np.ndarray | None:
+        """What the controller needs per tick that depends only on the reference.
+
+        Parameters
+        ----------
+        t : numpy.ndarray, shape (K,)
+            Tick times in s.
+        q_d, v_d, a_d : numpy.ndarray, shape (K, nv)
+            Desired joint coordinates, velocities and accelerations.
+
+        Returns
+        -------
+        numpy.ndarray, shape (K, F), or None
+            Row ``k`` is passed to :meth:`step` at tick ``k``.
+        """
+        return None
+
+    def step(
+        self, e: np.ndarray, de: np.ndarray, q: np.ndarray, v: np.ndarray, feat: Any
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One control tick.
+
+        Parameters
+        ----------
+        e : numpy.ndarray, shape (nv,)
+            Position error ``e1 = q_d - q`` (``pin.difference(q, q_d)``), rad.
+        de : numpy.ndarray, shape (nv,)
+            Velocity error ``q'_d - q'``, rad/s.
+        q, v : numpy.ndarray, shapes (nq,), (nv,)
+            Measured state.
+        feat : numpy.ndarray, shape (F,), or None
+            This tick's row of :meth:`features`.
+
+        Returns
+        -------
+        tau_fb, tau_ff : numpy.ndarray, shape (nv,)
+            Feedback and feedforward torques (N m); the command is their sum.
+        """
+        raise NotImplementedError
+
+    def __call__(
+        self,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray,
+        q_d: np.ndarray,
+        v_d: np.ndarray,
+        a_d: np.ndarray,
+    ) -> np.ndarray:
+        """One tick from raw signals: the convenient form for a user's own loop or hardware.
+
+        ``q_d`` are joint coordinates (nv,); the error is taken on the configuration manifold.
+
+        Returns
+        -------
+        numpy.ndarray, shape (nv,)
+            Torque command, N m.
+        """
+        robot = self.robot_
+        q_d = np.asarray(q_d, dtype=float)
+        e = robot.difference(q, robot.configuration(q_d))
+        feat = self.features(np.array([t]), q_d[None], np.asarray(v_d)[None], np.asarray(a_d)[None])
+        fb, ff = self.step(e, np.asarray(v_d) - v, q, v, None if feat is None else feat[0])
+        return fb + ff
+
+    def params(self) -> dict[str, Any]:
+        """JSON-able settings, for results and reports."""
+        out: dict[str, Any] = {"controller": self.name}
+        for k, val in vars(self).items():
+            if k.startswith("_") or k.endswith("_"):
+                continue
+            if isinstance(val, np.ndarray):
+                val = val.tolist()
+            if isinstance(val, (int, float, str, bool, list, type(None))):
+                out[k] = val
+        return out
+
+    def state(self) -> dict[str, np.ndarray]:
+        """What the controller has learned, as arrays (saved with results)."""
+        return {}
+
+    def __repr__(self) -> str:
+        shown = {k: v for k, v in self.params().items() if k != "controller"}
+        body = ", ".join(f"{k}={v!r}" for k, v in shown.items() if not isinstance(v, list) or len(v) < 8)
+        return f"{type(self).__name__}({body})"
+
+
+class PDController(Controller):
+    """Shared part of the PD-family: ``e2 = e1' + K1 e1`` and the feedback ``K2 e2``.
+
+    Parameters
+    ----------
+    K1 : float, array_like of shape (nv,), or "auto"
+        1/s; the paper's ``K1`` (``Lambda`` of its scripts). ``"auto"``: see
+        :func:`rbfnn.defaults.default_gains`.
+    K2 : float, array_like of shape (nv,), or "auto"
+        N m s/rad; the paper's ``K2``. ``"auto"``: scaled by the arm's inertia along the
+        trajectory, see :func:`rbfnn.defaults.default_gains`.
+    """
+
+    name = "pd"
+
+    def __init__(self, K1: Any = "auto", K2: Any = "auto") -> None:
+        owner = type(self).__name__
+        for name, val in (("K1", K1), ("K2", K2)):
+            if not _is_auto(val):
+                as_gain(val, name, owner)  # fail early, with the parameter's name
+        self.K1 = K1
+        self.K2 = K2
+
+    def _setup(self, robot: Robot, trajectory: PeriodicTrajectory, dt: float) -> None:
+        from ..defaults import default_gains
+
+        owner = type(self).__name__
+        auto = None
+        if _is_auto(self.K1) or _is_auto(self.K2):
+            auto = default_gains(robot, trajectory, dt)
+        self.K1_ = auto[0] if _is_auto(self.K1) else as_gain(self.K1, "K1", owner, robot.nv)
+        self.K2_ = auto[1] if _is_auto(self.K2) else as_gain(self.K2, "K2", owner, robot.nv)
+
+    def step(self, e, de, q, v, feat):
+        e2 = de + self.K1_ * e
+        fb = self.K2_ * e2
+        return fb, 0.0 * fb
+
+
+def _is_auto(x: Any) -> bool:
+    return isinstance(x, str) and x == "auto"

@@ -1,0 +1,76 @@
+"""Model-based PD plus feedforward (MBFF): ``tau = K2 e2 + M(q_d) q''_d + C(q_d, q'_d) q'_d + G(q_d)``."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..validation import check_int
+from .base import PDController
+
+if TYPE_CHECKING:
+    from rbfnn.robots import Robot
+
+__all__ = ["MBFF"]
+
+
+class MBFF(PDController):
+    """PD plus the model feedforward by RNEA at the desired state.
+
+    Parameters
+    ----------
+    K1, K2 : see :class:`~rbfnn.controllers.base.PDController`.
+    model : Robot, optional
+        The nominal model the feedforward is computed on. Default: the robot the controller is
+        set up for (an exact model). Pass e.g. ``robot.scaled(1.2)`` for a wrong one.
+    average : bool
+        If True, the feedforward of tick ``k`` is the mean of RNEA over the hold interval
+        ``[t_k, t_k + dt]`` (Gauss-Legendre), instead of its value at ``t_k``. This separates
+        what the RBFNN learns from what zero-order-hold sampling costs (not in the paper).
+    quadrature : int
+        Gauss-Legendre points for ``average``.
+    """
+
+    name = "mbff"
+
+    def __init__(
+        self,
+        K1: Any = "auto",
+        K2: Any = "auto",
+        model: Robot | None = None,
+        average: bool = False,
+        quadrature: int = 4,
+    ) -> None:
+        super().__init__(K1, K2)
+        self.model = model
+        self.average = bool(average)
+        self.quadrature = check_int(quadrature, "quadrature", "MBFF")
+
+    def _setup(self, robot, trajectory, dt):
+        super()._setup(robot, trajectory, dt)
+        self.nominal_ = self.model if self.model is not None else robot
+        if self.nominal_.nv != robot.nv:
+            raise ParameterError(
+                f"The 'model' parameter of MBFF has nv = {self.nominal_.nv} but the robot has "
+                f"nv = {robot.nv}; expected a nominal model of the same arm."
+            )
+
+    def feedforward(self, t: np.ndarray, q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray) -> np.ndarray:
+        """RNEA on the nominal model at the desired state, shape (K, nv), N m."""
+        nom = self.nominal_
+        if not self.average:
+            return nom.rnea_batch(nom.configuration(q_d), v_d, a_d)
+        x, w = np.polynomial.legendre.leggauss(self.quadrature)
+        out = np.zeros_like(v_d)
+        for xi, wi in zip((x + 1) / 2, w / 2):
+            q, v, a = self.trajectory_.evaluate(t + xi * self.dt_)
+            out += wi * nom.rnea_batch(nom.configuration(q), v, a)
+        return out
+
+    def features(self, t, q_d, v_d, a_d):
+        return self.feedforward(t, q_d, v_d, a_d)
+
+    def step(self, e, de, q, v, feat):
+        return self.K2_ * (de + self.K1_ * e), feat

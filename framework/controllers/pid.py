@@ -1,0 +1,52 @@
+"""PID on the composite error ``e2``: ``tau = K2 e2 + KI * integral(e2 dt)``."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..validation import as_gain
+from .base import PDController
+
+__all__ = ["PID"]
+
+
+class PID(PDController):
+    """The paper's PID baseline, ``tau = K2 e2 + K_I int e2 dt`` with ``e2 = e1' + K1 e1``.
+
+    Parameters
+    ----------
+    K1, K2 : see :class:`~rbfnn.controllers.base.PDController`.
+    KI : float or array_like, shape (nv,)
+        Integral gain, N m/rad (per second of integrated ``e2``). The paper uses 0.05.
+
+    Notes
+    -----
+    The integral is a forward rectangle rule at the control rate: the torque at tick ``k`` uses
+    ``sum_{j<k} e2_j dt``, the same convention as the RBFNN weight update, so that a one-node
+    RBFNN on a set-point is exactly this PID (with ``KI = Gamma``).
+    """
+
+    name = "pid"
+
+    def __init__(self, K1: Any = "auto", K2: Any = "auto", KI: Any = 0.05) -> None:
+        super().__init__(K1, K2)
+        as_gain(KI, "KI", "PID", allow_zero=True)
+        self.KI = KI
+
+    def _setup(self, robot, trajectory, dt):
+        super()._setup(robot, trajectory, dt)
+        self.KI_ = as_gain(self.KI, "KI", "PID", robot.nv, allow_zero=True)
+
+    def reset(self) -> None:
+        self.integral_ = np.zeros(self.robot_.nv)
+
+    def step(self, e, de, q, v, feat):
+        e2 = de + self.K1_ * e
+        ff = self.KI_ * self.integral_
+        self.integral_ += self.dt_ * e2
+        return self.K2_ * e2, ff
+
+    def state(self) -> dict[str, np.ndarray]:
+        return {"integral": self.integral_.copy()}

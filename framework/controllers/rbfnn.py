@@ -1,0 +1,230 @@
+"""The adaptive feedforward RBF neural-network controller (RBFNN-O and RBFNN-L).
+
+``tau = K2 e2 + W^T S(Z_d)`` with ``Z_d = [q_d, q'_d, q''_d]`` and the learning law (paper, eq.
+(18)-(19)) ``W_i' = Gamma_i (S(Z_d) e2_i - delta W_i)``, where the switching delta-modification
+``delta = 0`` while ``||W_i|| < W0`` and ``delta = delta0`` otherwise. The law is integrated at the
+control rate (forward Euler): the torque of tick ``k`` uses the weights from before that tick's
+update.
+
+RBFNN-O puts the hidden nodes where K-means places them along the sampled ``Z_d``; RBFNN-L puts
+them on a lattice. Both are this one class with different ``centers``.
+"""
+
+from __future__ import annotations
+
+from math import sqrt
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.linalg.blas import dger as _dger
+
+from ..errors import ParameterError
+from ..rbf import GaussianRBF
+from ..validation import as_gain, check_int, check_positive_scalar, fmt
+from .base import PDController
+
+__all__ = ["RBFNN"]
+
+
+class RBFNN(PDController):
+    """Adaptive feedforward RBFNN control.
+
+    Parameters
+    ----------
+    K1, K2 : see :class:`~rbfnn.controllers.base.PDController`.
+    centers : {"kmeans", "lattice"} or array_like of shape (m, 3n)
+        Node placement. ``"kmeans"``: ``m`` K-means centres over ``Z_d`` sampled at the control
+        rate over ``kmeans_periods`` periods (or the first ``kmeans_samples`` ticks).
+        ``"lattice"``: ``lattice_levels`` levels per input. An array is used as given.
+    m : int
+        Number of K-means nodes (paper: 20).
+    sigma : float or "auto"
+        Gaussian width (paper: 1.1). ``"auto"``: :func:`rbfnn.defaults.default_sigma` from the
+        node spacing.
+    gamma : float or array_like, shape (nv,)
+        Learning rate ``Gamma`` (paper: 6).
+    w0 : float
+        Switching threshold ``W0`` of the delta-modification, on each column norm (paper: 10).
+    delta0 : float
+        Leakage ``delta0`` applied to a column whose norm reached ``w0``.
+    lattice_levels : int or array_like
+        For ``"lattice"``: levels per input, an integer (evenly spaced over the sampled range of
+        each input) or explicit levels shared by all inputs (paper: ``[-1, 0, 1]``).
+    seed, n_init : int
+        K-means ``random_state`` and restarts.
+    kmeans_periods : float
+        Length of the K-means sample, in periods (used when ``kmeans_samples`` is None).
+    kmeans_samples : int, optional
+        Number of ticks of ``Z_d`` to cluster instead (paper: the first 6300 at 0.01 s).
+    weights0 : float
+        Initial value of every weight (paper: 0).
+
+    Attributes
+    ----------
+    centers_ : numpy.ndarray, shape (m, 3n)
+    sigma_ : float
+    weights_ : numpy.ndarray, shape (m, nv)
+        The adapted ``W`` (column ``i`` drives joint ``i``).
+    """
+
+    name = "rbfnn"
+
+    def __init__(
+        self,
+        K1: Any = "auto",
+        K2: Any = "auto",
+        *,
+        centers: str | ArrayLike = "kmeans",
+        m: int = 20,
+        sigma: Any = "auto",
+        gamma: Any = 6.0,
+        w0: float = 10.0,
+        delta0: float = 0.01,
+        lattice_levels: Any = 3,
+        seed: int = 0,
+        n_init: int = 10,
+        kmeans_periods: float = 1.0,
+        kmeans_samples: int | None = None,
+        weights0: float = 0.0,
+    ) -> None:
+        super().__init__(K1, K2)
+        owner = "RBFNN"
+        if isinstance(centers, str):
+            if centers not in ("kmeans", "lattice"):
+                raise ParameterError(
+                    f"The 'centers' parameter of RBFNN must be 'kmeans', 'lattice' or an array of "
+                    f"shape (m, 3n). Got {centers!r} instead."
+                )
+        else:
+            centers = np.asarray(centers, dtype=float)
+            if centers.ndim != 2 or not np.all(np.isfinite(centers)):
+                raise ParameterError(
+                    f"The 'centers' parameter of RBFNN must be an array of shape (m, 3n). Got "
+                    f"shape {centers.shape} instead."
+                )
+        self.centers = centers
+        self.m = check_int(m, "m", owner)
+        if not (isinstance(sigma, str) and sigma == "auto"):
+            check_positive_scalar(sigma, "sigma", owner)
+        self.sigma = sigma
+        as_gain(gamma, "gamma", owner)
+        self.gamma = gamma
+        self.w0 = check_positive_scalar(w0, "w0", owner)
+        self.delta0 = check_positive_scalar(delta0, "delta0", owner, allow_zero=True)
+        self.lattice_levels = lattice_levels
+        self.seed = int(seed)
+        self.n_init = check_int(n_init, "n_init", owner)
+        self.kmeans_periods = check_positive_scalar(kmeans_periods, "kmeans_periods", owner)
+        self.kmeans_samples = (
+            None if kmeans_samples is None else check_int(kmeans_samples, "kmeans_samples", owner)
+        )
+        self.weights0 = float(weights0)
+
+    # --------------------------------------------------------------------------- setup
+    def _setup(self, robot, trajectory, dt):
+        super()._setup(robot, trajectory, dt)
+        from rbfnn.trajectories import kmeans_centers, lattice_centers, lattice_levels_for
+
+        from ..defaults import default_sigma
+
+        p = 3 * robot.nv
+        if isinstance(self.centers, str):
+            if self.kmeans_samples is not None:
+                t = np.arange(self.kmeans_samples) * dt
+            else:
+                t = np.arange(max(2, int(round(self.kmeans_periods * trajectory.period / dt)))) * dt
+            Z = trajectory.zd(t)
+            if self.centers == "kmeans":
+                if self.m > len(Z):
+                    raise ParameterError(
+                        f"The 'm' parameter of RBFNN ({self.m} nodes) exceeds the {len(Z)} samples "
+                        "of Z_d used for K-means; use fewer nodes or more samples."
+                    )
+                c = kmeans_centers(Z, self.m, seed=self.seed, n_init=self.n_init)
+            else:
+                lv = self.lattice_levels
+                if np.ndim(lv) == 0:
+                    levels = lattice_levels_for(Z, check_int(lv, "lattice_levels", "RBFNN"))
+                    c = lattice_centers(levels)
+                else:
+                    c = lattice_centers(np.asarray(lv, dtype=float), p)
+        else:
+            c = self.centers
+        if c.shape[1] != p:
+            raise ParameterError(
+                f"The 'centers' parameter of RBFNN must have 3 * nv = {p} columns for this "
+                f"robot. Got {c.shape[1]} instead."
+            )
+        self.centers_ = c
+        self.sigma_ = default_sigma(c) if self.sigma == "auto" else float(self.sigma)
+        self.rbf_ = GaussianRBF(c, self.sigma_)
+        self.gamma_ = as_gain(self.gamma, "gamma", "RBFNN", robot.nv)
+        self._gdt = self.gamma_ * dt
+        self._w0sq = self.w0**2
+        self._w0_check = self.w0 * (1.0 - 1e-9)  # margin for rounding in the bound
+        self._sqrt_m = sqrt(self.rbf_.m)
+
+    def reset(self) -> None:
+        # Fortran order lets BLAS dger update W in place.
+        self.weights_ = np.full((self.rbf_.m, self.robot_.nv), self.weights0, order="F")
+        self.switched_ = np.zeros(self.robot_.nv, dtype=np.int64)
+        self._bound = self._max_norm()
+
+    def _max_norm(self) -> float:
+        return float(np.sqrt(np.einsum("ij,ij->j", self.weights_, self.weights_).max()))
+
+    # --------------------------------------------------------------------------- per tick
+    def features(self, t, q_d, v_d, a_d):
+        """``S(Z_d)`` for each tick: shape (K, m)."""
+        return self.rbf_(np.hstack((q_d, v_d, a_d)))
+
+    def step(self, e, de, q, v, S):
+        e2 = de + self.K1_ * e
+        W = self.weights_
+        ff = S @ W
+        ge2 = self._gdt * e2
+        # Switching delta-modification, decided on exact column norms. A cheap upper bound on
+        # the largest norm skips the exact check while no column can have reached W0: by the
+        # triangle inequality ||W_i + g e2_i S|| <= ||W_i|| + ||g e2|| ||S||, and ||S|| <= sqrt(m)
+        # since every activation is at most 1.
+        if self._bound >= self._w0_check:
+            norms2 = np.einsum("ij,ij->j", W, W)
+            on = norms2 >= self._w0sq
+            if on.any():
+                self.switched_ += on
+                W -= (self._gdt * self.delta0 * on) * W
+            _dger(1.0, S, ge2, a=W, overwrite_a=True)
+            self._bound = self._max_norm()
+        else:
+            _dger(1.0, S, ge2, a=W, overwrite_a=True)
+            self._bound += sqrt(ge2 @ ge2) * self._sqrt_m
+        return self.K2_ * e2, ff
+
+    def set_weights(self, W: ArrayLike) -> None:
+        """Replace the weights (m, nv), e.g. to warm-start from a previous run."""
+        W = np.asarray(W, dtype=float)
+        if W.shape != self.weights_.shape:
+            raise ParameterError(
+                f"RBFNN weights must have shape {self.weights_.shape}. Got {W.shape} instead."
+            )
+        self.weights_ = np.asfortranarray(W.copy())
+        self._bound = self._max_norm()
+
+    def output(self, Z: ArrayLike) -> np.ndarray:
+        """The network's feedforward ``W^T S(Z)`` for inputs ``Z`` (K, 3n) -> (K, nv), N m."""
+        return self.rbf_(Z) @ self.weights_
+
+    def state(self) -> dict[str, np.ndarray]:
+        return {"weights": self.weights_.copy()}
+
+    def params(self) -> dict[str, Any]:
+        out = super().params()
+        if not isinstance(self.centers, str):
+            out["centers"] = f"array {self.centers.shape}"
+        if hasattr(self, "sigma_"):
+            out["sigma_"] = self.sigma_
+            out["m_"] = int(self.rbf_.m)
+        if isinstance(self.lattice_levels, np.ndarray):
+            out["lattice_levels"] = fmt(self.lattice_levels)
+        return out

@@ -1,0 +1,315 @@
+"""The paper's Section VI experiment on the 2-DOF arm, with correct physics.
+
+Four controllers (PID, MBFF, RBFNN-L, RBFNN-O) track ``q_d = [sin t, cos t]`` for 2000 s at a
+0.01 s control period, with every setting from the paper; two extra rows that the paper does not
+have (computed torque, and an MBFF whose feedforward is averaged over the hold interval) are run
+beside them. Table I is the MAAE/MATE over 1990-2000 s.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .controllers import make_controller
+from .result import Result
+
+__all__ = [
+    "PAPER",
+    "PUBLISHED",
+    "PAPER_ROWS",
+    "EXTRA_ROWS",
+    "paper_setup",
+    "paper_centers",
+    "paper_controller",
+    "run_paper",
+    "PaperRun",
+    "format_table",
+]
+
+#: Settings of the paper's Section VI.
+PAPER: dict[str, Any] = {
+    "K1": [10.0, 6.0],
+    "K2": [3.0, 1.8],
+    "gamma": 6.0,
+    "sigma": 1.1,
+    "w0": 10.0,
+    "m": 20,
+    "lattice_levels": [-1.0, 0.0, 1.0],
+    "KI": 0.05,
+    "control_dt": 0.01,
+    "duration": 2000.0,
+    "window_s": 10.0,
+    "kmeans_samples": 6300,
+    "kmeans_restarts": 100,
+    "seed": 0,
+}
+
+#: Table I of the paper: MAAE_1, MATE_1, MAAE_2, MATE_2 over 1990-2000 s.
+PUBLISHED: dict[str, dict[str, list[float]]] = {
+    "PID": {"MAAE": [1.32, 0.374], "MATE": [0.0432, 0.0327]},
+    "MBFF": {"MAAE": [0.00209, 0.000581], "MATE": [0.0000685, 0.0000513]},
+    "RBFNN-L": {"MAAE": [0.0198, 0.0033], "MATE": [0.000411, 0.00014]},
+    "RBFNN-O": {"MAAE": [0.000937, 0.000248], "MATE": [0.0000267, 0.0000136]},
+}
+
+PAPER_ROWS = ("PID", "MBFF", "RBFNN-L", "RBFNN-O")
+#: Rows the paper does not have, run with the same gains and reference.
+EXTRA_ROWS = ("CTC", "MBFF-avg")
+
+
+def paper_setup():
+    """The paper arm and reference: ``(robot, trajectory)``."""
+    from rbfnn.robots import paper_arm
+    from rbfnn.trajectories import paper_trajectory
+
+    return paper_arm(), paper_trajectory()
+
+
+def paper_centers(trajectory=None, *, seed: int = 0, n_init: int | None = None) -> np.ndarray:
+    """RBFNN-O's 20 centres as in the paper: K-means over the first 6300 samples of ``Z_d``.
+
+    Parameters
+    ----------
+    trajectory : PeriodicTrajectory, optional
+        Default: the paper's.
+    seed : int
+        K-means ``random_state``.
+    n_init : int, optional
+        Restarts; default the paper's 100.
+
+    Returns
+    -------
+    numpy.ndarray, shape (20, 6)
+    """
+    from rbfnn.trajectories import kmeans_centers, paper_trajectory
+
+    traj = trajectory or paper_trajectory()
+    t = np.arange(PAPER["kmeans_samples"]) * PAPER["control_dt"]
+    return kmeans_centers(traj.zd(t), PAPER["m"], seed=seed,
+                          n_init=n_init or PAPER["kmeans_restarts"])
+
+
+def paper_controller(name: str, centers: np.ndarray | None = None):
+    """A controller of the paper's table (or an extra row) with the paper's settings.
+
+    Parameters
+    ----------
+    name : {"PID", "MBFF", "RBFNN-L", "RBFNN-O", "CTC", "MBFF-avg"}
+    centers : numpy.ndarray, shape (20, 6), optional
+        RBFNN-O's centres (default: :func:`paper_centers`).
+    """
+    P = PAPER
+    gains = {"K1": P["K1"], "K2": P["K2"]}
+    net = {"gamma": P["gamma"], "sigma": P["sigma"], "w0": P["w0"]}
+    if name == "PID":
+        return make_controller("pid", KI=P["KI"], **gains)
+    if name == "MBFF":
+        return make_controller("mbff", **gains)
+    if name == "MBFF-avg":
+        return make_controller("mbff-avg", **gains)
+    if name == "CTC":
+        return make_controller("ctc")
+    if name == "RBFNN-L":
+        return make_controller("rbfnn", centers="lattice", lattice_levels=P["lattice_levels"],
+                               **gains, **net)
+    if name == "RBFNN-O":
+        c = paper_centers() if centers is None else centers
+        return make_controller("rbfnn", centers=c, **gains, **net)
+    raise KeyError(name)
+
+
+@dataclass
+class PaperRun:
+    """What :func:`run_paper` measured.
+
+    Attributes
+    ----------
+    results : dict of str to Result
+        One run per row.
+    metrics : dict
+        ``{row: {"MATE": [l1, l2], "MAAE": [l1, l2], "RMS": [...]}}`` over the table window.
+    timing : dict
+        Wall seconds: ``kmeans_s``, ``simulate_s`` (all rows, in parallel), per-row ``runs``.
+    centers : numpy.ndarray, shape (20, 6)
+    """
+
+    results: dict[str, Result]
+    metrics: dict[str, dict[str, list[float]]]
+    timing: dict[str, Any]
+    centers: np.ndarray
+    settings: dict[str, Any] = field(default_factory=dict)
+
+
+def _run_group(names: tuple[str, ...], centers: np.ndarray, duration: float,
+               progress) -> list[Result]:
+    """Worker task: the paper rows ``names``, run one after the other."""
+    from .simulator import simulate
+
+    robot, traj = paper_setup()
+    out = []
+    for name in names:
+        ctrl = paper_controller(name, centers)
+        res = simulate(robot, ctrl, traj, duration, control_dt=PAPER["control_dt"],
+                       q0=np.zeros(2), v0=np.zeros(2), progress=progress,
+                       on_divergence="return", record_state_every=max(duration / 1000, 0.01))
+        res.meta["row"] = name
+        out.append(res)
+    return out
+
+
+# Relative cost of a tick, to balance the rows over the workers (the 729-node lattice is dearer).
+_COST = {"RBFNN-L": 1.6}
+
+
+def _groups(names: list[str], jobs: int) -> list[tuple[str, ...]]:
+    """Greedy longest-first partition of the rows over ``jobs`` workers."""
+    bins: list[list[str]] = [[] for _ in range(max(1, min(jobs, len(names))))]
+    load = [0.0] * len(bins)
+    for n in sorted(names, key=lambda n: -_COST.get(n, 1.0)):
+        i = int(np.argmin(load))
+        bins[i].append(n)
+        load[i] += _COST.get(n, 1.0)
+    return [tuple(b) for b in bins if b]
+
+
+def run_paper(
+    *,
+    duration: float = PAPER["duration"],
+    rows: tuple[str, ...] = PAPER_ROWS + EXTRA_ROWS,
+    centers: np.ndarray | None = None,
+    jobs: int | None = None,
+    progress: bool = True,
+) -> PaperRun:
+    """Run the paper's experiment with correct physics.
+
+    Parameters
+    ----------
+    duration : float
+        Simulated seconds (paper: 2000). The table window is the last 10 s.
+    rows : tuple of str
+        Which controllers to run.
+    centers : numpy.ndarray, shape (20, 6), optional
+        RBFNN-O's centres; default K-means as in the paper (:func:`paper_centers`).
+    jobs : int, optional
+        Worker processes; default the available cores.
+    progress : bool
+        One progress bar over all rows.
+
+    Returns
+    -------
+    PaperRun
+    """
+    from .parallel import default_jobs, run_tasks
+
+    t0 = time.perf_counter()
+    if centers is None:
+        centers = paper_centers()
+    kmeans_s = time.perf_counter() - t0
+    jobs = default_jobs() if jobs is None else max(1, int(jobs))
+    groups = _groups(list(rows), jobs)
+    tasks = [partial(_run_group, g, centers, duration) for g in groups]
+    t1 = time.perf_counter()
+    out = run_tasks(tasks, jobs, total=duration * len(rows), label="rbfnn paper",
+                    progress=progress)
+    simulate_s = time.perf_counter() - t1
+    results = {r.meta["row"]: r for group in out for r in group}
+    results = {name: results[name] for name in rows}
+    window = (duration - PAPER["window_s"], duration)
+    metrics = {}
+    for name, res in results.items():
+        metrics[name] = res.metrics(window) if len(res) else {}
+        metrics[name]["status"] = res.status
+    timing = {
+        "kmeans_s": kmeans_s,
+        "simulate_s": simulate_s,
+        "jobs": jobs,
+        "groups": [list(g) for g in groups],
+        "runs": {name: res.meta["wall_s"] for name, res in results.items()},
+        "ticks": int(sum(len(r) for r in results.values())),
+    }
+    settings = dict(PAPER, duration=duration, window=list(window))
+    return PaperRun(results, metrics, timing, centers, settings)
+
+
+def _fmt(x: float | None) -> str:
+    return "-" if x is None else f"{x:.3g}"
+
+
+def format_table(
+    columns: dict[str, dict[str, dict[str, list[float]]]],
+    rows: tuple[str, ...],
+    extra: tuple[str, ...] = EXTRA_ROWS,
+) -> str:
+    """Table I as Markdown, with one column per source for each index.
+
+    Parameters
+    ----------
+    columns : dict
+        ``{source: {row: {"MAAE": [..], "MATE": [..]}}}``, e.g. ``{"published": PUBLISHED,
+        "this run": metrics}``.
+    rows : tuple of str
+    extra : tuple of str
+        Rows marked as not in the paper.
+    """
+    sources = list(columns)
+    head = ["controller"]
+    for idx in ("MAAE_1", "MATE_1", "MAAE_2", "MATE_2"):
+        head += [f"{idx} ({s})" for s in sources]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for row in rows:
+        label = f"{row} (not in paper)" if row in extra else row
+        cells = [label]
+        for key, j in (("MAAE", 0), ("MATE", 0), ("MAAE", 1), ("MATE", 1)):
+            for s in sources:
+                vals = columns[s].get(row, {}).get(key)
+                cells.append(_fmt(vals[j]) if vals else "-")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def write_outputs(run: PaperRun, out: Path, *, figures: bool = True, save_runs: bool = True,
+                  mode: str = "correct-physics", extra_json: dict | None = None) -> dict[str, Any]:
+    """Write ``results.json``, ``table.md``, the figures and the runs into ``out``.
+
+    Returns
+    -------
+    dict
+        The JSON document written to ``results.json``.
+    """
+    from .io import write_json, write_text
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    doc: dict[str, Any] = {
+        "mode": mode,
+        "controllers": run.metrics,
+        "published": PUBLISHED,
+        "not_in_paper": [r for r in run.metrics if r in EXTRA_ROWS],
+        "settings": run.settings,
+        "timing": run.timing,
+        "centers": run.centers.tolist(),
+    }
+    if extra_json:
+        doc.update(extra_json)
+    if save_runs:
+        t0 = time.perf_counter()
+        runs = out / "runs"
+        for name, res in run.results.items():
+            res.save(runs / f"{name}.npz")
+        doc["timing"]["save_s"] = time.perf_counter() - t0
+    if figures:
+        from .plots import paper_figures
+
+        t0 = time.perf_counter()
+        doc["figures"] = [p.name for p in paper_figures(run, out)]
+        doc["timing"]["plot_s"] = time.perf_counter() - t0
+    write_json(out / "results.json", doc)
+    table = format_table({"published": PUBLISHED, "measured": run.metrics}, tuple(run.metrics))
+    write_text(out / "table.md", table + "\n")
+    return doc

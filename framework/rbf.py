@@ -1,0 +1,66 @@
+"""The Gaussian radial-basis-function layer ``S(Z)``."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .errors import ParameterError
+from .validation import check_positive_scalar
+
+__all__ = ["GaussianRBF"]
+
+
+class GaussianRBF:
+    """Gaussian hidden layer, ``S_j(Z) = exp(-||Z - mu_j||^2 / sigma^2)``.
+
+    Parameters
+    ----------
+    centers : array_like, shape (m, p)
+        Node positions ``mu_j`` in the input space.
+    sigma : float
+        Width (same unit as the inputs). Note the paper's form divides by ``sigma^2``, not
+        ``2 sigma^2``.
+
+    Attributes
+    ----------
+    m, p : int
+        Number of nodes and input dimension.
+    """
+
+    def __init__(self, centers: ArrayLike, sigma: float) -> None:
+        c = np.asarray(centers, dtype=float)
+        if c.ndim != 2 or c.shape[0] < 1 or not np.all(np.isfinite(c)):
+            raise ParameterError(
+                "The 'centers' parameter of GaussianRBF must be a finite array of shape "
+                f"(m, p) with m >= 1. Got shape {c.shape} instead."
+            )
+        self.centers = np.ascontiguousarray(c)
+        self.sigma = check_positive_scalar(sigma, "sigma", "GaussianRBF")
+        self.m, self.p = c.shape
+
+    def __call__(self, Z: ArrayLike) -> np.ndarray:
+        """Activations.
+
+        Parameters
+        ----------
+        Z : array_like, shape (K, p) or (p,)
+
+        Returns
+        -------
+        numpy.ndarray, shape (K, m) or (m,)
+        """
+        Z = np.asarray(Z, dtype=float)
+        single = Z.ndim == 1
+        Z2 = np.atleast_2d(Z)
+        if Z2.shape[1] != self.p:
+            raise ParameterError(
+                f"GaussianRBF expects inputs with {self.p} entries. Got {Z2.shape[1]} instead."
+            )
+        from sklearn.metrics.pairwise import rbf_kernel
+
+        S = rbf_kernel(Z2, self.centers, gamma=1.0 / self.sigma**2)
+        return S[0] if single else S
+
+    def __repr__(self) -> str:
+        return f"GaussianRBF(m={self.m}, p={self.p}, sigma={self.sigma:g})"

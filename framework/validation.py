@@ -1,0 +1,110 @@
+"""Parameter checks with one message shape.
+
+``"The 'K2' parameter of RBFNN must be positive. Got [-1, 3] instead."``
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .errors import ParameterError
+
+__all__ = ["as_gain", "check_positive_scalar", "check_int", "check_choice", "fmt"]
+
+
+def fmt(value: object) -> str:
+    """Render a value for an error message (arrays as short lists)."""
+    if isinstance(value, np.ndarray):
+        return np.array2string(value, separator=", ", threshold=8, precision=6)
+    return repr(value) if isinstance(value, str) else str(value)
+
+
+def as_gain(
+    value: ArrayLike,
+    name: str,
+    owner: str,
+    n: int | None = None,
+    *,
+    allow_zero: bool = False,
+) -> np.ndarray:
+    """Validate a scalar or per-joint gain and broadcast it to shape ``(n,)``.
+
+    Parameters
+    ----------
+    value : float or array_like, shape (n,)
+        The gain.
+    name, owner : str
+        Parameter and class names, for the message.
+    n : int, optional
+        Number of joints; when ``None`` the value is returned as a 1-D array of its own length.
+    allow_zero : bool
+        Accept zeros (non-negative instead of positive).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+    """
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"The '{name}' parameter of {owner} must be a number or an array of numbers. "
+            f"Got {fmt(value)} instead."
+        ) from None
+    if arr.ndim > 1:
+        raise ParameterError(
+            f"The '{name}' parameter of {owner} must be a scalar or a 1-D array. "
+            f"Got an array of shape {arr.shape} instead."
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(
+            f"The '{name}' parameter of {owner} must be finite. Got {fmt(arr)} instead."
+        )
+    bad = arr < 0 if allow_zero else arr <= 0
+    if np.any(bad):
+        kind = "non-negative" if allow_zero else "positive"
+        shown = arr.tolist() if arr.ndim else float(arr)
+        raise ParameterError(
+            f"The '{name}' parameter of {owner} must be {kind}. Got {shown} instead."
+        )
+    if n is None:
+        return np.atleast_1d(arr).copy()
+    if arr.ndim == 0:
+        return np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise ParameterError(
+            f"The '{name}' parameter of {owner} must be a scalar or have one entry per joint "
+            f"({n}). Got {arr.shape[0]} entries instead."
+        )
+    return arr.copy()
+
+
+def check_positive_scalar(value: object, name: str, owner: str, *, allow_zero: bool = False) -> float:
+    """Validate a positive (or non-negative) finite scalar and return it as ``float``."""
+    arr = as_gain(value, name, owner, allow_zero=allow_zero)
+    if arr.shape != (1,) or np.ndim(value) != 0:
+        raise ParameterError(
+            f"The '{name}' parameter of {owner} must be a scalar. Got {fmt(value)} instead."
+        )
+    return float(arr[0])
+
+
+def check_int(value: object, name: str, owner: str, *, minimum: int = 1) -> int:
+    """Validate an integer ``>= minimum``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ParameterError(
+            f"The '{name}' parameter of {owner} must be an integer >= {minimum}. "
+            f"Got {fmt(value)} instead."
+        )
+    return int(value)
+
+
+def check_choice(value: object, name: str, owner: str, choices: tuple[str, ...]) -> str:
+    """Validate that ``value`` is one of ``choices``."""
+    if value not in choices:
+        raise ParameterError(
+            f"The '{name}' parameter of {owner} must be one of {', '.join(map(repr, choices))}. "
+            f"Got {fmt(value)} instead."
+        )
+    return str(value)

@@ -1,0 +1,385 @@
+"""A fixed-base robot arm: a Pinocchio model with its data, names and limits.
+
+Dynamics are thin calls to Pinocchio's free functions (``pin.aba``, ``pin.rnea``, ``pin.crba``);
+configuration arithmetic is ``pin.integrate`` / ``pin.difference``, so that joints whose
+configuration is not a plain angle (continuous joints: ``nq = 2`` per joint) are handled on their
+manifold.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from rbfnn.errors import ParameterError, URDFError
+
+from .urdf_check import read_urdf
+
+__all__ = ["Robot"]
+
+# Pinocchio joint models rbfnn cannot control as an arm joint (it controls fixed-base arms).
+_BASE_JOINTS = ("FreeFlyer", "Planar", "Spherical", "Translation")
+
+
+class Robot:
+    """A fixed-base arm wrapping a ``pin.Model`` and its ``pin.Data``.
+
+    Build one with :meth:`from_urdf` (or :func:`rbfnn.robots.load`). Position-like arrays have
+    ``nq`` entries, velocity-like ones ``nv``; ``nq > nv`` when the arm has continuous joints.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        The kinematic/dynamic model (already reduced, if joints were locked).
+    name : str
+        A short name, for messages and results.
+    urdf_path : pathlib.Path, optional
+        The file the model came from, for the viewer's meshes.
+    package_dirs : sequence of pathlib.Path, optional
+        Where ``package://`` references resolve.
+    locked : dict of str to float, optional
+        Joints locked at build time and their values (rad or m), to rebuild geometry.
+
+    Attributes
+    ----------
+    model, data : pinocchio.Model, pinocchio.Data
+    nq, nv : int
+    joint_names : list of str, length n_joints
+        Names of the actuated joints, in model order.
+    lower, upper : numpy.ndarray, shape (nq,)
+        Position limits (rad or m); ``-inf``/``inf`` where the URDF has none.
+    velocity_limit, effort_limit : numpy.ndarray, shape (nv,)
+        Velocity (rad/s) and effort (N m) limits; ``inf`` where the URDF gives 0 or none.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        name: str = "robot",
+        urdf_path: Path | None = None,
+        package_dirs: Sequence[Path] = (),
+        locked: dict[str, float] | None = None,
+    ) -> None:
+        self.model = model
+        self.data = model.createData()
+        self.name = name
+        self.urdf_path = urdf_path
+        self.package_dirs = [Path(p) for p in package_dirs]
+        self.locked = dict(locked or {})
+        self.nq = int(model.nq)
+        self.nv = int(model.nv)
+        self.joint_names = [model.names[j] for j in range(1, model.njoints)]
+        self._geometry: dict[str, object] = {}
+
+    # ----------------------------------------------------------------------------- loading
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | os.PathLike,
+        *,
+        lock_joints: Sequence[str] | dict[str, float] | None = None,
+        package_dirs: Sequence[str | os.PathLike] | None = None,
+        name: str | None = None,
+    ) -> Robot:
+        """Load a fixed-base arm from a URDF file.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The URDF file.
+        lock_joints : sequence of str or dict of str to float, optional
+            Joints to remove from the model, held at 0 (sequence) or at the given value (dict;
+            rad or m), e.g. gripper fingers.
+        package_dirs : sequence of path, optional
+            Folders searched for ``package://`` mesh references. The URDF's own folder and its
+            ancestors are always searched too.
+        name : str, optional
+            Defaults to the file's stem.
+
+        Returns
+        -------
+        Robot
+
+        Raises
+        ------
+        rbfnn.errors.URDFError
+            Missing or malformed file, floating or planar base, unknown locked joint, or an
+            inertia that leaves the joint-space inertia matrix singular.
+        """
+        checked = read_urdf(path, _package_search_path(Path(path), package_dirs))
+        p = checked.path
+        try:
+            model = pin.buildModelFromXML(checked.xml)
+        except Exception as exc:  # urdfdom raises std::invalid_argument/runtime_error
+            raise URDFError(p, f"was rejected by Pinocchio's URDF parser: {exc}") from None
+        _check_fixed_base(p, model)
+        locked = _normalise_locks(p, model, lock_joints)
+        if locked:
+            q_ref = pin.neutral(model)
+            ids = []
+            for jname, value in locked.items():
+                jid = model.getJointId(jname)
+                j = model.joints[jid]
+                if j.nq != 1:
+                    raise URDFError(p, "can only lock 1-DOF joints.", f"joint '{jname}'")
+                q_ref[j.idx_q] = value
+                ids.append(jid)
+            model = pin.buildReducedModel(model, ids, q_ref)
+        if model.nv == 0:
+            raise URDFError(p, "has no movable joint; expected an arm with at least one joint.")
+        robot = cls(
+            model,
+            name=name or p.stem,
+            urdf_path=p,
+            package_dirs=_package_search_path(p, package_dirs),
+            locked=locked,
+        )
+        robot._check_inertia()
+        return robot
+
+    def _check_inertia(self) -> None:
+        """Fail on a singular joint-space inertia (a moving link with no mass or inertia)."""
+        rng = np.random.default_rng(0)
+        for q in (self.neutral(), self.random_configuration(rng)):
+            M = self.mass_matrix(q)
+            diag = np.diag(M)
+            bad = np.flatnonzero(diag <= 1e-12 * max(1.0, diag.max()))
+            if bad.size:
+                j = self.velocity_joint(bad[0])
+                raise URDFError(
+                    self.urdf_path or self.name,
+                    "moves no mass or inertia: its link (and everything after it) has zero mass "
+                    "and zero inertia, so the joint-space inertia matrix is singular; expected a "
+                    "positive mass or inertia on every moving link.",
+                    element=f"joint '{j}'",
+                )
+            try:
+                np.linalg.cholesky(M)
+            except np.linalg.LinAlgError:
+                raise URDFError(
+                    self.urdf_path or self.name,
+                    "gives a joint-space inertia matrix that is not positive definite; check the "
+                    "links' masses and inertia tensors.",
+                ) from None
+
+    # ----------------------------------------------------------------------------- limits
+    @property
+    def lower(self) -> np.ndarray:
+        return np.array(self.model.lowerPositionLimit, dtype=float)
+
+    @property
+    def upper(self) -> np.ndarray:
+        return np.array(self.model.upperPositionLimit, dtype=float)
+
+    @property
+    def velocity_limit(self) -> np.ndarray:
+        v = np.array(self.model.velocityLimit, dtype=float)
+        return np.where(v > 0, v, np.inf)
+
+    @property
+    def effort_limit(self) -> np.ndarray:
+        e = np.array(self.model.effortLimit, dtype=float)
+        return np.where(e > 0, e, np.inf)
+
+    @property
+    def continuous(self) -> np.ndarray:
+        """bool array, shape (nv,): True for joints whose configuration is (cos, sin)."""
+        out = np.zeros(self.nv, dtype=bool)
+        for j in self.model.joints[1:]:
+            if j.nq == 2 and j.nv == 1:
+                out[j.idx_v] = True
+        return out
+
+    def angle_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """Position limits in joint coordinates (one angle per velocity DOF).
+
+        Returns
+        -------
+        lower, upper : numpy.ndarray, shape (nv,)
+            rad or m; ``-inf``/``inf`` for continuous joints and joints without limits.
+        """
+        lo = np.full(self.nv, -np.inf)
+        hi = np.full(self.nv, np.inf)
+        lq, uq = self.lower, self.upper
+        for j in self.model.joints[1:]:
+            if j.nq == j.nv == 1:
+                lo[j.idx_v], hi[j.idx_v] = lq[j.idx_q], uq[j.idx_q]
+        # Pinocchio fills missing limits with +-max float.
+        lo[lo < -1e20] = -np.inf
+        hi[hi > 1e20] = np.inf
+        return lo, hi
+
+    def velocity_joint(self, iv: int) -> str:
+        """Name of the joint that owns velocity index ``iv``."""
+        for name, j in zip(self.joint_names, self.model.joints[1:]):
+            if j.idx_v <= iv < j.idx_v + j.nv:
+                return name
+        raise IndexError(iv)
+
+    # ----------------------------------------------------------------------------- configuration
+    def neutral(self) -> np.ndarray:
+        """Neutral configuration, shape (nq,)."""
+        return pin.neutral(self.model)
+
+    def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
+        """A configuration drawn uniformly in the joint coordinates' finite limits (seeded)."""
+        lo, hi = self.angle_limits()
+        lo = np.where(np.isfinite(lo), lo, -np.pi)
+        hi = np.where(np.isfinite(hi), hi, np.pi)
+        return self.configuration(rng.uniform(lo, hi))
+
+    def configuration(self, angles: np.ndarray) -> np.ndarray:
+        """Map joint coordinates to configurations.
+
+        Parameters
+        ----------
+        angles : numpy.ndarray, shape (..., nv)
+            One coordinate per velocity DOF (rad or m).
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., nq)
+            ``angles`` itself when ``nq == nv``; continuous joints become ``(cos, sin)``.
+        """
+        angles = np.asarray(angles, dtype=float)
+        if self.nq == self.nv:
+            return angles
+        out = np.empty(angles.shape[:-1] + (self.nq,))
+        for j in self.model.joints[1:]:
+            iq, iv = j.idx_q, j.idx_v
+            if j.nq == 2 and j.nv == 1:
+                out[..., iq] = np.cos(angles[..., iv])
+                out[..., iq + 1] = np.sin(angles[..., iv])
+            else:
+                out[..., iq:iq + j.nq] = angles[..., iv:iv + j.nv]
+        return out
+
+    def angles(self, q: np.ndarray) -> np.ndarray:
+        """Inverse of :meth:`configuration`: shape (..., nq) -> (..., nv), angles in (-pi, pi]."""
+        q = np.asarray(q, dtype=float)
+        if self.nq == self.nv:
+            return q
+        out = np.empty(q.shape[:-1] + (self.nv,))
+        for j in self.model.joints[1:]:
+            iq, iv = j.idx_q, j.idx_v
+            if j.nq == 2 and j.nv == 1:
+                out[..., iv] = np.arctan2(q[..., iq + 1], q[..., iq])
+            else:
+                out[..., iv:iv + j.nv] = q[..., iq:iq + j.nq]
+        return out
+
+    def integrate(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """``pin.integrate``: the configuration reached from ``q`` (nq) along ``v`` (nv) in unit time."""
+        return pin.integrate(self.model, q, v)
+
+    def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """``pin.difference``: the velocity (nv) that takes ``q0`` to ``q1`` in unit time."""
+        return pin.difference(self.model, q0, q1)
+
+    # ----------------------------------------------------------------------------- dynamics
+    def aba(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """Forward dynamics, ``pin.aba``: joint accelerations (nv,) in rad/s^2."""
+        return pin.aba(self.model, self.data, q, v, tau).copy()
+
+    def rnea(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Inverse dynamics, ``pin.rnea``: ``M(q) a + C(q, v) v + G(q)``, shape (nv,), N m."""
+        return pin.rnea(self.model, self.data, q, v, a).copy()
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """Joint-space inertia ``M(q)`` by ``pin.crba``, symmetrised, shape (nv, nv)."""
+        M = pin.crba(self.model, self.data, q)
+        return np.triu(M) + np.triu(M, 1).T
+
+    def nonlinear_effects(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """``C(q, v) v + G(q)``, shape (nv,), N m."""
+        return pin.nonLinearEffects(self.model, self.data, q, v).copy()
+
+    def coriolis_matrix(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The Coriolis matrix ``C(q, v)`` with ``Mdot - 2C`` skew, shape (nv, nv)."""
+        return pin.computeCoriolisMatrix(self.model, self.data, q, v).copy()
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """Generalised gravity ``G(q)``, shape (nv,), N m."""
+        return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+
+    def rnea_batch(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """RNEA over many samples: shapes (K, nq), (K, nv), (K, nv) -> (K, nv)."""
+        out = np.empty((len(q), self.nv))
+        model, data = self.model, self.data
+        for k in range(len(q)):
+            out[k] = pin.rnea(model, data, q[k], v[k], a[k])
+        return out
+
+    def copy(self) -> Robot:
+        """A robot sharing nothing mutable with this one (own model and data)."""
+        r = Robot(pin.Model(self.model), self.name, self.urdf_path, self.package_dirs, self.locked)
+        return r
+
+    def scaled(self, mass_scale: float = 1.0) -> Robot:
+        """A copy whose link masses and inertias are multiplied by ``mass_scale``.
+
+        Used as a deliberately wrong nominal model for the model-based baselines.
+        """
+        if not np.isfinite(mass_scale) or mass_scale <= 0:
+            raise ParameterError(
+                f"The 'mass_scale' parameter of Robot.scaled must be positive. Got {mass_scale} "
+                "instead."
+            )
+        r = self.copy()
+        for i in range(1, r.model.njoints):
+            inertia = r.model.inertias[i]
+            r.model.inertias[i] = pin.Inertia(
+                inertia.mass * mass_scale, inertia.lever, inertia.inertia * mass_scale
+            )
+        r.data = r.model.createData()
+        r.name = f"{self.name}*{mass_scale:g}"
+        return r
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, joints={self.joint_names})"
+
+
+def _package_search_path(
+    urdf: Path, extra: Sequence[str | os.PathLike] | None
+) -> list[Path]:
+    """User folders first, then the URDF's folder and its ancestors (where packages usually sit)."""
+    dirs = [Path(p).expanduser() for p in (extra or [])]
+    here = urdf.expanduser().resolve().parent
+    dirs += [here, *here.parents]
+    return dirs
+
+
+def _check_fixed_base(path: Path, model: pin.Model) -> None:
+    for jid in range(1, model.njoints):
+        short = model.joints[jid].shortname()
+        if any(kind in short for kind in _BASE_JOINTS):
+            raise URDFError(
+                path,
+                f"is a {short.replace('JointModel', '').lower()} joint; rbfnn controls fixed-base "
+                "arms, expected revolute, continuous or prismatic joints only (remove the "
+                "floating/planar root joint, or lock it).",
+                element=f"joint '{model.names[jid]}'",
+            )
+
+
+def _normalise_locks(
+    path: Path, model: pin.Model, lock: Sequence[str] | dict[str, float] | None
+) -> dict[str, float]:
+    if not lock:
+        return {}
+    items = dict(lock) if isinstance(lock, dict) else {name: 0.0 for name in lock}
+    known = [model.names[j] for j in range(1, model.njoints)]
+    for name in items:
+        if name not in known:
+            raise URDFError(
+                path,
+                f"has no movable joint named {name!r} to lock; movable joints are {known}.",
+                element="lock_joints",
+            )
+    if len(items) == len(known):
+        warnings.warn(f"{path}: every joint is locked.", stacklevel=3)
+    return {k: float(v) for k, v in items.items()}
