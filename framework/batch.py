@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from .controllers import Controller, make_controller
+from .controllers.batched import batch_step
 from .errors import ParameterError
 from .result import Result
 from .simulator import (
@@ -137,38 +138,34 @@ def simulate_batch(
     fd = _BatchDynamics(plants, B, threads)
     model = robot.model
     integ, diff = pin.integrate, pin.difference
-    steps = [c.step for c in ctrls]
     h = np.full((B, nv), dt / substeps)
     h2, h6 = 0.5 * h, h / 6.0
     rk4 = integrator == "rk4"
     E = np.empty((B, nv))
-    FBt = np.empty((B, nv))
-    FFt = np.empty((B, nv))
     done = np.full(B, n_ticks)  # first bad tick of each run
     bar = progress_bar(progress, n_ticks * dt)
     wall0 = time.perf_counter()
 
-    def add(q, dq):
-        if vector_space:
-            return q + dq
+    def add(q, dq):  # pin.integrate, run by run (configurations on a manifold)
         return np.array([integ(model, q[b], dq[b]) for b in range(B)])
+
+    step = batch_step(ctrls)
 
     with np.errstate(all="ignore"):
         for base in range(0, n_ticks, chunk):
             stop = min(n_ticks, base + chunk)
             if shared_ref:
                 t, qa, vd, ad, qd = rec.reference(robot, trajs[0], base, stop, dt)
-                feats = [c.features(t, qa, vd, ad) for c in ctrls]
+                refs = [(qa, vd, ad)] * B
                 QDc, VDc = qd[:, None, :], vd[:, None, :]
             else:
                 t = np.arange(base, stop) * dt
                 refs = [tr.evaluate(t) for tr in trajs]
-                feats = [c.features(t, *r) for c, r in zip(ctrls, refs)]
                 QDc = np.stack([robot.configuration(r[0]) for r in refs], axis=1)
                 VDc = np.stack([r[1] for r in refs], axis=1)
                 rec.QD[base:stop], rec.VD[base:stop] = QDc, VDc
                 rec.AD[base:stop] = np.stack([r[2] for r in refs], axis=1)
-            rows = [[None] * (stop - base) if F is None else F for F in feats]
+            step.features(t, refs)
             for k in range(base, stop):
                 j = k - base
                 if vector_space:
@@ -177,33 +174,33 @@ def simulate_batch(
                     for b in range(B):
                         E[b] = diff(model, Q[b], QDc[j, b % QDc.shape[1]])
                 DE = VDc[j] - V
-                for b in range(B):
-                    FBt[b], FFt[b] = steps[b](E[b], DE[b], Q[b], V[b], rows[b][j])
-                tau = FBt + FFt
+                FB, FF = step(j, E, DE, Q, V)
+                tau = FB + FF
                 rec.Q[k] = Q
                 rec.V[k] = V
                 rec.E[k] = E
-                rec.FB[k] = FBt
-                rec.FF[k] = FFt
+                rec.FB[k] = FB
+                rec.FF[k] = FF
                 if k % every_state == 0:
                     for b in range(B):
-                        snaps[b].take(k, ctrls[b])
+                        snaps[b].take_state(k, step.state(b))
                 for _ in range(substeps):
                     if rk4:
-                        a1 = fd(Q, V, tau)
+                        a1 = fd(Q, V, tau, 0)
                         V2 = V + h2 * a1
-                        a2 = fd(add(Q, h2 * V), V2, tau)
+                        a2 = fd(Q + h2 * V if vector_space else add(Q, h2 * V), V2, tau, 1)
                         V3 = V + h2 * a2
-                        a3 = fd(add(Q, h2 * V2), V3, tau)
+                        a3 = fd(Q + h2 * V2 if vector_space else add(Q, h2 * V2), V3, tau, 2)
                         V4 = V + h * a3
-                        a4 = fd(add(Q, h * V3), V4, tau)
+                        a4 = fd(Q + h * V3 if vector_space else add(Q, h * V3), V4, tau, 3)
                         s23 = V2 + V3
-                        Q = add(Q, h6 * (V + V4 + s23 + s23))
+                        dq = h6 * (V + V4 + s23 + s23)
+                        Q = Q + dq if vector_space else add(Q, dq)
                         s23 = a2 + a3
                         V = V + h6 * (a1 + a4 + s23 + s23)
                     else:
-                        V = V + h * fd(Q, V, tau)
-                        Q = add(Q, h * V)
+                        V = V + h * fd(Q, V, tau, 0)
+                        Q = Q + h * V if vector_space else add(Q, h * V)
             for b in np.flatnonzero(done == n_ticks):
                 bad = rec.first_bad(base, stop, vbound, Q[b], V[b], b=b)
                 if bad is not None:
@@ -215,6 +212,7 @@ def simulate_batch(
                 break
     if bar is not None:
         bar.close()
+    step.finish()
     wall = time.perf_counter() - wall0
     results = []
     for b in range(B):
@@ -222,10 +220,12 @@ def simulate_batch(
         status, message = "success", ""
         if n_done < n_ticks:
             status = "diverged"
-            message = divergence_message(robot, n_done, dt, getattr(snaps[b], "bad_joint", None),
-                                         vbound)
-        meta = run_meta(robot, ctrls[b], trajs[b], plants[b], dt, substeps, integrator, n_ticks,
-                        wall)
+            message = divergence_message(
+                robot, n_done, dt, getattr(snaps[b], "bad_joint", None), vbound
+            )
+        meta = run_meta(
+            robot, ctrls[b], trajs[b], plants[b], dt, substeps, integrator, n_ticks, wall
+        )
         meta["batch"] = {"size": B, "index": b}
         results.append(rec.result(n_done, status, message, meta, snaps[b].extras(n_done), b=b))
     return results
@@ -242,17 +242,20 @@ class _BatchDynamics:
         self.threads = threads
         if self.shared:
             self.pool = pin.ModelPool(first.model, max(B, threads))
+        # One output buffer per RK4 stage: the four accelerations are alive together.
+        self.out = [np.empty((B, first.nv)) for _ in range(4)]
         self.friction = any(p.has_friction for p in plants)
         self.visc = np.array([p.viscous for p in plants])
         self.coul = np.array([p.coulomb for p in plants])
         self.eps = np.array([[p.coulomb_eps] for p in plants])
 
-    def __call__(self, Q: np.ndarray, V: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    def __call__(self, Q: np.ndarray, V: np.ndarray, tau: np.ndarray, stage: int) -> np.ndarray:
         if self.friction:
             tau = tau + friction_torque(self.visc, self.coul, self.eps, V)
         if self.shared:
-            out = np.empty_like(V)
+            out = self.out[stage]
             pin.abaInParallel(self.threads, self.pool, Q.T, V.T, tau.T, out.T)
             return out
-        return np.array([pin.aba(m, d, q, v, t) for m, d, q, v, t in
-                         zip(self.models, self.datas, Q, V, tau)])
+        return np.array(
+            [pin.aba(m, d, q, v, t) for m, d, q, v, t in zip(self.models, self.datas, Q, V, tau)]
+        )

@@ -95,6 +95,9 @@ def default_sigma(centers: np.ndarray, factor: float = 1.0) -> float:
 
 
 def default_ctc_gains(dt: float, omega: float = 10.0) -> tuple[float, float]:
-    """Computed-torque gains ``kp = w^2``, ``kd = 2 w`` (critically damped), ``w = min(omega, 0.1/dt)``."""
+    """Computed-torque gains ``kp = w^2``, ``kd = 2 w`` (critically damped).
+
+    ``w = min(omega, 0.1 / dt)`` rad/s.
+    """
     w = min(omega, 0.1 / dt)
     return w * w, 2.0 * w

@@ -35,7 +35,9 @@ def window_mask(t: np.ndarray, window: Any = None) -> np.ndarray:
     elif np.ndim(window) == 0:
         w = float(window)
         if not np.isfinite(w) or w <= 0:
-            raise ParameterError(f"A metrics window must be a positive duration. Got {window} instead.")
+            raise ParameterError(
+                f"A metrics window must be a positive duration. Got {window} instead."
+            )
         mask = t >= t[-1] - w - eps
     else:
         t0, t1 = (float(x) for x in window)

@@ -91,8 +91,9 @@ def paper_centers(trajectory=None, *, seed: int = 0, n_init: int | None = None) 
 
     traj = trajectory or paper_trajectory()
     t = np.arange(PAPER["kmeans_samples"]) * PAPER["control_dt"]
-    return kmeans_centers(traj.zd(t), PAPER["m"], seed=seed,
-                          n_init=n_init or PAPER["kmeans_restarts"])
+    return kmeans_centers(
+        traj.zd(t), PAPER["m"], seed=seed, n_init=n_init or PAPER["kmeans_restarts"]
+    )
 
 
 def paper_controller(name: str, centers: np.ndarray | None = None):
@@ -116,8 +117,9 @@ def paper_controller(name: str, centers: np.ndarray | None = None):
     if name == "CTC":
         return make_controller("ctc")
     if name == "RBFNN-L":
-        return make_controller("rbfnn", centers="lattice", lattice_levels=P["lattice_levels"],
-                               **gains, **net)
+        return make_controller(
+            "rbfnn", centers="lattice", lattice_levels=P["lattice_levels"], **gains, **net
+        )
     if name == "RBFNN-O":
         c = paper_centers() if centers is None else centers
         return make_controller("rbfnn", centers=c, **gains, **net)
@@ -135,7 +137,8 @@ class PaperRun:
     metrics : dict
         ``{row: {"MATE": [l1, l2], "MAAE": [l1, l2], "RMS": [...]}}`` over the table window.
     timing : dict
-        Wall seconds: ``kmeans_s``, ``simulate_s`` (all rows, in parallel), per-row ``runs``.
+        Wall seconds: ``kmeans_s``, ``simulate_s`` (all rows), and per lockstep group its rows,
+        ``loop_s`` (the simulation loop alone) and ``ticks``.
     centers : numpy.ndarray, shape (20, 6)
     """
 
@@ -146,36 +149,29 @@ class PaperRun:
     settings: dict[str, Any] = field(default_factory=dict)
 
 
-def _run_group(names: tuple[str, ...], centers: np.ndarray, duration: float,
-               progress) -> list[Result]:
-    """Worker task: the paper rows ``names``, run one after the other."""
-    from .simulator import simulate
+def _run_group(
+    names: tuple[str, ...], centers: np.ndarray, duration: float, progress
+) -> list[Result]:
+    """Worker task: the paper rows ``names``, stepped in lockstep by :func:`simulate_batch`."""
+    from .batch import simulate_batch
 
     robot, traj = paper_setup()
-    out = []
-    for name in names:
-        ctrl = paper_controller(name, centers)
-        res = simulate(robot, ctrl, traj, duration, control_dt=PAPER["control_dt"],
-                       q0=np.zeros(2), v0=np.zeros(2), progress=progress,
-                       on_divergence="return", record_state_every=max(duration / 1000, 0.01))
+    ctrls = [paper_controller(name, centers) for name in names]
+    per_tick = len(names)
+    out = simulate_batch(
+        robot,
+        ctrls,
+        traj,
+        duration,
+        control_dt=PAPER["control_dt"],
+        q0=np.zeros(2),
+        v0=np.zeros(2),
+        progress=lambda s: progress(s * per_tick),
+        record_state_every=max(duration / 1000, 0.01),
+    )
+    for name, res in zip(names, out):
         res.meta["row"] = name
-        out.append(res)
     return out
-
-
-# Relative cost of a tick, to balance the rows over the workers (the 729-node lattice is dearer).
-_COST = {"RBFNN-L": 1.6}
-
-
-def _groups(names: list[str], jobs: int) -> list[tuple[str, ...]]:
-    """Greedy longest-first partition of the rows over ``jobs`` workers."""
-    bins: list[list[str]] = [[] for _ in range(max(1, min(jobs, len(names))))]
-    load = [0.0] * len(bins)
-    for n in sorted(names, key=lambda n: -_COST.get(n, 1.0)):
-        i = int(np.argmin(load))
-        bins[i].append(n)
-        load[i] += _COST.get(n, 1.0)
-    return [tuple(b) for b in bins if b]
 
 
 def run_paper(
@@ -212,11 +208,25 @@ def run_paper(
         centers = paper_centers()
     kmeans_s = time.perf_counter() - t0
     jobs = default_jobs() if jobs is None else max(1, int(jobs))
-    groups = _groups(list(rows), jobs)
+    # The paper's rows run in one lockstep batch (one process); the extra rows, if any, in a
+    # second batch, on a second worker when there is one.
+    groups = [
+        g
+        for g in (
+            tuple(r for r in rows if r in PAPER_ROWS),
+            tuple(r for r in rows if r not in PAPER_ROWS),
+        )
+        if g
+    ]
     tasks = [partial(_run_group, g, centers, duration) for g in groups]
     t1 = time.perf_counter()
-    out = run_tasks(tasks, jobs, total=duration * len(rows), label="rbfnn paper",
-                    progress=progress)
+    out = run_tasks(
+        tasks,
+        min(jobs, len(groups)),
+        total=duration * len(rows),
+        label="rbfnn paper",
+        progress=progress,
+    )
     simulate_s = time.perf_counter() - t1
     results = {r.meta["row"]: r for group in out for r in group}
     results = {name: results[name] for name in rows}
@@ -228,9 +238,15 @@ def run_paper(
     timing = {
         "kmeans_s": kmeans_s,
         "simulate_s": simulate_s,
-        "jobs": jobs,
-        "groups": [list(g) for g in groups],
-        "runs": {name: res.meta["wall_s"] for name, res in results.items()},
+        "jobs": min(jobs, len(groups)),
+        "groups": [
+            {
+                "rows": list(g),
+                "loop_s": results[g[0]].meta["wall_s"],
+                "ticks": int(sum(len(results[n]) for n in g)),
+            }
+            for g in groups
+        ],
         "ticks": int(sum(len(r) for r in results.values())),
     }
     settings = dict(PAPER, duration=duration, window=list(window))
@@ -273,8 +289,15 @@ def format_table(
     return "\n".join(lines)
 
 
-def write_outputs(run: PaperRun, out: Path, *, figures: bool = True, save_runs: bool = True,
-                  mode: str = "correct-physics", extra_json: dict | None = None) -> dict[str, Any]:
+def write_outputs(
+    run: PaperRun,
+    out: Path,
+    *,
+    figures: bool = True,
+    save_runs: bool = True,
+    mode: str = "correct-physics",
+    extra_json: dict | None = None,
+) -> dict[str, Any]:
     """Write ``results.json``, ``table.md``, the figures and the runs into ``out``.
 
     Returns

@@ -67,8 +67,12 @@ def run_tasks(
     if progress:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=round(total, 3) if total else None, desc=label, unit="s",
-                   bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}]")
+        bar = tqdm(
+            total=round(total, 3) if total else None,
+            desc=label,
+            unit="s",
+            bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}]",
+        )
     tick = bar.update if bar is not None else (lambda _s: None)
     try:
         if jobs <= 1 or len(tasks) <= 1:

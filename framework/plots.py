@@ -19,8 +19,14 @@ if TYPE_CHECKING:
 
 __all__ = ["save_figure", "tracking_figure", "paper_figures", "run_figures"]
 
-COLORS = {"PID": "tab:red", "MBFF": "tab:green", "RBFNN-L": "tab:orange", "RBFNN-O": "tab:blue",
-          "CTC": "tab:purple", "MBFF-avg": "tab:olive"}
+COLORS = {
+    "PID": "tab:red",
+    "MBFF": "tab:green",
+    "RBFNN-L": "tab:orange",
+    "RBFNN-O": "tab:blue",
+    "CTC": "tab:purple",
+    "MBFF-avg": "tab:olive",
+}
 
 
 def _plt():
@@ -45,12 +51,14 @@ def _span(res: Result, t0: float, t1: float) -> np.ndarray:
     return (res.t >= t0 - 1e-9) & (res.t <= t1 + 1e-9)
 
 
-def tracking_figure(results: dict[str, Result], joint: int, windows: Sequence[tuple[float, float]],
-                    title: str):
+def tracking_figure(
+    results: dict[str, Result], joint: int, windows: Sequence[tuple[float, float]], title: str
+):
     """Desired vs measured position (top) and tracking error (bottom) of one joint."""
     plt = _plt()
-    fig, axes = plt.subplots(2, len(windows), figsize=(6.0 * len(windows), 6.2), squeeze=False,
-                             sharex="col")
+    fig, axes = plt.subplots(
+        2, len(windows), figsize=(6.0 * len(windows), 6.2), squeeze=False, sharex="col"
+    )
     for c, (t0, t1) in enumerate(windows):
         ax_q, ax_e = axes[0, c], axes[1, c]
         first = next(iter(results.values()))
@@ -73,8 +81,10 @@ def tracking_figure(results: dict[str, Result], joint: int, windows: Sequence[tu
 
 
 def _windows(results: dict[str, Result]) -> list[tuple[float, float]]:
-    end = max(float(r.t[-1]) for r in results.values()) + next(
-        iter(results.values())).meta["control_dt"]
+    end = (
+        max(float(r.t[-1]) for r in results.values())
+        + next(iter(results.values())).meta["control_dt"]
+    )
     first = (0.0, min(20.0, end))
     return [first] if end <= 40.0 else [first, (end - 20.0, end)]
 
@@ -97,8 +107,15 @@ def paper_figures(run: PaperRun, out: Path) -> list[Path]:
     z = traj.zd(tt)
     ax.plot(z[:, 0], z[:, 2], z[:, 4], "k-", lw=1.0, label="desired $Z_d$ (joint 1)")
     c = run.centers
-    ax.scatter(c[:, 0], c[:, 2], c[:, 4], c="tab:blue", s=30, depthshade=False,
-               label=f"{len(c)} K-means nodes")
+    ax.scatter(
+        c[:, 0],
+        c[:, 2],
+        c[:, 4],
+        c="tab:blue",
+        s=30,
+        depthshade=False,
+        label=f"{len(c)} K-means nodes",
+    )
     ax.set_xlabel("$q_{d1}$ (rad)")
     ax.set_ylabel(r"$\dot q_{d1}$ (rad/s)")
     ax.set_zlabel(r"$\ddot q_{d1}$ (rad/s$^2$)")
@@ -136,17 +153,24 @@ def paper_figures(run: PaperRun, out: Path) -> list[Path]:
         fig, axes = plt.subplots(2, 2, figsize=(12.0, 6.0), sharex=True)
         for j in range(2):
             ax = axes[0, j]
-            ax.plot(res.t[m], res.tau_ff[m, j], color="tab:blue", lw=1.2,
-                    label=r"$\hat W^T S(Z_d)$")
-            ax.plot(res.t[m], model_ff[:, j], "k--", lw=1.0,
-                    label=r"$M(q_d)\ddot q_d + C\dot q_d + G$")
+            ax.plot(
+                res.t[m], res.tau_ff[m, j], color="tab:blue", lw=1.2, label=r"$\hat W^T S(Z_d)$"
+            )
+            ax.plot(
+                res.t[m], model_ff[:, j], "k--", lw=1.0, label=r"$M(q_d)\ddot q_d + C\dot q_d + G$"
+            )
             ax.set_title(f"Fig. 6: approximation, joint {j + 1}")
             ax.set_ylabel("N m")
             ax.legend(fontsize=8)
             ax = axes[1, j]
             ax.plot(res.t[m], res.tau_fb[m, j], color="tab:blue", lw=1.0, label=r"$K_2 e_2$")
-            ax.plot(res.t[m], res.tau_ff[m, j] - model_ff[:, j], color="tab:gray", lw=1.0,
-                    label=r"$\hat W^T S - $ model feedforward")
+            ax.plot(
+                res.t[m],
+                res.tau_ff[m, j] - model_ff[:, j],
+                color="tab:gray",
+                lw=1.0,
+                label=r"$\hat W^T S - $ model feedforward",
+            )
             ax.set_xlabel("t (s)")
             ax.set_ylabel("N m")
             ax.legend(fontsize=8)
@@ -163,7 +187,7 @@ def paper_figures(run: PaperRun, out: Path) -> list[Path]:
             axes[j].plot(ex["t_state"], ex["weights"][:, :, j], lw=0.9)
             axes[j].set_title(f"Fig. 7: RBFNN-O weights of link {j + 1}")
             axes[j].set_xlabel("t (s)")
-            axes[j].set_ylabel(r"$\hat W_{%d}$" % (j + 1))
+            axes[j].set_ylabel(rf"$\hat W_{{{j + 1}}}$")
             axes[j].grid(alpha=0.3)
         fig.tight_layout()
         paths.append(save_figure(fig, out / "fig7_weights.png"))

@@ -95,27 +95,49 @@ class Result:
     def truncated(self, n: int) -> Result:
         """The first ``n`` samples (a copy of the arrays' views)."""
         arrays = {k: getattr(self, k)[:n] for k in _ARRAYS}
-        return Result(**arrays, status=self.status, message=self.message, meta=dict(self.meta),
-                      extras=dict(self.extras))
+        return Result(
+            **arrays,
+            status=self.status,
+            message=self.message,
+            meta=dict(self.meta),
+            extras=dict(self.extras),
+        )
 
     # ------------------------------------------------------------------ save / load
-    def save(self, path: str | os.PathLike) -> Path:
+    def save(self, path: str | os.PathLike, *, compress: bool = False) -> Path:
         """Write the result atomically as one ``.npz`` (arrays) with its metadata as JSON.
 
         Nothing is pickled: the metadata is a JSON string stored as a byte array.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            Destination; ``.npz`` is appended when missing.
+        compress : bool
+            Deflate the arrays (smaller, several times slower to write).
+
+        Returns
+        -------
+        pathlib.Path
+            The file written.
         """
         p = Path(path)
         if p.suffix != ".npz":
             p = p.with_suffix(p.suffix + ".npz") if p.suffix else p.with_suffix(".npz")
-        header = {"status": self.status, "message": self.message, "meta": self.meta,
-                  "format": "rbfnn-result/1"}
+        header = {
+            "status": self.status,
+            "message": self.message,
+            "meta": self.meta,
+            "format": "rbfnn-result/1",
+        }
         payload = {k: np.ascontiguousarray(getattr(self, k)) for k in _ARRAYS}
         for k, arr in self.extras.items():
             payload["extra__" + k] = np.ascontiguousarray(arr)
         payload["header_json"] = np.frombuffer(
             json.dumps(header, allow_nan=True).encode("utf-8"), dtype=np.uint8
         )
-        atomic_write(p, lambda fh: np.savez_compressed(fh, **payload))
+        savez = np.savez_compressed if compress else np.savez
+        atomic_write(p, lambda fh: savez(fh, **payload))
         return p
 
     @classmethod
@@ -123,20 +145,29 @@ class Result:
         """Read a result written by :meth:`save` (``allow_pickle=False``)."""
         p = Path(path)
         if not p.is_file():
-            raise ParameterError(f"{p}: no such result file; expected a .npz written by Result.save.")
+            raise ParameterError(
+                f"{p}: no such result file; expected a .npz written by Result.save."
+            )
         try:
             with np.load(p, allow_pickle=False) as z:
                 header = json.loads(bytes(z["header_json"]).decode("utf-8"))
                 arrays = {k: z[k] for k in _ARRAYS}
-                extras = {k[len("extra__"):]: z[k] for k in z.files if k.startswith("extra__")}
+                extras = {k[len("extra__") :]: z[k] for k in z.files if k.startswith("extra__")}
         except (OSError, ValueError, KeyError) as exc:
             raise ParameterError(
                 f"{p}: not a readable rbfnn result ({type(exc).__name__}: {exc})."
             ) from None
-        return cls(**arrays, status=header["status"], message=header["message"],
-                   meta=header.get("meta", {}), extras=extras)
+        return cls(
+            **arrays,
+            status=header["status"],
+            message=header["message"],
+            meta=header.get("meta", {}),
+            extras=extras,
+        )
 
     def __repr__(self) -> str:
         dur = self.t[-1] if len(self.t) else 0.0
-        return (f"Result(status={self.status!r}, samples={len(self.t)}, t_end={dur:g} s, "
-                f"nv={self.nv}, controller={self.meta.get('controller', {}).get('controller')!r})")
+        return (
+            f"Result(status={self.status!r}, samples={len(self.t)}, t_end={dur:g} s, "
+            f"nv={self.nv}, controller={self.meta.get('controller', {}).get('controller')!r})"
+        )

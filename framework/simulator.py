@@ -65,8 +65,12 @@ class Plant:
         return bool(self.viscous.any() or self.coulomb.any())
 
     def params(self) -> dict[str, Any]:
-        return {"robot": self.robot.name, "viscous": self.viscous.tolist(),
-                "coulomb": self.coulomb.tolist(), "coulomb_eps": self.coulomb_eps}
+        return {
+            "robot": self.robot.name,
+            "viscous": self.viscous.tolist(),
+            "coulomb": self.coulomb.tolist(),
+            "coulomb_eps": self.coulomb_eps,
+        }
 
 
 def _friction(plant: Plant) -> Callable[[np.ndarray], np.ndarray] | None:
@@ -78,7 +82,7 @@ def _friction(plant: Plant) -> Callable[[np.ndarray], np.ndarray] | None:
 
 
 def friction_torque(viscous, coulomb, eps, v: np.ndarray) -> np.ndarray:
-    """Joint friction ``-viscous v - coulomb tanh(v / eps)`` (N m) for velocities ``v`` (..., nv)."""
+    """Joint friction ``-viscous v - coulomb tanh(v / eps)``, N m, for velocities (..., nv)."""
     return -viscous * v - coulomb * np.tanh(v / eps)
 
 
@@ -198,7 +202,12 @@ def simulate(
             for k in range(base, stop):
                 j = k - base
                 e = diff(model, q, qd_c[j])
-                fb, ff = step(e, vd_c[j] - v, q, v, None if F is None else F[j])
+                if k:
+                    fb, ff = step(e, vd_c[j] - v, q, v, None if F is None else F[j])
+                else:  # the first tick checks what the controller returns
+                    fb, ff = check_step_output(
+                        ctrl, step(e, vd_c[j] - v, q, v, None if F is None else F[j]), nv
+                    )
                 tau = fb + ff
                 Q[k] = q
                 V[k] = v
@@ -238,12 +247,37 @@ def simulate(
                 bar.update((stop - base) * dt)
     if bar is not None:
         bar.close()
-    meta = run_meta(robot, ctrl, trajectory, plant, dt, substeps, integrator, n_ticks,
-                    time.perf_counter() - wall0)
+    meta = run_meta(
+        robot,
+        ctrl,
+        trajectory,
+        plant,
+        dt,
+        substeps,
+        integrator,
+        n_ticks,
+        time.perf_counter() - wall0,
+    )
     res = rec.result(n_done, status, message, meta, snap.extras(n_done))
     if status != "success" and on_divergence == "raise":
         raise SimulationDiverged(message, res)
     return res
+
+
+def check_step_output(ctrl: Controller, out: Any, nv: int) -> tuple[np.ndarray, np.ndarray]:
+    """Validate what a controller's ``step`` returned (once, on the first tick)."""
+    try:
+        fb, ff = out
+        fb = np.asarray(fb, dtype=float)
+        ff = np.asarray(ff, dtype=float)
+    except (TypeError, ValueError):
+        fb = ff = None
+    if fb is None or fb.shape != (nv,) or ff.shape != (nv,):
+        raise ParameterError(
+            f"{type(ctrl).__name__}.step must return (tau_fb, tau_ff), two arrays of shape "
+            f"({nv},). Got {out!r:.80} instead."
+        )
+    return fb, ff
 
 
 def initial_state(
@@ -279,7 +313,10 @@ class Recorder:
             self.QD[base:stop], self.VD[base:stop], self.AD[base:stop] = qd, vd, ad
         else:
             self.QD[base:stop], self.VD[base:stop], self.AD[base:stop] = (
-                qd[:, None], vd[:, None], ad[:, None])
+                qd[:, None],
+                vd[:, None],
+                ad[:, None],
+            )
         return t, qd_ang, vd, ad, qd
 
     def first_bad(self, lo, hi, vbound, q, v, b: int | None = None):
@@ -287,14 +324,20 @@ class Recorder:
         over the velocity bound, with the offending velocity index; None if all are fine."""
         sel = (slice(lo, hi),) if b is None else (slice(lo, hi), b)
         Vb = self.V[sel]
-        ok = (np.isfinite(self.Q[sel]).all(axis=1) & np.isfinite(Vb).all(axis=1)
-              & np.isfinite(self.E[sel]).all(axis=1) & np.isfinite(self.FB[sel]).all(axis=1)
-              & np.isfinite(self.FF[sel]).all(axis=1) & (np.abs(Vb) <= vbound).all(axis=1))
+        ok = (
+            np.isfinite(self.Q[sel]).all(axis=1)
+            & np.isfinite(Vb).all(axis=1)
+            & np.isfinite(self.E[sel]).all(axis=1)
+            & np.isfinite(self.FB[sel]).all(axis=1)
+            & np.isfinite(self.FF[sel]).all(axis=1)
+            & (np.abs(Vb) <= vbound).all(axis=1)
+        )
         if not ok.all():
             k = int(np.argmin(ok))
             row = np.nan_to_num(np.abs(Vb[k]), nan=np.inf)
             cols = np.flatnonzero(
-                ~np.isfinite(self.E[sel][k]) | ~np.isfinite(self.FB[sel][k]) | (row > vbound))
+                ~np.isfinite(self.E[sel][k]) | ~np.isfinite(self.FB[sel][k]) | (row > vbound)
+            )
             return lo + k, int(cols[0]) if cols.size else None
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and np.abs(v).max() <= vbound):
             row = np.nan_to_num(np.abs(v), nan=np.inf)
@@ -304,12 +347,28 @@ class Recorder:
     def result(self, n_done, status, message, meta, extras, b: int | None = None) -> Result:
         """The first ``n_done`` ticks as a :class:`Result` (run ``b`` of a batch)."""
         sel = (slice(0, n_done),) if b is None else (slice(0, n_done), b)
-        arrays = {name: np.ascontiguousarray(getattr(self, attr)[sel]) for name, attr in (
-            ("q", "Q"), ("v", "V"), ("q_des", "QD"), ("v_des", "VD"), ("a_des", "AD"),
-            ("e", "E"), ("tau_fb", "FB"), ("tau_ff", "FF"))}
+        arrays = {
+            name: np.ascontiguousarray(getattr(self, attr)[sel])
+            for name, attr in (
+                ("q", "Q"),
+                ("v", "V"),
+                ("q_des", "QD"),
+                ("v_des", "VD"),
+                ("a_des", "AD"),
+                ("e", "E"),
+                ("tau_fb", "FB"),
+                ("tau_ff", "FF"),
+            )
+        }
         dt = meta["control_dt"]
-        return Result(t=np.arange(n_done) * dt, **arrays, status=status, message=message,
-                      meta=meta, extras=extras)
+        return Result(
+            t=np.arange(n_done) * dt,
+            **arrays,
+            status=status,
+            message=message,
+            meta=meta,
+            extras=extras,
+        )
 
 
 class Snapshots:
@@ -322,8 +381,11 @@ class Snapshots:
         self.arrays: dict[str, list[np.ndarray]] = {}
 
     def take(self, k: int, ctrl: Controller) -> None:
+        self.take_state(k, ctrl.state())
+
+    def take_state(self, k: int, state: dict[str, np.ndarray]) -> None:
         self.t.append(k * self.dt)
-        for name, arr in ctrl.state().items():
+        for name, arr in state.items():
             self.arrays.setdefault(name, []).append(arr)
 
     def extras(self, n_done: int) -> dict[str, np.ndarray]:
@@ -335,7 +397,9 @@ class Snapshots:
         return out
 
 
-def divergence_message(robot: Robot, n_done: int, dt: float, joint: int | None, vbound: float) -> str:
+def divergence_message(
+    robot: Robot, n_done: int, dt: float, joint: int | None, vbound: float
+) -> str:
     who = f"joint '{robot.velocity_joint(joint)}'" if joint is not None else "the state"
     return (
         f"The simulation diverged at t = {n_done * dt:.6g} s: {who} became NaN/Inf or exceeded "
@@ -395,8 +459,12 @@ def progress_bar(progress: bool | str | Callable[[float], Any], total: float):
     from tqdm.auto import tqdm
 
     label = progress if isinstance(progress, str) else "simulate"
-    return tqdm(total=round(total, 6), desc=label, unit="s",
-                bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}]")
+    return tqdm(
+        total=round(total, 6),
+        desc=label,
+        unit="s",
+        bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}]",
+    )
 
 
 class _CallableProgress:

@@ -80,7 +80,9 @@ def as_gain(
     return arr.copy()
 
 
-def check_positive_scalar(value: object, name: str, owner: str, *, allow_zero: bool = False) -> float:
+def check_positive_scalar(
+    value: object, name: str, owner: str, *, allow_zero: bool = False
+) -> float:
     """Validate a positive (or non-negative) finite scalar and return it as ``float``."""
     arr = as_gain(value, name, owner, allow_zero=allow_zero)
     if arr.shape != (1,) or np.ndim(value) != 0:

@@ -255,7 +255,7 @@ class Robot:
                 out[..., iq] = np.cos(angles[..., iv])
                 out[..., iq + 1] = np.sin(angles[..., iv])
             else:
-                out[..., iq:iq + j.nq] = angles[..., iv:iv + j.nv]
+                out[..., iq : iq + j.nq] = angles[..., iv : iv + j.nv]
         return out
 
     def angles(self, q: np.ndarray) -> np.ndarray:
@@ -269,11 +269,11 @@ class Robot:
             if j.nq == 2 and j.nv == 1:
                 out[..., iv] = np.arctan2(q[..., iq + 1], q[..., iq])
             else:
-                out[..., iv:iv + j.nv] = q[..., iq:iq + j.nq]
+                out[..., iv : iv + j.nv] = q[..., iq : iq + j.nq]
         return out
 
     def integrate(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """``pin.integrate``: the configuration reached from ``q`` (nq) along ``v`` (nv) in unit time."""
+        """``pin.integrate``: the configuration reached from ``q`` (nq) along ``v`` (nv) in 1 s."""
         return pin.integrate(self.model, q, v)
 
     def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
@@ -343,9 +343,7 @@ class Robot:
         return f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, joints={self.joint_names})"
 
 
-def _package_search_path(
-    urdf: Path, extra: Sequence[str | os.PathLike] | None
-) -> list[Path]:
+def _package_search_path(urdf: Path, extra: Sequence[str | os.PathLike] | None) -> list[Path]:
     """User folders first, then the URDF's folder and its ancestors (where packages usually sit)."""
     dirs = [Path(p).expanduser() for p in (extra or [])]
     here = urdf.expanduser().resolve().parent

@@ -47,13 +47,19 @@ class CheckedURDF:
 def _safe_parse(path: Path, data: bytes) -> etree._Element:
     # Never resolve entities or load DTDs: a URDF must not be able to read other files.
     parser = etree.XMLParser(
-        resolve_entities=False, no_network=True, load_dtd=False, dtd_validation=False,
-        huge_tree=False, remove_blank_text=True,
+        resolve_entities=False,
+        no_network=True,
+        load_dtd=False,
+        dtd_validation=False,
+        huge_tree=False,
+        remove_blank_text=True,
     )
     try:
         root = etree.fromstring(data, parser=parser)
     except etree.XMLSyntaxError as exc:
-        raise URDFError(path, f"is not well-formed XML ({exc}); expected a URDF document.") from None
+        raise URDFError(
+            path, f"is not well-formed XML ({exc}); expected a URDF document."
+        ) from None
     docinfo = root.getroottree().docinfo
     dtd = docinfo.internalDTD
     if dtd is not None and (list(dtd.iterentities()) or docinfo.system_url):
@@ -92,17 +98,13 @@ def _check_structure(path: Path, root: etree._Element) -> None:
         name, jtype = el.get("name"), el.get("type")
         where = f"joint '{name}'"
         if jtype not in _KNOWN:
-            raise URDFError(
-                path, f"has type {jtype!r}; expected one of {sorted(_KNOWN)}.", where
-            )
+            raise URDFError(path, f"has type {jtype!r}; expected one of {sorted(_KNOWN)}.", where)
         p, c = el.find("parent"), el.find("child")
         if p is None or c is None or p.get("link") is None or c.get("link") is None:
             raise URDFError(path, "needs both <parent link=...> and <child link=...>.", where)
         for role, link in (("parent", p.get("link")), ("child", c.get("link"))):
             if link not in link_set:
-                raise URDFError(
-                    path, f"names {role} link {link!r}, which is not defined.", where
-                )
+                raise URDFError(path, f"names {role} link {link!r}, which is not defined.", where)
         child = c.get("link")
         if child in parent_of:
             raise URDFError(
@@ -125,16 +127,15 @@ def _check_structure(path: Path, root: etree._Element) -> None:
         if el.find("mimic") is not None:
             target = el.find("mimic").get("joint")
             if target not in jnames:
-                raise URDFError(
-                    path, f"mimics joint {target!r}, which is not defined.", where
-                )
+                raise URDFError(path, f"mimics joint {target!r}, which is not defined.", where)
     roots = [n for n in links if n not in parent_of]
     if len(roots) != 1:
         # A loop leaves no root; a forest leaves several.
         if not roots:
             raise URDFError(path, "has no root link: its joints form a closed loop.", "<robot>")
         raise URDFError(
-            path, f"has {len(roots)} root links {roots[:4]}; expected one connected tree.",
+            path,
+            f"has {len(roots)} root links {roots[:4]}; expected one connected tree.",
             "<robot>",
         )
     # Cycle check by walking up from every link.
@@ -173,11 +174,17 @@ def _check_inertial(path: Path, link: etree._Element) -> None:
     inertia = inertial.find("inertia")
     if inertia is None:
         return
-    i = {k: _float_attr(path, inertia, k, where + " <inertia>")
-         for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
-    tensor = np.array([[i["ixx"], i["ixy"], i["ixz"]],
-                       [i["ixy"], i["iyy"], i["iyz"]],
-                       [i["ixz"], i["iyz"], i["izz"]]])
+    i = {
+        k: _float_attr(path, inertia, k, where + " <inertia>")
+        for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+    }
+    tensor = np.array(
+        [
+            [i["ixx"], i["ixy"], i["ixz"]],
+            [i["ixy"], i["iyy"], i["iyz"]],
+            [i["ixz"], i["iyz"], i["izz"]],
+        ]
+    )
     eig = np.linalg.eigvalsh(tensor)
     if mass > 0 and (eig.min() < -1e-12 * max(1.0, abs(eig).max())):
         raise URDFError(
@@ -229,7 +236,7 @@ def resolve_mesh(name: str, urdf_path: Path, package_dirs: list[Path]) -> Path |
         The file, or ``None`` when it cannot be found.
     """
     if name.startswith("package://"):
-        rest = name[len("package://"):]
+        rest = name[len("package://") :]
         pkg, _, sub = rest.partition("/")
         for d in package_dirs:
             for cand in (d / pkg / sub, d / sub if d.name == pkg else None):
@@ -237,7 +244,7 @@ def resolve_mesh(name: str, urdf_path: Path, package_dirs: list[Path]) -> Path |
                     return cand
         return None
     if name.startswith("file://"):
-        name = name[len("file://"):]
+        name = name[len("file://") :]
     p = Path(name)
     if not p.is_absolute():
         p = urdf_path.parent / p
@@ -285,7 +292,9 @@ def read_urdf(path: str | os.PathLike, package_dirs: list[Path] | None = None) -
     logging.getLogger("yourdfpy").setLevel(logging.CRITICAL)
     try:
         urdf = yourdfpy.URDF.load(
-            io.BytesIO(xml.encode()), build_scene_graph=False, load_meshes=False,
+            io.BytesIO(xml.encode()),
+            build_scene_graph=False,
+            load_meshes=False,
             mesh_dir=str(p.parent),
         )
     except Exception as exc:  # yourdfpy raises bare ValueError/KeyError/AttributeError

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..validation import as_gain, check_positive_scalar
+from .batched import PDFamilyStep
 
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
@@ -163,7 +164,9 @@ class Controller:
 
     def __repr__(self) -> str:
         shown = {k: v for k, v in self.params().items() if k != "controller"}
-        body = ", ".join(f"{k}={v!r}" for k, v in shown.items() if not isinstance(v, list) or len(v) < 8)
+        body = ", ".join(
+            f"{k}={v!r}" for k, v in shown.items() if not isinstance(v, list) or len(v) < 8
+        )
         return f"{type(self).__name__}({body})"
 
 
@@ -181,6 +184,7 @@ class PDController(Controller):
     """
 
     name = "pd"
+    Batch = PDFamilyStep
 
     def __init__(self, K1: Any = "auto", K2: Any = "auto") -> None:
         owner = type(self).__name__

@@ -1,4 +1,7 @@
-"""Model-based PD plus feedforward (MBFF): ``tau = K2 e2 + M(q_d) q''_d + C(q_d, q'_d) q'_d + G(q_d)``."""
+"""Model-based PD plus feedforward (MBFF).
+
+``tau = K2 e2 + M(q_d) q''_d + C(q_d, q'_d) q'_d + G(q_d)``.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +12,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..validation import check_int
 from .base import PDController
+from .batched import PDFamilyStep
 
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
@@ -34,6 +38,7 @@ class MBFF(PDController):
     """
 
     name = "mbff"
+    Batch = PDFamilyStep
 
     def __init__(
         self,
@@ -57,7 +62,9 @@ class MBFF(PDController):
                 f"nv = {robot.nv}; expected a nominal model of the same arm."
             )
 
-    def feedforward(self, t: np.ndarray, q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray) -> np.ndarray:
+    def feedforward(
+        self, t: np.ndarray, q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray
+    ) -> np.ndarray:
         """RNEA on the nominal model at the desired state, shape (K, nv), N m."""
         nom = self.nominal_
         if not self.average:

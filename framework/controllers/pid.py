@@ -8,6 +8,7 @@ import numpy as np
 
 from ..validation import as_gain
 from .base import PDController
+from .batched import PDFamilyStep
 
 __all__ = ["PID"]
 
@@ -29,6 +30,7 @@ class PID(PDController):
     """
 
     name = "pid"
+    Batch = PDFamilyStep
 
     def __init__(self, K1: Any = "auto", K2: Any = "auto", KI: Any = 0.05) -> None:
         super().__init__(K1, K2)

@@ -23,6 +23,7 @@ from ..errors import ParameterError
 from ..rbf import GaussianRBF
 from ..validation import as_gain, check_int, check_positive_scalar, fmt
 from .base import PDController
+from .batched import PDFamilyStep
 
 __all__ = ["RBFNN"]
 
@@ -69,6 +70,7 @@ class RBFNN(PDController):
     """
 
     name = "rbfnn"
+    Batch = PDFamilyStep
 
     def __init__(
         self,
@@ -163,7 +165,7 @@ class RBFNN(PDController):
         self._gdt = self.gamma_ * dt
         self._w0sq = self.w0**2
         self._w0_check = self.w0 * (1.0 - 1e-9)  # margin for rounding in the bound
-        self._sqrt_m = sqrt(self.rbf_.m)
+        self._m = self.rbf_.m
 
     def reset(self) -> None:
         # Fortran order lets BLAS dger update W in place.
@@ -176,18 +178,20 @@ class RBFNN(PDController):
 
     # --------------------------------------------------------------------------- per tick
     def features(self, t, q_d, v_d, a_d):
-        """``S(Z_d)`` for each tick: shape (K, m)."""
-        return self.rbf_(np.hstack((q_d, v_d, a_d)))
+        """``S(Z_d)`` for each tick with ``||S(Z_d)||`` appended: shape (K, m + 1)."""
+        S = self.rbf_(np.hstack((q_d, v_d, a_d)))
+        return np.hstack((S, np.sqrt(np.einsum("ij,ij->i", S, S))[:, None]))
 
-    def step(self, e, de, q, v, S):
+    def step(self, e, de, q, v, feat):
+        m = self._m
+        S = feat[:m]
         e2 = de + self.K1_ * e
         W = self.weights_
         ff = S @ W
         ge2 = self._gdt * e2
         # Switching delta-modification, decided on exact column norms. A cheap upper bound on
         # the largest norm skips the exact check while no column can have reached W0: by the
-        # triangle inequality ||W_i + g e2_i S|| <= ||W_i|| + ||g e2|| ||S||, and ||S|| <= sqrt(m)
-        # since every activation is at most 1.
+        # triangle inequality ||W_i + g e2_i S|| <= ||W_i|| + ||g e2|| ||S||.
         if self._bound >= self._w0_check:
             norms2 = np.einsum("ij,ij->j", W, W)
             on = norms2 >= self._w0sq
@@ -198,7 +202,7 @@ class RBFNN(PDController):
             self._bound = self._max_norm()
         else:
             _dger(1.0, S, ge2, a=W, overwrite_a=True)
-            self._bound += sqrt(ge2 @ ge2) * self._sqrt_m
+            self._bound += sqrt(ge2 @ ge2) * feat[m]
         return self.K2_ * e2, ff
 
     def set_weights(self, W: ArrayLike) -> None:

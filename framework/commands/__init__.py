@@ -1,0 +1,20 @@
+"""Sub-commands of the ``rbfnn`` command line, one module each.
+
+Each module defines ``register(subparsers)``, which adds its parser and sets ``func``.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from . import paper
+
+__all__ = ["register_all", "positive_float", "positive_int"]
+
+MODULES = (paper,)
+
+
+def register_all(sub: argparse._SubParsersAction) -> None:
+    """Add every sub-command to ``sub``."""
+    for mod in MODULES:
+        mod.register(sub)

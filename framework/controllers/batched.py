@@ -1,0 +1,261 @@
+"""Vectorised controller steps for batched simulation.
+
+In a batch, the runs' controllers are stepped together with (B, nv) arrays instead of B calls.
+The PD family (PD, PID, MBFF, RBFNN, in any mix) shares one kernel, because each member is
+``tau = K2 e2 + feedforward`` with a feedforward made of up to three parts: a precomputed model
+term (MBFF), an integral of ``e2`` (PID) and a network ``W^T S(Z_d)`` (RBFNN-O, RBFNN-L). This is
+the paper's own reading of PID as a special case of the adaptive RBFNN. Other controllers
+(computed torque, user classes) are stepped one call per run.
+
+The arithmetic is the per-run :meth:`Controller.step`'s, element by element (sums may round
+differently), so a batched run reproduces its sequential one. :meth:`BatchStep.finish` writes the
+learned state back into each controller at the end.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .base import Controller
+
+__all__ = ["BatchStep", "LoopedStep", "PDFamilyStep", "CompositeStep", "batch_step"]
+
+
+class BatchStep:
+    """The vectorised step of a group of runs.
+
+    Parameters
+    ----------
+    ctrls : sequence of Controller
+        Set-up controllers, one per run of the group.
+    """
+
+    def __init__(self, ctrls: Sequence[Controller]) -> None:
+        self.ctrls = list(ctrls)
+        self.B = len(self.ctrls)
+        self.nv = self.ctrls[0].robot_.nv
+
+    def features(self, t: np.ndarray, refs: Sequence[tuple[np.ndarray, ...]]) -> None:
+        """Precompute a chunk; ``refs[i] = (q_d, v_d, a_d)`` of run ``i``, each (K, nv)."""
+
+    def __call__(
+        self, j: int, E: np.ndarray, DE: np.ndarray, Q: np.ndarray, V: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Tick ``j`` of the chunk: errors and states (B, n) -> ``(FB, FF)``, each (B, nv)."""
+        raise NotImplementedError
+
+    def finish(self) -> None:
+        """Write the learned state back into the controllers."""
+
+    def state(self, i: int) -> dict[str, np.ndarray]:
+        """Snapshot of run ``i``'s learned state (as :meth:`Controller.state`)."""
+        return self.ctrls[i].state()
+
+
+class LoopedStep(BatchStep):
+    """One :meth:`Controller.step` call per run (any controller)."""
+
+    def __init__(self, ctrls):
+        super().__init__(ctrls)
+        self.steps = [(b, c.step) for b, c in enumerate(self.ctrls)]
+
+    def features(self, t, refs):
+        F = [c.features(t, *r) for c, r in zip(self.ctrls, refs)]
+        self.rows = [[None] * len(t) if f is None else f for f in F]
+
+    def __call__(self, j, E, DE, Q, V):
+        FB = np.empty((self.B, self.nv))
+        FF = np.empty((self.B, self.nv))
+        rows = self.rows
+        for b, step in self.steps:
+            FB[b], FF[b] = step(E[b], DE[b], Q[b], V[b], rows[b][j])
+        return FB, FF
+
+
+class PDFamilyStep(BatchStep):
+    """One kernel for any mix of PD, PID, MBFF and RBFNN controllers.
+
+    ``e2 = DE + K1 E``, ``FB = K2 e2`` and ``FF = pre + KI I + W^T S``, where each run has only
+    its own parts. RBFNN runs are grouped by node count; a group of R > 1 runs keeps its
+    weights as one (R, nv, m) array, so each tick is a handful of batched operations whatever R
+    is; a network alone in its group runs its own :meth:`RBFNN.step`.
+    """
+
+    def __init__(self, ctrls):
+        from .mbff import MBFF
+        from .pid import PID
+        from .rbfnn import RBFNN
+
+        super().__init__(ctrls)
+        cs = self.ctrls
+        self.K1 = np.array([c.K1_ for c in cs])
+        self.K2 = np.array([c.K2_ for c in cs])
+        self.pre = [b for b, c in enumerate(cs) if isinstance(c, MBFF)]
+        self.pid = [b for b, c in enumerate(cs) if isinstance(c, PID)]
+        if self.pid:
+            self.KI = np.zeros((self.B, self.nv))
+            self.I = np.zeros((self.B, self.nv))
+            self.dtI = np.zeros((self.B, 1))
+            for b in self.pid:
+                self.KI[b], self.I[b], self.dtI[b] = cs[b].KI_, cs[b].integral_, cs[b].dt_
+        by_m: dict[int, list[int]] = {}
+        for b, c in enumerate(cs):
+            if isinstance(c, RBFNN):
+                by_m.setdefault(c.rbf_.m, []).append(b)
+        # A network alone in its group runs its own scalar step (BLAS gemv/dger on (m, nv)),
+        # which beats (1, nv, m) batched arithmetic; larger groups are vectorised.
+        self.single = [ix[0] for ix in by_m.values() if len(ix) == 1]
+        self.nets = [
+            _NetGroup([cs[b] for b in ix], ix, self.B) for ix in by_m.values() if len(ix) > 1
+        ]
+        self.where = {b: (g, r) for g in self.nets for r, b in enumerate(g.runs)}
+
+    def features(self, t, refs):
+        if self.pre:
+            self.PRE = np.zeros((len(t), self.B, self.nv))
+            for b in self.pre:
+                self.PRE[:, b] = self.ctrls[b].features(t, *refs[b])
+        self.F1 = [
+            (b, self.ctrls[b].step, self.ctrls[b].features(t, *refs[b])) for b in self.single
+        ]
+        for g in self.nets:
+            g.features(t, refs)
+
+    def __call__(self, j, E, DE, Q, V):
+        e2 = DE + self.K1 * E
+        fb = self.K2 * e2
+        ff = self.PRE[j] if self.pre else np.zeros_like(e2)
+        if self.pid:
+            ff = ff + self.KI * self.I
+            self.I += self.dtI * e2
+        if self.nets or self.single:
+            if self.pre and not self.pid:
+                ff = ff.copy()  # PRE[j] is a view into the precomputed chunk
+            for b, step, F in self.F1:
+                ff[b] += step(E[b], DE[b], Q[b], V[b], F[j])[1]
+            for g in self.nets:
+                g.step(j, e2, ff)
+        return fb, ff
+
+    def finish(self):
+        for b in self.pid:
+            self.ctrls[b].integral_ = self.I[b].copy()
+        for g in self.nets:
+            g.finish()
+
+    def state(self, i):
+        if i in self.single:
+            return self.ctrls[i].state()
+        if i in self.where:
+            g, r = self.where[i]
+            return {"weights": g.W[r].T.copy()}
+        if i in self.pid:
+            return {"integral": self.I[i].copy()}
+        return {}
+
+
+class _NetGroup:
+    """R RBFNN runs with the same node count m, stepped together (see :class:`PDFamilyStep`)."""
+
+    def __init__(self, nets, runs, B):
+        self.nets, self.runs = nets, list(runs)
+        self.R = len(nets)
+        self.all = self.R == B
+        self.idx = np.array(self.runs)
+        self.W = np.ascontiguousarray(np.stack([c.weights_.T for c in nets]))
+        self.gdt = np.array([c._gdt for c in nets])
+        self.leak = np.array([c._gdt * c.delta0 for c in nets])
+        self.w0sq = np.array([[c._w0sq] for c in nets])
+        self.w0check = np.array([c._w0_check for c in nets])
+        self.bound = np.array([c._bound for c in nets])
+        self.switched = np.array([c.switched_ for c in nets])
+
+    def features(self, t, refs):
+        F = [c.features(t, *refs[b]) for c, b in zip(self.nets, self.runs)]
+        self.S = np.stack([f[:, :-1] for f in F], axis=1)  # (K, R, m)
+        self.Snorm = np.stack([f[:, -1] for f in F], axis=1)  # (K, R)
+
+    def step(self, j, e2_all, ff_all):
+        W, S = self.W, self.S[j]
+        e2 = e2_all if self.all else e2_all[self.idx]
+        ge2 = self.gdt * e2
+        ffn = np.matmul(W, S[:, :, None])[:, :, 0]
+        check = self.bound >= self.w0check
+        anycheck = check.any()
+        if anycheck:
+            # Same rule as RBFNN.step: exact column norms where the bound may reach W0.
+            norms2 = np.einsum("rnm,rnm->rn", W, W)
+            on = (norms2 >= self.w0sq) & check[:, None]
+            if on.any():
+                self.switched += on
+                W -= (self.leak * on)[:, :, None] * W
+        W += ge2[:, :, None] * S[:, None, :]
+        self.bound += np.sqrt(np.einsum("rn,rn->r", ge2, ge2)) * self.Snorm[j]
+        if anycheck:
+            exact = np.sqrt(np.einsum("rnm,rnm->rn", W, W).max(axis=1))
+            self.bound[check] = exact[check]
+        if self.all:
+            ff_all += ffn
+        else:
+            ff_all[self.idx] += ffn
+
+    def finish(self):
+        for r, c in enumerate(self.nets):
+            c.set_weights(self.W[r].T)
+            c.switched_ = self.switched[r].copy()
+
+
+class CompositeStep(BatchStep):
+    """Several steps over disjoint index sets of one batch."""
+
+    def __init__(self, ctrls, parts: Sequence[tuple[np.ndarray, BatchStep]]):
+        super().__init__(ctrls)
+        self.parts = list(parts)
+        self.where = {}
+        for idx, step in self.parts:
+            for i, b in enumerate(idx):
+                self.where[int(b)] = (step, i)
+
+    def features(self, t, refs):
+        for idx, step in self.parts:
+            step.features(t, [refs[b] for b in idx])
+
+    def __call__(self, j, E, DE, Q, V):
+        FB = np.empty((self.B, self.nv))
+        FF = np.empty((self.B, self.nv))
+        for idx, step in self.parts:
+            FB[idx], FF[idx] = step(j, E[idx], DE[idx], Q[idx], V[idx])
+        return FB, FF
+
+    def finish(self):
+        for _, step in self.parts:
+            step.finish()
+
+    def state(self, i):
+        step, k = self.where[i]
+        return step.state(k)
+
+
+def batch_step(ctrls: Sequence[Controller]) -> BatchStep:
+    """The fastest step for a batch: the PD-family kernel where it applies, a loop elsewhere.
+
+    A class joins the PD-family kernel by naming it in its own body (``Batch =
+    PDFamilyStep``); a subclass that does not (and may have changed :meth:`step`) is looped.
+    """
+    family = [b for b, c in enumerate(ctrls) if type(c).__dict__.get("Batch") is PDFamilyStep]
+    others = [b for b in range(len(ctrls)) if b not in family]
+    if not others:
+        return PDFamilyStep(ctrls)
+    if not family:
+        return LoopedStep(ctrls)
+    return CompositeStep(
+        ctrls,
+        [
+            (np.array(family), PDFamilyStep([ctrls[b] for b in family])),
+            (np.array(others), LoopedStep([ctrls[b] for b in others])),
+        ],
+    )

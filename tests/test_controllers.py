@@ -1,0 +1,110 @@
+"""Controllers: feedforward identities, the paper's two PID limits, the delta-modification."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import rbfnn
+from rbfnn.errors import ParameterError
+from rbfnn.trajectories import Sinusoid
+
+K1, K2 = [10.0, 6.0], [3.0, 1.8]
+
+
+def test_mbff_at_zero_error_is_rnea_at_the_desired_state(paper_robot, paper_traj, rng):
+    c = rbfnn.MBFF(K1, K2).setup(paper_robot, paper_traj, 0.01)
+    for t in rng.uniform(0, 20, 10):
+        q, v, a = (x[0] for x in paper_traj.evaluate([t]))
+        tau = c(t, q, v, q, v, a)
+        np.testing.assert_allclose(tau, paper_robot.rnea(q, v, a), atol=1e-12)
+
+
+def test_mbff_on_a_wrong_nominal_model(paper_robot, paper_traj):
+    heavy = paper_robot.scaled(1.2)
+    c = rbfnn.MBFF(K1, K2, model=heavy).setup(paper_robot, paper_traj, 0.01)
+    q, v, a = (x[0] for x in paper_traj.evaluate([1.0]))
+    np.testing.assert_allclose(c(1.0, q, v, q, v, a), 1.2 * paper_robot.rnea(q, v, a), rtol=1e-12)
+
+
+def test_ctc_at_zero_error_is_rnea(paper_robot, paper_traj):
+    c = rbfnn.ComputedTorque().setup(paper_robot, paper_traj, 0.001)
+    q, v, a = (x[0] for x in paper_traj.evaluate([0.4]))
+    np.testing.assert_allclose(c(0.4, q, v, q, v, a), paper_robot.rnea(q, v, a), atol=1e-12)
+
+
+def _torques(robot, traj, ctrl, duration, dt=0.01, **kw):
+    res = rbfnn.simulate(
+        robot, ctrl, traj, duration, control_dt=dt, q0=np.zeros(2), v0=np.zeros(2), **kw
+    )
+    return res
+
+
+def test_infinite_width_limit_is_pid(paper_robot, paper_traj):
+    """sigma -> inf: every S_j -> 1, so W^T S = Gamma m int e2 dt, a PID with K_I = Gamma m."""
+    m, gamma = 5, 2.0
+    centers = np.random.default_rng(0).normal(size=(m, 6))
+    net = rbfnn.RBFNN(K1, K2, centers=centers, sigma=1e5, gamma=gamma, w0=1e9)
+    pid = rbfnn.PID(K1, K2, KI=gamma * m)
+    a = _torques(paper_robot, paper_traj, net, 5.0)
+    b = _torques(paper_robot, paper_traj, pid, 5.0)
+    np.testing.assert_allclose(a.tau, b.tau, atol=1e-6 * np.abs(b.tau).max())
+
+
+def test_one_node_on_a_set_point_is_exactly_pi(paper_robot):
+    """Set-point c: one node at Z = [c, 0, 0] gives S = 1, and the RBFNN is PI on e2."""
+    c = np.array([0.4, -0.3])
+    setpoint = Sinusoid(amplitude=[0.0, 0.0], omega=1.0, offset=c)
+    gamma = 3.0
+    net = rbfnn.RBFNN(K1, K2, centers=np.r_[c, 0, 0, 0, 0][None], sigma=1.0, gamma=gamma, w0=1e9)
+    pid = rbfnn.PID(K1, K2, KI=gamma)
+    a = _torques(paper_robot, setpoint, net, 3.0)
+    b = _torques(paper_robot, setpoint, pid, 3.0)
+    np.testing.assert_allclose(a.tau, b.tau, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-12)
+
+
+def test_delta_modification_switches_at_w0(paper_robot, paper_traj):
+    c = rbfnn.RBFNN(
+        K1, K2, centers=np.zeros((3, 6)), sigma=1.0, gamma=1.0, w0=2.0, delta0=0.5
+    ).setup(paper_robot, paper_traj, 0.01)
+    S = np.ones(3)
+    feat = np.r_[S, np.sqrt(3.0)]
+    e, de, q = np.zeros(2), np.array([1.0, -1.0]), np.zeros(2)
+    # Below W0 the update is the plain gradient step, dt * Gamma * S e2.
+    W = np.full((3, 2), 0.5)
+    c.set_weights(W)
+    c.step(e, de, q, q, feat)
+    np.testing.assert_allclose(c.weights_, W + 0.01 * np.outer(S, de))
+    assert not c.switched_.any()
+    # Column 0 at norm exactly W0 leaks: W <- W + dt Gamma (S e2 - delta0 W); column 1 does not.
+    W = np.array([[2 / np.sqrt(3)] * 3, [0.5] * 3]).T
+    c.set_weights(W)
+    c.step(e, de, q, q, feat)
+    expected = W + 0.01 * (np.outer(S, de) - 0.5 * W * np.array([1.0, 0.0]))
+    np.testing.assert_allclose(c.weights_, expected, rtol=1e-14)
+    np.testing.assert_array_equal(c.switched_, [1, 0])
+
+
+def test_bad_parameters_have_clear_messages(paper_robot, paper_traj):
+    with pytest.raises(
+        ParameterError,
+        match=r"The 'K2' parameter of RBFNN must be positive\. Got \[-1\.0, 3\.0\] instead",
+    ):
+        rbfnn.RBFNN(K1, [-1, 3])
+    with pytest.raises(ParameterError, match="'sigma' parameter of RBFNN must be positive"):
+        rbfnn.RBFNN(sigma=0.0)
+    with pytest.raises(ParameterError, match="'KI' parameter of PID must be non-negative"):
+        rbfnn.PID(KI=-1)
+    with pytest.raises(ParameterError, match="one entry per joint"):
+        rbfnn.PID(K1=[1, 2, 3]).setup(paper_robot, paper_traj, 0.01)
+    with pytest.raises(ParameterError, match="Unknown controller 'lqr'"):
+        rbfnn.make_controller("lqr")
+    with pytest.raises(ParameterError, match=r"'m' parameter of RBFNN .*exceeds the 10 samples"):
+        rbfnn.RBFNN(m=20, kmeans_samples=10).setup(paper_robot, paper_traj, 0.01)
+
+
+def test_registry_names(paper_robot, paper_traj):
+    for name in ("pid", "mbff", "mbff-avg", "ctc", "rbfnn-o", "rbfnn-l", "RBFNN-O"):
+        c = rbfnn.make_controller(name)
+        c.setup(paper_robot, paper_traj, 0.01)
+        c.reset()

@@ -1,0 +1,88 @@
+"""The Robot wrapper: Pinocchio on the paper arm against the closed-form dynamics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import rbfnn
+from rbfnn.errors import URDFError
+
+# Closed-form model of the paper arm (PUBLISHED_PROCEDURE.md, "The arm"), written out here so the
+# check is independent of Pinocchio and of the URDF.
+M1, M2, L1, L2, G0 = 2.0, 0.85, 0.35, 0.31, 9.81
+LC1, LC2 = L1 / 2, L2 / 2
+I1, I2 = M1 * L1**2 / 4, M2 * L2**2 / 4
+P1 = M1 * LC1**2 + M2 * L1**2 + I1
+P2 = M2 * LC2**2 + I2
+P3 = M2 * L1 * LC2
+P4 = M1 * LC1 + M2 * L1
+P5 = M2 * LC2
+
+
+def closed_form(q, v):
+    c2, s2 = np.cos(q[1]), np.sin(q[1])
+    M = np.array([[P1 + P2 + 2 * P3 * c2, P2 + P3 * c2], [P2 + P3 * c2, P2]])
+    C = np.array([[-P3 * v[1] * s2, -P3 * (v[0] + v[1]) * s2], [P3 * v[0] * s2, 0.0]])
+    G = np.array(
+        [P4 * G0 * np.cos(q[0]) + P5 * G0 * np.cos(q[0] + q[1]), P5 * G0 * np.cos(q[0] + q[1])]
+    )
+    return M, C, G
+
+
+def test_paper_arm_matches_closed_form(paper_robot, rng):
+    r = paper_robot
+    np.testing.assert_allclose(r.model.gravity.linear, [0, 0, -9.81])  # Pinocchio's default
+    for _ in range(50):
+        q, v, a = rng.uniform(-np.pi, np.pi, 2), rng.uniform(-5, 5, 2), rng.uniform(-5, 5, 2)
+        M, C, G = closed_form(q, v)
+        np.testing.assert_allclose(r.mass_matrix(q), M, atol=1e-9, rtol=0)
+        np.testing.assert_allclose(r.gravity(q), G, atol=1e-9, rtol=0)
+        np.testing.assert_allclose(r.nonlinear_effects(q, v), C @ v + G, atol=1e-9, rtol=0)
+        np.testing.assert_allclose(r.coriolis_matrix(q, v), C, atol=1e-9, rtol=0)
+        np.testing.assert_allclose(r.rnea(q, v, a), M @ a + C @ v + G, atol=1e-9, rtol=0)
+        np.testing.assert_allclose(r.aba(q, v, M @ a + C @ v + G), a, atol=1e-9, rtol=0)
+
+
+def test_robot_basics(paper_robot):
+    r = paper_robot
+    assert (r.nq, r.nv) == (2, 2)
+    assert r.joint_names == ["joint1", "joint2"]
+    np.testing.assert_allclose(r.upper, [np.pi, np.pi])
+    np.testing.assert_allclose(r.effort_limit, [50, 50])
+    q = np.array([0.3, -0.2])
+    np.testing.assert_allclose(r.difference(q, r.integrate(q, np.array([0.1, 0.2]))), [0.1, 0.2])
+
+
+def test_scaled_model_scales_dynamics(paper_robot, rng):
+    heavy = paper_robot.scaled(1.2)
+    q, v, a = rng.normal(size=2), rng.normal(size=2), rng.normal(size=2)
+    np.testing.assert_allclose(heavy.rnea(q, v, a), 1.2 * paper_robot.rnea(q, v, a), rtol=1e-12)
+    with pytest.raises(rbfnn.ParameterError, match="mass_scale"):
+        paper_robot.scaled(-1)
+
+
+def test_missing_and_malformed_urdf(tmp_path):
+    with pytest.raises(URDFError, match="does not exist"):
+        rbfnn.Robot.from_urdf(tmp_path / "nope.urdf")
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='a'></robot>")
+    with pytest.raises(URDFError, match=r"bad\.urdf.*not well-formed XML"):
+        rbfnn.Robot.from_urdf(bad)
+    with pytest.raises(URDFError, match="is a directory"):
+        rbfnn.Robot.from_urdf(tmp_path)
+
+
+def test_floating_base_is_refused(tmp_path):
+    p = tmp_path / "floating.urdf"
+    p.write_text("""<robot name="f">
+      <link name="world"/><link name="body"><inertial><mass value="1"/>
+      <inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <joint name="free" type="floating"><parent link="world"/><child link="body"/></joint>
+    </robot>""")
+    with pytest.raises(URDFError, match=r"free.*fixed-base"):
+        rbfnn.Robot.from_urdf(p)
+
+
+def test_unknown_robot_name():
+    with pytest.raises(URDFError, match="known robot name"):
+        rbfnn.robots.load("no-such-arm")

@@ -1,0 +1,154 @@
+"""The digital-control simulator: integrator order, learning, divergence, batches, results."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import rbfnn
+from rbfnn.batch import simulate_batch
+from rbfnn.errors import ParameterError, SimulationDiverged
+
+K1, K2 = [10.0, 6.0], [3.0, 1.8]
+
+
+class _Hold(rbfnn.Controller):
+    """A constant torque: the plant alone, for the integrator tests."""
+
+    name = "hold"
+
+    def __init__(self, tau):
+        self.tau = np.asarray(tau, dtype=float)
+
+    def step(self, e, de, q, v, feat):
+        return self.tau.copy(), np.zeros_like(self.tau)
+
+
+@pytest.mark.parametrize(("integrator", "order"), [("rk4", 4), ("euler", 1)])
+def test_integrator_convergence_order(paper_robot, paper_traj, integrator, order):
+    """The slope of log-error against log-step is the integrator's order."""
+    q0, v0 = np.array([0.3, -0.5]), np.array([0.5, 1.0])
+
+    def final(sub):
+        r = rbfnn.simulate(
+            paper_robot,
+            _Hold([1.0, 0.2]),
+            paper_traj,
+            0.4,
+            control_dt=0.1,
+            substeps=sub,
+            integrator=integrator,
+            q0=q0,
+            v0=v0,
+        )
+        # The state after the last hold interval is not a row; rebuild it from one more tick.
+        return np.r_[r.q[-1], r.v[-1]]
+
+    ref = final(2048 if integrator == "rk4" else 65536)
+    subs = np.array([4, 8, 16, 32]) if integrator == "rk4" else np.array([64, 128, 256, 512])
+    err = np.array([np.abs(final(s) - ref).max() for s in subs])
+    slope = -np.polyfit(np.log(subs), np.log(err), 1)[0]
+    assert slope == pytest.approx(order, abs=0.3)
+
+
+def test_rbfnn_o_error_falls_period_after_period(paper_robot, paper_traj):
+    ctrl = rbfnn.RBFNN(K1, K2, centers="kmeans", m=20, sigma=1.1, gamma=6.0, w0=10.0, n_init=2)
+    T = paper_traj.period
+    res = rbfnn.simulate(
+        paper_robot, ctrl, paper_traj, 8 * T, control_dt=0.01, q0=np.zeros(2), v0=np.zeros(2)
+    )
+    per = [np.abs(res.e[(res.t >= k * T) & (res.t < (k + 1) * T)]).max() for k in range(1, 8)]
+    assert all(b < a for a, b in zip(per, per[1:])), per
+    assert per[-1] < per[0] / 2
+
+
+def test_result_save_load_roundtrip(paper_robot, paper_traj, tmp_path):
+    res = rbfnn.simulate(paper_robot, "rbfnn-o", paper_traj, 2.0, control_dt=0.01)
+    p = res.save(tmp_path / "run")
+    assert p.name == "run.npz"
+    back = rbfnn.Result.load(p)
+    for k in ("t", "q", "v", "q_des", "e", "tau_fb", "tau_ff"):
+        np.testing.assert_array_equal(getattr(back, k), getattr(res, k))
+    assert back.meta == res.meta
+    np.testing.assert_array_equal(back.extras["weights"], res.extras["weights"])
+    assert back.metrics(1.0) == res.metrics(1.0)
+    with pytest.raises(ParameterError, match="no such result file"):
+        rbfnn.Result.load(tmp_path / "missing.npz")
+
+
+class _Blowup(_Hold):
+    name = "blowup"
+
+    def step(self, e, de, q, v, feat):
+        if self.k == 57:
+            return np.full_like(e, np.nan), np.zeros_like(e)
+        return self._count(e)
+
+    def _count(self, e):
+        self.k += 1
+        return np.zeros_like(e), np.zeros_like(e)
+
+    def reset(self):
+        self.k = 0
+
+
+def test_divergence_stops_and_keeps_the_partial_result(paper_robot, paper_traj, tmp_path):
+    with pytest.raises(SimulationDiverged, match=r"diverged at t = 0\.57 s") as info:
+        rbfnn.simulate(paper_robot, _Blowup([0, 0]), paper_traj, 5.0, control_dt=0.01)
+    part = info.value.result
+    assert part.status == "diverged" and len(part) == 57
+    assert np.all(np.isfinite(part.q))
+    part.save(tmp_path / "partial.npz")
+    res = rbfnn.simulate(
+        paper_robot, _Blowup([0, 0]), paper_traj, 5.0, control_dt=0.01, on_divergence="return"
+    )
+    assert res.status == "diverged" and len(res) == 57
+
+
+def test_a_controller_returning_the_wrong_shape_is_reported(paper_robot, paper_traj):
+    class Bad(_Hold):
+        def step(self, e, de, q, v, feat):
+            return np.zeros(3)
+
+    with pytest.raises(ParameterError, match=r"Bad\.step must return \(tau_fb, tau_ff\)"):
+        rbfnn.simulate(paper_robot, Bad([0, 0]), paper_traj, 1.0)
+
+
+def test_unstable_gains_diverge_with_the_joint_named(paper_robot, paper_traj):
+    ctrl = rbfnn.PID(K1=[10, 10], K2=[500, 500], KI=0)  # far beyond the sampled loop's range
+    with pytest.raises(SimulationDiverged, match=r"joint 'joint\d'"):
+        rbfnn.simulate(paper_robot, ctrl, paper_traj, 20.0, control_dt=0.01)
+
+
+def test_batch_equals_sequential(paper_robot, paper_traj):
+    def make():
+        return [
+            rbfnn.PID(K1, K2, KI=0.05),
+            rbfnn.MBFF(K1, K2),
+            rbfnn.RBFNN(K1, K2, centers="kmeans", m=8, sigma=1.1, n_init=2),
+            rbfnn.RBFNN(K1, K2, centers="kmeans", m=8, sigma=0.9, gamma=3.0, n_init=2),
+            rbfnn.RBFNN(K1, K2, centers="lattice", lattice_levels=[-1, 1], sigma=1.1),
+            rbfnn.ComputedTorque(),
+        ]
+
+    batch = simulate_batch(
+        paper_robot, make(), paper_traj, 6.0, control_dt=0.01, q0=np.zeros(2), v0=np.zeros(2)
+    )
+    for ctrl, res in zip(make(), batch):
+        seq = rbfnn.simulate(
+            paper_robot, ctrl, paper_traj, 6.0, control_dt=0.01, q0=np.zeros(2), v0=np.zeros(2)
+        )
+        for k in ("q", "v", "e", "tau_fb", "tau_ff"):
+            np.testing.assert_allclose(getattr(res, k), getattr(seq, k), rtol=0, atol=1e-12)
+        if "weights" in seq.extras:
+            np.testing.assert_allclose(res.extras["weights"], seq.extras["weights"], atol=1e-12)
+
+
+def test_simulator_parameter_errors(paper_robot, paper_traj):
+    with pytest.raises(ParameterError, match="'integrator' parameter of simulate"):
+        rbfnn.simulate(paper_robot, "pid", paper_traj, 1.0, integrator="rk45")
+    with pytest.raises(ParameterError, match="'control_dt' parameter of simulate must be positive"):
+        rbfnn.simulate(paper_robot, "pid", paper_traj, 1.0, control_dt=0)
+    with pytest.raises(ParameterError, match="shorter than one control period"):
+        rbfnn.simulate(paper_robot, "pid", paper_traj, 1e-5, control_dt=1e-3)
+    with pytest.raises(ParameterError, match="'q0' parameter of simulate"):
+        rbfnn.simulate(paper_robot, "pid", paper_traj, 1.0, q0=[0, 0, 0])

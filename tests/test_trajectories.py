@@ -1,0 +1,75 @@
+"""Periodic references, Z_d sampling and node placement."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from rbfnn.errors import ParameterError, TrajectoryError
+from rbfnn.trajectories import (
+    FunctionTrajectory,
+    Sinusoid,
+    kmeans_centers,
+    lattice_centers,
+    paper_trajectory,
+    sample_zd,
+)
+
+
+def test_paper_trajectory_values():
+    tr = paper_trajectory()
+    t = np.array([0.0, 0.7, 2.0])
+    q, v, a = tr.evaluate(t)
+    np.testing.assert_allclose(q, np.c_[np.sin(t), np.cos(t)], atol=1e-15)
+    np.testing.assert_allclose(v, np.c_[np.cos(t), -np.sin(t)], atol=1e-15)
+    np.testing.assert_allclose(a, np.c_[-np.sin(t), -np.cos(t)], atol=1e-15)
+    assert tr.period == pytest.approx(2 * np.pi)
+    tr.check_periodic()
+
+
+def test_non_periodic_trajectory_is_refused():
+    def ramp(t):
+        t = np.asarray(t)[:, None]
+        return t * np.ones((1, 2)), np.ones((len(t), 2)), np.zeros((len(t), 2))
+
+    with pytest.raises(TrajectoryError, match="not periodic with period 3"):
+        FunctionTrajectory(ramp, period=3.0)
+    with pytest.raises(TrajectoryError, match="'omega' parameter of Sinusoid"):
+        Sinusoid([1.0], omega=-1.0)
+    with pytest.raises(TrajectoryError, match="positive number of seconds"):
+        FunctionTrajectory(lambda t: (t, t, t), period=0)
+
+
+def test_sampling_grid():
+    tr = paper_trajectory()
+    t, Z = sample_zd(tr, dt=0.01, n_samples=6300)
+    assert Z.shape == (6300, 6)
+    np.testing.assert_allclose(t[:3], [0, 0.01, 0.02])
+    t, Z = sample_zd(tr, n_samples=100)
+    assert t[-1] < tr.period
+
+
+def test_kmeans_centres_lie_on_the_trajectory():
+    tr = paper_trajectory()
+    _, Z = sample_zd(tr, dt=0.01, periods=1.0)
+    C = kmeans_centers(Z, 20, seed=0, n_init=4)
+    dense = tr.zd(np.linspace(0, tr.period, 20000))
+    dist = np.sqrt(((C[:, None, :] - dense[None]) ** 2).sum(-1)).min(axis=1)
+    # A centre is the mean of an arc of the closed curve, so it sits just inside it: the
+    # distance is a small fraction of the paper's RBF width 1.1.
+    assert dist.max() < 0.1 * 1.1
+    # Seeded: the same call gives the same centres.
+    np.testing.assert_array_equal(C, kmeans_centers(Z, 20, seed=0, n_init=4))
+
+
+def test_kmeans_more_nodes_than_samples():
+    Z = np.random.default_rng(0).normal(size=(5, 6))
+    with pytest.raises(ParameterError, match=r"'m'.*exceed.*5"):
+        kmeans_centers(Z, 6)
+
+
+def test_lattice():
+    C = lattice_centers([-1.0, 0.0, 1.0], dim=6)
+    assert C.shape == (729, 6)
+    assert set(np.unique(C)) == {-1.0, 0.0, 1.0}
+    with pytest.raises(ParameterError, match="max_nodes"):
+        lattice_centers([-1.0, 0.0, 1.0], dim=21)
