@@ -63,6 +63,7 @@ class Robot:
         urdf_path: Path | None = None,
         package_dirs: Sequence[Path] = (),
         locked: dict[str, float] | None = None,
+        xml: str | None = None,
     ) -> None:
         self.model = model
         self.data = model.createData()
@@ -73,7 +74,8 @@ class Robot:
         self.nq = int(model.nq)
         self.nv = int(model.nv)
         self.joint_names = [model.names[j] for j in range(1, model.njoints)]
-        self._geometry: dict[str, object] = {}
+        self.xml = xml
+        self._geometry: dict[str, pin.GeometryModel] = {}
 
     # ----------------------------------------------------------------------------- loading
     @classmethod
@@ -137,6 +139,7 @@ class Robot:
             urdf_path=p,
             package_dirs=_package_search_path(p, package_dirs),
             locked=locked,
+            xml=checked.xml,
         )
         robot._check_inertia()
         return robot
@@ -316,8 +319,61 @@ class Robot:
 
     def copy(self) -> Robot:
         """A robot sharing nothing mutable with this one (own model and data)."""
-        r = Robot(pin.Model(self.model), self.name, self.urdf_path, self.package_dirs, self.locked)
-        return r
+        return Robot(
+            pin.Model(self.model),
+            self.name,
+            self.urdf_path,
+            self.package_dirs,
+            self.locked,
+            self.xml,
+        )
+
+    # ----------------------------------------------------------------------------- geometry
+    def geometry(self, kind: str = "visual") -> pin.GeometryModel:
+        """The visual or collision geometry of the (reduced) model, built on first use.
+
+        Meshes resolve through ``package_dirs``. A mesh file that cannot be found is replaced
+        by a small box, with a warning, so that every link is still drawn.
+
+        Parameters
+        ----------
+        kind : {"visual", "collision"}
+
+        Returns
+        -------
+        pinocchio.GeometryModel
+        """
+        if kind not in ("visual", "collision"):
+            raise ParameterError(
+                f"The 'kind' parameter of Robot.geometry must be 'visual' or 'collision'. Got "
+                f"{kind!r} instead."
+            )
+        if kind in self._geometry:
+            return self._geometry[kind]
+        if self.xml is None:
+            raise URDFError(self.name, "has no URDF text to build geometry from.")
+        from .urdf_check import replace_missing_meshes
+
+        xml = replace_missing_meshes(self.xml, self.urdf_path or Path("."), self.package_dirs)
+        full = pin.buildModelFromXML(xml)
+        gtype = pin.GeometryType.VISUAL if kind == "visual" else pin.GeometryType.COLLISION
+        dirs = [str(d) for d in self.package_dirs]
+        try:
+            geom = pin.buildGeomFromUrdfString(full, xml, gtype, package_dirs=dirs)
+        except (ValueError, RuntimeError) as exc:
+            raise URDFError(
+                self.urdf_path or self.name, f"geometry could not be loaded: {exc}"
+            ) from None
+        if self.locked:
+            q_ref = pin.neutral(full)
+            ids = []
+            for jname, value in self.locked.items():
+                jid = full.getJointId(jname)
+                q_ref[full.joints[jid].idx_q] = value
+                ids.append(jid)
+            _, geom = pin.buildReducedModel(full, geom, ids, q_ref)
+        self._geometry[kind] = geom
+        return geom
 
     def scaled(self, mass_scale: float = 1.0) -> Robot:
         """A copy whose link masses and inertias are multiplied by ``mass_scale``.

@@ -19,7 +19,7 @@ import numpy as np
 from lxml import etree
 from rbfnn.errors import URDFError
 
-__all__ = ["read_urdf", "CheckedURDF"]
+__all__ = ["read_urdf", "CheckedURDF", "resolve_mesh", "replace_missing_meshes"]
 
 _MOVING = {"revolute", "continuous", "prismatic"}
 _KNOWN = _MOVING | {"fixed", "floating", "planar"}
@@ -249,6 +249,42 @@ def resolve_mesh(name: str, urdf_path: Path, package_dirs: list[Path]) -> Path |
     if not p.is_absolute():
         p = urdf_path.parent / p
     return p if p.is_file() else None
+
+
+def replace_missing_meshes(xml: str, urdf_path: Path, package_dirs: list[Path]) -> str:
+    """Replace ``<mesh>`` elements whose file cannot be found by a 4 cm box (with a warning).
+
+    Parameters
+    ----------
+    xml : str
+        URDF text.
+    urdf_path : pathlib.Path
+        The file it came from (relative mesh paths resolve against its folder).
+    package_dirs : list of pathlib.Path
+
+    Returns
+    -------
+    str
+        The URDF text, unchanged when every mesh resolves.
+    """
+    parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False)
+    root = etree.fromstring(xml.encode(), parser=parser)
+    missing = []
+    for mesh in list(root.iter("mesh")):
+        name = mesh.get("filename", "")
+        if resolve_mesh(name, urdf_path, package_dirs) is None:
+            missing.append(name)
+            parent = mesh.getparent()
+            parent.remove(mesh)
+            etree.SubElement(parent, "box", size="0.04 0.04 0.04")
+    if not missing:
+        return xml
+    warnings.warn(
+        f"{urdf_path}: {len(missing)} mesh file(s) not found (first: {missing[0]!r}); those "
+        "links are drawn as 4 cm boxes.",
+        stacklevel=3,
+    )
+    return etree.tostring(root, encoding="unicode")
 
 
 def read_urdf(path: str | os.PathLike, package_dirs: list[Path] | None = None) -> CheckedURDF:
