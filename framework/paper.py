@@ -253,8 +253,8 @@ def run_paper(
     return PaperRun(results, metrics, timing, centers, settings)
 
 
-def _fmt(x: float | None) -> str:
-    return "-" if x is None else f"{x:.3g}"
+def _fmt(x: float | None, digits: int = 3) -> str:
+    return "-" if x is None else f"{x:.{digits}g}"
 
 
 def format_table(
@@ -272,7 +272,11 @@ def format_table(
     rows : tuple of str
     extra : tuple of str
         Rows marked as not in the paper.
+
+    The "published" column shows the numbers as the paper prints them; the others have three
+    significant digits, four when a "published" column stands beside them for comparison.
     """
+    digits = 4 if "published" in columns and len(columns) > 1 else 3
     sources = list(columns)
     head = ["controller"]
     for idx in ("MAAE_1", "MATE_1", "MAAE_2", "MATE_2"):
@@ -284,7 +288,12 @@ def format_table(
         for key, j in (("MAAE", 0), ("MATE", 0), ("MAAE", 1), ("MATE", 1)):
             for s in sources:
                 vals = columns[s].get(row, {}).get(key)
-                cells.append(_fmt(vals[j]) if vals else "-")
+                if not vals:
+                    cells.append("-")
+                elif s == "published":
+                    cells.append(f"{vals[j]:.15g}")
+                else:
+                    cells.append(_fmt(vals[j], digits))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

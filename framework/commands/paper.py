@@ -1,4 +1,8 @@
-"""``rbfnn paper``: the paper's experiment, Table I and the figures."""
+"""``rbfnn paper``: the paper's experiment, Table I and the figures.
+
+``--published`` replays the authors' procedure instead (see ``docs/published.md``) and prints
+published, replayed and correct-physics numbers side by side.
+"""
 
 from __future__ import annotations
 
@@ -17,10 +21,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         "paper",
         help="run the paper's experiment (Table I, Figs. 1, 3-7)",
         description="The paper's Section VI experiment on the bundled 2-DOF arm with correct "
-        "physics: PID, MBFF, RBFNN-L and RBFNN-O for 2000 s at 0.01 s, plus two rows "
-        "not in the paper (computed torque, MBFF averaged over the hold interval).",
+        "physics: PID, MBFF, RBFNN-L and RBFNN-O for 2000 s at 0.01 s, plus two rows not in "
+        "the paper (computed torque, MBFF averaged over the hold interval). With --published, "
+        "the authors' own procedure is replayed beside it.",
     )
-    pp.add_argument("--out", default="rbfnn-paper", help="output folder (default ./rbfnn-paper)")
+    pp.add_argument(
+        "--out",
+        default=None,
+        help="output folder (default ./rbfnn-paper, or ./rbfnn-paper-published with --published)",
+    )
     pp.add_argument(
         "--duration",
         type=positive_float,
@@ -31,7 +40,20 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--jobs",
         type=positive_int,
         default=None,
-        help="worker processes (default: the available cores, at most 2 are used)",
+        help="worker processes (default: the available cores)",
+    )
+    pp.add_argument(
+        "--published",
+        action="store_true",
+        help="replay the published procedure that produced Table I",
+    )
+    pp.add_argument(
+        "--centers",
+        default=None,
+        metavar="FILE",
+        help="RBFNN-O centres from a CSV, one centre a row, '#' comments allowed "
+        "(default: K-means as in the paper, 20 clusters, 100 restarts, the first "
+        "6300 samples)",
     )
     pp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     pp.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -39,12 +61,25 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..paper import EXTRA_ROWS, PAPER_ROWS, PUBLISHED, format_table, run_paper, write_outputs
+    from ..paper import run_paper, write_outputs
+    from ..published import load_centers
 
-    out = Path(args.out)
     t0 = time.perf_counter()
-    result = run_paper(duration=args.duration, jobs=args.jobs, progress=not args.quiet)
+    centers = load_centers(args.centers) if args.centers else None
+    if args.published:
+        return _published(args, centers, t0)
+    out = Path(args.out or "rbfnn-paper")
+    result = run_paper(
+        duration=args.duration, jobs=args.jobs, progress=not args.quiet, centers=centers
+    )
     doc = write_outputs(result, out, figures=not args.no_figures)
+    _print_correct(result, out, doc, t0)
+    return 0
+
+
+def _print_correct(result, out: Path, doc: dict, t0: float) -> None:
+    from ..paper import EXTRA_ROWS, PAPER_ROWS, PUBLISHED, format_table
+
     w = result.settings["window"]
     print()
     print(
@@ -68,4 +103,66 @@ def run(args: argparse.Namespace) -> int:
         print(f"warning: runs that did not finish: {bad}", file=sys.stderr)
     figs = f", {len(doc['figures'])} figures" if "figures" in doc else ""
     print(f"Wrote results.json, table.md{figs} and runs/ into {out}/")
+
+
+def _published(args: argparse.Namespace, centers, t0: float) -> int:
+    from ..io import write_json, write_text
+    from ..paper import PAPER_ROWS, PUBLISHED, paper_centers, run_paper
+    from ..parallel import default_jobs
+    from ..published import match_report, published_table, replay
+
+    out = Path(args.out or "rbfnn-paper-published")
+    jobs = args.jobs or default_jobs()
+    source = str(args.centers) if args.centers else "K-means (20 clusters, 100 restarts)"
+    tk = time.perf_counter()
+    if centers is None:
+        centers = paper_centers()
+    kmeans_s = time.perf_counter() - tk
+    rep = replay(centers, duration=args.duration, jobs=jobs, progress=not args.quiet)
+    correct = run_paper(
+        duration=args.duration, rows=PAPER_ROWS, centers=centers, jobs=jobs, progress=not args.quiet
+    )
+    correct_metrics = {r: {k: correct.metrics[r][k] for k in ("MATE", "MAAE")} for r in PAPER_ROWS}
+    matches = match_report(rep.metrics)
+    table = published_table(rep.metrics, correct_metrics)
+    doc = {
+        "mode": "published",
+        "controllers": rep.metrics,
+        "published": PUBLISHED,
+        "correct_physics": correct_metrics,
+        "matches_printed": matches,
+        "centers_source": source,
+        "centers": centers.tolist(),
+        "settings": {**rep.settings, "index": "signed max over the last 10001 samples"},
+        "timing": {
+            "replay_s": rep.wall_s,
+            "kmeans_s": kmeans_s,
+            "correct_physics_s": correct.timing["simulate_s"],
+            "jobs": jobs,
+        },
+    }
+    write_json(out / "results.json", doc)
+    write_text(out / "table.md", table + "\n")
+    print()
+    print("Table I: published | replayed published procedure | correct physics (rbfnn paper)")
+    print(f"RBFNN-O centres: {source}")
+    print(table)
+    n_ok = sum(sum(v) for m in matches.values() for v in m.values())
+    misses = [
+        f"{row} {k}_{j + 1}"
+        for row, m in matches.items()
+        for k, v in m.items()
+        for j, ok in enumerate(v)
+        if not ok
+    ]
+    print(
+        f"\n{n_ok} of {2 * 2 * len(matches)} replayed numbers match the printed digits"
+        + (f"; not matching: {', '.join(misses)}" if misses else "")
+        + "."
+    )
+    print(
+        f"Replay {rep.wall_s:.2f} s wall ({jobs} worker(s)); correct physics "
+        f"{correct.timing['simulate_s']:.2f} s; everything {time.perf_counter() - t0:.2f} s."
+    )
+    print(f"Wrote results.json and table.md into {out}/")
     return 0
