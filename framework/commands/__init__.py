@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import argparse
 
-from . import paper
+from . import paper, view
 
 __all__ = ["register_all", "positive_float", "positive_int"]
 
-MODULES = (paper,)
+MODULES = (paper, view)
 
 
 def register_all(sub: argparse._SubParsersAction) -> None:

@@ -1,0 +1,346 @@
+"""The viewer options of the ``rbfnn`` commands, for the commands that run simulations.
+
+Two calls wire ``--view``, ``--host``, ``--port``, ``--html``, ``--report`` into a command::
+
+    from rbfnn.viz import cli as viz_cli
+
+    def register(sub):
+        p = sub.add_parser("run", ...)
+        ...
+        viz_cli.add_arguments(p)                     # the options, in their own group
+
+    def run(args):
+        robot, traj = ...
+        with viz_cli.Session(args, robot, trajectory=traj) as viz:   # starts nothing unless --view
+            res = rbfnn.simulate(robot, ctrl, traj, T, callback=viz.callback)
+            res.save(...)                            # save first: the viewer never loses a run
+            viz.finish({"RBFNN-O": res}, metrics=..., figures=[...], settings=..., out=out_dir)
+
+``rbfnn paper``, which runs in worker processes and has no live view, calls
+``viz_cli.finish(args, robot, run.results, metrics=..., figures=..., settings=..., out=out)``.
+
+Nothing here imports meshcat until an option asks for it. Every viewer problem (a server that
+cannot start or stops answering, a report that cannot be written) is one
+``rbfnn: warning: ...`` line on stderr; the run and its saved results are never affected.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import warnings
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+__all__ = ["add_arguments", "Session", "finish", "port_type", "window_type"]
+
+
+def port_type(text: str) -> int:
+    """argparse type: a TCP port, 0-65535 (0: any free port)."""
+    try:
+        p = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a port number, got {text!r}") from None
+    if not 0 <= p <= 65535:
+        raise argparse.ArgumentTypeError(f"expected a port in 0-65535, got {text!r}")
+    return p
+
+
+def window_type(text: str) -> tuple[float, float]:
+    """argparse type: ``T0,T1`` in seconds with T0 < T1."""
+    try:
+        t0, t1 = (float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected T0,T1 in seconds, got {text!r}") from None
+    if not t0 < t1:
+        raise argparse.ArgumentTypeError(f"expected T0 < T1, got {text!r}")
+    return t0, t1
+
+
+def _positive(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        x = float("nan")
+    if not x > 0 or x == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return x
+
+
+def add_arguments(parser: argparse.ArgumentParser, *, live: bool = True) -> None:
+    """Add the viewer options to a command's parser (their own help group).
+
+    ``--view``, ``--host HOST``, ``--port PORT``, ``--html FILE``, ``--report [FILE]``,
+    ``--view-window T0,T1``, ``--view-speed S``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    live : bool
+        Whether the command shows the run live (the ``--view`` help says so).
+    """
+    g = parser.add_argument_group(
+        "viewer (Meshcat in the browser; see docs/viewer.md)",
+        "The page is served on 127.0.0.1 unless --host says otherwise; from another machine "
+        "use an SSH tunnel: ssh -L 7000:127.0.0.1:7000 USER@HOST.",
+    )
+    what = "show the arm live while it simulates, then replay" if live else "replay"
+    g.add_argument(
+        "--view",
+        action="store_true",
+        help=f"{what} the run(s) in Meshcat, serving until Ctrl-C",
+    )
+    g.add_argument(
+        "--host",
+        default=None,
+        help="address the viewer page listens on (default 127.0.0.1; any other host is "
+        "reachable without authentication and prints a warning)",
+    )
+    g.add_argument(
+        "--port",
+        type=port_type,
+        default=None,
+        help="viewer HTTP port (default 7000 or the next free one; 0: any free port)",
+    )
+    g.add_argument(
+        "--html", metavar="FILE", default=None, help="write the replay as a standalone HTML file"
+    )
+    g.add_argument(
+        "--report",
+        metavar="FILE",
+        nargs="?",
+        const="",
+        default=None,
+        help="write a one-file HTML report: metrics, figures, settings, replay (default "
+        "FILE: report.html in the output folder)",
+    )
+    g.add_argument(
+        "--view-window",
+        metavar="T0,T1",
+        type=window_type,
+        default=None,
+        help="simulated span to replay, s (default the whole run, at most its last 60 s)",
+    )
+    g.add_argument(
+        "--view-speed",
+        metavar="S",
+        type=_positive,
+        default=1.0,
+        help="replay speed, simulated seconds per second (default 1)",
+    )
+
+
+def _cli_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"rbfnn: warning: {message}", file=sys.stderr, flush=True)
+
+
+class Session:
+    """The viewer side of one command run, driven by the parsed options.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed with :func:`add_arguments`' options (missing ones count as unset).
+    robot : rbfnn.Robot
+        The simulated arm.
+    trajectory : PeriodicTrajectory, optional
+        Frames the live camera on one period of the reference.
+    live : bool
+        Start the live view when ``--view`` is given (False: only replay at the end).
+    quiet : bool
+        Print nothing but warnings.
+
+    Attributes
+    ----------
+    callback : LiveView or None
+        Pass as ``simulate(..., callback=session.callback)``; None unless ``--view`` and the
+        viewer started.
+    """
+
+    def __init__(
+        self,
+        args: argparse.Namespace,
+        robot,
+        *,
+        trajectory=None,
+        live: bool = True,
+        quiet: bool = False,
+    ) -> None:
+        self.args = args
+        self.robot = robot
+        self.quiet = quiet
+        self.view = bool(getattr(args, "view", False))
+        self.host = getattr(args, "host", None) or "127.0.0.1"
+        self.port = getattr(args, "port", None)
+        self.replay = {
+            "window": getattr(args, "view_window", None),
+            "speed": getattr(args, "view_speed", None) or 1.0,
+        }
+        self.live = None
+        self.viewer = None
+        self._warnings = None
+        self._enter_warnings()
+        if self.view and live:
+            from .live import LiveView
+
+            self.live = LiveView(
+                robot, host=self.host, port=self.port, trajectory=trajectory, quiet=quiet
+            )
+
+    def _enter_warnings(self) -> None:
+        # Viewer warnings as one plain line each, for as long as the session lasts.
+        if self._warnings is None:
+            self._warnings = warnings.catch_warnings()
+            self._warnings.__enter__()
+            warnings.showwarning = _cli_warning
+            from .server import ViewerWarning
+
+            warnings.simplefilter("always", ViewerWarning)
+
+    @property
+    def callback(self):
+        return self.live if self.live is not None and self.live.active else None
+
+    def finish(
+        self,
+        results: Any,
+        *,
+        metrics: Mapping[str, Any] | None = None,
+        figures: Any = None,
+        settings: Any = None,
+        out: str | os.PathLike | None = None,
+        title: str | None = None,
+        wait: bool = True,
+    ) -> dict[str, Any]:
+        """Write ``--html`` and ``--report``, and serve the replay for ``--view``.
+
+        Parameters
+        ----------
+        results : Result or dict of str to Result
+        metrics, figures, settings, title
+            For the report (see :func:`rbfnn.viz.write_report`); figures are file paths.
+        out : path, optional
+            The command's output folder: where ``--report`` without a file name goes.
+        wait : bool
+            With ``--view``, serve until Ctrl-C before returning.
+
+        Returns
+        -------
+        dict
+            ``"html"``, ``"report"`` (paths written), ``"viewer"`` (:class:`rbfnn.viz.Viewer`,
+            when serving without waiting) and ``"errors"`` (messages of what failed).
+        """
+        from ..errors import RbfnnError
+        from .server import ViewerWarning
+
+        done: dict[str, Any] = {"errors": []}
+
+        def attempt(what: str, fn):
+            try:
+                return fn()
+            except (RbfnnError, OSError) as exc:
+                msg = f"{what} failed: {exc}"
+                done["errors"].append(msg)
+                warnings.warn(
+                    msg + " (the run's results are not affected)", ViewerWarning, stacklevel=3
+                )
+                return None
+
+        from .api import to_html, view
+        from .replay import as_results
+        from .report import write_report
+
+        runs = attempt("the viewer", lambda: as_results(results))
+        if runs is None:
+            return done
+        if self.live is not None:
+            self.live.finish()
+        html = getattr(self.args, "html", None)
+        if html:
+            p = attempt(f"writing {html}", lambda: to_html(runs, html, self.robot, **self.replay))
+            if p is not None:
+                done["html"] = p
+                self._say(f"Wrote the replay to {p}")
+        report = getattr(self.args, "report", None)
+        if report is not None:
+            target = Path(report) if report else Path(out or ".") / "report.html"
+            p = attempt(
+                f"writing the report {target}",
+                lambda: write_report(
+                    target,
+                    runs,
+                    self.robot,
+                    metrics=metrics,
+                    figures=figures,
+                    settings=settings,
+                    title=title,
+                    replay=self.replay,
+                ),
+            )
+            if p is not None:
+                done["report"] = p
+                self._say(f"Wrote the report to {p}")
+        if self.view:
+            server = None
+            if self.live is not None and self.live.server is not None and self.live.server.alive:
+                server = self.live.server
+            self.viewer = attempt(
+                "the replay viewer",
+                lambda: view(
+                    runs,
+                    self.robot,
+                    host=self.host,
+                    port=self.port,
+                    server=server,
+                    quiet=self.quiet,
+                    **self.replay,
+                ),
+            )
+            if self.viewer is not None:
+                if wait:
+                    self._say("Serving the replay; press Ctrl-C to stop.")
+                    try:
+                        self.viewer.wait()
+                    except KeyboardInterrupt:
+                        pass
+                else:
+                    done["viewer"] = self.viewer
+        return done
+
+    def _say(self, text: str) -> None:
+        if not self.quiet:
+            print(text, flush=True)
+
+    def close(self) -> None:
+        """Stop the viewer's server and restore the warning settings."""
+        if self.viewer is not None:
+            self.viewer.close()
+        if self.live is not None:
+            self.live.close()
+        if self._warnings is not None:
+            self._warnings.__exit__(None, None, None)
+            self._warnings = None
+
+    def __enter__(self) -> Session:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def finish(args: argparse.Namespace, robot, results: Any, **kwargs: Any) -> dict[str, Any]:
+    """For a command without a live view (``rbfnn paper``): ``--html``, ``--report``, ``--view``.
+
+    Same parameters as :meth:`Session.finish`; the session is closed on return (with
+    ``wait=False`` the returned viewer's server stays up until it is closed).
+    """
+    session = Session(args, robot, live=False)
+    try:
+        out = session.finish(results, **kwargs)
+    finally:
+        if not kwargs.get("wait", True):
+            session.viewer = None  # the caller owns the returned viewer now
+        session.close()
+    return out

@@ -1,0 +1,269 @@
+"""The live view: a ``simulate`` callback that draws the arm in Meshcat while it simulates.
+
+Watching must cost the simulation little, so:
+
+- frames are capped by the wall clock (``fps``), whatever the simulated rate; between frames a
+  call only stores the tool tip for the trail (every ``trail_seconds / 400`` simulated s);
+- a frame's commands are pipelined and the replies collected at the next frame; if the server
+  has not answered by then the frame is skipped rather than waited for;
+- the server runs in its own process.
+
+A viewer that cannot start, a server that stops answering, or any other drawing error disables
+the view with one :class:`~rbfnn.viz.server.ViewerWarning`; the simulation goes on.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections import deque
+from typing import Any
+
+import numpy as np
+
+from ..errors import ParameterError
+from .server import DEFAULT_HOST, ViewerWarning
+
+__all__ = ["LiveView", "live_view"]
+
+
+class LiveView:
+    """Draw the arm (measured), its ghost (desired) and the tool trail while simulating.
+
+    Use it as ``simulate(..., callback=view)``; it is called as ``view(t, q, q_des)``.
+
+    Parameters
+    ----------
+    robot : rbfnn.Robot
+    host : str
+        Where the page is served (default 127.0.0.1; see :class:`~rbfnn.viz.MeshcatServer`).
+    port : int, optional
+        HTTP port; None: 7000 or the next free one; 0: any.
+    server : MeshcatServer, optional
+        Draw on a running server instead of starting one (``host``/``port`` are then unused).
+    fps : float
+        Most frames per wall-clock second.
+    trail_seconds : float
+        Simulated seconds of trail behind the tip.
+    trajectory : PeriodicTrajectory, optional
+        Frames the camera on one period of the reference; without it, on the arm's workspace
+        (random configurations within its limits).
+    tool_frame : str, optional
+        Frame that leaves the trail (default: the one farthest down the last link).
+    timeout : float
+        Seconds without an answer after which the server counts as gone.
+    quiet : bool
+        Do not print the URL.
+
+    Attributes
+    ----------
+    active : bool
+        False once the view has failed (or never started): calls then return at once.
+    url : str or None
+    frames : int
+        Frames drawn so far.
+    skipped : int
+        Frames skipped because the server had not caught up.
+    """
+
+    def __init__(
+        self,
+        robot,
+        *,
+        host: str = DEFAULT_HOST,
+        port: int | None = None,
+        server=None,
+        fps: float = 25.0,
+        trail_seconds: float = 5.0,
+        trajectory=None,
+        tool_frame: str | None = None,
+        timeout: float = 5.0,
+        quiet: bool = False,
+        name: str = "live",
+    ) -> None:
+        for val, what in ((fps, "fps"), (trail_seconds, "trail_seconds"), (timeout, "timeout")):
+            if not isinstance(val, (int, float)) or not val > 0 or val != val:
+                raise ParameterError(
+                    f"The '{what}' parameter of LiveView must be a positive number. Got "
+                    f"{val!r} instead."
+                )
+        self.robot = robot
+        self.min_interval = 1.0 / float(fps)
+        self.trail_seconds = float(trail_seconds)
+        self.trail_dt = self.trail_seconds / 400.0
+        self.name = name
+        self.active = False
+        self.url: str | None = None
+        self.server = server
+        self.frames = 0
+        self.skipped = 0
+        self._own_server = False
+        self._window = None
+        self._trail: deque[tuple[float, np.ndarray]] = deque()
+        self._last_trail_t = -np.inf
+        self._last_frame = -np.inf
+        self._last_q: tuple[np.ndarray, np.ndarray] | None = None
+        try:
+            self._start(host, port, trajectory, tool_frame, timeout, quiet)
+        except ParameterError:
+            self.close()
+            raise
+        except Exception as exc:  # the viewer is optional: never stop a run for it
+            self._fail(f"could not start ({exc})")
+
+    # ------------------------------------------------------------------ set-up
+    def _start(self, host, port, trajectory, tool_frame, timeout, quiet) -> None:
+        import meshcat
+
+        from .scene import ROOT, ArmGeometry, frame_camera, trail_object, view_direction
+        from .server import MeshcatServer
+        from .windows import ServerWindow, pack
+
+        self.arm = arm = ArmGeometry(self.robot, tool_frame)
+        if self.server is None:
+            self.server = MeshcatServer(host, port)
+            self._own_server = True
+        self._window = ServerWindow(self.server.zmq_url, self.server.url, timeout=timeout)
+        vis = meshcat.Visualizer(window=self._window)
+        vis[ROOT].delete()
+        arm.load(vis, self.name)
+        lo, hi = arm.bounds(self._framing_configurations(trajectory))
+        direction, _ = view_direction(lo, hi)
+        frame_camera(lo, hi, direction).apply(vis)
+        self._window.flush()
+        self._arm_paths = [p.encode() for p in arm.node_paths(self.name)]
+        self._ghost_paths = [p.encode() for p in arm.node_paths(self.name, ghost=True)]
+        self._trail_path = f"/meshcat/{ROOT}/{self.name}/trail".encode()
+        self._trail_object = trail_object
+        self._pack = pack
+        self.url = self.server.url
+        self.active = True
+        if not quiet:
+            print(f"Live view (Meshcat): {self.url}", flush=True)
+
+    def _framing_configurations(self, trajectory) -> np.ndarray:
+        robot = self.robot
+        if trajectory is not None:
+            t = np.linspace(0.0, float(trajectory.period), 64)
+            q_ang, _, _ = trajectory.evaluate(t)
+            return robot.configuration(q_ang)
+        rng = np.random.default_rng(0)
+        return np.array([robot.neutral()] + [robot.random_configuration(rng) for _ in range(63)])
+
+    # ------------------------------------------------------------------ the callback
+    def __call__(self, t: float, q: np.ndarray, q_des: np.ndarray) -> None:
+        """Record the tool tip and, at most ``fps`` times a wall-clock second, draw a frame.
+
+        Parameters
+        ----------
+        t : float
+            Simulated time, s.
+        q, q_des : numpy.ndarray, shape (nq,)
+            Measured and desired configurations.
+        """
+        if not self.active:
+            return
+        try:
+            if t < self._last_trail_t:  # a new run with the same view
+                self._trail.clear()
+                self._last_trail_t = -np.inf
+            if t - self._last_trail_t >= self.trail_dt:
+                self._trail.append((t, self.arm.tool_position(q)))
+                self._last_trail_t = t
+                while self._trail and self._trail[0][0] < t - self.trail_seconds:
+                    self._trail.popleft()
+            self._last_q = (q, q_des)
+            now = time.perf_counter()
+            if now - self._last_frame < self.min_interval:
+                return
+            self._last_frame = now
+            self._draw(q, q_des)
+        except Exception as exc:  # never let the viewer end a run
+            self._fail(f"stopped ({exc})")
+
+    def _draw(self, q: np.ndarray, q_des: np.ndarray) -> None:
+        win = self._window
+        if win.poll():  # the previous frame has not been taken yet: drop this one
+            self.skipped += 1
+            return
+        import umsgpack
+
+        for paths, T in (
+            (self._arm_paths, self.arm.transforms(q)),
+            (self._ghost_paths, self.arm.transforms(q_des, ghost=True)),
+        ):
+            for path, M in zip(paths, T):
+                body = umsgpack.packb(
+                    {
+                        "type": "set_transform",
+                        "path": path.decode(),
+                        "matrix": M.T.ravel().tolist(),
+                    },
+                    force_float_precision="single",
+                )
+                win.send_frames(b"set_transform", path, body)
+        if len(self._trail) >= 2:
+            from meshcat.commands import SetObject
+            from meshcat.path import Path as MPath
+
+            pts = np.array([p for _, p in self._trail])
+            cmd = SetObject(
+                self._trail_object(pts),
+                path=MPath(tuple(self._trail_path.decode().strip("/").split("/"))),
+            )
+            win.send_frames(*self._pack(cmd))
+        self.frames += 1
+
+    def _fail(self, what: str) -> None:
+        self.active = False
+        warnings.warn(
+            f"The live view {what}; the simulation goes on without it.",
+            ViewerWarning,
+            stacklevel=3,
+        )
+        self._close_window()
+
+    # ------------------------------------------------------------------ the end
+    def finish(self) -> None:
+        """Draw the last state received and wait for the server to take it."""
+        if not self.active or self._last_q is None:
+            return
+        try:
+            self._window.flush()
+            self._draw(*self._last_q)
+            self._window.flush()
+        except Exception as exc:
+            self._fail(f"stopped ({exc})")
+
+    def _close_window(self) -> None:
+        if self._window is not None:
+            try:
+                self._window.close()
+            except Exception:
+                pass
+
+    def close(self) -> None:
+        """Close the connection, and the server if this view started it."""
+        self.active = False
+        self._close_window()
+        if self._own_server and self.server is not None:
+            self.server.close()
+
+    def __enter__(self) -> LiveView:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        state = "active" if self.active else "inactive"
+        return f"LiveView({self.url!r}, {state}, frames={self.frames}, skipped={self.skipped})"
+
+
+def live_view(robot, **kwargs: Any) -> LiveView:
+    """A live-view callback for :func:`rbfnn.simulate` (see :class:`LiveView`).
+
+    >>> view = rbfnn.viz.live_view(robot, trajectory=traj)            # doctest: +SKIP
+    >>> res = rbfnn.simulate(robot, "rbfnn-o", traj, 60.0, callback=view)  # doctest: +SKIP
+    """
+    return LiveView(robot, **kwargs)

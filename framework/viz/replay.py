@@ -1,0 +1,404 @@
+"""Replay saved results as a Meshcat animation the browser can play, pause and scrub.
+
+The whole replay is one ``set_animation`` command: position and orientation tracks for every
+arm and ghost node, and visibility tracks that make the tool trail appear behind the tip and
+fade after ``trail_seconds``. The browser's "Animations" panel then plays, pauses, resets,
+scrubs (the ``time`` slider) and changes the speed (``timeScale``); nothing in Python sleeps.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ParameterError, RbfnnError
+from ..result import Result
+from .scene import ROOT
+
+__all__ = ["ReplayInfo", "build_replay", "as_results", "resolve_robot", "select_frames"]
+
+#: Frames a replay holds at most by default (60 s at 30 frames per second).
+MAX_FRAMES = 1800
+
+
+@dataclass
+class ReplayInfo:
+    """What a replay shows.
+
+    Attributes
+    ----------
+    t0, t1 : float
+        Simulated time span shown, s.
+    frames : int
+        Animation frames.
+    fps : float
+        Frames per second of playback at ``timeScale`` 1.
+    speed : float
+        Simulated seconds per second of playback.
+    names : list of str
+        The runs, in the order they stand (left to right).
+    note : str
+        Why the span is not the whole run, when it is not.
+    """
+
+    t0: float
+    t1: float
+    frames: int
+    fps: float
+    speed: float
+    names: list[str] = field(default_factory=list)
+    note: str = ""
+
+
+def as_results(results: Any) -> dict[str, Result]:
+    """A ``{name: Result}`` from a Result, a mapping, or a sequence of Results.
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        Anything else, or an empty collection.
+    """
+    if isinstance(results, Result):
+        return {_default_name(results, 0): results}
+    if isinstance(results, Mapping):
+        out = dict(results)
+    elif isinstance(results, (list, tuple)):
+        out = {}
+        for i, r in enumerate(results):
+            name = _default_name(r, i) if isinstance(r, Result) else str(i)
+            while name in out:
+                name += f"_{i}"
+            out[name] = r
+    else:
+        raise ParameterError(
+            "The 'result' parameter of the viewer must be a Result, a dict of name to Result "
+            f"or a list of Results. Got {type(results).__name__} instead."
+        )
+    if not out:
+        raise ParameterError("The viewer was given no result to show.")
+    for name, r in out.items():
+        if not isinstance(r, Result):
+            raise ParameterError(
+                f"The viewer's result {name!r} must be an rbfnn.Result. Got "
+                f"{type(r).__name__} instead."
+            )
+        if len(r) == 0:
+            raise ParameterError(f"The viewer's result {name!r} has no samples.")
+    return out
+
+
+def _default_name(r: Result, i: int) -> str:
+    row = r.meta.get("row")
+    if row:
+        return str(row)
+    ctrl = r.meta.get("controller", {})
+    name = ctrl.get("name") or ctrl.get("controller") if isinstance(ctrl, dict) else None
+    return str(name) if name else f"run{i}"
+
+
+def resolve_robot(robot: Any, results: Mapping[str, Result]):
+    """The robot to draw: given, or rebuilt from the first result's metadata.
+
+    ``robot`` may be an :class:`rbfnn.Robot`, a registry name or a URDF path. Without one, the
+    result's ``meta["urdf"]`` (with ``meta["lock_joints"]``) is tried, then
+    ``rbfnn.robots.load(meta["robot"])``.
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        The robot cannot be found, or its nq does not match the results'.
+    """
+    from .. import robots as robots_mod
+    from ..robots import Robot
+
+    first_name, first = next(iter(results.items()))
+    if isinstance(robot, Robot):
+        rob = robot
+    elif robot is not None:
+        rob = robots_mod.load(robot)
+    else:
+        meta = first.meta or {}
+        urdf = meta.get("urdf")
+        rob = None
+        if urdf and Path(urdf).is_file():
+            rob = robots_mod.load(urdf, lock_joints=meta.get("lock_joints") or None)
+        elif meta.get("robot"):
+            try:
+                rob = robots_mod.load(meta["robot"])
+            except RbfnnError:
+                rob = None
+        if rob is None:
+            raise ParameterError(
+                f"The result {first_name!r} does not say where its robot's URDF is (robot "
+                f"{meta.get('robot')!r}); pass the robot: a Robot, a registry name or a URDF "
+                "path (rbfnn view --robot NAME_OR_URDF)."
+            )
+    for name, r in results.items():
+        if r.q.ndim != 2 or r.q.shape[1] != rob.nq or r.q_des.shape != r.q.shape:
+            raise ParameterError(
+                f"The result {name!r} has configurations of shape {r.q.shape} (desired "
+                f"{r.q_des.shape}), but the robot {rob.name!r} has nq = {rob.nq}; expected "
+                f"(N, {rob.nq}) for both."
+            )
+    return rob
+
+
+def select_frames(
+    t: np.ndarray,
+    window: tuple[float, float] | None,
+    fps: float,
+    speed: float,
+    max_frames: int,
+) -> tuple[np.ndarray, float, float, str]:
+    """Sample indices of the animation frames, the span they cover, and a note.
+
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (N,)
+        The result's tick times, s.
+    window : (t0, t1), optional
+        Simulated span to show; default the whole run, or its last ``max_frames`` frames.
+    fps, speed : float
+        Playback frames per second and simulated seconds per playback second.
+    max_frames : int
+
+    Returns
+    -------
+    index : numpy.ndarray of int, shape (F,)
+    t0, t1 : float
+    note : str
+    """
+    t_first, t_last = float(t[0]), float(t[-1])
+    note = ""
+    if window is None:
+        t0, t1 = t_first, t_last
+        longest = (max_frames - 1) * speed / fps
+        if t1 - t0 > longest + 1e-9:
+            t0 = t1 - longest
+            note = (
+                f"showing the last {longest:g} s of {t_last - t_first:g} s (choose a span with "
+                "window=(t0, t1) / --window T0,T1, or a faster speed)"
+            )
+    else:
+        try:
+            t0, t1 = (float(x) for x in window)
+        except (TypeError, ValueError):
+            raise ParameterError(
+                f"The 'window' parameter of the viewer must be (t0, t1) in seconds. Got "
+                f"{window!r} instead."
+            ) from None
+        if not (math.isfinite(t0) and math.isfinite(t1)) or t1 <= t0:
+            raise ParameterError(
+                f"The 'window' parameter of the viewer must have t0 < t1. Got {window!r} instead."
+            )
+        if t1 < t_first or t0 > t_last:
+            raise ParameterError(
+                f"The 'window' parameter of the viewer ({t0:g}-{t1:g} s) is outside the run "
+                f"({t_first:g}-{t_last:g} s)."
+            )
+        t0, t1 = max(t0, t_first), min(t1, t_last)
+    n = int(math.floor((t1 - t0) * fps / speed + 1e-9)) + 1
+    if n > max_frames:
+        raise ParameterError(
+            f"The replay of {t1 - t0:g} s at {fps:g} frames/s and speed {speed:g} needs {n} "
+            f"frames, more than max_frames = {max_frames}; choose a shorter window or a "
+            "higher speed."
+        )
+    times = t0 + np.arange(n) * speed / fps
+    idx = np.clip(np.searchsorted(t, times - 1e-9), 0, len(t) - 1)
+    # The nearest sample, not the next one.
+    prev = np.clip(idx - 1, 0, len(t) - 1)
+    idx = np.where(np.abs(t[prev] - times) < np.abs(t[idx] - times), prev, idx)
+    return idx.astype(int), t0, t1, note
+
+
+def _check_positive(x: Any, name: str) -> float:
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        v = float("nan")
+    if not (v > 0 and math.isfinite(v)):
+        raise ParameterError(
+            f"The '{name}' parameter of the viewer must be a positive number. Got {x!r} instead."
+        )
+    return v
+
+
+def build_replay(
+    vis,
+    robot,
+    results: Mapping[str, Result],
+    *,
+    window: tuple[float, float] | None = None,
+    fps: float = 30.0,
+    speed: float = 1.0,
+    trail_seconds: float | None = None,
+    max_frames: int = MAX_FRAMES,
+    tool_frame: str | None = None,
+    autoplay: bool = True,
+) -> ReplayInfo:
+    """Draw ``results`` on ``vis`` (a meshcat Visualizer) as one animation.
+
+    Parameters
+    ----------
+    vis : meshcat.Visualizer
+        On a server (:class:`~rbfnn.viz.windows.ServerWindow`) or a recorder
+        (:class:`~rbfnn.viz.windows.SceneRecorder`).
+    robot : rbfnn.Robot
+    results : dict of str to Result
+        Shown side by side, each with its arm, ghost and trail.
+    window : (t0, t1), optional
+        Simulated span, s. Default: the whole run, or its last ``max_frames`` frames.
+    fps : float
+        Animation frames per second.
+    speed : float
+        Simulated seconds per second of playback (2: twice real time).
+    trail_seconds : float, optional
+        How long (simulated s) the trail stays behind the tip. Default: the reference's period
+        when the result knows it, else 5 s.
+    max_frames : int
+    tool_frame : str, optional
+        The frame that leaves the trail (default: the one farthest down the last link).
+    autoplay : bool
+        Start playing when the page opens.
+
+    Returns
+    -------
+    ReplayInfo
+    """
+    import meshcat.transformations as tf
+    from meshcat.animation import Animation, AnimationClip, AnimationTrack
+
+    from .scene import (
+        ArmGeometry,
+        check_names,
+        frame_camera,
+        label_object,
+        label_transform,
+        view_direction,
+    )
+
+    fps = _check_positive(fps, "fps")
+    speed = _check_positive(speed, "speed")
+    if not isinstance(max_frames, int) or max_frames < 2:
+        raise ParameterError(
+            f"The 'max_frames' parameter of the viewer must be an integer >= 2. Got "
+            f"{max_frames!r} instead."
+        )
+    names = check_names(list(results))
+    runs = list(results.values())
+    arm = ArmGeometry(robot, tool_frame)
+
+    # Frames of each run, on a common time base when the runs share their ticks.
+    frames = []
+    note = ""
+    for r in runs:
+        idx, t0, t1, nt = select_frames(np.asarray(r.t), window, fps, speed, max_frames)
+        frames.append((idx, t0, t1))
+        note = note or nt
+    n_frames = max(len(f[0]) for f in frames)
+    if trail_seconds is None:
+        period = runs[0].meta.get("period")
+        trail_seconds = float(period) if period and math.isfinite(float(period)) else 5.0
+    trail_seconds = _check_positive(trail_seconds, "trail_seconds")
+
+    # Bounds of each run over its frames (a subsample is enough for the camera).
+    boxes = []
+    for r, (idx, _, _) in zip(runs, frames):
+        sub = idx[:: max(1, len(idx) // 60)]
+        lo1, hi1 = arm.bounds(np.vstack([r.q[sub], r.q_des[sub]]))
+        boxes.append((lo1, hi1))
+    lo_all = np.min([b[0] for b in boxes], axis=0)
+    hi_all = np.max([b[1] for b in boxes], axis=0)
+    direction, side = view_direction(lo_all, hi_all)
+    width = max(float(np.abs((hi_all - lo_all) @ side)), 0.1)
+    offsets = [(i - (len(runs) - 1) / 2) * 1.25 * width * side for i in range(len(runs))]
+    label_size = 0.35 * width
+    lo = np.min([b[0] + o for b, o in zip(boxes, offsets)], axis=0)
+    hi = np.max([b[1] + o for b, o in zip(boxes, offsets)], axis=0)
+    if len(runs) > 1:
+        hi = hi + np.array([0, 0, 1.2 * label_size])
+    camera = frame_camera(lo, hi, direction)
+
+    vis[ROOT].delete()
+    anim = Animation(default_framerate=fps)
+    frame_ids = list(range(n_frames))
+    for name, r, (idx, _, _), off in zip(names, runs, frames, offsets):
+        arm.load(vis, name)
+        vis[f"{ROOT}/{name}"].set_transform(tf.translation_matrix(off))
+        if len(runs) > 1:
+            top = 0.5 * (lo_all + hi_all)
+            top[2] = hi_all[2] + 0.7 * label_size
+            vis[f"{ROOT}/{name}/label"].set_object(label_object(name, label_size))
+            vis[f"{ROOT}/{name}/label"].set_transform(label_transform(top, direction))
+        pad = np.concatenate([idx, np.full(n_frames - len(idx), idx[-1])])
+        for ghost, Q in ((False, r.q), (True, r.q_des)):
+            paths = arm.node_paths(name, ghost)
+            pos = [[] for _ in paths]
+            quat = [[] for _ in paths]
+            for k in pad:
+                for j, M in enumerate(arm.placements(Q[k], ghost)):
+                    pos[j].append(M.translation.tolist())
+                    quat[j].append(pin.Quaternion(M.rotation).coeffs().tolist())
+            for j, (p, T0) in enumerate(zip(paths, arm.transforms(Q[pad[0]], ghost))):
+                vis[p].set_transform(T0)  # the pose (and mesh scale) before playing
+                clip = AnimationClip(fps=fps)
+                clip.tracks["position"] = AnimationTrack(
+                    "position", "vector3", list(frame_ids), pos[j]
+                )
+                clip.tracks["quaternion"] = AnimationTrack(
+                    "quaternion", "quaternion", list(frame_ids), quat[j]
+                )
+                anim.clips[_mpath(p)] = clip
+        _add_trail(vis, anim, arm, r, name, idx, fps, speed, trail_seconds, n_frames)
+    camera.apply(vis)
+    vis.set_animation(anim, play=bool(autoplay), repetitions=1)
+    t0s = [f[1] for f in frames]
+    t1s = [f[2] for f in frames]
+    return ReplayInfo(
+        t0=min(t0s), t1=max(t1s), frames=n_frames, fps=fps, speed=speed, names=names, note=note
+    )
+
+
+def _mpath(path: str):
+    from meshcat.path import Path as MPath
+
+    return MPath(tuple(p for p in path.split("/") if p))
+
+
+def _add_trail(vis, anim, arm, r, name, idx, fps, speed, trail_seconds, n_frames) -> None:
+    """The tool trail as short polylines, each shown from when the tip has drawn it until
+    ``trail_seconds`` later (visibility tracks, so scrubbing back and forth is exact)."""
+    from meshcat.animation import AnimationClip, AnimationTrack
+
+    from .scene import trail_object
+
+    trail_frames = max(1, int(round(trail_seconds * fps / speed)))
+    per_chunk = max(1, int(round(trail_frames / 20)))
+    last = len(idx) - 1
+    starts = list(range(0, last, per_chunk))
+    for c, f0 in enumerate(starts):
+        f1 = min(f0 + per_chunk, last)
+        k0, k1 = int(idx[f0]), int(idx[f1])
+        ks = np.unique(np.linspace(k0, k1, min(k1 - k0 + 1, 24)).round().astype(int))
+        if len(ks) < 2:
+            continue
+        pts = arm.tool_path(r.q[ks])
+        path = f"{ROOT}/{name}/trail/{c:04d}"
+        vis[path].set_object(trail_object(pts))
+        vis[path].set_property("visible", False)
+        keys, vals = [0], [False]
+        keys.append(f1)
+        vals.append(True)
+        if f1 + trail_frames < n_frames:
+            keys.append(f1 + trail_frames)
+            vals.append(False)
+        clip = AnimationClip(fps=fps)
+        clip.tracks["visible"] = AnimationTrack("visible", "boolean", keys, vals)
+        anim.clips[_mpath("meshcat/" + path)] = clip
