@@ -38,6 +38,8 @@ class GaussianRBF:
         self.centers = np.ascontiguousarray(c)
         self.sigma = check_positive_scalar(sigma, "sigma", "GaussianRBF")
         self.m, self.p = c.shape
+        self._neg_gamma = -1.0 / self.sigma**2
+        self._c2 = np.einsum("ij,ij->i", self.centers, self.centers)
 
     def __call__(self, Z: ArrayLike) -> np.ndarray:
         """Activations.
@@ -51,16 +53,20 @@ class GaussianRBF:
         numpy.ndarray, shape (K, m) or (m,)
         """
         Z = np.asarray(Z, dtype=float)
-        single = Z.ndim == 1
-        Z2 = np.atleast_2d(Z)
-        if Z2.shape[1] != self.p:
+        if Z.shape[-1] != self.p or Z.ndim > 2:
             raise ParameterError(
-                f"GaussianRBF expects inputs with {self.p} entries. Got {Z2.shape[1]} instead."
+                f"GaussianRBF expects inputs of shape (K, {self.p}) or ({self.p},). Got "
+                f"{Z.shape} instead."
             )
+        if Z.ndim == 1:
+            # One input (a controller call in a real-time loop): ||mu - Z||^2 expanded as
+            # rbf_kernel does, without scikit-learn's input validation, which costs more
+            # than the arithmetic here.
+            d2 = self._c2 - 2.0 * (self.centers @ Z) + Z @ Z
+            return np.exp(np.maximum(d2, 0.0) * self._neg_gamma)
         from sklearn.metrics.pairwise import rbf_kernel
 
-        S = rbf_kernel(Z2, self.centers, gamma=1.0 / self.sigma**2)
-        return S[0] if single else S
+        return rbf_kernel(Z, self.centers, gamma=1.0 / self.sigma**2)
 
     def __repr__(self) -> str:
         return f"GaussianRBF(m={self.m}, p={self.p}, sigma={self.sigma:g})"

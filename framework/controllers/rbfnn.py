@@ -184,7 +184,20 @@ class RBFNN(PDController):
 
     def step(self, e, de, q, v, feat):
         m = self._m
-        S = feat[:m]
+        return self._update(e, de, feat[:m], feat[m])
+
+    def __call__(self, t, q, v, q_d, v_d, a_d):
+        # The real-time path: one Gaussian layer evaluation, no chunk machinery.
+        robot = self.robot_
+        q_d = np.asarray(q_d, dtype=float)
+        S = self.rbf_(np.concatenate((q_d, v_d, a_d)))
+        fb, ff = self._update(
+            robot.difference(q, robot.configuration(q_d)), np.asarray(v_d) - v, S, sqrt(S @ S)
+        )
+        return fb + ff
+
+    def _update(self, e, de, S, s_norm):
+        """Output and learning step from the errors, ``S(Z_d)`` (m,) and ``||S||``."""
         e2 = de + self.K1_ * e
         W = self.weights_
         ff = S @ W
@@ -202,7 +215,7 @@ class RBFNN(PDController):
             self._bound = self._max_norm()
         else:
             _dger(1.0, S, ge2, a=W, overwrite_a=True)
-            self._bound += sqrt(ge2 @ ge2) * feat[m]
+            self._bound += sqrt(ge2 @ ge2) * s_norm
         return self.K2_ * e2, ff
 
     def set_weights(self, W: ArrayLike) -> None:
