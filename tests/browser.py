@@ -25,7 +25,15 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Chromium", "find_chromium", "require_chromium", "diff_mask", "REQUIRE_ENV"]
+__all__ = [
+    "Chromium",
+    "find_chromium",
+    "require_chromium",
+    "diff_mask",
+    "arm_pixels",
+    "example_robot_urdf",
+    "REQUIRE_ENV",
+]
 
 REQUIRE_ENV = "RBFNN_REQUIRE_BROWSER"
 
@@ -212,7 +220,7 @@ class Chromium:
         """Let the page draw a few animation frames."""
         self.evaluate(
             f"new Promise(r => {{ let n = {int(frames)}; const f = () => (--n > 0 ? "
-            "requestAnimationFrame(f) : r(true)); requestAnimationFrame(f); }})",
+            "requestAnimationFrame(f) : r(true)); requestAnimationFrame(f); })",
             await_promise=True,
         )
 
@@ -248,3 +256,65 @@ def diff_mask(img: np.ndarray, empty: np.ndarray, threshold: int = 40) -> np.nda
     """Pixels whose colour differs from the empty scene's by more than ``threshold`` (0-255)."""
     d = np.abs(img.astype(np.int16) - empty.astype(np.int16)).max(axis=2)
     return d > threshold
+
+
+def example_robot_urdf(relative: str) -> Path:
+    """A URDF of the installed example-robot-data wheel (``ur_description/urdf/ur5_robot.urdf``).
+
+    Located through the wheel's file list (no machine-specific path); skips when it is absent.
+    """
+    import importlib.metadata as md
+
+    import pytest
+
+    try:
+        dist = md.distribution("example-robot-data")
+    except md.PackageNotFoundError:
+        pytest.skip("example-robot-data is not installed")
+    for f in dist.files or ():
+        if str(f).endswith(relative):
+            return Path(dist.locate_file(f))
+    pytest.skip(f"{relative} is not in the example-robot-data wheel")
+
+
+def arm_pixels(img: np.ndarray, empty: np.ndarray, margin: float = 0.08) -> tuple[float, float]:
+    """Share of the view that differs from the empty scene, and share of that inside the
+    central region (the camera is framed on the arm, so that is where it stands)."""
+    mask = diff_mask(img, empty)
+    h, w = mask.shape
+    inner = mask[int(margin * h) : int((1 - margin) * h), int(margin * w) : int((1 - margin) * w)]
+    total = int(mask.sum())
+    return total / mask.size, (inner.sum() / total if total else 0.0)
+
+
+def load_ur5():
+    """The UR5 of example-robot-data (six joints; DAE visuals, STL collision meshes)."""
+    import rbfnn
+
+    return rbfnn.Robot.from_urdf(example_robot_urdf("ur_description/urdf/ur5_robot.urdf"))
+
+
+def load_panda():
+    """The Panda of example-robot-data with its fingers locked (seven joints)."""
+    import rbfnn
+
+    return rbfnn.Robot.from_urdf(
+        example_robot_urdf("panda_description/urdf/panda.urdf"),
+        lock_joints=["panda_finger_joint1", "panda_finger_joint2"],
+    )
+
+
+def arm_reference(robot, amplitude: float = 0.4):
+    """A sinusoid on every joint around the middle of its range (elbow bent for a UR arm)."""
+    from rbfnn.trajectories import Sinusoid
+
+    lo, hi = robot.angle_limits()
+    centre = np.where(np.isfinite(lo + hi), (lo + hi) / 2, 0.0)
+    if robot.nv == 6:  # lift the UR arm off the floor
+        centre = centre + np.array([0.0, -1.2, 1.2, -1.0, -1.5, 0.0])
+    return Sinusoid(
+        amplitude=np.full(robot.nv, amplitude),
+        omega=1.0,
+        phase=np.linspace(0, np.pi, robot.nv),
+        offset=centre,
+    )

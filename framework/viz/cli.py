@@ -121,7 +121,7 @@ def add_arguments(parser: argparse.ArgumentParser, *, live: bool = True) -> None
         metavar="T0,T1",
         type=window_type,
         default=None,
-        help="simulated span to replay, s (default the whole run, at most its last 60 s)",
+        help="simulated span to replay, s (default the whole run, at most its last 66 s)",
     )
     g.add_argument(
         "--view-speed",

@@ -23,8 +23,8 @@ from .scene import ROOT
 
 __all__ = ["ReplayInfo", "build_replay", "as_results", "resolve_robot", "select_frames"]
 
-#: Frames a replay holds at most by default (60 s at 30 frames per second).
-MAX_FRAMES = 1800
+#: Frames a replay holds at most by default (66 s at 30 frames per second).
+MAX_FRAMES = 2000
 
 
 @dataclass

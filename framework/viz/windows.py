@@ -103,7 +103,7 @@ class ServerWindow:
         rbfnn.errors.ViewerError
             The oldest command has waited longer than the timeout.
         """
-        while self._sent and self._receive_one(block=False):
+        while self._sent and self._sock.poll(0) and self._receive_one(block=False):
             pass
         if self._sent and self.oldest_pending_age() > self.timeout:
             raise ViewerError(
@@ -259,9 +259,9 @@ class SceneRecorder:
 
 def viewer_js() -> str:
     """meshcat-python's bundled viewer (three.js and the Meshcat client), as text."""
-    import meshcat.servers.zmqserver as zs
+    import meshcat
 
-    p = Path(zs.VIEWER_ROOT) / "main.min.js"
+    p = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
     try:
         return p.read_text(encoding="utf-8").replace("</script", "<\\/script")
     except OSError as exc:
