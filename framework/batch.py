@@ -144,6 +144,7 @@ def simulate_batch(
     E = np.empty((B, nv))
     done = np.full(B, n_ticks)  # first bad tick of each run
     bar = progress_bar(progress, n_ticks * dt)
+    precompute = 0.0
     wall0 = time.perf_counter()
 
     def add(q, dq):  # pin.integrate, run by run (configurations on a manifold)
@@ -154,6 +155,7 @@ def simulate_batch(
     with np.errstate(all="ignore"):
         for base in range(0, n_ticks, chunk):
             stop = min(n_ticks, base + chunk)
+            tp = time.perf_counter()
             if shared_ref:
                 t, qa, vd, ad, qd = rec.reference(robot, trajs[0], base, stop, dt)
                 refs = [(qa, vd, ad)] * B
@@ -166,6 +168,7 @@ def simulate_batch(
                 rec.QD[base:stop], rec.VD[base:stop] = QDc, VDc
                 rec.AD[base:stop] = np.stack([r[2] for r in refs], axis=1)
             step.features(t, refs)
+            precompute += time.perf_counter() - tp
             for k in range(base, stop):
                 j = k - base
                 if vector_space:
@@ -227,6 +230,7 @@ def simulate_batch(
             robot, ctrls[b], trajs[b], plants[b], dt, substeps, integrator, n_ticks, wall
         )
         meta["batch"] = {"size": B, "index": b}
+        meta["precompute_s"] = precompute
         results.append(rec.result(n_done, status, message, meta, snaps[b].extras(n_done), b=b))
     return results
 

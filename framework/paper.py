@@ -243,6 +243,7 @@ def run_paper(
             {
                 "rows": list(g),
                 "loop_s": results[g[0]].meta["wall_s"],
+                "precompute_s": results[g[0]].meta.get("precompute_s", 0.0),
                 "ticks": int(sum(len(results[n]) for n in g)),
             }
             for g in groups

@@ -192,13 +192,16 @@ def simulate(
     status, message, n_done = "success", "", n_ticks
     cb_every = max(1, int(callback_every))
     every_state = snap.every
+    precompute = 0.0
     wall0 = time.perf_counter()
 
     with np.errstate(all="ignore"):  # divergence is detected below, not by warnings
         for base in range(0, n_ticks, chunk):
             stop = min(n_ticks, base + chunk)
+            tp = time.perf_counter()
             t, qd_ang, vd_c, ad_c, qd_c = rec.reference(robot, trajectory, base, stop, dt)
             F = ctrl.features(t, qd_ang, vd_c, ad_c)
+            precompute += time.perf_counter() - tp
             for k in range(base, stop):
                 j = k - base
                 e = diff(model, q, qd_c[j])

@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import argparse
 
-from . import paper, view
+from . import bench, nodes, paper, robots, run, view
 
-__all__ = ["register_all", "positive_float", "positive_int"]
+__all__ = ["register_all"]
 
-MODULES = (paper, view)
+MODULES = (paper, run, robots, nodes, view, bench)
 
 
 def register_all(sub: argparse._SubParsersAction) -> None:

@@ -1,0 +1,1 @@
+"""Benchmarks: speed against Pinocchio's ABA, and scaling with the number of joints."""

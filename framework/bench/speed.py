@@ -1,0 +1,288 @@
+"""``rbfnn bench speed``: the framework's time per step against Pinocchio's ABA alone.
+
+Everything is measured side by side in one process, interleaved over several rounds, and
+reported as medians: the machines this runs on are shared and noisy, so a ratio taken in one
+run says more than an absolute time.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+__all__ = [
+    "measure_speed",
+    "aba_us",
+    "step_us",
+    "controller_latency",
+    "batch_throughput",
+    "reference_for",
+    "format_speed",
+]
+
+
+def reference_for(robot, seed: int = 0):
+    """A periodic reference inside the arm's limits (a 1 rad/s sinusoid about mid-range)."""
+    from rbfnn.trajectories import Sinusoid
+
+    lo, hi = robot.angle_limits()
+    mid = np.where(np.isfinite(lo + hi), (lo + hi) / 2, 0.0)
+    half = np.where(np.isfinite(hi - lo), (hi - lo) / 2, np.pi)
+    rng = np.random.default_rng(seed)
+    return Sinusoid(
+        amplitude=np.minimum(0.3, 0.5 * half),
+        omega=1.0,
+        phase=rng.uniform(0, 2 * np.pi, robot.nv),
+        offset=mid,
+    )
+
+
+def aba_us(robot, calls: int = 2000, seed: int = 0) -> float:
+    """Mean time of one ``pin.aba`` call from Python at random states, microseconds."""
+    rng = np.random.default_rng(seed)
+    qs = [robot.random_configuration(rng) for _ in range(64)]
+    vs = [rng.normal(size=robot.nv) for _ in range(64)]
+    taus = [rng.normal(size=robot.nv) for _ in range(64)]
+    m, d, aba = robot.model, robot.data, pin.aba
+    t0 = time.perf_counter()
+    for k in range(calls):
+        i = k & 63
+        aba(m, d, qs[i], vs[i], taus[i])
+    return (time.perf_counter() - t0) / calls * 1e6
+
+
+def step_us(
+    robot,
+    controller: str = "rbfnn-o",
+    *,
+    integrator: str = "rk4",
+    dt: float = 1e-3,
+    seconds: float = 1.0,
+    traj=None,
+    **params,
+) -> float:
+    """Simulation loop time per closed-loop control tick (one plant step), microseconds."""
+    from rbfnn import make_controller, simulate
+
+    res = simulate(
+        robot,
+        make_controller(controller, **params),
+        traj or reference_for(robot),
+        seconds,
+        control_dt=dt,
+        integrator=integrator,
+    )
+    return res.meta["wall_s"] / len(res) * 1e6
+
+
+def controller_latency(
+    robot, *, m: int = 50, dt: float = 1e-3, calls: int = 20000, warmup_s: float = 10.0, traj=None
+) -> np.ndarray:
+    """Latencies of RBFNN-O controller calls in a closed loop, as a hardware loop makes them.
+
+    The controller first learns for ``warmup_s`` in :func:`rbfnn.simulate`; then a loop calls
+    ``ctrl(t, q, v, q_d, v_d, a_d)`` (error on the manifold, Gaussian layer, output and
+    learning step) every ``dt`` while a semi-implicit Euler plant moves the arm, and times the
+    call alone.
+
+    Returns
+    -------
+    numpy.ndarray, shape (calls,)
+        Microseconds per call.
+    """
+    from rbfnn import RBFNN, simulate
+
+    traj = traj or reference_for(robot)
+    ctrl = RBFNN(centers="kmeans", m=m)
+    res = simulate(robot, ctrl, traj, warmup_s, control_dt=dt)
+    t = warmup_s + np.arange(calls) * dt
+    qd, vd, ad = traj.evaluate(t)
+    q, v = res.q[-1].copy(), res.v[-1].copy()
+    model, data = robot.model, robot.data
+    lat = np.empty(calls)
+    clock = time.perf_counter_ns
+    for k in range(calls):
+        t0 = clock()
+        tau = ctrl(t[k], q, v, qd[k], vd[k], ad[k])
+        lat[k] = clock() - t0
+        v = v + dt * pin.aba(model, data, q, v, tau)
+        q = pin.integrate(model, q, dt * v)
+    return lat / 1e3
+
+
+def batch_throughput(
+    robot, B: int = 64, *, dt: float = 1e-3, seconds: float = 0.5, threads: int | None = None
+) -> float:
+    """Robot-steps per second of :func:`rbfnn.batch.simulate_batch` with B RBFNN-O runs.
+
+    The runs differ in their K-means seed and width, so each has its own centres.
+    """
+    from rbfnn import RBFNN
+    from rbfnn.batch import simulate_batch
+    from rbfnn.parallel import default_jobs
+
+    traj = reference_for(robot)
+    ctrls = [
+        RBFNN(centers="kmeans", m=20, seed=b, n_init=1, sigma=0.8 + 0.4 * b / B) for b in range(B)
+    ]
+    out = simulate_batch(
+        robot, ctrls, traj, seconds, control_dt=dt, threads=threads or default_jobs()
+    )
+    return B * len(out[0]) / out[0].meta["wall_s"]
+
+
+def _median_of(fn: Callable[[], float], rounds: int) -> float:
+    return statistics.median(fn() for _ in range(rounds))
+
+
+def measure_speed(
+    *,
+    step_robot: str = "ur5",
+    controller_robot: str = "panda",
+    rounds: int = 5,
+    seconds: float = 1.0,
+    batch: int = 64,
+    paper: bool = True,
+    log: Callable[[str], Any] = print,
+) -> dict[str, Any]:
+    """All the figures of ``rbfnn bench speed``.
+
+    Parameters
+    ----------
+    step_robot : str
+        Robot for the ABA, step and batch figures (registry name).
+    controller_robot : str
+        Robot for the controller latency (RBFNN-O, m = 50).
+    rounds : int
+        Interleaved rounds; medians are reported.
+    seconds : float
+        Simulated seconds per step measurement (1 kHz).
+    batch : int
+        Batch size of the throughput comparison.
+    paper : bool
+        Also time the paper experiment end to end.
+    log : callable
+        Progress messages.
+
+    Returns
+    -------
+    dict
+        The JSON figures (``aba_us``, ``step_rk4_us``, ``step_ratio_rk4``, ``step_euler_us``,
+        ``controller_p50_us``, ``controller_p99_us``, ``batch_speedup_64``, ``paper_s``) and a
+        ``details`` dict with the rest.
+    """
+    from rbfnn.robots import load
+
+    out: dict[str, Any] = {}
+    details: dict[str, Any] = {"rounds": rounds}
+    for name in dict.fromkeys((step_robot, controller_robot)):
+        robot = load(name)
+        traj = reference_for(robot)
+        log(f"{name}: ABA alone and closed-loop steps at 1 kHz, {rounds} interleaved rounds")
+        series: dict[str, list[float]] = {
+            k: [] for k in ("aba", "rk4_rbfnn", "rk4_pd", "euler_rbfnn")
+        }
+        for _ in range(rounds):
+            series["aba"].append(aba_us(robot))
+            series["rk4_rbfnn"].append(step_us(robot, "rbfnn-o", seconds=seconds, traj=traj))
+            series["rk4_pd"].append(step_us(robot, "pd", seconds=seconds, traj=traj))
+            series["euler_rbfnn"].append(
+                step_us(robot, "rbfnn-o", integrator="euler", seconds=seconds, traj=traj)
+            )
+        med = {k: statistics.median(v) for k, v in series.items()}
+        details[name] = {
+            "nv": robot.nv,
+            "aba_us": med["aba"],
+            "step_rk4_rbfnn_o_us": med["rk4_rbfnn"],
+            "step_rk4_pd_us": med["rk4_pd"],
+            "step_euler_rbfnn_o_us": med["euler_rbfnn"],
+            "ratio_rk4_rbfnn_o": med["rk4_rbfnn"] / (4 * med["aba"]),
+            "ratio_rk4_pd": med["rk4_pd"] / (4 * med["aba"]),
+            "ratio_euler_rbfnn_o": med["euler_rbfnn"] / med["aba"],
+        }
+        if name == step_robot:
+            out["aba_us"] = med["aba"]
+            out["step_rk4_us"] = med["rk4_rbfnn"]
+            out["step_ratio_rk4"] = med["rk4_rbfnn"] / (4 * med["aba"])
+            out["step_euler_us"] = med["euler_rbfnn"]
+    robot = load(controller_robot)
+    log(f"{controller_robot}: RBFNN-O (m = 50) controller calls in a closed loop")
+    lat = controller_latency(robot)
+    out["controller_p50_us"] = float(np.percentile(lat, 50))
+    out["controller_p99_us"] = float(np.percentile(lat, 99))
+    details["controller"] = {
+        "robot": controller_robot,
+        "m": 50,
+        "calls": len(lat),
+        "max_us": float(lat.max()),
+    }
+    robot = load(step_robot)
+    log(f"{step_robot}: batched simulation, B = {batch}, against one run at a time")
+    seq_rate = 1e6 / out["step_rk4_us"]
+    bat = _median_of(lambda: batch_throughput(robot, batch), max(1, rounds // 2))
+    out[f"batch_speedup_{batch}"] = bat / seq_rate
+    details["batch"] = {"B": batch, "robot_steps_per_s": bat, "sequential_per_s": seq_rate}
+    if paper:
+        from rbfnn.paper import run_paper
+
+        log("the paper experiment, end to end (figures excluded)")
+        t0 = time.perf_counter()
+        run = run_paper(progress=False)
+        out["paper_s"] = time.perf_counter() - t0
+        details["paper"] = run.timing
+    mj = _mujoco(load(step_robot))
+    if mj is not None:
+        details["mujoco_step_us"] = mj
+    out["details"] = details
+    return out
+
+
+def _mujoco(robot) -> float | None:
+    """MuJoCo's Python stepping loop with a Python PD controller on the same arm, if installed."""
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        return None
+    from .mujoco_peer import mujoco_step_us
+
+    return mujoco_step_us(robot)
+
+
+def format_speed(fig: dict[str, Any]) -> str:
+    """A human-readable summary with the ratios."""
+    d = fig["details"]
+    lines = []
+    for name, v in d.items():
+        if isinstance(v, dict) and "aba_us" in v:
+            lines.append(
+                f"{name} (nv = {v['nv']}): ABA {v['aba_us']:.2f} us | RK4 step with RBFNN-O "
+                f"{v['step_rk4_rbfnn_o_us']:.1f} us = {v['ratio_rk4_rbfnn_o']:.2f} x 4 ABA | "
+                "with PD "
+                f"{v['step_rk4_pd_us']:.1f} us = {v['ratio_rk4_pd']:.2f} x 4 ABA | semi-implicit "
+                f"Euler {v['step_euler_rbfnn_o_us']:.1f} us = {v['ratio_euler_rbfnn_o']:.2f} x ABA"
+            )
+    c = d["controller"]
+    lines.append(
+        f"RBFNN-O call ({c['robot']}, m = {c['m']}, {c['calls']} calls in a closed loop): p50 "
+        f"{fig['controller_p50_us']:.1f} us, p99 {fig['controller_p99_us']:.1f} us "
+        f"({fig['controller_p99_us'] / 10:.1f} % of a 1 ms period)"
+    )
+    b = d["batch"]
+    key = f"batch_speedup_{b['B']}"
+    lines.append(
+        f"batched, B = {b['B']}: {b['robot_steps_per_s']:,.0f} robot-steps/s against "
+        f"{b['sequential_per_s']:,.0f} one at a time = {fig[key]:.1f} x"
+    )
+    if "paper_s" in fig:
+        lines.append(f"paper experiment end to end: {fig['paper_s']:.1f} s")
+    if "mujoco_step_us" in d:
+        lines.append(
+            f"MuJoCo, Python loop with a Python PD controller: {d['mujoco_step_us']:.1f}"
+            " us per 1 ms RK4 step"
+        )
+    return "\n".join(lines)
