@@ -1,7 +1,23 @@
 """Defaults that work on an arm nobody tuned.
 
 Each rule is a small function, documented here and overridable by passing the parameter
-explicitly to the controller.
+explicitly to the controller (``K1``, ``K2``, ``gamma``, ``w0``, ``sigma``, ``m``, ``kp``,
+``kd``). The rules take what the framework knows before the run: the nominal model's inertia
+along the desired trajectory, the control period, and the hidden nodes.
+
+Why these rules (a sketch; the docstrings give the formulas). With ``tau = K2 e2 + ff`` the
+composite error obeys ``M(q) e2' = -K2 e2 + (model - ff)``:
+
+- the feedback part is a set of modes that decay at the eigenvalues ``a`` of ``M^-1 K2``; a
+  digital controller holding its torque over ``dt`` loses ``a dt`` of a mode's error per tick,
+  so ``a dt`` must stay well below 2 (above it the loop is unstable). :func:`default_gains`
+  scales ``K2`` with the inertia each joint moves and caps the common bandwidth so that the
+  fastest mode along the whole trajectory has ``a dt <= 0.5``;
+- the adaptation ``W_i' = Gamma_i S e2_i`` then behaves like an integral action whose corner
+  is ``(Gamma_i / K2_i) |S|^2``; :func:`default_gamma` makes ``Gamma`` proportional to ``K2``
+  so that every joint learns at the same rate, whatever its inertia;
+- the switching delta-modification must not act on weights of the size the task needs, so
+  :func:`default_w0` puts its threshold well above them.
 """
 
 from __future__ import annotations
@@ -14,10 +30,57 @@ if TYPE_CHECKING:
     from rbfnn.robots import Robot
     from rbfnn.trajectories import PeriodicTrajectory
 
-__all__ = ["default_gains", "default_sigma", "default_ctc_gains", "DEFAULT_M"]
+__all__ = [
+    "DEFAULT_M",
+    "default_gains",
+    "closed_loop_rate",
+    "default_gamma",
+    "default_w0",
+    "default_sigma",
+    "default_ctc_gains",
+]
 
-#: Default number of K-means nodes, whatever the number of joints (the paper's choice).
-DEFAULT_M = 20
+#: Default number of K-means nodes, whatever the number of joints: the desired trajectory is a
+#: closed curve in 3n-D for any n, and what sets the node count is how much the torque varies
+#: along it (the harmonics of the reference), not n. 40 nodes keep the approximation error of
+#: a two- or three-harmonic reference below the level the 1 kHz feedback leaves (the paper's
+#: single-harmonic reference needed 20, and "10 are enough").
+DEFAULT_M = 40
+
+
+def _inertias(robot: Robot, trajectory: PeriodicTrajectory, samples: int) -> list[np.ndarray]:
+    t = np.linspace(0.0, trajectory.period, samples, endpoint=False)
+    q, _, _ = trajectory.evaluate(t)
+    return [robot.mass_matrix(c) for c in robot.configuration(q)]
+
+
+def closed_loop_rate(
+    robot: Robot, trajectory: PeriodicTrajectory, K2: np.ndarray, *, samples: int = 64
+) -> float:
+    """Fastest decay rate of the feedback ``K2 e2`` along the trajectory, 1/s.
+
+    ``max_t lambda_max(M(q_d(t))^-1 diag(K2))``: times ``dt``, the share of that mode's
+    error a sampled controller removes in one tick.
+
+    Parameters
+    ----------
+    robot : Robot
+    trajectory : PeriodicTrajectory
+    K2 : numpy.ndarray, shape (nv,)
+        N m s/rad.
+    samples : int
+        Points per period.
+
+    Returns
+    -------
+    float
+    """
+    k = np.sqrt(np.asarray(K2, dtype=float))
+    # eig(M^-1 K2) = eig(K2^1/2 M^-1 K2^1/2), a symmetric matrix.
+    return max(
+        float(np.linalg.eigvalsh(np.linalg.inv(M) * k[:, None] * k[None, :])[-1])
+        for M in _inertias(robot, trajectory, samples)
+    )
 
 
 def default_gains(
@@ -25,23 +88,27 @@ def default_gains(
     trajectory: PeriodicTrajectory,
     dt: float,
     *,
-    bandwidth: float = 20.0,
+    bandwidth: float = 50.0,
     k1: float = 10.0,
+    stability: float = 0.5,
     samples: int = 64,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Default ``K1`` and ``K2`` from the arm's inertia along the trajectory.
 
-    The closed loop of a PD-plus-feedforward controller obeys ``M e2' = -K2 e2 + ...``, so
-    joint ``i``'s composite error decays at about ``K2_i / M_ii``. The rule makes that rate the
-    same on every joint:
-
-    - ``K2_i = lambda2 * max_t M_ii(q_d(t))`` with ``lambda2 = min(bandwidth, 0.1 / dt)`` 1/s
-      (the cap keeps ``lambda2 dt <= 0.1``, well inside the stable range of the sampled loop);
+    - ``K2_i = lambda2 * max_t M_ii(q_d(t))``: each joint's gain is proportional to the
+      largest inertia it moves along the reference, so that every joint's error decays at
+      about the same rate ``lambda2``;
+    - ``lambda2 = min(bandwidth, stability / (dt * rho))`` 1/s, where ``rho`` is
+      :func:`closed_loop_rate` of ``K2`` with ``lambda2 = 1``: the inertia couples the joints,
+      and on arms with nearly aligned axes (a spherical shoulder, a long chain) some mode of
+      ``M^-1 K2`` is many times faster than ``lambda2``; the cap keeps that fastest mode at
+      ``a dt <= stability`` (0.5: no sampled mode overshoots, far from the limit 2);
     - ``K1_i = min(k1, 0.05 / dt)`` 1/s, the corner frequency of ``e2 = e1' + K1 e1``.
 
     Parameters
     ----------
     robot : Robot
+        The nominal model (the controller's).
     trajectory : PeriodicTrajectory
     dt : float
         Control period, s.
@@ -49,6 +116,8 @@ def default_gains(
         ``lambda2`` before the cap, 1/s.
     k1 : float
         ``K1`` before the cap, 1/s.
+    stability : float
+        Largest ``a dt`` allowed for the fastest feedback mode.
     samples : int
         Points per period at which ``M(q_d(t))`` is evaluated.
 
@@ -57,14 +126,70 @@ def default_gains(
     K1, K2 : numpy.ndarray, shape (nv,)
         In 1/s and N m s/rad.
     """
-    t = np.linspace(0.0, trajectory.period, samples, endpoint=False)
-    q, _, _ = trajectory.evaluate(t)
-    cfg = robot.configuration(q)
-    diag = np.max([np.diag(robot.mass_matrix(c)) for c in cfg], axis=0)
-    lam2 = min(bandwidth, 0.1 / dt)
+    Ms = _inertias(robot, trajectory, samples)
+    diag = np.max([np.diag(M) for M in Ms], axis=0)
+    k = np.sqrt(diag)
+    rho = max(float(np.linalg.eigvalsh(np.linalg.inv(M) * k[:, None] * k[None, :])[-1]) for M in Ms)
+    lam2 = min(bandwidth, stability / (dt * rho))
     K2 = lam2 * diag
     K1 = np.full(robot.nv, min(k1, 0.05 / dt))
     return K1, K2
+
+
+def default_gamma(K2: np.ndarray, rate: float = 2.0) -> np.ndarray:
+    """Default learning rate ``Gamma_i = rate * K2_i`` (N m/rad).
+
+    Near convergence ``e2_i ~ (F_i - W_i^T S) / K2_i``, so ``W_i' = Gamma_i S e2_i`` is a
+    gradient flow on the approximation error whose speed is ``(Gamma_i / K2_i) |S|^2``: a
+    ``Gamma`` proportional to ``K2`` makes it the same on every joint, heavy or light. With
+    Gaussian nodes spaced about one width apart ``|S|^2`` is about 1.2 along the trajectory,
+    so ``rate = 2`` 1/s puts the learning corner at about 2.5 1/s, a decade below the default
+    feedback bandwidth (a well-damped adaptive loop). The paper's ``Gamma = 6`` with ``K2 =
+    (3, 1.8)`` is ``rate`` = 2 and 3.3.
+
+    Parameters
+    ----------
+    K2 : numpy.ndarray, shape (nv,)
+    rate : float
+        1/s.
+
+    Returns
+    -------
+    numpy.ndarray, shape (nv,)
+    """
+    return rate * np.asarray(K2, dtype=float)
+
+
+def default_w0(
+    robot: Robot, trajectory: PeriodicTrajectory, m: int, *, factor: float = 10.0, samples: int = 64
+) -> float:
+    """Default switching threshold ``W0`` of the delta-modification (N m).
+
+    ``W0 = factor * sqrt(m) * max_{i,t} |tau_i(t)|`` with ``tau`` the nominal inverse dynamics
+    along the reference: ``factor`` times the norm of a weight column that reproduces the
+    largest torque with every node. The modification ``-delta0 W`` biases the weights once a
+    column reaches ``W0``, so ``W0`` must sit above what the task needs (the paper's 10 suits
+    its 2-DOF arm, not a UR5 whose shoulder needs 60 N m); ``factor = 10`` leaves room for
+    dynamics the model does not know (payload, friction).
+
+    Parameters
+    ----------
+    robot : Robot
+    trajectory : PeriodicTrajectory
+    m : int
+        Number of nodes.
+    factor : float
+    samples : int
+
+    Returns
+    -------
+    float
+    """
+    t = np.linspace(0.0, trajectory.period, samples, endpoint=False)
+    q, v, a = trajectory.evaluate(t)
+    tau = robot.rnea_batch(robot.configuration(q), v, a)
+    scale = float(np.abs(tau).max())
+    return factor * np.sqrt(m) * max(scale, 1e-3)
 
 
 def default_sigma(centers: np.ndarray, factor: float = 1.0) -> float:
@@ -72,8 +197,11 @@ def default_sigma(centers: np.ndarray, factor: float = 1.0) -> float:
 
     ``sigma = factor * median_j min_{k != j} ||mu_j - mu_k||``: the median distance from a node
     to its nearest neighbour, so that consecutive nodes along the path overlap (at the midpoint
-    between two neighbours each Gaussian is ``exp(-1/4) ~ 0.78``). For the paper's 20 K-means
-    nodes this gives about 0.93, near the paper's 1.1. A single node gets ``sigma = 1``.
+    between two neighbours each Gaussian is ``exp(-1/4) ~ 0.78``) and ``|S(Z_d)|^2`` stays
+    near 1.2 along the trajectory whatever the dimension. Wider Gaussians approximate better
+    but lower the PE level steeply (Lemma 2); this is the balance that converges within a few
+    hundred periods. For the paper's reference and 20 K-means nodes it gives 0.54 (the paper
+    used 1.1). A single node gets ``sigma = 1``.
 
     Parameters
     ----------

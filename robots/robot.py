@@ -75,6 +75,9 @@ class Robot:
         self.nv = int(model.nv)
         self.joint_names = [model.names[j] for j in range(1, model.njoints)]
         self.xml = xml
+        #: Frame a payload is attached to by default (see rbfnn.robots.with_payload); None:
+        #: the frame farthest out on the last joint.
+        self.tool_frame: str | None = None
         self._geometry: dict[str, pin.GeometryModel] = {}
 
     # ----------------------------------------------------------------------------- loading
@@ -121,16 +124,13 @@ class Robot:
         _check_fixed_base(p, model)
         locked = _normalise_locks(p, model, lock_joints)
         if locked:
-            q_ref = pin.neutral(model)
-            ids = []
-            for jname, value in locked.items():
-                jid = model.getJointId(jname)
-                j = model.joints[jid]
-                if j.nq != 1:
-                    raise URDFError(p, "can only lock 1-DOF joints.", f"joint '{jname}'")
-                q_ref[j.idx_q] = value
-                ids.append(jid)
-            model = pin.buildReducedModel(model, ids, q_ref)
+            ids, q_ref = _lock_reference(p, model, locked)
+            try:
+                model = pin.buildReducedModel(model, ids, q_ref)
+            except (RuntimeError, ValueError) as exc:  # e.g. a joint named like a link
+                raise URDFError(
+                    p, f"Pinocchio could not lock joints {sorted(locked)}: {exc}", "lock_joints"
+                ) from None
         if model.nv == 0:
             raise URDFError(p, "has no movable joint; expected an arm with at least one joint.")
         robot = cls(
@@ -319,7 +319,7 @@ class Robot:
 
     def copy(self) -> Robot:
         """A robot sharing nothing mutable with this one (own model and data)."""
-        return Robot(
+        r = Robot(
             pin.Model(self.model),
             self.name,
             self.urdf_path,
@@ -327,6 +327,8 @@ class Robot:
             self.locked,
             self.xml,
         )
+        r.tool_frame = self.tool_frame
+        return r
 
     # ----------------------------------------------------------------------------- geometry
     def geometry(self, kind: str = "visual") -> pin.GeometryModel:
@@ -365,12 +367,7 @@ class Robot:
                 self.urdf_path or self.name, f"geometry could not be loaded: {exc}"
             ) from None
         if self.locked:
-            q_ref = pin.neutral(full)
-            ids = []
-            for jname, value in self.locked.items():
-                jid = full.getJointId(jname)
-                q_ref[full.joints[jid].idx_q] = value
-                ids.append(jid)
+            ids, q_ref = _lock_reference(self.urdf_path or self.name, full, self.locked)
             _, geom = pin.buildReducedModel(full, geom, ids, q_ref)
         self._geometry[kind] = geom
         return geom
@@ -418,6 +415,33 @@ def _check_fixed_base(path: Path, model: pin.Model) -> None:
                 "floating/planar root joint, or lock it).",
                 element=f"joint '{model.names[jid]}'",
             )
+
+
+def _lock_reference(
+    path: Path | str, model: pin.Model, locked: dict[str, float]
+) -> tuple[list[int], np.ndarray]:
+    """Joint ids to lock and the configuration they are locked at.
+
+    A 1-DOF joint is held at its value (rad or m); a continuous joint (``nq = 2``) at the angle
+    given, stored as ``(cos, sin)``.
+    """
+    q_ref = pin.neutral(model)
+    ids = []
+    for jname, value in locked.items():
+        jid = model.getJointId(jname)
+        j = model.joints[jid]
+        if j.nq == 1:
+            q_ref[j.idx_q] = value
+        elif j.nq == 2 and j.nv == 1:
+            q_ref[j.idx_q : j.idx_q + 2] = np.cos(value), np.sin(value)
+        else:
+            raise URDFError(
+                path,
+                "can only lock 1-DOF (revolute, prismatic, continuous) joints.",
+                f"joint '{jname}'",
+            )
+        ids.append(jid)
+    return ids, q_ref
 
 
 def _normalise_locks(

@@ -147,8 +147,21 @@ def _check_structure(path: Path, root: etree._Element) -> None:
                 raise URDFError(path, f"has a closed kinematic loop through link {node!r}.")
             seen.add(node)
             node = joint_parent[node]
+    # Links welded to the root by fixed joints never move: their inertia cannot enter the
+    # dynamics, so a bad tensor there is only worth a warning (TIAGo's antennas have one).
+    welded, frontier = {roots[0]}, [roots[0]]
+    children: dict[str, list[tuple[str, str]]] = {}
+    for el in joints:
+        children.setdefault(el.find("parent").get("link"), []).append(
+            (el.find("child").get("link"), el.get("type"))
+        )
+    while frontier:
+        for child, jtype in children.get(frontier.pop(), []):
+            if jtype == "fixed":
+                welded.add(child)
+                frontier.append(child)
     for el in root.findall("link"):
-        _check_inertial(path, el)
+        _check_inertial(path, el, welded=el.get("name") in welded)
 
 
 def _float_attr(path: Path, el: etree._Element, attr: str, where: str) -> float:
@@ -162,7 +175,7 @@ def _float_attr(path: Path, el: etree._Element, attr: str, where: str) -> float:
     return value
 
 
-def _check_inertial(path: Path, link: etree._Element) -> None:
+def _check_inertial(path: Path, link: etree._Element, *, welded: bool = False) -> None:
     inertial = link.find("inertial")
     if inertial is None:
         return
@@ -187,6 +200,14 @@ def _check_inertial(path: Path, link: etree._Element) -> None:
     )
     eig = np.linalg.eigvalsh(tensor)
     if mass > 0 and (eig.min() < -1e-12 * max(1.0, abs(eig).max())):
+        if welded:
+            warnings.warn(
+                f"{path}: {where}: the inertia tensor has eigenvalues "
+                f"{np.round(eig, 9).tolist()} (not positive semi-definite); the link is fixed "
+                "to the base, so the dynamics are unaffected.",
+                stacklevel=4,
+            )
+            return
         raise URDFError(
             path,
             f"has an inertia tensor with eigenvalues {np.round(eig, 9).tolist()}; expected a "
@@ -194,7 +215,7 @@ def _check_inertial(path: Path, link: etree._Element) -> None:
             where + " <inertia>",
         )
     a, b, c = np.sort(eig)
-    if mass > 0 and a + b < c * (1 - 1e-6) - 1e-12:
+    if mass > 0 and not welded and a + b < c * (1 - 1e-6) - 1e-12:
         warnings.warn(
             f"{path}: {where}: principal moments {[a, b, c]} violate the triangle inequality; "
             "the link is not a physical rigid body (the dynamics are still computed).",

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.linalg.blas import dger as _dger
 
+from ..defaults import DEFAULT_M
 from ..errors import ParameterError
 from ..rbf import GaussianRBF
 from ..validation import as_gain, check_int, check_positive_scalar, fmt
@@ -39,14 +40,17 @@ class RBFNN(PDController):
         rate over ``kmeans_periods`` periods (or the first ``kmeans_samples`` ticks).
         ``"lattice"``: ``lattice_levels`` levels per input. An array is used as given.
     m : int
-        Number of K-means nodes (paper: 20).
+        Number of K-means nodes (paper: 20); default :data:`rbfnn.defaults.DEFAULT_M`.
     sigma : float or "auto"
         Gaussian width (paper: 1.1). ``"auto"``: :func:`rbfnn.defaults.default_sigma` from the
         node spacing.
-    gamma : float or array_like, shape (nv,)
-        Learning rate ``Gamma`` (paper: 6).
-    w0 : float
+    gamma : float, array_like of shape (nv,), or "auto"
+        Learning rate ``Gamma`` (paper: 6). ``"auto"``: proportional to ``K2``, see
+        :func:`rbfnn.defaults.default_gamma`.
+    w0 : float or "auto"
         Switching threshold ``W0`` of the delta-modification, on each column norm (paper: 10).
+        ``"auto"``: above the weights the nominal torques need, see
+        :func:`rbfnn.defaults.default_w0`.
     delta0 : float
         Leakage ``delta0`` applied to a column whose norm reached ``w0``.
     lattice_levels : int or array_like
@@ -65,6 +69,8 @@ class RBFNN(PDController):
     ----------
     centers_ : numpy.ndarray, shape (m, 3n)
     sigma_ : float
+    gamma_ : numpy.ndarray, shape (nv,)
+    w0_ : float
     weights_ : numpy.ndarray, shape (m, nv)
         The adapted ``W`` (column ``i`` drives joint ``i``).
     """
@@ -78,10 +84,10 @@ class RBFNN(PDController):
         K2: Any = "auto",
         *,
         centers: str | ArrayLike = "kmeans",
-        m: int = 20,
+        m: int = DEFAULT_M,
         sigma: Any = "auto",
-        gamma: Any = 6.0,
-        w0: float = 10.0,
+        gamma: Any = "auto",
+        w0: Any = "auto",
         delta0: float = 0.01,
         lattice_levels: Any = 3,
         seed: int = 0,
@@ -110,9 +116,10 @@ class RBFNN(PDController):
         if not (isinstance(sigma, str) and sigma == "auto"):
             check_positive_scalar(sigma, "sigma", owner)
         self.sigma = sigma
-        as_gain(gamma, "gamma", owner)
+        if not _auto(gamma):
+            as_gain(gamma, "gamma", owner)
         self.gamma = gamma
-        self.w0 = check_positive_scalar(w0, "w0", owner)
+        self.w0 = w0 if _auto(w0) else check_positive_scalar(w0, "w0", owner)
         self.delta0 = check_positive_scalar(delta0, "delta0", owner, allow_zero=True)
         self.lattice_levels = lattice_levels
         self.seed = int(seed)
@@ -128,7 +135,7 @@ class RBFNN(PDController):
         super()._setup(robot, trajectory, dt)
         from rbfnn.trajectories import kmeans_centers, lattice_centers, lattice_levels_for
 
-        from ..defaults import default_sigma
+        from ..defaults import default_gamma, default_sigma, default_w0
 
         p = 3 * robot.nv
         if isinstance(self.centers, str):
@@ -161,10 +168,14 @@ class RBFNN(PDController):
         self.centers_ = c
         self.sigma_ = default_sigma(c) if self.sigma == "auto" else float(self.sigma)
         self.rbf_ = GaussianRBF(c, self.sigma_)
-        self.gamma_ = as_gain(self.gamma, "gamma", "RBFNN", robot.nv)
+        if _auto(self.gamma):
+            self.gamma_ = default_gamma(self.K2_)
+        else:
+            self.gamma_ = as_gain(self.gamma, "gamma", "RBFNN", robot.nv)
+        self.w0_ = default_w0(robot, trajectory, self.rbf_.m) if _auto(self.w0) else self.w0
         self._gdt = self.gamma_ * dt
-        self._w0sq = self.w0**2
-        self._w0_check = self.w0 * (1.0 - 1e-9)  # margin for rounding in the bound
+        self._w0sq = self.w0_**2
+        self._w0_check = self.w0_ * (1.0 - 1e-9)  # margin for rounding in the bound
         self._m = self.rbf_.m
 
     def reset(self) -> None:
@@ -242,6 +253,12 @@ class RBFNN(PDController):
         if hasattr(self, "sigma_"):
             out["sigma_"] = self.sigma_
             out["m_"] = int(self.rbf_.m)
+            out["gamma_"] = self.gamma_.tolist()
+            out["w0_"] = self.w0_
         if isinstance(self.lattice_levels, np.ndarray):
             out["lattice_levels"] = fmt(self.lattice_levels)
         return out
+
+
+def _auto(x: Any) -> bool:
+    return isinstance(x, str) and x == "auto"

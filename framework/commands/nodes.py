@@ -1,0 +1,135 @@
+"""``rbfnn nodes``: choosing the number of hidden nodes (the paper's Remark 5).
+
+For each candidate ``m`` it places ``m`` K-means nodes along the reference (as RBFNN-O does) and
+reports the PE level, the fill and the separation distances, beside the same figures for the
+smallest lattice of at least ``m`` nodes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from .args import int_list, positive_float, positive_int
+
+__all__ = ["register", "run", "node_table", "format_levels"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    pp = sub.add_parser(
+        "nodes",
+        help="PE level, fill and separation distance of m K-means nodes vs a lattice",
+        description="For each m: the PE level (lambda_min of the integral of S S^T over one "
+        "period, Definition 1), the fill distance and the separation distance (Lemma 2) of m "
+        "K-means nodes along the reference, and of the smallest lattice with at least m "
+        "nodes. The reference is the one 'rbfnn run' uses with the same options.",
+    )
+    pp.add_argument("--robot", default="ur5", help="registry name, chain<N> or URDF path")
+    pp.add_argument("--m", type=int_list, default=[10, 20, 40], help="node counts, e.g. 10,20,40")
+    pp.add_argument("--rate", type=positive_float, default=1000.0, help="sampling rate, Hz")
+    pp.add_argument("--seed", type=int, default=0, help="seed of the Fourier reference")
+    pp.add_argument("--period", type=positive_float, default=None, help="reference period, s")
+    pp.add_argument("--harmonics", type=positive_int, default=None, help="Fourier harmonics")
+    pp.add_argument(
+        "--sigma",
+        type=positive_float,
+        default=None,
+        help="one Gaussian width for every node set (default: each set's own default width)",
+    )
+    pp.add_argument("--n-init", type=positive_int, default=10, help="K-means restarts")
+    pp.add_argument("--kmeans-seed", type=int, default=0, help="K-means random_state")
+    pp.add_argument(
+        "--samples", type=positive_int, default=4096, help="quadrature points per period"
+    )
+    pp.add_argument("--json", metavar="PATH", default=None, help="also write the table as JSON")
+    pp.set_defaults(func=run)
+
+
+def format_levels(levels: list[int] | None) -> str:
+    """``[3, 2, 2, 1, 1]`` -> ``"3 x 2^2"`` (inputs with one level are left out)."""
+    if not levels:
+        return "-"
+    parts = []
+    for lv in sorted({lv for lv in levels if lv > 1}, reverse=True):
+        k = levels.count(lv)
+        parts.append(f"{lv}^{k}" if k > 1 else f"{lv}")
+    return " x ".join(parts) or "1"
+
+
+def node_table(
+    robot, trajectory, ms, *, dt, sigma=None, n_init=10, kmeans_seed=0, samples=4096
+) -> list[dict]:
+    """K-means and comparable-lattice reports for each ``m`` (dicts of :class:`NodeReport`)."""
+    import numpy as np
+    from rbfnn.trajectories import comparable_lattice, kmeans_centers, node_report
+
+    t = np.arange(max(2, int(round(trajectory.period / dt)))) * dt
+    Z = trajectory.zd(t)
+    rows = []
+    for m in ms:
+        C = kmeans_centers(Z, m, seed=kmeans_seed, n_init=n_init)
+        km = node_report(trajectory, C, sigma, kind="kmeans", samples=samples)
+        L, levels = comparable_lattice(Z, m)
+        lat = node_report(trajectory, L, sigma, kind="lattice", samples=samples, levels=levels)
+        rows += [{"m_requested": m, **km.to_dict()}, {"m_requested": m, **lat.to_dict()}]
+    return rows
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..experiment import ExperimentConfig, build_robot, build_trajectory
+    from ..io import write_json
+
+    changes = {"robot": args.robot, "seed": args.seed, "rate": args.rate}
+    if args.period is not None:
+        changes["period"] = args.period
+    if args.harmonics is not None:
+        changes["harmonics"] = args.harmonics
+    config = ExperimentConfig(**changes)
+    robot = build_robot(config)
+    traj = build_trajectory(config, robot)
+    t0 = time.perf_counter()
+    rows = node_table(
+        robot,
+        traj,
+        args.m,
+        dt=config.control_dt,
+        sigma=args.sigma,
+        n_init=args.n_init,
+        kmeans_seed=args.kmeans_seed,
+        samples=args.samples,
+    )
+    wall = time.perf_counter() - t0
+    width = (
+        "each set's default width (median nearest-node distance)"
+        if args.sigma is None
+        else (f"sigma = {args.sigma:g} for every set")
+    )
+    print(f"{robot.name}: {3 * robot.nv} network inputs, reference {traj!r}; {width}.")
+    print(
+        f"{'nodes':<8} {'m':>5}  {'lattice levels':<16} {'sigma':>8}  {'PE level (s)':>12}  "
+        f"{'alpha_1 (s)':>11}  {'fill dist':>9}  {'separation':>10}"
+    )
+    for r in rows:
+        print(
+            f"{r['kind']:<8} {r['m']:>5}  {format_levels(r['levels']):<16} {r['sigma']:>8.3g}  "
+            f"{r['pe_level']:>12.3e}  {r['pe_upper']:>11.3e}  {r['fill_distance']:>9.3g}  "
+            f"{r['separation_distance']:>10.3g}"
+        )
+    print(
+        "PE level: lambda_min of the integral of S S^T over one period (higher: faster "
+        "convergence of the least-excited weights); fill distance: farthest the reference "
+        f"gets from a node; separation: half the closest node pair. ({wall:.1f} s)"
+    )
+    if args.json:
+        doc = {
+            "robot": robot.name,
+            "nv": robot.nv,
+            "trajectory": repr(traj),
+            "period": traj.period,
+            "sigma": args.sigma,
+            "rows": rows,
+        }
+        write_json(Path(args.json), doc)
+        print(f"Wrote {args.json}")
+    return 0

@@ -1,0 +1,262 @@
+"""``rbfnn run``: one closed-loop experiment on any arm.
+
+``rbfnn run --robot ur5 --controller rbfnn-o --duration 300 --out DIR`` builds the experiment
+from the options (:mod:`rbfnn.experiment`), runs it with a progress bar, prints the per-joint
+metrics of the last period and writes ``DIR/result.npz`` (:class:`rbfnn.Result`),
+``DIR/metrics.json`` (``{"robot", "controller", "nv", "MATE", "MAAE", "RMS"}``) and
+``DIR/run.json`` (the configuration, status and timing).
+
+The work is split so that more outputs are a few lines each: :func:`add_arguments` (options),
+:func:`config_from_args`, :func:`execute` (build, run, save; returns a :class:`RunOutcome` with
+the experiment, robot and result at hand, and takes a simulation ``callback``) and
+:func:`report` (printing).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from .args import float_list, positive_float, positive_int
+
+if TYPE_CHECKING:
+    from ..experiment import Experiment, ExperimentConfig
+    from ..result import Result
+
+__all__ = [
+    "register",
+    "add_arguments",
+    "config_from_args",
+    "execute",
+    "report",
+    "run",
+    "RunOutcome",
+]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    pp = sub.add_parser(
+        "run",
+        help="run one closed-loop experiment on any arm and write its result and metrics",
+        description="Simulate one controller tracking a periodic reference on an arm: the "
+        "paper's reference on the paper arm, a random Fourier series within the limits "
+        "elsewhere. Friction and a payload can be added to the plant only (unknown "
+        "dynamics), and the model-based controllers' nominal model can be perturbed.",
+    )
+    add_arguments(pp)
+    pp.set_defaults(func=run)
+
+
+def _param(text: str) -> tuple[str, Any]:
+    """``NAME=VALUE`` with a JSON value (``m=20``, ``K1=[5,5]``) or a plain string."""
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip():
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    try:
+        parsed = json.loads(value)
+    except json.JSONDecodeError:
+        parsed = value
+    return name.strip(), parsed
+
+
+def add_arguments(pp: argparse.ArgumentParser) -> None:
+    """The options of ``rbfnn run``."""
+    g = pp.add_argument_group("robot and controller")
+    g.add_argument("--robot", default="ur5", help="registry name (rbfnn robots), chain<N>, URDF")
+    g.add_argument("--lock", default=None, help="joints to lock, comma-separated")
+    g.add_argument("--controller", default="rbfnn-o", help="pd, pid, mbff, ctc, rbfnn-o, ...")
+    g.add_argument(
+        "--param",
+        type=_param,
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="controller parameter (repeatable), e.g. --param m=20 --param K1=5",
+    )
+    g.add_argument("--m", type=positive_int, default=None, help="RBFNN node count")
+    g = pp.add_argument_group("simulation")
+    g.add_argument("--duration", type=positive_float, default=300.0, help="simulated s")
+    g.add_argument("--rate", type=positive_float, default=1000.0, help="control rate, Hz")
+    g.add_argument("--substeps", type=positive_int, default=1, help="plant steps per tick")
+    g.add_argument("--integrator", choices=("rk4", "euler"), default="rk4")
+    g = pp.add_argument_group("reference")
+    g.add_argument("--trajectory", choices=("auto", "fourier", "paper"), default="auto")
+    g.add_argument("--seed", type=int, default=0, help="seed of the Fourier reference")
+    g.add_argument("--period", type=positive_float, default=None, help="period, s")
+    g.add_argument("--harmonics", type=positive_int, default=None, help="Fourier harmonics")
+    g.add_argument("--amplitude", type=positive_float, default=1.0, help="max excursion, rad")
+    g = pp.add_argument_group("unknown dynamics (plant only) and nominal model")
+    g.add_argument("--friction", type=float_list, default=[0.0], help="viscous friction, N m s/rad")
+    g.add_argument("--coulomb", type=float_list, default=[0.0], help="Coulomb friction, N m")
+    g.add_argument("--payload", type=float, default=0.0, help="mass at the tool, kg")
+    g.add_argument("--payload-offset", type=float_list, default=[0.0, 0.0, 0.0], help="x,y,z in m")
+    g.add_argument(
+        "--nominal-scale",
+        type=positive_float,
+        default=1.0,
+        help="MBFF/CTC nominal model: link masses and inertias times this",
+    )
+    g.add_argument("--nominal-spread", type=float, default=0.0, help="per-link random factor")
+    g.add_argument("--nominal-seed", type=int, default=0, help="seed of the per-link factors")
+    g = pp.add_argument_group("output")
+    g.add_argument("--out", default=None, help="output folder (default ./rbfnn-run/ROBOT-CTRL)")
+    g.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _scalar_or_list(x: list[float]) -> float | list[float]:
+    return x[0] if len(x) == 1 else list(x)
+
+
+def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
+    """The :class:`~rbfnn.experiment.ExperimentConfig` the options describe."""
+    from ..errors import ParameterError
+    from ..experiment import ExperimentConfig
+
+    params = dict(args.param)
+    if args.m is not None:
+        params["m"] = args.m
+    if len(args.payload_offset) != 3:
+        raise ParameterError(
+            f"The '--payload-offset' option needs 3 numbers (x, y, z in m). Got "
+            f"{args.payload_offset} instead."
+        )
+    changes: dict[str, Any] = {
+        "robot": args.robot,
+        "lock_joints": [j.strip() for j in args.lock.split(",") if j.strip()]
+        if args.lock
+        else None,
+        "controller": args.controller,
+        "params": params,
+        "duration": args.duration,
+        "rate": args.rate,
+        "substeps": args.substeps,
+        "integrator": args.integrator,
+        "trajectory": args.trajectory,
+        "seed": args.seed,
+        "amplitude": args.amplitude,
+        "viscous": _scalar_or_list(args.friction),
+        "coulomb": _scalar_or_list(args.coulomb),
+        "payload": args.payload,
+        "payload_offset": list(args.payload_offset),
+        "nominal_scale": args.nominal_scale,
+        "nominal_spread": args.nominal_spread,
+        "nominal_seed": args.nominal_seed,
+    }
+    if args.period is not None:
+        changes["period"] = args.period
+    if args.harmonics is not None:
+        changes["harmonics"] = args.harmonics
+    return ExperimentConfig(**changes)
+
+
+@dataclass
+class RunOutcome:
+    """What :func:`execute` produced, kept at hand for further outputs.
+
+    Attributes
+    ----------
+    experiment : Experiment
+    result : Result
+    metrics : dict
+        ``metrics.json``'s content.
+    out : pathlib.Path
+        The output folder.
+    files : dict of str to pathlib.Path
+        What was written.
+    wall : float
+        Wall-clock seconds of the simulation.
+    """
+
+    experiment: Experiment
+    result: Result
+    metrics: dict[str, Any]
+    out: Path
+    files: dict[str, Path] = field(default_factory=dict)
+    wall: float = 0.0
+
+    @property
+    def robot(self):
+        """The nominal robot (for a viewer: the arm the result's configurations belong to)."""
+        return self.experiment.robot
+
+
+def execute(
+    args: argparse.Namespace,
+    *,
+    callback: Callable[[float, Any, Any], Any] | None = None,
+    callback_every: int = 10,
+) -> RunOutcome:
+    """Build the experiment, run it, and write ``result.npz``, ``metrics.json``, ``run.json``.
+
+    A run that diverges is saved too (partial result, metrics of what was simulated), with
+    ``status == "diverged"`` in ``run.json``.
+    """
+    from ..experiment import build
+    from ..io import write_json
+
+    config = config_from_args(args)
+    exp = build(config)
+    default_out = Path("rbfnn-run") / f"{exp.robot.name}-{config.controller}"
+    out = Path(args.out) if args.out else default_out
+    label = False if args.quiet else f"{exp.robot.name} {config.controller}"
+    t0 = time.perf_counter()
+    result = exp.run(
+        progress=label, callback=callback, callback_every=callback_every, on_divergence="return"
+    )
+    wall = time.perf_counter() - t0
+    metrics = exp.metrics_doc(result)
+    files = {
+        "result": result.save(out / "result.npz"),
+        "metrics": write_json(out / "metrics.json", metrics),
+    }
+    files["run"] = write_json(
+        out / "run.json",
+        {
+            "config": config.to_dict(),
+            "status": result.status,
+            "message": result.message,
+            "window_s": exp.window,
+            "ticks": len(result.t),
+            "wall_s": wall,
+            "trajectory": repr(exp.trajectory),
+            "controller": exp.controller.params(),
+        },
+    )
+    return RunOutcome(exp, result, metrics, out, files, wall)
+
+
+def report(outcome: RunOutcome) -> None:
+    """Print the per-joint metrics of the last period and the files written."""
+    exp, res, m = outcome.experiment, outcome.result, outcome.metrics
+    c = exp.config
+    print(
+        f"{exp.robot.name} ({exp.robot.nv} joints), {c.controller}: {res.t[-1] + c.control_dt:g} s "
+        f"at {c.rate:g} Hz, {len(res.t):,} ticks in {outcome.wall:.1f} s wall."
+    )
+    print(f"Metrics over the last {exp.window:.4g} s (one period of {exp.trajectory!r}):")
+    w = max(12, max(len(j) for j in exp.robot.joint_names))
+    print(f"  {'joint':<{w}}  {'MATE (rad)':>11}  {'MAAE (N m)':>11}  {'RMS (rad)':>11}")
+    for i in range(exp.robot.nv):
+        print(
+            f"  {exp.robot.velocity_joint(i):<{w}}  {m['MATE'][i]:>11.3e}  "
+            f"{m['MAAE'][i]:>11.3e}  {m['RMS'][i]:>11.3e}"
+        )
+    print(
+        f"  {'max':<{w}}  {max(m['MATE']):>11.3e}  {max(m['MAAE']):>11.3e}  {max(m['RMS']):>11.3e}"
+    )
+    print("Wrote " + ", ".join(str(p) for p in outcome.files.values()))
+
+
+def run(args: argparse.Namespace) -> int:
+    outcome = execute(args)
+    report(outcome)
+    if not outcome.result.ok:
+        print(f"rbfnn: {outcome.result.message}", file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,343 @@
+"""One closed-loop experiment from plain configuration (names and numbers).
+
+:class:`ExperimentConfig` holds everything a run depends on as JSON-able values: the robot by
+name or path, the controller by registry name with its parameters, the reference, what the
+plant adds to the URDF (friction, payload) and how the model-based controllers' nominal model
+is wrong. :func:`build` turns it into the objects (robot, trajectory, plant, nominal model,
+controller), and :meth:`Experiment.run` simulates. ``rbfnn run`` is this module behind a
+command line; sweeps build many configurations and reuse the ``build_*`` steps.
+
+>>> from rbfnn.experiment import ExperimentConfig, build
+>>> exp = build(ExperimentConfig(robot="ur5", controller="rbfnn-o", duration=10.0))
+>>> result = exp.run()                                             # doctest: +SKIP
+>>> exp.metrics_doc(result)["MATE"]                                # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from rbfnn.trajectories.fourier import DEFAULT_HARMONICS, DEFAULT_PERIOD
+
+from .controllers import Controller, controllers, make_controller
+from .errors import ParameterError
+from .simulator import Plant, simulate
+from .validation import check_choice, check_int, check_positive_scalar
+
+if TYPE_CHECKING:
+    from rbfnn.robots import Robot
+    from rbfnn.trajectories import PeriodicTrajectory
+
+    from .result import Result
+
+__all__ = [
+    "ExperimentConfig",
+    "Experiment",
+    "build",
+    "build_robot",
+    "build_trajectory",
+    "build_plant",
+    "build_nominal",
+    "build_controller",
+    "TRAJECTORIES",
+]
+
+#: Reference kinds: ``"auto"`` is the paper's ``[sin t, cos t]`` on the paper arm and a random
+#: Fourier series (:meth:`rbfnn.trajectories.FourierTrajectory.random`) on any other arm.
+TRAJECTORIES = ("auto", "fourier", "paper")
+
+
+@dataclass
+class ExperimentConfig:
+    """Everything one run depends on, as plain values (JSON-able with :meth:`to_dict`).
+
+    Attributes
+    ----------
+    robot : str
+        Registry name (``rbfnn.robots.available()``), ``"chain<N>"``, or a URDF path.
+    lock_joints : list of str, optional
+        Joints to lock (replaces a registered arm's own locks).
+    controller : str
+        Controller registry name (``rbfnn.controllers``), e.g. ``"rbfnn-o"``, ``"pd"``,
+        ``"mbff"``.
+    params : dict
+        Controller parameters (``{"m": 20, "K1": 5.0}``); the rest take their defaults.
+    duration : float
+        Simulated time, s.
+    rate : float
+        Control rate, Hz (the control period is ``1 / rate``).
+    substeps : int
+        Plant integration steps per control period.
+    integrator : {"rk4", "euler"}
+    trajectory : {"auto", "fourier", "paper"}
+        See :data:`TRAJECTORIES`.
+    period : float
+        Period of the Fourier reference, s.
+    harmonics : int
+        Harmonics of the Fourier reference.
+    seed : int
+        Seed of the Fourier reference.
+    margin : float
+        Fraction of each joint limit the Fourier reference keeps free.
+    amplitude : float
+        Largest excursion of the Fourier reference from its centre, rad (or m).
+    viscous, coulomb : float or list of float
+        Joint friction in the plant only: N m s/rad, and N m.
+    payload : float
+        Mass at the tool, in the plant only, kg.
+    payload_offset : list of 3 float
+        Its position in the tool frame, m.
+    nominal_scale : float
+        The model-based controllers' (MBFF, CTC) nominal model has link masses and inertias
+        times this factor.
+    nominal_spread : float
+        ... and times a seeded per-link factor in ``[1 - spread, 1 + spread]``.
+    nominal_seed : int
+        Seed of the per-link factors.
+    """
+
+    robot: str = "ur5"
+    lock_joints: list[str] | None = None
+    controller: str = "rbfnn-o"
+    params: dict[str, Any] = field(default_factory=dict)
+    duration: float = 300.0
+    rate: float = 1000.0
+    substeps: int = 1
+    integrator: str = "rk4"
+    trajectory: str = "auto"
+    period: float = DEFAULT_PERIOD
+    harmonics: int = DEFAULT_HARMONICS
+    seed: int = 0
+    margin: float = 0.1
+    amplitude: float = 1.0
+    viscous: float | list[float] = 0.0
+    coulomb: float | list[float] = 0.0
+    payload: float = 0.0
+    payload_offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    nominal_scale: float = 1.0
+    nominal_spread: float = 0.0
+    nominal_seed: int = 0
+
+    def __post_init__(self) -> None:
+        owner = "ExperimentConfig"
+        check_positive_scalar(self.duration, "duration", owner)
+        check_positive_scalar(self.rate, "rate", owner)
+        check_int(self.substeps, "substeps", owner)
+        check_choice(self.integrator, "integrator", owner, ("rk4", "euler"))
+        check_choice(self.trajectory, "trajectory", owner, TRAJECTORIES)
+        check_positive_scalar(self.period, "period", owner)
+        check_int(self.harmonics, "harmonics", owner)
+        check_int(self.seed, "seed", owner, minimum=0)
+        check_positive_scalar(self.amplitude, "amplitude", owner)
+        check_positive_scalar(self.payload, "payload", owner, allow_zero=True)
+        check_positive_scalar(self.nominal_scale, "nominal_scale", owner)
+        if self.controller.lower() not in controllers:
+            raise ParameterError(
+                f"The 'controller' parameter of ExperimentConfig must be one of "
+                f"{', '.join(sorted(controllers))}. Got {self.controller!r} instead."
+            )
+        if not isinstance(self.params, dict):
+            raise ParameterError(
+                "The 'params' parameter of ExperimentConfig must be a dict of controller "
+                f"parameters. Got {self.params!r} instead."
+            )
+
+    @property
+    def control_dt(self) -> float:
+        """Control period, s."""
+        return 1.0 / self.rate
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able form (see :meth:`from_dict`)."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> ExperimentConfig:
+        """Build from a dict such as :meth:`to_dict` returns; unknown keys are an error."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ParameterError(
+                f"ExperimentConfig has no setting(s) {unknown}; known settings: {sorted(known)}."
+            )
+        return cls(**d)
+
+    def replace(self, **changes: Any) -> ExperimentConfig:
+        """A copy with some settings changed (``dataclasses.replace``)."""
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass
+class Experiment:
+    """The objects of one run, built by :func:`build`.
+
+    Attributes
+    ----------
+    config : ExperimentConfig
+    robot : Robot
+        The nominal robot, as its URDF describes it (what the controllers are set up with).
+    trajectory : PeriodicTrajectory
+    plant : Plant
+        What is simulated: ``robot`` with the payload, and the friction.
+    nominal : Robot
+        The model given to model-based controllers (``robot`` unless perturbed).
+    controller : Controller
+    """
+
+    config: ExperimentConfig
+    robot: Robot
+    trajectory: PeriodicTrajectory
+    plant: Plant
+    nominal: Robot
+    controller: Controller
+
+    @property
+    def window(self) -> float:
+        """The metrics window: the last period (or the whole run if shorter), s."""
+        return min(self.trajectory.period, self.config.duration)
+
+    def run(
+        self,
+        *,
+        progress: bool | str | Callable[[float], Any] = False,
+        callback: Callable[[float, np.ndarray, np.ndarray], Any] | None = None,
+        callback_every: int = 10,
+        on_divergence: str = "raise",
+    ) -> Result:
+        """Simulate (see :func:`rbfnn.simulate`); the controller is set up afresh.
+
+        Parameters
+        ----------
+        progress : bool, str or callable
+            As in :func:`rbfnn.simulate`.
+        callback : callable, optional
+            ``callback(t, q, q_des)`` every ``callback_every`` ticks (e.g. a live viewer).
+        callback_every : int
+        on_divergence : {"raise", "return"}
+
+        Returns
+        -------
+        Result
+            Its ``meta["experiment"]`` holds :meth:`ExperimentConfig.to_dict`.
+        """
+        c = self.config
+        res = simulate(
+            self.robot,
+            self.controller,
+            self.trajectory,
+            c.duration,
+            control_dt=c.control_dt,
+            substeps=c.substeps,
+            integrator=c.integrator,
+            plant=self.plant,
+            progress=progress,
+            callback=callback,
+            callback_every=callback_every,
+            on_divergence=on_divergence,
+        )
+        res.meta["experiment"] = c.to_dict()
+        return res
+
+    def metrics(self, result: Result) -> dict[str, list[float]]:
+        """MATE, MAAE and RMS per joint over the last period of ``result``."""
+        return result.metrics(window=min(self.window, float(result.t[-1]) or self.window))
+
+    def metrics_doc(self, result: Result) -> dict[str, Any]:
+        """``{"robot", "controller", "nv", "MATE", "MAAE", "RMS"}`` over the last period."""
+        m = self.metrics(result)
+        return {
+            "robot": self.robot.name,
+            "controller": self.config.controller,
+            "nv": self.robot.nv,
+            "MATE": m["MATE"],
+            "MAAE": m["MAAE"],
+            "RMS": m["RMS"],
+        }
+
+
+def build_robot(config: ExperimentConfig) -> Robot:
+    """The nominal robot of ``config`` (:func:`rbfnn.robots.load`)."""
+    from rbfnn.robots import load
+
+    kwargs = {} if config.lock_joints is None else {"lock_joints": list(config.lock_joints)}
+    return load(config.robot, **kwargs)
+
+
+def build_trajectory(config: ExperimentConfig, robot: Robot) -> PeriodicTrajectory:
+    """The reference of ``config`` for ``robot`` (see :data:`TRAJECTORIES`)."""
+    from rbfnn.trajectories import FourierTrajectory, paper_trajectory
+
+    kind = config.trajectory
+    if kind == "auto":
+        kind = "paper" if robot.name == "paper_2dof" else "fourier"
+    if kind == "paper":
+        if robot.nv != 2:
+            raise ParameterError(
+                f"The paper's reference has 2 joints but {robot.name!r} has nv = {robot.nv}; "
+                "use trajectory 'fourier'."
+            )
+        return paper_trajectory()
+    return FourierTrajectory.random(
+        robot,
+        period=config.period,
+        harmonics=config.harmonics,
+        seed=config.seed,
+        margin=config.margin,
+        max_amplitude=config.amplitude,
+    )
+
+
+def build_plant(config: ExperimentConfig, robot: Robot) -> Plant:
+    """The simulated arm: ``robot`` plus the payload and friction of ``config``."""
+    from rbfnn.robots import with_payload
+
+    arm = robot
+    if config.payload > 0:
+        arm = with_payload(robot, config.payload, offset=config.payload_offset)
+    return Plant(arm, viscous=config.viscous, coulomb=config.coulomb)
+
+
+def build_nominal(config: ExperimentConfig, robot: Robot) -> Robot:
+    """The model-based controllers' model: ``robot``, or its perturbed copy."""
+    if config.nominal_scale == 1.0 and config.nominal_spread == 0.0:
+        return robot
+    from rbfnn.robots import perturbed
+
+    return perturbed(
+        robot, config.nominal_scale, spread=config.nominal_spread, seed=config.nominal_seed
+    )
+
+
+def build_controller(config: ExperimentConfig, nominal: Robot) -> Controller:
+    """The controller of ``config``; model-based ones get ``nominal`` as their model."""
+    name = config.controller.lower()
+    params = dict(config.params)
+    factory = controllers[name]
+    try:
+        takes_model = "model" in inspect.signature(factory).parameters
+    except (TypeError, ValueError):  # a factory without an inspectable signature
+        takes_model = False
+    if takes_model and "model" not in params:
+        params["model"] = nominal
+    return make_controller(name, **params)
+
+
+def build(config: ExperimentConfig) -> Experiment:
+    """Robot, reference, plant, nominal model and controller of ``config``.
+
+    Raises
+    ------
+    rbfnn.errors.RbfnnError
+        Unknown robot or controller, a bad parameter, a reference that cannot fit the limits.
+    """
+    robot = build_robot(config)
+    trajectory = build_trajectory(config, robot)
+    plant = build_plant(config, robot)
+    nominal = build_nominal(config, robot)
+    controller = build_controller(config, nominal)
+    return Experiment(config, robot, trajectory, plant, nominal, controller)

@@ -1,0 +1,278 @@
+"""Finite Fourier series references, and random ones that respect a robot's limits.
+
+``q_i(t) = c_i + sum_{k=1}^{H} (a_ki sin(k w t) + b_ki cos(k w t))`` with ``w = 2 pi / T``: an
+exciting, smooth and exactly periodic reference for any number of joints, the usual choice for
+identification and learning experiments on real arms.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike
+from rbfnn.errors import ParameterError, TrajectoryError
+
+from .base import PeriodicTrajectory, _check_period, check_periodic
+from .limits import check_limits, joint_limits
+
+if TYPE_CHECKING:
+    from rbfnn.robots import Robot
+
+__all__ = ["FourierTrajectory", "conditioned_center", "DEFAULT_PERIOD", "DEFAULT_HARMONICS"]
+
+#: Default period of :meth:`FourierTrajectory.random`, s (the paper's reference has 2 pi s).
+DEFAULT_PERIOD = 2.0 * np.pi
+#: Default number of harmonics of :meth:`FourierTrajectory.random`.
+DEFAULT_HARMONICS = 3
+
+
+class FourierTrajectory(PeriodicTrajectory):
+    """A finite Fourier series on every joint, one common fundamental period.
+
+    Parameters
+    ----------
+    offset : array_like, shape (n,)
+        ``c``, rad (or m).
+    sin_coeffs, cos_coeffs : array_like, shape (H, n)
+        ``a_k`` and ``b_k``, harmonic ``k = 1 .. H`` in row ``k - 1``, rad (or m).
+    period : float
+        ``T``, s.
+
+    Attributes
+    ----------
+    n, harmonics : int
+    period, omega : float
+        s and rad/s.
+    """
+
+    def __init__(
+        self, offset: ArrayLike, sin_coeffs: ArrayLike, cos_coeffs: ArrayLike, period: float
+    ) -> None:
+        self.offset = np.atleast_1d(np.asarray(offset, dtype=float)).copy()
+        self.n = self.offset.size
+        a = np.asarray(sin_coeffs, dtype=float)
+        b = np.asarray(cos_coeffs, dtype=float)
+        a = a.reshape(-1, self.n) if a.size else np.zeros((0, self.n))
+        b = b.reshape(-1, self.n) if b.size else np.zeros((0, self.n))
+        if a.shape != b.shape or a.shape[1] != self.n:
+            raise TrajectoryError(
+                f"The Fourier coefficients of FourierTrajectory must both have shape (H, "
+                f"{self.n}). Got {np.shape(sin_coeffs)} and {np.shape(cos_coeffs)} instead."
+            )
+        for name, x in (("offset", self.offset), ("sin_coeffs", a), ("cos_coeffs", b)):
+            if not np.all(np.isfinite(x)):
+                raise TrajectoryError(
+                    f"The '{name}' parameter of FourierTrajectory must be finite."
+                )
+        self.sin_coeffs, self.cos_coeffs = a.copy(), b.copy()
+        self.harmonics = a.shape[0]
+        self.period = _check_period(period)
+        self.omega = 2.0 * np.pi / self.period
+        self._kw = self.omega * np.arange(1, self.harmonics + 1)
+        check_periodic(self)
+
+    def evaluate(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        kw = self._kw
+        # Reduce the phase modulo 2 pi per harmonic so that long runs keep full precision.
+        phase = np.mod(t[:, None] * (kw / self.omega)[None, :], self.period) * self.omega
+        s, c = np.sin(phase), np.cos(phase)
+        a, b = self.sin_coeffs, self.cos_coeffs
+        q = self.offset + s @ a + c @ b
+        qd = (c * kw) @ a - (s * kw) @ b
+        kw2 = kw * kw
+        qdd = -(s * kw2) @ a - (c * kw2) @ b
+        return q, qd, qdd
+
+    def __repr__(self) -> str:
+        return f"FourierTrajectory(n={self.n}, period={self.period:g}, harmonics={self.harmonics})"
+
+    # ------------------------------------------------------------------------------ random
+    @classmethod
+    def random(
+        cls,
+        robot: Robot,
+        period: float = DEFAULT_PERIOD,
+        harmonics: int = DEFAULT_HARMONICS,
+        seed: int = 0,
+        *,
+        margin: float = 0.1,
+        max_amplitude: float = 1.0,
+        center: str | ArrayLike = "conditioned",
+        acceleration_limit: ArrayLike | None = None,
+        decay: float = 1.0,
+    ) -> FourierTrajectory:
+        """A seeded random series that stays inside the robot's limits with a margin.
+
+        Coefficients are drawn as ``N(0, 1) / k^decay`` for harmonic ``k``; each joint's
+        series is then scaled by the largest factor that keeps it within
+
+        - ``[lower + margin * range, upper - margin * range]`` around ``center``, and within
+          ``max_amplitude`` of it;
+        - ``(1 - margin)`` times the velocity limit;
+        - ``(1 - margin)`` times the acceleration limit.
+
+        The result is checked with :func:`~rbfnn.trajectories.check_limits`.
+
+        Parameters
+        ----------
+        robot : Robot
+        period : float
+            s.
+        harmonics : int
+            Number of harmonics ``H``.
+        seed : int
+            Seed of the coefficients.
+        margin : float
+            Fraction of each limit kept free, in ``[0, 0.5)``.
+        max_amplitude : float
+            Largest excursion from ``center``, rad (or m): the bound on joints without position
+            limits (continuous joints) and a cap on the others.
+        center : {"conditioned", "middle", "neutral"} or array_like, shape (nv,)
+            The offset ``c``. ``"conditioned"`` (default): see :func:`conditioned_center`;
+            ``"middle"``: the middle of each finite range (0 without one), which on many arms
+            lines up two joint axes (Panda's joints 1 and 3, Kinova's folded arm);
+            ``"neutral"``: Pinocchio's neutral configuration clipped into the margin; or given
+            joint coordinates.
+        acceleration_limit : float or array_like, optional
+            rad/s^2; default :data:`~rbfnn.trajectories.limits.DEFAULT_ACCELERATION_LIMIT`.
+        decay : float
+            Spectral decay of the random coefficients.
+
+        Returns
+        -------
+        FourierTrajectory
+
+        Raises
+        ------
+        rbfnn.errors.ParameterError
+            Bad ``harmonics``, ``margin``, ``max_amplitude`` or ``center``.
+        """
+        period = _check_period(period)
+        if (
+            isinstance(harmonics, bool)
+            or not isinstance(harmonics, (int, np.integer))
+            or harmonics < 1
+        ):
+            raise ParameterError(
+                "The 'harmonics' parameter of FourierTrajectory.random must be a positive "
+                f"integer. Got {harmonics!r} instead."
+            )
+        if not 0 <= margin < 0.5:
+            raise ParameterError(
+                "The 'margin' parameter of FourierTrajectory.random must be in [0, 0.5). Got "
+                f"{margin!r} instead."
+            )
+        if not np.isfinite(max_amplitude) or max_amplitude <= 0:
+            raise ParameterError(
+                "The 'max_amplitude' parameter of FourierTrajectory.random must be positive. Got "
+                f"{max_amplitude!r} instead."
+            )
+        n = robot.nv
+        lim = joint_limits(robot, acceleration_limit)
+        lo, hi = lim["position"]
+        finite = np.isfinite(lo) & np.isfinite(hi)
+        span = np.where(finite, hi - lo, 0.0)
+        lo_m = np.where(finite, lo + margin * span, -np.inf)
+        hi_m = np.where(finite, hi - margin * span, np.inf)
+        c = _center(robot, center, finite, lo, hi, lo_m, hi_m)
+
+        rng = np.random.default_rng(seed)
+        k = np.arange(1, harmonics + 1)[:, None]
+        a = rng.standard_normal((harmonics, n)) / k**decay
+        b = rng.standard_normal((harmonics, n)) / k**decay
+        unit = cls(np.zeros(n), a, b, period)
+        t = np.linspace(0.0, period, 256 * harmonics + 512, endpoint=False)
+        p, dp, ddp = unit.evaluate(t)
+        pmax, pmin = p.max(axis=0), p.min(axis=0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            bounds = np.vstack(
+                [
+                    np.where(pmax > 0, (hi_m - c) / pmax, np.inf),
+                    np.where(pmin < 0, (c - lo_m) / -pmin, np.inf),
+                    max_amplitude / np.abs(p).max(axis=0),
+                    (1 - margin) * lim["velocity"] / np.abs(dp).max(axis=0),
+                    (1 - margin) * lim["acceleration"] / np.abs(ddp).max(axis=0),
+                ]
+            )
+        # The sampled maxima may miss the true ones by ~1e-4: keep 0.1 % in hand.
+        scale = 0.999 * np.nan_to_num(bounds, nan=np.inf).min(axis=0)
+        traj = cls(c, a * scale, b * scale, period)
+        check_limits(traj, robot, margin=margin, acceleration_limit=acceleration_limit)
+        return traj
+
+
+def conditioned_center(
+    robot: Robot, *, draws: int = 256, seed: int = 0, spread: float = 0.5
+) -> np.ndarray:
+    """A configuration where independent joint control works well, to centre a reference on.
+
+    Among ``draws`` seeded configurations, uniform within the middle ``spread`` of each finite
+    range (within ``+-spread * pi/2`` of 0 for joints without limits) plus the middle itself,
+    the one with the smallest ``rho = lambda_max(D^1/2 M(q)^-1 D^1/2)``, ``D = diag M(q)``.
+    ``rho`` is how much faster than its diagonal-inertia rate the fastest mode of a diagonal
+    feedback ``K2 = lambda D`` decays (1 for decoupled joints); near configurations where two
+    joint axes line up it grows without bound, and the gains a sampled controller can use
+    shrink with it (see :func:`rbfnn.defaults.default_gains`).
+
+    Parameters
+    ----------
+    robot : Robot
+    draws : int
+        Number of random candidates.
+    seed : int
+        Seed of the candidates.
+    spread : float
+        Fraction of each half-range the candidates span, in ``(0, 1]``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (nv,)
+        Joint coordinates, rad (or m).
+    """
+    lo, hi = robot.angle_limits()
+    finite = np.isfinite(lo) & np.isfinite(hi)
+    lo0, hi0 = np.where(finite, lo, -np.pi / 2), np.where(finite, hi, np.pi / 2)
+    mid, half = (lo0 + hi0) / 2, (hi0 - lo0) / 2
+    rng = np.random.default_rng(seed)
+    cands = np.vstack([mid, mid + spread * half * rng.uniform(-1.0, 1.0, (draws, robot.nv))])
+    best, best_rho = mid, np.inf
+    for q in cands:
+        M = robot.mass_matrix(robot.configuration(q))
+        d = np.sqrt(np.diag(M))
+        rho = np.linalg.eigvalsh(np.linalg.inv(M) * d[:, None] * d[None, :])[-1]
+        if rho < best_rho:
+            best, best_rho = q, rho
+    return best.copy()
+
+
+def _center(robot, center, finite, lo, hi, lo_m, hi_m) -> np.ndarray:
+    if isinstance(center, str):
+        if center == "conditioned":
+            return np.clip(conditioned_center(robot), lo_m, hi_m)
+        if center == "middle":
+            return np.where(
+                finite, (np.where(finite, lo, 0.0) + np.where(finite, hi, 0.0)) / 2, 0.0
+            )
+        if center == "neutral":
+            return np.clip(robot.angles(robot.neutral()), lo_m, hi_m)
+        raise ParameterError(
+            "The 'center' parameter of FourierTrajectory.random must be 'conditioned', 'middle', "
+            f"'neutral' or an array of {robot.nv} joint coordinates. Got {center!r} instead."
+        )
+    c = np.asarray(center, dtype=float)
+    if c.shape != (robot.nv,) or not np.all(np.isfinite(c)):
+        raise ParameterError(
+            "The 'center' parameter of FourierTrajectory.random must be an array of "
+            f"{robot.nv} joint coordinates. Got shape {c.shape} instead."
+        )
+    out = (c < lo_m) | (c > hi_m)
+    if out.any():
+        i = int(np.argmax(out))
+        raise ParameterError(
+            "The 'center' parameter of FourierTrajectory.random must lie inside the limits "
+            f"less the margin; joint '{robot.velocity_joint(i)}' has {c[i]:.4g} outside "
+            f"[{lo_m[i]:.4g}, {hi_m[i]:.4g}]."
+        )
+    return c.copy()
