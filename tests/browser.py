@@ -234,6 +234,10 @@ class Chromium:
         return np.asarray(Image.open(io.BytesIO(data)).convert("RGB"))
 
     def close(self) -> None:
+        """Stop the browser (safe to call twice: descriptors are closed once)."""
+        if getattr(self, "_closed", False):
+            return
+        self._closed = True
         try:
             self.proc.kill()
             self.proc.wait(timeout=10)
@@ -310,8 +314,8 @@ def arm_reference(robot, amplitude: float = 0.4):
 
     lo, hi = robot.angle_limits()
     centre = np.where(np.isfinite(lo + hi), (lo + hi) / 2, 0.0)
-    if robot.nv == 6:  # lift the UR arm off the floor
-        centre = centre + np.array([0.0, -1.2, 1.2, -1.0, -1.5, 0.0])
+    if robot.nv == 6:  # a UR arm: upper arm raised, elbow and wrist bent
+        centre = centre + np.array([0.0, -1.3, 1.1, -1.4, -1.57, 0.0])
     return Sinusoid(
         amplitude=np.full(robot.nv, amplitude),
         omega=1.0,

@@ -142,7 +142,7 @@ def replay_page(result: Any, robot: Any = None, *, title: str | None = None, **r
     info = build_replay(meshcat.Visualizer(window=rec), rob, results, **replay)
     caption = (
         f"{', '.join(info.names)} on {rob.name}, {info.t0:g}-{info.t1:g} s "
-        "(blue ghost: desired; red line: tool trail)"
+        "(green ghost: desired; red line: tool trail)"
     )
     page = rec.html(title=title or f"rbfnn replay: {caption}", caption=caption)
     return page, info, rec

@@ -185,7 +185,7 @@ def report_html(
         sections.append(
             "<h2>Replay</h2>"
             f"<p class='note'>{html.escape(', '.join(info.names))}, {info.t0:g}-{info.t1:g} s"
-            f"{note}. Blue ghost: desired configuration; red line: tool trail. Open "
+            f"{note}. Green ghost: desired configuration; red line: tool trail. Open "
             "<i>Controls &rarr; Animations</i> to play, pause or scrub; drag to turn the view.</p>"
             f'<iframe class="replay" title="replay" srcdoc="{html.escape(page, quote=True)}">'
             "</iframe>"

@@ -7,7 +7,7 @@ Node layout in Meshcat (one group per shown run, e.g. per controller)::
     /meshcat/rbfnn/<name>          one run, offset sideways when several are shown
         arm/<geometry>             the measured configuration: the URDF's visual meshes
         ghost/<geometry>           the desired configuration: collision geometry (light STL
-                                   meshes where the URDF has them), translucent blue
+                                   meshes where the URDF has them), translucent green
         trail                      the tool tip's recent path
         label                      the run's name, when several are shown
 
@@ -42,8 +42,8 @@ __all__ = [
 ]
 
 ROOT = "rbfnn"
-GHOST_COLOR = 0x3399FF
-GHOST_OPACITY = 0.35
+GHOST_COLOR = 0x33DD55  # green: it must stand out against the blue sky
+GHOST_OPACITY = 0.4
 TRAIL_COLOR = 0xFF3311
 FOV_DEG = 75.0  # the Meshcat viewer's default vertical field of view
 ASPECT = 4.0 / 3.0  # framing assumes a window at least this wide
@@ -347,12 +347,13 @@ def frame_camera(
     right = np.cross(up, d)
     corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
     corners = corners * half
-    w = np.abs(corners @ right).max()
-    h = np.abs(corners @ up).max()
-    depth = np.abs(corners @ d).max()
     tv = math.tan(math.radians(FOV_DEG) / 2)
     th = tv * ASPECT
-    dist = depth + margin * max(h / tv, w / th)
+    # Each corner, at depth f towards the camera, fits if the camera stands at least
+    # f + |up| / tan(vfov/2) (and the same across) away from the centre.
+    f = corners @ d
+    need = np.maximum(np.abs(corners @ up) / tv, np.abs(corners @ right) / th)
+    dist = float(np.max(f + margin * need))
     return Camera(center=center, position=dist * d, side=side)
 
 

@@ -278,7 +278,7 @@ _PAGE = """<!DOCTYPE html>
 <style>
   body {{ margin: 0; }}
   #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
-  #rbfnn-caption {{ position: absolute; left: 8px; top: 6px; font: 13px sans-serif;
+  #rbfnn-caption {{ position: absolute; left: 8px; bottom: 6px; font: 13px sans-serif;
     color: #fff; text-shadow: 0 0 3px #000; pointer-events: none; }}
 </style>
 </head>
