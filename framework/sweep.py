@@ -1,0 +1,410 @@
+"""Parameter sweeps: a grid of experiments, run in worker processes or on a Dask cluster.
+
+A sweep is a base :class:`rbfnn.experiment.ExperimentConfig` and a grid of values. Each grid
+point is one run, identified by a hash of its full configuration. Its metrics are written to
+``OUT/runs/<id>.json`` (atomically) as soon as it finishes, so a sweep that is killed part-way
+and started again skips the runs it already has and ends with the same summary as an
+uninterrupted one. Locally the runs go to worker processes; with a scheduler address they go to
+a Dask cluster (``dask.distributed``), which also retries a run whose worker died.
+
+The sweep file is TOML::
+
+    [experiment]              # rbfnn.experiment.ExperimentConfig settings
+    robot = "paper_2dof"
+    controller = "rbfnn-o"
+    duration = 60.0
+    rate = 100.0
+    [experiment.params]       # fixed controller parameters
+    K1 = [10.0, 6.0]
+    K2 = [3.0, 1.8]
+    [grid]                    # lists of values; the sweep runs their Cartesian product
+    m = [10, 20, 40]          # controller parameters ...
+    sigma = [0.8, 1.1, 1.4]
+    seed = [0, 1]             # ... or experiment settings
+    [output]                  # optional
+    heatmap = ["m", "sigma"]  # the heatmap's axes (default: the first two grid keys)
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import itertools
+import json
+import os
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ParameterError, RbfnnError
+from .io import write_json, write_text
+
+__all__ = ["SweepSpec", "load_spec", "run_sweep", "summary_rows", "run_point", "point_id"]
+
+
+@dataclass
+class SweepSpec:
+    """A sweep: the base experiment, the grid, and output options.
+
+    Attributes
+    ----------
+    base : dict
+        :class:`~rbfnn.experiment.ExperimentConfig` settings shared by every run.
+    grid : dict of str to list
+        Values per key; keys are experiment settings or controller parameters.
+    heatmap : tuple of str
+        The two grid keys on the heatmap's axes.
+    source : str
+        Where the spec came from, for messages.
+    """
+
+    base: dict[str, Any]
+    grid: dict[str, list[Any]]
+    heatmap: tuple[str, ...] = ()
+    source: str = "<spec>"
+    _settings: frozenset = field(default=frozenset(), repr=False)
+
+    def points(self) -> Iterator[dict[str, Any]]:
+        """The grid points, in grid order (the last key varies fastest)."""
+        keys = list(self.grid)
+        for values in itertools.product(*(self.grid[k] for k in keys)):
+            yield dict(zip(keys, values))
+
+    def config(self, point: dict[str, Any]) -> dict[str, Any]:
+        """The full :class:`ExperimentConfig` dict of one grid point."""
+        cfg = json.loads(json.dumps(self.base))
+        cfg.setdefault("params", {})
+        for k, v in point.items():
+            if k in self._settings:
+                cfg[k] = v
+            else:
+                cfg["params"][k] = v
+        return cfg
+
+
+def _settings() -> frozenset:
+    from .experiment import ExperimentConfig
+
+    return frozenset(f.name for f in fields(ExperimentConfig)) - {"params"}
+
+
+def load_spec(path: str | os.PathLike) -> SweepSpec:
+    """Read and check a sweep TOML file.
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        Missing file, bad TOML, no grid, a grid value that is not a non-empty list, or an
+        experiment setting that does not exist; the message names the file and the key.
+    """
+    import tomllib
+
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"{p}: no such sweep file; expected a TOML file with a [grid].")
+    try:
+        doc = tomllib.loads(p.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"{p}: not valid TOML ({exc}).") from None
+    return spec_from_dict(doc, source=str(p))
+
+
+def spec_from_dict(doc: dict[str, Any], source: str = "<spec>") -> SweepSpec:
+    """A :class:`SweepSpec` from the parsed TOML document (see :func:`load_spec`)."""
+    from .experiment import ExperimentConfig
+
+    unknown = sorted(set(doc) - {"experiment", "grid", "output"})
+    if unknown:
+        raise ParameterError(
+            f"{source}: unknown table(s) {unknown}; expected [experiment], [grid], [output]."
+        )
+    base = dict(doc.get("experiment", {}))
+    grid = doc.get("grid")
+    if not isinstance(grid, dict) or not grid:
+        raise ParameterError(f"{source}: needs a non-empty [grid] table of value lists.")
+    for k, v in grid.items():
+        if not isinstance(v, list) or not v:
+            raise ParameterError(
+                f"{source}: grid key '{k}' must be a non-empty list of values. Got {v!r} instead."
+            )
+    settings = _settings()
+    bad = sorted(k for k in grid if k == "params")
+    if bad:
+        raise ParameterError(f"{source}: 'params' cannot be a grid key; name the parameters.")
+    try:  # checks the base settings (names and values) once, before any run
+        ExperimentConfig.from_dict(base)
+    except RbfnnError as exc:
+        raise ParameterError(f"{source}: [experiment]: {exc}") from None
+    out = doc.get("output", {})
+    heatmap = tuple(out.get("heatmap", list(grid)[:2]))
+    missing = [k for k in heatmap if k not in grid]
+    if missing or len(heatmap) not in (1, 2):
+        raise ParameterError(
+            f"{source}: [output] heatmap must name one or two grid keys. Got {list(heatmap)}."
+        )
+    return SweepSpec(base=base, grid=grid, heatmap=heatmap, source=source, _settings=settings)
+
+
+def point_id(config: dict[str, Any]) -> str:
+    """A stable identifier of a run: the hash of its canonical JSON configuration."""
+    text = json.dumps(config, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha1(text.encode()).hexdigest()[:12]
+
+
+def run_point(config: dict[str, Any]) -> dict[str, Any]:
+    """Run one configuration and return its record (the worker's task).
+
+    A documented failure (bad parameters, a diverged run) is recorded with its message, not
+    raised, so one bad grid point does not stop a sweep.
+    """
+    from .experiment import ExperimentConfig, build
+
+    t0 = time.perf_counter()
+    record: dict[str, Any] = {"id": point_id(config), "config": config}
+    try:
+        exp = build(ExperimentConfig.from_dict(config))
+        res = exp.run(on_divergence="return")
+        record["status"] = res.status
+        record["message"] = res.message
+        record["metrics"] = exp.metrics(res) if len(res) else None
+    except RbfnnError as exc:
+        record["status"] = "error"
+        record["message"] = str(exc)
+        record["metrics"] = None
+    record["wall_s"] = time.perf_counter() - t0
+    return record
+
+
+def _load_done(runs: Path, ids: set[str]) -> dict[str, dict[str, Any]]:
+    done = {}
+    for rid in ids:
+        p = runs / f"{rid}.json"
+        if p.is_file():
+            try:
+                rec = json.loads(p.read_text())
+            except (OSError, json.JSONDecodeError):
+                continue  # never a torn file (writes are atomic), but a foreign one is redone
+            if rec.get("id") == rid:
+                done[rid] = rec
+    return done
+
+
+def run_sweep(
+    spec: SweepSpec,
+    out: str | os.PathLike,
+    *,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    retries: int = 2,
+    progress: bool = True,
+    log: Callable[[str], Any] = print,
+) -> list[dict[str, Any]]:
+    """Run every grid point not yet in ``out``, then write the summary and the heatmap.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    out : path
+        Output folder: ``runs/<id>.json``, ``summary.csv``, ``heatmap.png``, ``sweep.json``.
+    jobs : int, optional
+        Local worker processes (default: the available cores). Ignored with ``scheduler``.
+    scheduler : str, optional
+        ``tcp://HOST:PORT`` of a Dask scheduler; the runs go to its workers.
+    retries : int
+        Dask retries of a run whose task failed or whose worker died.
+    progress : bool
+        tqdm bar over runs.
+
+    Returns
+    -------
+    list of dict
+        One record per grid point, in grid order.
+    """
+    from .parallel import default_jobs
+
+    outp = Path(out)
+    runs = outp / "runs"
+    runs.mkdir(parents=True, exist_ok=True)
+    points = list(spec.points())
+    configs = [spec.config(p) for p in points]
+    ids = [point_id(c) for c in configs]
+    done = _load_done(runs, set(ids))
+    todo = [(rid, c) for rid, c in zip(ids, configs) if rid not in done]
+    write_json(
+        outp / "sweep.json",
+        {"source": spec.source, "base": spec.base, "grid": spec.grid, "runs": len(points)},
+    )
+    log(
+        f"{len(points)} runs in the grid; {len(done)} already done in {runs}; {len(todo)} to run"
+        + (f" on {scheduler}" if scheduler else "")
+    )
+    bar = None
+    if progress and todo:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(todo), desc="sweep", unit="run")
+
+    def finished(rec: dict[str, Any]) -> None:
+        write_json(runs / f"{rec['id']}.json", rec)  # as soon as it finishes, atomically
+        done[rec["id"]] = rec
+        if bar is not None:
+            bar.update(1)
+
+    try:
+        if todo and scheduler:
+            _run_dask(todo, scheduler, retries, finished)
+        elif todo:
+            _run_local(todo, jobs or default_jobs(), finished)
+    finally:
+        if bar is not None:
+            bar.close()
+    records = [done[rid] for rid in ids]
+    for rec, p in zip(records, points):
+        rec["point"] = p
+    write_text(outp / "summary.csv", summary_csv(spec, records))
+    try:
+        heatmap(spec, records, outp / "heatmap.png")
+    except ValueError as exc:  # nothing finite to draw
+        log(f"no heatmap: {exc}")
+    return records
+
+
+def _run_local(todo, jobs: int, finished) -> None:
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    from .parallel import _context
+
+    if jobs <= 1:
+        for _, cfg in todo:
+            finished(run_point(cfg))
+        return
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=_context()) as ex:
+        futures = [ex.submit(run_point, cfg) for _, cfg in todo]
+        for f in as_completed(futures):
+            finished(f.result())
+
+
+def _run_dask(todo, scheduler: str, retries: int, finished) -> None:
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise ParameterError(
+            "--scheduler needs dask.distributed: pip install 'rbfnn[dask]'."
+        ) from None
+    try:
+        client = Client(scheduler, timeout="10s")
+    except OSError as exc:
+        raise ParameterError(
+            f"Cannot reach the Dask scheduler {scheduler!r} ({exc}); expected tcp://HOST:PORT "
+            "of a running scheduler."
+        ) from None
+    with client:
+        futures = [
+            client.submit(run_point, cfg, key=f"rbfnn-{rid}", retries=retries, pure=False)
+            for rid, cfg in todo
+        ]
+        for fut in as_completed(futures):
+            finished(fut.result())
+
+
+def summary_rows(spec: SweepSpec, records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per run: grid values, status, and max/per-joint MATE, MAAE and RMS."""
+    rows = []
+    for rec in records:
+        row: dict[str, Any] = {"id": rec["id"], **{k: rec["point"][k] for k in spec.grid}}
+        row["status"] = rec["status"]
+        m = rec.get("metrics") or {}
+        for key in ("MATE", "MAAE", "RMS"):
+            vals = m.get(key)
+            row[f"{key.lower()}_max"] = max(vals) if vals else float("nan")
+        for j, val in enumerate(m.get("MATE") or []):
+            row[f"mate_{j + 1}"] = val
+        rows.append(row)
+    return rows
+
+
+def summary_csv(spec: SweepSpec, records: list[dict[str, Any]]) -> str:
+    """The summary table as CSV text (no timings, so that reruns compare equal)."""
+    rows = summary_rows(spec, records)
+    cols: list[str] = []
+    for r in rows:
+        cols += [c for c in r if c not in cols]
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({c: _cell(r.get(c, "")) for c in cols})
+    return buf.getvalue()
+
+
+def _cell(x: Any) -> Any:
+    if isinstance(x, float):
+        return repr(x)
+    if isinstance(x, list):
+        return json.dumps(x)
+    return x
+
+
+def heatmap(spec: SweepSpec, records: list[dict[str, Any]], path: Path) -> Path:
+    """Max-joint MATE over the heatmap's axes (one panel per value of the other keys)."""
+    from .plots import _plt, save_figure
+
+    plt = _plt()
+    ax_keys = list(spec.heatmap)
+    if len(ax_keys) == 1:
+        ax_keys.append(None)  # type: ignore[arg-type]
+    rest = [k for k in spec.grid if k not in ax_keys]
+    combos = list(itertools.product(*(spec.grid[k] for k in rest))) or [()]
+    xs = spec.grid[ax_keys[0]]
+    ys = spec.grid[ax_keys[1]] if ax_keys[1] else [None]
+    rows = summary_rows(spec, records)
+    vals = np.array([r["mate_max"] for r in rows], dtype=float)
+    finite = vals[np.isfinite(vals) & (vals > 0)]
+    if not finite.size:
+        raise ValueError("no run finished with a finite MATE")
+    from matplotlib.colors import LogNorm
+
+    norm = LogNorm(vmin=finite.min(), vmax=finite.max())
+    n = min(len(combos), 12)
+    cols = min(n, 3)
+    nrows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(nrows, cols, figsize=(4.6 * cols, 3.8 * nrows), squeeze=False)
+    im = None
+    for i, combo in enumerate(combos[:n]):
+        fixed = dict(zip(rest, combo))
+        grid = np.full((len(ys), len(xs)), np.nan)
+        for r in rows:
+            if all(r[k] == v for k, v in fixed.items()):
+                x = xs.index(r[ax_keys[0]])
+                y = ys.index(r[ax_keys[1]]) if ax_keys[1] else 0
+                grid[y, x] = r["mate_max"]
+        ax = axes[i // cols, i % cols]
+        im = ax.imshow(grid, norm=norm, cmap="viridis", origin="lower", aspect="auto")
+        ax.set_xticks(range(len(xs)), [str(x) for x in xs])
+        ax.set_yticks(range(len(ys)), [str(y) for y in ys])
+        ax.set_xlabel(ax_keys[0])
+        if ax_keys[1] and i % cols == 0:
+            ax.set_ylabel(ax_keys[1])
+        ax.set_title(
+            ", ".join(f"{k}={v}" for k, v in fixed.items()) or "MATE (max over joints)", fontsize=9
+        )
+        for (y, x), v in np.ndenumerate(grid):
+            if np.isfinite(v):  # dark text on the bright end of the colour map
+                ax.text(
+                    x,
+                    y,
+                    f"{v:.2g}",
+                    ha="center",
+                    va="center",
+                    fontsize=7,
+                    color="k" if norm(v) > 0.6 else "w",
+                )
+    for j in range(n, nrows * cols):
+        axes[j // cols, j % cols].axis("off")
+    fig.colorbar(im, ax=axes, label="MATE, max over joints (rad)")
+    return save_figure(fig, path)

@@ -1,0 +1,185 @@
+"""Sweeps: local workers and a Dask LocalCluster, written as they finish, resumable."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from rbfnn.errors import ParameterError
+from rbfnn.sweep import load_spec, run_sweep, spec_from_dict
+
+SPEC = """
+[experiment]
+robot = "paper_2dof"
+controller = "rbfnn-o"
+trajectory = "paper"
+duration = {duration}
+rate = 100.0
+[experiment.params]
+K1 = [10.0, 6.0]
+K2 = [3.0, 1.8]
+n_init = 1
+[grid]
+m = [5, 10]
+sigma = [0.9, 1.3]
+gamma = {gammas}
+"""
+
+
+def write_spec(tmp_path: Path, duration: float = 4.0, gammas: str = "[6.0]") -> Path:
+    p = tmp_path / "sweep.toml"
+    p.write_text(SPEC.format(duration=duration, gammas=gammas))
+    return p
+
+
+def test_local_sweep_writes_runs_summary_and_heatmap(tmp_path):
+    spec = load_spec(write_spec(tmp_path))
+    out = tmp_path / "out"
+    recs = run_sweep(spec, out, jobs=2, progress=False, log=lambda s: None)
+    assert len(recs) == 4 and all(r["status"] == "success" for r in recs)
+    assert len(list((out / "runs").glob("*.json"))) == 4
+    lines = (out / "summary.csv").read_text().splitlines()
+    assert lines[0].startswith("id,m,sigma,gamma,status,mate_max")
+    assert len(lines) == 5
+    assert (out / "heatmap.png").stat().st_size > 5000
+    # Started again: nothing to run, the same summary.
+    before = (out / "summary.csv").read_text()
+    msgs = []
+    run_sweep(spec, out, jobs=2, progress=False, log=msgs.append)
+    assert "0 to run" in msgs[0]
+    assert (out / "summary.csv").read_text() == before
+
+
+def test_bad_sweep_files(tmp_path):
+    with pytest.raises(ParameterError, match="no such sweep file"):
+        load_spec(tmp_path / "none.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[grid\nm = [1]")
+    with pytest.raises(ParameterError, match="not valid TOML"):
+        load_spec(bad)
+    with pytest.raises(ParameterError, match="non-empty list"):
+        spec_from_dict({"grid": {"m": 3}})
+    with pytest.raises(ParameterError, match=r"\[experiment\].*no setting"):
+        spec_from_dict({"experiment": {"robt": "ur5"}, "grid": {"m": [1]}})
+
+
+def _sweep_cmd(spec: Path, out: Path, *extra: str) -> list[str]:
+    return [
+        sys.executable,
+        "-m",
+        "rbfnn.cli",
+        "sweep",
+        str(spec),
+        "--out",
+        str(out),
+        "--quiet",
+        *extra,
+    ]
+
+
+def _kill_after(cmd: list[str], runs: Path, n: int, timeout: float = 120.0) -> None:
+    """Start ``cmd``, SIGKILL its process group once ``n`` run files exist."""
+    proc = subprocess.Popen(
+        cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+    t0 = time.time()
+    try:
+        while len(list(runs.glob("*.json"))) < n:
+            assert proc.poll() is None, "the sweep ended before it could be killed"
+            assert time.time() - t0 < timeout
+            time.sleep(0.05)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
+def _resume_and_compare(tmp_path, spec: Path, out: Path, *extra: str) -> None:
+    done = {p.name: p.stat().st_ino for p in (out / "runs").glob("*.json")}
+    assert 0 < len(done) < 8
+    for p in (out / "runs").iterdir():  # no torn file, no stray temporary
+        assert p.suffix == ".json" or p.name.startswith(".")
+        json.loads(p.read_text()) if p.suffix == ".json" else None
+    res = subprocess.run(_sweep_cmd(spec, out, *extra), capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert f"{len(done)} already done" in res.stdout
+    after = {p.name: p.stat().st_ino for p in (out / "runs").glob("*.json")}
+    assert len(after) == 8
+    assert all(after[k] == v for k, v in done.items())  # finished runs were not rewritten
+    fresh = tmp_path / "fresh"
+    run_sweep(load_spec(spec), fresh, jobs=2, progress=False, log=lambda s: None)
+    assert (out / "summary.csv").read_text() == (fresh / "summary.csv").read_text()
+
+
+def test_local_sweep_killed_and_resumed(tmp_path):
+    spec = write_spec(tmp_path, duration=30.0, gammas="[2.0, 6.0]")
+    out = tmp_path / "out"
+    _kill_after(_sweep_cmd(spec, out, "--jobs", "2"), out / "runs", 2)
+    _resume_and_compare(tmp_path, spec, out, "--jobs", "2")
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as c:
+        yield c
+
+
+def test_dask_sweep_killed_and_resumed(tmp_path, cluster):
+    spec = write_spec(tmp_path, duration=30.0, gammas="[2.0, 6.0]")
+    out = tmp_path / "out"
+    addr = cluster.scheduler_address
+    _kill_after(_sweep_cmd(spec, out, "--scheduler", addr), out / "runs", 2)
+    _resume_and_compare(tmp_path, spec, out, "--scheduler", addr)
+
+
+def test_dask_retries_a_run_whose_worker_died(tmp_path, cluster):
+    import psutil
+    from distributed import Client
+
+    spec = load_spec(write_spec(tmp_path, duration=200.0))
+    out = tmp_path / "out"
+    result: dict = {}
+    th = threading.Thread(
+        target=lambda: result.update(
+            recs=run_sweep(
+                spec,
+                out,
+                scheduler=cluster.scheduler_address,
+                retries=2,
+                progress=False,
+                log=lambda s: None,
+            )
+        )
+    )
+    th.start()
+    # Kill a worker while it runs a sweep task; Dask reschedules that task on a live worker.
+    victim = None
+    with Client(cluster.scheduler_address) as client:
+        t0 = time.time()
+        while victim is None and time.time() - t0 < 60:
+            busy = [
+                w
+                for w, keys in client.processing().items()
+                if any(str(k).startswith("rbfnn-") for k in keys)
+            ]
+            for nanny in cluster.workers.values():
+                if nanny.worker_address in busy and nanny.process and nanny.process.process:
+                    victim = nanny.process.process.pid
+                    break
+            time.sleep(0.02)
+    assert victim is not None, "no worker was seen running a sweep task"
+    psutil.Process(victim).kill()
+    th.join(timeout=300)
+    assert not th.is_alive()
+    recs = result["recs"]
+    assert len(recs) == 4 and all(r["status"] == "success" for r in recs)
+    assert not psutil.pid_exists(victim) or psutil.Process(victim).status() == "zombie"
