@@ -31,6 +31,8 @@ from .simulator import (
     initial_state,
     progress_bar,
     run_meta,
+    saturation_log,
+    torque_limits,
 )
 from .validation import check_choice, check_int, check_positive_scalar
 
@@ -56,6 +58,7 @@ def simulate_batch(
     velocity_bound: float = 1e3,
     record_state_every: float | None = None,
     threads: int = 1,
+    torque_limit: bool | np.ndarray = False,
     progress: bool | str = False,
     setup: bool = True,
     chunk: int = 4096,
@@ -77,6 +80,9 @@ def simulate_batch(
     plants : sequence of Plant, length B, optional
         Per-run plants (friction may differ; runs whose plant robot differs from the first are
         integrated by per-run ABA calls). Default: ``robot`` for all.
+    torque_limit : bool or array_like of shape (nv,)
+        Saturate every run's applied torque, as in :func:`rbfnn.simulate` (at the URDF's
+        effort limits of each run's plant when True).
     threads : int
         Threads of ``pin.abaInParallel``.
     progress : bool or str
@@ -123,6 +129,10 @@ def simulate_batch(
         for c, tr in zip(ctrls, trajs):
             c.setup(robot, tr, dt)
     nq, nv = robot.nq, robot.nv
+    lim = None
+    if torque_limit is not False and torque_limit is not None:
+        lim = np.array([torque_limits(p.robot, torque_limit) for p in plants])
+        nlim = -lim
     vector_space = nq == nv
 
     Q = np.empty((B, nq))
@@ -179,6 +189,8 @@ def simulate_batch(
                 DE = VDc[j] - V
                 FB, FF = step(j, E, DE, Q, V)
                 tau = FB + FF
+                if lim is not None:
+                    tau = np.minimum(np.maximum(tau, nlim), lim)
                 rec.Q[k] = Q
                 rec.V[k] = V
                 rec.E[k] = E
@@ -231,6 +243,10 @@ def simulate_batch(
         )
         meta["batch"] = {"size": B, "index": b}
         meta["precompute_s"] = precompute
+        if lim is not None:
+            meta["saturation"] = saturation_log(
+                rec.FB[:n_done, b] + rec.FF[:n_done, b], lim[b], dt, robot
+            )
         results.append(rec.result(n_done, status, message, meta, snaps[b].extras(n_done), b=b))
     return results
 

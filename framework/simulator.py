@@ -11,6 +11,7 @@ per-tick loop holds only small array operations and the plant's ABA calls.
 
 from __future__ import annotations
 
+import logging
 import time
 import warnings
 from collections.abc import Callable
@@ -104,6 +105,7 @@ def simulate(
     callback_every: int = 10,
     progress: bool | str | Callable[[float], Any] = False,
     on_divergence: str = "raise",
+    torque_limit: bool | np.ndarray = False,
     setup: bool = True,
     chunk: int = 4096,
 ) -> Result:
@@ -143,6 +145,10 @@ def simulate(
     on_divergence : {"raise", "return"}
         Raise :class:`~rbfnn.errors.SimulationDiverged` (holding the partial result in
         ``.result``), or return the partial result with ``status == "diverged"``.
+    torque_limit : bool or array_like of shape (nv,)
+        Saturate the applied torque: True at the plant URDF's effort limits, or at the given
+        limits (N m). The recorded ``tau_fb``/``tau_ff`` are the controller's commands; how
+        often each joint saturated is in ``result.meta["saturation"]`` and logged.
     setup : bool
         Call ``controller.setup(robot, trajectory, control_dt)`` first (resetting it). Pass
         False to continue from a controller's current state.
@@ -175,6 +181,8 @@ def simulate(
             f"nq={robot.nq}, nv={robot.nv}; expected the same arm."
         )
     nq, nv = robot.nq, robot.nv
+    lim = torque_limits(plant.robot, torque_limit)
+    nlim = None if lim is None else -lim
     q, v = initial_state(robot, trajectory, q0, v0)
     rec = Recorder(n_ticks, nq, nv)
     Q, V, E, FB, FF = rec.Q, rec.V, rec.E, rec.FB, rec.FF
@@ -212,6 +220,8 @@ def simulate(
                         ctrl, step(e, vd_c[j] - v, q, v, None if F is None else F[j]), nv
                     )
                 tau = fb + ff
+                if lim is not None:
+                    tau = np.minimum(np.maximum(tau, nlim), lim)
                 Q[k] = q
                 V[k] = v
                 E[k] = e
@@ -261,10 +271,48 @@ def simulate(
         n_ticks,
         time.perf_counter() - wall0,
     )
+    meta["precompute_s"] = precompute
+    if lim is not None:
+        meta["saturation"] = saturation_log(FB[:n_done] + FF[:n_done], lim, dt, robot)
     res = rec.result(n_done, status, message, meta, snap.extras(n_done))
     if status != "success" and on_divergence == "raise":
         raise SimulationDiverged(message, res)
     return res
+
+
+def torque_limits(robot: Robot, torque_limit: Any) -> np.ndarray | None:
+    """The saturation limits of ``simulate(torque_limit=...)``: (nv,) N m, or None."""
+    if torque_limit is False or torque_limit is None:
+        return None
+    if torque_limit is True:
+        return robot.effort_limit
+    from .validation import as_gain
+
+    return as_gain(torque_limit, "torque_limit", "simulate", robot.nv)
+
+
+def saturation_log(tau: np.ndarray, lim: np.ndarray, dt: float, robot: Robot) -> dict[str, Any]:
+    """How often the commanded torques (N, nv) exceeded ``lim``; logged when they did."""
+    over = np.abs(tau) > lim
+    ticks = over.sum(axis=0)
+    first = np.flatnonzero(over.any(axis=1))
+    out = {
+        "limit": [float(x) if np.isfinite(x) else None for x in lim],
+        "ticks": ticks.tolist(),
+        "fraction": (ticks / max(1, len(tau))).tolist(),
+        "first_t": float(first[0] * dt) if first.size else None,
+    }
+    if first.size:
+        worst = int(np.argmax(ticks))
+        logging.getLogger("rbfnn").warning(
+            "torque saturated on %d of %d joints (most: %s, %.1f %% of ticks; first at t = %.3f s)",
+            int((ticks > 0).sum()),
+            len(ticks),
+            robot.velocity_joint(worst),
+            100 * out["fraction"][worst],
+            out["first_t"],
+        )
+    return out
 
 
 def check_step_output(ctrl: Controller, out: Any, nv: int) -> tuple[np.ndarray, np.ndarray]:
