@@ -60,8 +60,8 @@ FLAGS = (
 def find_chromium() -> str | None:
     """Path of a Chromium binary: ``$RBFNN_CHROMIUM``, ``/usr/bin/chromium`` or one on PATH."""
     env = os.environ.get("RBFNN_CHROMIUM")
-    if env:
-        return env
+    if env:  # when set, it is the only candidate
+        return env if os.access(env, os.X_OK) else None
     for name in ("chromium", "chromium-browser"):
         p = shutil.which(name)
         if p:
