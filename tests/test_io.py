@@ -34,7 +34,7 @@ while True:
 def test_sigkill_while_writing_leaves_the_old_file_or_the_new_one(tmp_path):
     pj, pn = tmp_path / "metrics.json", tmp_path / "run.npz"
     rng = np.random.default_rng(0)
-    for trial in range(4):
+    for _ in range(4):
         proc = subprocess.Popen(
             [sys.executable, "-c", WRITER, str(pj), str(pn)], stdout=subprocess.PIPE, text=True
         )
