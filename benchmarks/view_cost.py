@@ -1,0 +1,190 @@
+"""The cost of watching: a simulation with the live view against the same one without.
+
+    python benchmarks/view_cost.py [--repeats 5] [--json out.json]
+
+For each arm the same run is repeated, interleaved, in three settings:
+
+- ``plain``: no callback;
+- ``live``: the live view drawing to a Meshcat server (its own process) with no browser;
+- ``live+browser``: the same with headless Chromium (Debian's ``chromium``) showing the page,
+  so the browser's rendering competes for the CPU too (skipped without Chromium).
+
+Measured per run: the simulation loop's wall time (``Result.meta["wall_s"]``) and the process's
+CPU time (the controller is set up once beforehand, so K-means is in neither). Reported: the
+median of each setting and its ratio to ``plain``. On a shared machine the wall-time ratio is
+the noisier of the two; the load average is printed at the start and the end.
+The live view is created once per arm (as ``rbfnn run --view`` does) and the callback is called
+every 10 control ticks (``simulate``'s default), frames capped at 25 per second.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+# One BLAS thread, so that the process's CPU time is the simulation's own work.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
+import rbfnn  # noqa: E402
+from rbfnn.trajectories import Sinusoid, paper_trajectory  # noqa: E402
+from rbfnn.viz import MeshcatServer, ViewerWarning, live_view  # noqa: E402
+
+
+def ur5():
+    import importlib.metadata as md
+
+    dist = md.distribution("example-robot-data")
+    urdf = next(
+        dist.locate_file(f)
+        for f in dist.files
+        if str(f).endswith("ur_description/urdf/ur5_robot.urdf")
+    )
+    robot = rbfnn.Robot.from_urdf(Path(urdf))
+    centre = np.array([0.0, -1.3, 1.1, -1.4, -1.57, 0.0])
+    traj = Sinusoid(
+        amplitude=np.full(6, 0.3), omega=1.0, phase=np.linspace(0, np.pi, 6), offset=centre
+    )
+    return robot, traj
+
+
+def cases(scale: float):
+    robot = rbfnn.robots.load("paper_2dof")
+    yield (
+        "paper_2dof, RBFNN-O, dt 0.01 s",
+        robot,
+        paper_trajectory(),
+        "rbfnn-o",
+        200.0 * scale,
+        0.01,
+    )
+    robot, traj = ur5()
+    yield "UR5, PID, dt 0.001 s", robot, traj, "pid", 20.0 * scale, 0.001
+
+
+def start_browser(url: str):
+    exe = shutil.which("chromium")
+    if exe is None:
+        return None, None
+    profile = tempfile.mkdtemp(prefix="rbfnn-bench-chromium-")
+    proc = subprocess.Popen(
+        [
+            exe,
+            "--headless",
+            "--no-sandbox",
+            "--use-gl=swiftshader",
+            "--enable-unsafe-swiftshader",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--no-first-run",
+            "--window-size=800,600",
+            f"--user-data-dir={profile}",
+            url,
+        ],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    time.sleep(3.0)  # let it load the page and open the websocket
+    return proc, profile
+
+
+def run_once(robot, traj, ctrl, duration, dt, callback) -> tuple[float, float]:
+    """(loop wall time, process CPU time) of one run, s; the controller is set up already."""
+    cpu0 = time.process_time()
+    res = rbfnn.simulate(robot, ctrl, traj, duration, control_dt=dt, callback=callback, setup=False)
+    return float(res.meta["wall_s"]), time.process_time() - cpu0
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--scale", type=float, default=1.0, help="multiply the simulated durations")
+    p.add_argument("--no-browser", action="store_true")
+    p.add_argument("--json", type=Path, default=None)
+    args = p.parse_args(argv)
+    out = {"repeats": args.repeats, "cpus": os.cpu_count(), "cases": []}
+    if hasattr(os, "getloadavg"):
+        out["loadavg_start"] = os.getloadavg()
+        print(f"load average at start: {out['loadavg_start'][0]:.2f} on {os.cpu_count()} CPUs")
+    for label, robot, traj, ctrl, duration, dt in cases(args.scale):
+        times: dict[str, list[float]] = {"plain": [], "live": [], "live+browser": []}
+        cpu: dict[str, list[float]] = {k: [] for k in times}
+        ctrl = rbfnn.make_controller(ctrl)
+        ctrl.setup(robot, traj, dt)  # once: K-means etc. are not what is measured
+        frames: dict[str, int] = {}
+        with MeshcatServer("127.0.0.1", 0) as srv:
+            view = live_view(robot, server=srv, trajectory=traj, quiet=True)
+            run_once(robot, traj, ctrl, min(duration, 5.0), dt, None)  # warm-up (caches)
+            settings = ["plain", "live"]
+            browser, profile = (None, None) if args.no_browser else start_browser(srv.url)
+            if browser is not None:
+                settings.append("live+browser")
+            try:
+                for _ in range(args.repeats):
+                    for s in settings:
+                        if s == "live+browser" and browser.poll() is not None:
+                            continue
+                        cb = None if s == "plain" else view
+                        before = view.frames
+                        with warnings.catch_warnings():
+                            # A viewer failure would skew the figures: stop instead.
+                            warnings.simplefilter("error", ViewerWarning)
+                            wall, cpu_s = run_once(robot, traj, ctrl, duration, dt, cb)
+                        times[s].append(wall)
+                        cpu[s].append(cpu_s)
+                        frames[s] = frames.get(s, 0) + view.frames - before
+            finally:
+                if browser is not None:
+                    browser.kill()
+                    browser.wait()
+                    shutil.rmtree(profile, ignore_errors=True)
+            view.close()
+        base = statistics.median(times["plain"])
+        row = {"case": label, "simulated_s": duration, "ticks": int(round(duration / dt))}
+        for s, ts in times.items():
+            if ts:
+                row[s] = {
+                    "median_s": statistics.median(ts),
+                    "runs_s": ts,
+                    "ratio": statistics.median(ts) / base,
+                    "cpu_median_s": statistics.median(cpu[s]),
+                    "cpu_ratio": statistics.median(cpu[s]) / statistics.median(cpu["plain"]),
+                    "frames_per_run": frames.get(s, 0) / len(ts),
+                }
+        out["cases"].append(row)
+        print(
+            f"\n{label}: {row['ticks']:,} ticks, {duration:g} s simulated, {args.repeats} runs each"
+        )
+        print(
+            f"  {'setting':<14}{'median wall s':>14}{'ratio':>8}{'median CPU s':>14}"
+            f"{'ratio':>8}{'frames/run':>12}"
+        )
+        for s in times:
+            if s in row:
+                r = row[s]
+                print(
+                    f"  {s:<14}{r['median_s']:>14.3f}{r['ratio']:>8.3f}{r['cpu_median_s']:>14.3f}"
+                    f"{r['cpu_ratio']:>8.3f}{r['frames_per_run']:>12.0f}"
+                )
+    if hasattr(os, "getloadavg"):
+        out["loadavg_end"] = os.getloadavg()
+        print(f"\nload average at the end: {out['loadavg_end'][0]:.2f}")
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
