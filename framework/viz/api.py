@@ -49,6 +49,15 @@ class Viewer:
     def __repr__(self) -> str:
         return f"Viewer({self.url!r}, runs={self.info.names}, frames={self.info.frames})"
 
+    def _repr_html_(self) -> str:
+        # In a notebook the viewer shows inline (the browser must reach the URL).
+        import html
+
+        return (
+            f'<iframe src="{html.escape(self.url)}" style="width: 100%; height: 480px; '
+            'border: none"></iframe>'
+        )
+
 
 def view(
     result: Any,
