@@ -55,7 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="T0,T1",
         type=window_type,
         default=None,
-        help="simulated span to replay, s (default the whole run, at most its last 60 s)",
+        help="simulated span to replay, s (default the whole run, at most its last 66 s)",
     )
     p.add_argument(
         "--speed",
