@@ -2,12 +2,13 @@
 
     python benchmarks/view_cost.py [--repeats 5] [--json out.json]
 
-For each arm the same run is repeated, interleaved, in three settings:
+For each arm the same run is repeated, interleaved, in two phases:
 
-- ``plain``: no callback;
-- ``live``: the live view drawing to a Meshcat server (its own process) with no browser;
-- ``live+browser``: the same with headless Chromium (Debian's ``chromium``) showing the page,
-  so the browser's rendering competes for the CPU too (skipped without Chromium).
+1. ``plain`` (no callback) against ``live`` (the live view drawing to a Meshcat server, which
+   runs in its own process), with no browser: what watching costs the simulating process;
+2. with headless Chromium (Debian's ``chromium``) showing the page: ``plain (browser open)``
+   against ``live+browser``, where the browser renders every frame on this machine's CPU
+   (SwiftShader) and competes with the simulation for it. Skipped without Chromium.
 
 Measured per run: the simulation loop's wall time (``Result.meta["wall_s"]``) and the process's
 CPU time (the controller is set up once beforehand, so K-means is in neither). Reported: the
@@ -107,6 +108,21 @@ def run_once(robot, traj, ctrl, duration, dt, callback) -> tuple[float, float]:
     return float(res.meta["wall_s"]), time.process_time() - cpu0
 
 
+def measure(settings, view, run, repeats, times, cpu, frames) -> None:
+    """Run each setting ``repeats`` times, interleaved; append to times/cpu, count frames."""
+    for _ in range(repeats):
+        for s in settings:
+            cb = view if s.startswith("live") else None
+            before = view.frames
+            with warnings.catch_warnings():
+                # A viewer failure would skew the figures: stop instead.
+                warnings.simplefilter("error", ViewerWarning)
+                wall, cpu_s = run_once(*run, cb)
+            times[s].append(wall)
+            cpu[s].append(cpu_s)
+            frames[s] = frames.get(s, 0) + view.frames - before
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeats", type=int, default=5)
@@ -119,32 +135,34 @@ def main(argv=None) -> int:
         out["loadavg_start"] = os.getloadavg()
         print(f"load average at start: {out['loadavg_start'][0]:.2f} on {os.cpu_count()} CPUs")
     for label, robot, traj, ctrl, duration, dt in cases(args.scale):
-        times: dict[str, list[float]] = {"plain": [], "live": [], "live+browser": []}
-        cpu: dict[str, list[float]] = {k: [] for k in times}
+        names = ["plain", "live", "plain (browser open)", "live+browser"]
+        times: dict[str, list[float]] = {k: [] for k in names}
+        cpu: dict[str, list[float]] = {k: [] for k in names}
+        frames: dict[str, int] = {}
         ctrl = rbfnn.make_controller(ctrl)
         ctrl.setup(robot, traj, dt)  # once: K-means etc. are not what is measured
-        frames: dict[str, int] = {}
+
+        run = (robot, traj, ctrl, duration, dt)
+
         with MeshcatServer("127.0.0.1", 0) as srv:
             view = live_view(robot, server=srv, trajectory=traj, quiet=True)
             run_once(robot, traj, ctrl, min(duration, 5.0), dt, None)  # warm-up (caches)
-            settings = ["plain", "live"]
+            # No browser: what drawing costs the simulating process itself.
+            measure(["plain", "live"], view, run, args.repeats, times, cpu, frames)
+            # A browser on this machine renders every frame (on the CPU here: SwiftShader);
+            # the idle page is open for the plain runs of this phase too.
             browser, profile = (None, None) if args.no_browser else start_browser(srv.url)
-            if browser is not None:
-                settings.append("live+browser")
             try:
-                for _ in range(args.repeats):
-                    for s in settings:
-                        if s == "live+browser" and browser.poll() is not None:
-                            continue
-                        cb = None if s == "plain" else view
-                        before = view.frames
-                        with warnings.catch_warnings():
-                            # A viewer failure would skew the figures: stop instead.
-                            warnings.simplefilter("error", ViewerWarning)
-                            wall, cpu_s = run_once(robot, traj, ctrl, duration, dt, cb)
-                        times[s].append(wall)
-                        cpu[s].append(cpu_s)
-                        frames[s] = frames.get(s, 0) + view.frames - before
+                if browser is not None:
+                    measure(
+                        ["plain (browser open)", "live+browser"],
+                        view,
+                        run,
+                        args.repeats,
+                        times,
+                        cpu,
+                        frames,
+                    )
             finally:
                 if browser is not None:
                     browser.kill()
@@ -152,6 +170,7 @@ def main(argv=None) -> int:
                     shutil.rmtree(profile, ignore_errors=True)
             view.close()
         base = statistics.median(times["plain"])
+        base_cpu = statistics.median(cpu["plain"])
         row = {"case": label, "simulated_s": duration, "ticks": int(round(duration / dt))}
         for s, ts in times.items():
             if ts:
@@ -160,22 +179,24 @@ def main(argv=None) -> int:
                     "runs_s": ts,
                     "ratio": statistics.median(ts) / base,
                     "cpu_median_s": statistics.median(cpu[s]),
-                    "cpu_ratio": statistics.median(cpu[s]) / statistics.median(cpu["plain"]),
+                    "cpu_runs_s": cpu[s],
+                    "cpu_ratio": statistics.median(cpu[s]) / base_cpu,
                     "frames_per_run": frames.get(s, 0) / len(ts),
                 }
         out["cases"].append(row)
         print(
             f"\n{label}: {row['ticks']:,} ticks, {duration:g} s simulated, {args.repeats} runs each"
+            " (ratios to 'plain')"
         )
         print(
-            f"  {'setting':<14}{'median wall s':>14}{'ratio':>8}{'median CPU s':>14}"
+            f"  {'setting':<22}{'median wall s':>14}{'ratio':>8}{'median CPU s':>14}"
             f"{'ratio':>8}{'frames/run':>12}"
         )
-        for s in times:
+        for s in names:
             if s in row:
                 r = row[s]
                 print(
-                    f"  {s:<14}{r['median_s']:>14.3f}{r['ratio']:>8.3f}{r['cpu_median_s']:>14.3f}"
+                    f"  {s:<22}{r['median_s']:>14.3f}{r['ratio']:>8.3f}{r['cpu_median_s']:>14.3f}"
                     f"{r['cpu_ratio']:>8.3f}{r['frames_per_run']:>12.0f}"
                 )
     if hasattr(os, "getloadavg"):
