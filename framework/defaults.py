@@ -11,8 +11,8 @@ composite error obeys ``M(q) e2' = -K2 e2 + (model - ff)``:
 - the feedback part is a set of modes that decay at the eigenvalues ``a`` of ``M^-1 K2``; a
   digital controller holding its torque over ``dt`` loses ``a dt`` of a mode's error per tick,
   so ``a dt`` must stay well below 2 (above it the loop is unstable). :func:`default_gains`
-  scales ``K2`` with the inertia each joint moves and caps the common bandwidth so that the
-  fastest mode along the whole trajectory has ``a dt <= 0.5``;
+  scales ``K2`` with the inertia each joint moves, then lowers the gains of the joints that
+  take part in any mode faster than ``a dt = 0.5`` along the whole trajectory;
 - the adaptation ``W_i' = Gamma_i S e2_i`` then behaves like an integral action whose corner
   is ``(Gamma_i / K2_i) |S|^2``; :func:`default_gamma` makes ``Gamma`` proportional to ``K2``
   so that every joint learns at the same rate, whatever its inertia;
@@ -95,14 +95,17 @@ def default_gains(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Default ``K1`` and ``K2`` from the arm's inertia along the trajectory.
 
-    - ``K2_i = lambda2 * max_t M_ii(q_d(t))``: each joint's gain is proportional to the
-      largest inertia it moves along the reference, so that every joint's error decays at
-      about the same rate ``lambda2``;
-    - ``lambda2 = min(bandwidth, stability / (dt * rho))`` 1/s, where ``rho`` is
-      :func:`closed_loop_rate` of ``K2`` with ``lambda2 = 1``: the inertia couples the joints,
-      and on arms with nearly aligned axes (a spherical shoulder, a long chain) some mode of
-      ``M^-1 K2`` is many times faster than ``lambda2``; the cap keeps that fastest mode at
-      ``a dt <= stability`` (0.5: no sampled mode overshoots, far from the limit 2);
+    - ``K2_i = bandwidth * max_t M_ii(q_d(t))`` to start with: each joint's gain is
+      proportional to the largest inertia it moves along the reference, so that every joint's
+      error decays at about the same rate ``bandwidth``;
+    - then the sampled-loop cap. The inertia couples the joints, and on arms with nearly
+      aligned axes (a spherical shoulder, a long chain) some mode of ``M^-1 K2`` is many times
+      faster than ``bandwidth``. While the fastest mode along the trajectory has ``a dt >
+      stability``, the gains are lowered where that mode lives: with ``u`` its unit
+      eigenvector (of ``K2^1/2 M^-1 K2^1/2``, at the worst point of the trajectory),
+      ``K2_i <- K2_i * (stability / (a dt))^(u_i^2 / max_j u_j^2)``. Joints outside the fast
+      mode keep their bandwidth; with ``stability = 0.5`` no sampled mode overshoots (the loop
+      is unstable beyond ``a dt = 2``);
     - ``K1_i = min(k1, 0.05 / dt)`` 1/s, the corner frequency of ``e2 = e1' + K1 e1``.
 
     Parameters
@@ -113,7 +116,7 @@ def default_gains(
     dt : float
         Control period, s.
     bandwidth : float
-        ``lambda2`` before the cap, 1/s.
+        Decay rate of each joint's error before the cap, 1/s.
     k1 : float
         ``K1`` before the cap, 1/s.
     stability : float
@@ -127,11 +130,20 @@ def default_gains(
         In 1/s and N m s/rad.
     """
     Ms = _inertias(robot, trajectory, samples)
-    diag = np.max([np.diag(M) for M in Ms], axis=0)
-    k = np.sqrt(diag)
-    rho = max(float(np.linalg.eigvalsh(np.linalg.inv(M) * k[:, None] * k[None, :])[-1]) for M in Ms)
-    lam2 = min(bandwidth, stability / (dt * rho))
-    K2 = lam2 * diag
+    inv = [np.linalg.inv(M) for M in Ms]
+    K2 = bandwidth * np.max([np.diag(M) for M in Ms], axis=0)
+    limit = stability / dt
+    for _ in range(200):
+        k = np.sqrt(K2)
+        worst, u = 0.0, None
+        for Mi in inv:
+            w, V = np.linalg.eigh(Mi * k[:, None] * k[None, :])
+            if w[-1] > worst:
+                worst, u = w[-1], V[:, -1]
+        if worst <= limit * (1 + 1e-9):
+            break
+        share = u**2 / np.max(u**2)
+        K2 = K2 * (limit / worst) ** share
     K1 = np.full(robot.nv, min(k1, 0.05 / dt))
     return K1, K2
 

@@ -130,7 +130,12 @@ class FourierTrajectory(PeriodicTrajectory):
             Largest excursion from ``center``, rad (or m): the bound on joints without position
             limits (continuous joints) and a cap on the others.
         center : {"conditioned", "middle", "neutral"} or array_like, shape (nv,)
-            The offset ``c``. ``"conditioned"`` (default): see :func:`conditioned_center`;
+            The offset ``c``. ``"conditioned"`` (default): the 16 best centres of
+            :func:`conditioned_center`'s candidates each get the series scaled around them, and
+            the reference whose whole path keeps the joint-space inertia best conditioned is
+            kept (the smallest ``max_t lambda_max(D^1/2 M(q_d(t))^-1 D^1/2)`` with ``D =
+            max_t diag M``: the quantity that caps the gains of
+            :func:`rbfnn.defaults.default_gains`);
             ``"middle"``: the middle of each finite range (0 without one), which on many arms
             lines up two joint axes (Panda's joints 1 and 3, Kinova's folded arm);
             ``"neutral"``: Pinocchio's neutral configuration clipped into the margin; or given
@@ -176,7 +181,6 @@ class FourierTrajectory(PeriodicTrajectory):
         span = np.where(finite, hi - lo, 0.0)
         lo_m = np.where(finite, lo + margin * span, -np.inf)
         hi_m = np.where(finite, hi - margin * span, np.inf)
-        c = _center(robot, center, finite, lo, hi, lo_m, hi_m)
 
         rng = np.random.default_rng(seed)
         k = np.arange(1, harmonics + 1)[:, None]
@@ -187,20 +191,70 @@ class FourierTrajectory(PeriodicTrajectory):
         p, dp, ddp = unit.evaluate(t)
         pmax, pmin = p.max(axis=0), p.min(axis=0)
         with np.errstate(divide="ignore", invalid="ignore"):
-            bounds = np.vstack(
+            fixed = np.vstack(
                 [
-                    np.where(pmax > 0, (hi_m - c) / pmax, np.inf),
-                    np.where(pmin < 0, (c - lo_m) / -pmin, np.inf),
                     max_amplitude / np.abs(p).max(axis=0),
                     (1 - margin) * lim["velocity"] / np.abs(dp).max(axis=0),
                     (1 - margin) * lim["acceleration"] / np.abs(ddp).max(axis=0),
                 ]
             )
-        # The sampled maxima may miss the true ones by ~1e-4: keep 0.1 % in hand.
-        scale = 0.999 * np.nan_to_num(bounds, nan=np.inf).min(axis=0)
-        traj = cls(c, a * scale, b * scale, period)
+
+        def around(c: np.ndarray) -> FourierTrajectory:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                room = np.vstack(
+                    [
+                        np.where(pmax > 0, (hi_m - c) / pmax, np.inf),
+                        np.where(pmin < 0, (c - lo_m) / -pmin, np.inf),
+                    ]
+                )
+            # The sampled maxima may miss the true ones by ~1e-4: keep 0.1 % in hand.
+            scale = 0.999 * np.nan_to_num(np.vstack([room, fixed]), nan=np.inf).min(axis=0)
+            return cls(c, a * scale, b * scale, period)
+
+        if isinstance(center, str) and center == "conditioned":
+            traj = _best_conditioned(robot, around, lo_m, hi_m)
+        else:
+            traj = around(_center(robot, center, finite, lo, hi, lo_m, hi_m))
         check_limits(traj, robot, margin=margin, acceleration_limit=acceleration_limit)
         return traj
+
+
+def _coupling(robot: Robot, q_angles: np.ndarray, D: np.ndarray | None = None) -> float:
+    """``max_k lambda_max(D^1/2 M(q_k)^-1 D^1/2)``; ``D`` defaults to each ``diag M(q_k)``."""
+    worst = 0.0
+    for q in robot.configuration(np.atleast_2d(q_angles)):
+        M = robot.mass_matrix(q)
+        d = np.sqrt(np.diag(M) if D is None else D)
+        worst = max(
+            worst, float(np.linalg.eigvalsh(np.linalg.inv(M) * d[:, None] * d[None, :])[-1])
+        )
+    return worst
+
+
+def _best_conditioned(robot, around, lo_m, hi_m, *, keep: int = 16, samples: int = 64):
+    """The reference, among those around the best ``keep`` conditioned centres, whose whole
+    path keeps the inertia best conditioned for the gains of ``default_gains``."""
+    cands = _center_candidates(robot)
+    order = np.argsort([_coupling(robot, q) for q in cands])
+    best, best_rho = None, np.inf
+    t = np.linspace(0.0, 1.0, samples, endpoint=False)
+    for i in order[:keep]:
+        traj = around(np.clip(cands[i], lo_m, hi_m))
+        q, _, _ = traj.evaluate(t * traj.period)
+        D = np.max([np.diag(robot.mass_matrix(c)) for c in robot.configuration(q)], axis=0)
+        rho = _coupling(robot, q, D)
+        if rho < best_rho:
+            best, best_rho = traj, rho
+    return best
+
+
+def _center_candidates(robot, *, draws: int = 256, seed: int = 0, spread: float = 0.5):
+    lo, hi = robot.angle_limits()
+    finite = np.isfinite(lo) & np.isfinite(hi)
+    lo0, hi0 = np.where(finite, lo, -np.pi / 2), np.where(finite, hi, np.pi / 2)
+    mid, half = (lo0 + hi0) / 2, (hi0 - lo0) / 2
+    rng = np.random.default_rng(seed)
+    return np.vstack([mid, mid + spread * half * rng.uniform(-1.0, 1.0, (draws, robot.nv))])
 
 
 def conditioned_center(
@@ -231,26 +285,13 @@ def conditioned_center(
     numpy.ndarray, shape (nv,)
         Joint coordinates, rad (or m).
     """
-    lo, hi = robot.angle_limits()
-    finite = np.isfinite(lo) & np.isfinite(hi)
-    lo0, hi0 = np.where(finite, lo, -np.pi / 2), np.where(finite, hi, np.pi / 2)
-    mid, half = (lo0 + hi0) / 2, (hi0 - lo0) / 2
-    rng = np.random.default_rng(seed)
-    cands = np.vstack([mid, mid + spread * half * rng.uniform(-1.0, 1.0, (draws, robot.nv))])
-    best, best_rho = mid, np.inf
-    for q in cands:
-        M = robot.mass_matrix(robot.configuration(q))
-        d = np.sqrt(np.diag(M))
-        rho = np.linalg.eigvalsh(np.linalg.inv(M) * d[:, None] * d[None, :])[-1]
-        if rho < best_rho:
-            best, best_rho = q, rho
-    return best.copy()
+    cands = _center_candidates(robot, draws=draws, seed=seed, spread=spread)
+    rho = [_coupling(robot, q) for q in cands]
+    return cands[int(np.argmin(rho))].copy()
 
 
 def _center(robot, center, finite, lo, hi, lo_m, hi_m) -> np.ndarray:
     if isinstance(center, str):
-        if center == "conditioned":
-            return np.clip(conditioned_center(robot), lo_m, hi_m)
         if center == "middle":
             return np.where(
                 finite, (np.where(finite, lo, 0.0) + np.where(finite, hi, 0.0)) / 2, 0.0

@@ -1,0 +1,186 @@
+"""Experiments from plain configuration, the default rules, and rbfnn run / robots / nodes."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import rbfnn
+from rbfnn.cli import main
+from rbfnn.defaults import (
+    closed_loop_rate,
+    default_gains,
+    default_gamma,
+    default_sigma,
+    default_w0,
+)
+from rbfnn.errors import ParameterError
+from rbfnn.experiment import ExperimentConfig, build
+
+FAST = {"n_init": 1}  # one K-means restart keeps these tests fast
+
+
+def test_default_gains_keep_the_sampled_loop_stable(paper_robot, paper_traj):
+    # The paper arm is nearly decoupled: the bandwidth is not capped.
+    K1, K2 = default_gains(paper_robot, paper_traj, 1e-3)
+    M = np.max(
+        [
+            np.diag(paper_robot.mass_matrix(q))
+            for q in paper_traj.evaluate(np.linspace(0, paper_traj.period, 64, endpoint=False))[0]
+        ],
+        axis=0,
+    )
+    np.testing.assert_allclose(K2, 50.0 * M, rtol=1e-12)
+    np.testing.assert_allclose(K1, 10.0)
+    # A 12-joint chain is strongly coupled: the cap holds its fastest mode at a dt = 0.5.
+    exp = build(ExperimentConfig(robot="chain12", controller="pd", duration=0.01))
+    _, K2c = default_gains(exp.robot, exp.trajectory, 1e-3)
+    assert closed_loop_rate(exp.robot, exp.trajectory, K2c) * 1e-3 == pytest.approx(0.5, rel=1e-9)
+    # ... by lowering only the joints of the fast modes: the distal joints keep the bandwidth.
+    D = np.max(
+        [
+            np.diag(exp.robot.mass_matrix(q))
+            for q in exp.trajectory.evaluate(
+                np.linspace(0, exp.trajectory.period, 64, endpoint=False)
+            )[0]
+        ],
+        axis=0,
+    )
+    assert np.all(K2c <= 50 * D * (1 + 1e-12)) and K2c[-1] == pytest.approx(50 * D[-1], rel=0.01)
+    # A slower controller gets lower gains, within the same bound.
+    _, K2s = default_gains(exp.robot, exp.trajectory, 1e-2)
+    assert np.all(K2s < K2c)
+    assert closed_loop_rate(exp.robot, exp.trajectory, K2s) * 1e-2 <= 0.5 * (1 + 1e-9)
+
+
+def test_default_gamma_w0_sigma():
+    np.testing.assert_allclose(default_gamma(np.array([3.0, 1.8]), rate=2.0), [6.0, 3.6])
+    c = np.array([[0.0, 0.0], [1.0, 0.0], [3.0, 0.0]])
+    assert default_sigma(c) == pytest.approx(1.0)  # nearest distances 1, 1, 2 -> median 1
+    assert default_sigma(c[:1]) == 1.0
+
+
+def test_default_w0_sits_above_the_weights_the_task_needs(paper_robot, paper_traj):
+    w0 = default_w0(paper_robot, paper_traj, 20)
+    t = np.linspace(0, paper_traj.period, 64, endpoint=False)
+    q, v, a = paper_traj.evaluate(t)
+    tau = np.abs(paper_robot.rnea_batch(q, v, a)).max()
+    assert w0 == pytest.approx(10 * np.sqrt(20) * tau)
+
+
+def test_config_round_trip_and_errors():
+    cfg = ExperimentConfig(robot="ur5", controller="mbff", payload=1.0, viscous=[0.5] * 6)
+    assert ExperimentConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
+    with pytest.raises(ParameterError, match="no setting"):
+        ExperimentConfig.from_dict({"robbot": "ur5"})
+    with pytest.raises(ParameterError, match="'controller' parameter of ExperimentConfig"):
+        ExperimentConfig(controller="nn")
+    with pytest.raises(ParameterError, match="'rate' parameter of ExperimentConfig"):
+        ExperimentConfig(rate=-1)
+
+
+def test_unknown_dynamics_live_in_the_plant_only():
+    cfg = ExperimentConfig(
+        robot="ur5",
+        controller="mbff",
+        duration=0.05,
+        viscous=0.5,
+        payload=1.0,
+        nominal_scale=1.2,
+    )
+    exp = build(cfg)
+    mass = sum(i.mass for i in exp.robot.model.inertias[1:])  # moving bodies
+    assert sum(i.mass for i in exp.plant.robot.model.inertias[1:]) == pytest.approx(mass + 1.0)
+    np.testing.assert_allclose(exp.plant.viscous, 0.5)
+    assert exp.controller.model is exp.nominal
+    assert sum(i.mass for i in exp.nominal.model.inertias[1:]) == pytest.approx(1.2 * mass)
+    # Feedforward comes from the nominal model: 1.2 times the URDF's torque.
+    res = exp.run()
+    q, v, a = res.q_des[:3], res.v_des[:3], res.a_des[:3]
+    np.testing.assert_allclose(res.tau_ff[:3], 1.2 * exp.robot.rnea_batch(q, v, a), rtol=1e-9)
+    # Controllers without a model ignore the perturbation.
+    assert "model" not in build(cfg.replace(controller="pd")).controller.params()
+
+
+def test_paper_arm_gets_the_paper_reference():
+    exp = build(ExperimentConfig(robot="paper_2dof", controller="pd", duration=1.0))
+    assert repr(exp.trajectory) == repr(rbfnn.trajectories.paper_trajectory())
+    with pytest.raises(ParameterError, match="paper's reference has 2 joints"):
+        build(ExperimentConfig(robot="ur5", trajectory="paper"))
+
+
+def test_rbfnn_learns_on_a_generated_arm():
+    """Short, but long enough that RBFNN-O is well below PD on a 4-joint chain."""
+    base = ExperimentConfig(robot="chain4", duration=40.0, period=2.0, harmonics=2, params=FAST)
+    pd = build(base.replace(controller="pd", params={}))
+    net = build(base.replace(controller="rbfnn-o", params={**FAST, "m": 20}))
+    e_pd = max(pd.metrics(pd.run())["MATE"])
+    e_net = max(net.metrics(net.run())["MATE"])
+    assert e_net < e_pd / 10
+
+
+def test_cli_run_writes_result_and_metrics(tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(
+        [
+            "run", "--robot", "chain3", "--controller", "rbfnn-o", "--duration", "0.5",
+            "--rate", "500", "--param", "n_init=1", "--m", "8", "--friction", "0.1",
+            "--payload", "0.2", "--out", str(out), "--quiet",
+        ]
+    )  # fmt: skip
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "joint1" in text and "MATE (rad)" in text
+    doc = json.loads((out / "metrics.json").read_text())
+    assert set(doc) == {"robot", "controller", "nv", "MATE", "MAAE", "RMS"}
+    assert doc["robot"] == "chain3" and doc["controller"] == "rbfnn-o" and doc["nv"] == 3
+    assert all(len(doc[k]) == 3 for k in ("MATE", "MAAE", "RMS"))
+    res = rbfnn.Result.load(out / "result.npz")
+    assert len(res) == 250 and res.meta["experiment"]["payload"] == 0.2
+    # The printed figures are the saved ones, over the last period (the whole 0.5 s run).
+    np.testing.assert_allclose(doc["MATE"], res.metrics()["MATE"])
+    run = json.loads((out / "run.json").read_text())
+    assert run["status"] == "success" and run["config"]["params"] == {"n_init": 1, "m": 8}
+
+
+def test_cli_errors_are_one_line(tmp_path, capsys):
+    floating = tmp_path / "f.urdf"
+    floating.write_text(
+        '<robot name="f"><link name="world"/><link name="b"><inertial><mass value="1"/>'
+        '<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+        '<joint name="free" type="floating"><parent link="world"/><child link="b"/></joint>'
+        "</robot>"
+    )
+    for argv, pattern in (
+        (["run", "--robot", str(floating)], "joint 'free'.*fixed-base"),
+        (["run", "--robot", "nope"], "known robot name"),
+        (["run", "--robot", "chain2", "--controller", "nn"], "'controller' parameter"),
+        (["nodes", "--robot", "chain2", "--m", "100000"], "'m' parameter"),
+    ):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.count("\n") == 0 and err.startswith("rbfnn: error:")
+        assert __import__("re").search(pattern, err), err
+
+
+def test_cli_robots_lists_the_arms(capsys):
+    assert main(["robots", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    rows = {r["name"]: r for r in doc["robots"]}
+    assert rows["kinova"]["nv"] == 6 and rows["kinova"]["nq"] == 9
+    assert rows["panda"]["nv"] == 7 and rows["panda"]["locked"] == 2
+    assert rows["ur5"]["file"] == "ur_description/urdf/ur5_robot.urdf"
+    assert main(["robots"]) == 0
+    assert "baxter_left" in capsys.readouterr().out
+
+
+def test_cli_nodes_compares_kmeans_with_a_lattice(tmp_path, capsys):
+    out = tmp_path / "nodes.json"
+    argv = ["nodes", "--robot", "paper_2dof", "--m", "6,12", "--n-init", "1", "--rate", "100"]
+    assert main([*argv, "--samples", "512", "--json", str(out)]) == 0
+    assert "PE level" in capsys.readouterr().out
+    rows = json.loads(out.read_text())["rows"]
+    assert [r["kind"] for r in rows] == ["kmeans", "lattice", "kmeans", "lattice"]
+    for km, lat in zip(rows[::2], rows[1::2]):
+        assert lat["m"] >= km["m"] and km["pe_level"] > lat["pe_level"]
