@@ -8,7 +8,10 @@ manifold.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import sys
+import tempfile
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -116,11 +119,19 @@ class Robot:
             inertia that leaves the joint-space inertia matrix singular.
         """
         checked = read_urdf(path, _package_search_path(Path(path), package_dirs))
-        p = checked.path
-        try:
-            model = pin.buildModelFromXML(checked.xml)
-        except Exception as exc:  # urdfdom raises std::invalid_argument/runtime_error
-            raise URDFError(p, f"was rejected by Pinocchio's URDF parser: {exc}") from None
+        p = Path(path).expanduser()  # messages name the file as the user gave it
+        with _native_stderr() as said:
+            try:
+                model = pin.buildModelFromXML(checked.xml)
+            except Exception as exc:  # urdfdom raises std::invalid_argument/runtime_error
+                model, failure = None, exc
+        if model is None:
+            detail = f" ({'; '.join(said)})" if said else ""
+            raise URDFError(
+                p, f"was rejected by Pinocchio's URDF parser: {failure}{detail}"
+            ) from None
+        for line in said:
+            warnings.warn(f"{p}: urdfdom: {line}", stacklevel=2)
         _check_fixed_base(p, model)
         locked = _normalise_locks(p, model, lock_joints)
         if locked:
@@ -136,16 +147,17 @@ class Robot:
         robot = cls(
             model,
             name=name or p.stem,
-            urdf_path=p,
-            package_dirs=_package_search_path(p, package_dirs),
+            urdf_path=checked.path,
+            package_dirs=_package_search_path(checked.path, package_dirs),
             locked=locked,
             xml=checked.xml,
         )
-        robot._check_inertia()
+        robot._check_inertia(p)
         return robot
 
-    def _check_inertia(self) -> None:
+    def _check_inertia(self, shown: Path | None = None) -> None:
         """Fail on a singular joint-space inertia (a moving link with no mass or inertia)."""
+        where = shown or self.urdf_path or self.name
         rng = np.random.default_rng(0)
         for q in (self.neutral(), self.random_configuration(rng)):
             M = self.mass_matrix(q)
@@ -154,7 +166,7 @@ class Robot:
             if bad.size:
                 j = self.velocity_joint(bad[0])
                 raise URDFError(
-                    self.urdf_path or self.name,
+                    where,
                     "moves no mass or inertia: its link (and everything after it) has zero mass "
                     "and zero inertia, so the joint-space inertia matrix is singular; expected a "
                     "positive mass or inertia on every moving link.",
@@ -164,7 +176,7 @@ class Robot:
                 np.linalg.cholesky(M)
             except np.linalg.LinAlgError:
                 raise URDFError(
-                    self.urdf_path or self.name,
+                    where,
                     "gives a joint-space inertia matrix that is not positive definite; check the "
                     "links' masses and inertia tensors.",
                 ) from None
@@ -402,6 +414,36 @@ def _package_search_path(urdf: Path, extra: Sequence[str | os.PathLike] | None) 
     here = urdf.expanduser().resolve().parent
     dirs += [here, *here.parents]
     return dirs
+
+
+@contextlib.contextmanager
+def _native_stderr():
+    """Capture what C++ code (urdfdom's console) writes to file descriptor 2.
+
+    Yields a list that, on exit, holds the captured lines, so that they can go into an error
+    message or a warning instead of the terminal.
+    """
+    lines: list[str] = []
+    try:
+        saved = os.dup(2)
+    except OSError:  # no usable descriptor 2: nothing to capture
+        yield lines
+        return
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        try:
+            sys.stderr.flush()
+            os.dup2(tmp.fileno(), 2)
+            yield lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            text = tmp.read().decode("utf-8", "replace")
+            lines += [
+                ln.strip()
+                for ln in text.splitlines()
+                if ln.strip() and not ln.strip().startswith("at line")
+            ]
 
 
 def _check_fixed_base(path: Path, model: pin.Model) -> None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import io
 import logging
 import os
+import re
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,7 +46,15 @@ class CheckedURDF:
 
 
 def _safe_parse(path: Path, data: bytes) -> etree._Element:
-    # Never resolve entities or load DTDs: a URDF must not be able to read other files.
+    # Never resolve entities or load DTDs: a URDF must not be able to read other files. Entity
+    # declarations are refused before parsing, wherever they would be used.
+    if re.search(rb"<!ENTITY", data):
+        raise URDFError(
+            path,
+            "declares XML entities in a DOCTYPE; entities are never expanded, expected a plain "
+            "URDF without entity declarations.",
+            element="<!DOCTYPE>",
+        )
     parser = etree.XMLParser(
         resolve_entities=False,
         no_network=True,

@@ -1,0 +1,333 @@
+"""The corpus of bad inputs and their documented outcomes.
+
+Each case is run by ``tests/test_bad_inputs.py``, and ``docs/bad_inputs.md`` is generated from
+these cases (``python tests/bad_inputs.py > docs/bad_inputs.md``), so the table cannot drift
+from what the framework does: a test regenerates it and compares.
+"""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import rbfnn
+import rbfnn.published
+import rbfnn.sweep
+from rbfnn.errors import RbfnnError
+
+REPO = Path(__file__).resolve().parents[1]
+CORPUS = Path("tests") / "urdf_corpus"  # relative, so that messages name it so
+
+
+@dataclass(frozen=True)
+class Case:
+    """A bad input, what it is, and what must come out (``error`` class name or ``warning``)."""
+
+    name: str
+    what: str
+    outcome: str
+    match: str
+    run: Callable[[], object]
+
+
+def _urdf(file: str) -> Callable[[], object]:
+    return lambda: rbfnn.Robot.from_urdf(CORPUS / file)
+
+
+def _paper():
+    return rbfnn.robots.load("paper_2dof"), rbfnn.trajectories.paper_trajectory()
+
+
+def _simulate(ctrl, duration=1.0, **kw):
+    robot, traj = _paper()
+    return rbfnn.simulate(robot, ctrl, traj, duration, control_dt=0.01, **kw)
+
+
+def _ramp(t):
+    t = np.asarray(t, dtype=float)[:, None]
+    return t * np.ones((1, 2)), np.ones((len(t), 2)), np.zeros((len(t), 2))
+
+
+def _nan_ref(t):
+    t = np.asarray(t, dtype=float)[:, None]
+    q = np.sin(t) * np.ones((1, 2))
+    q[t[:, 0] > 1.0] = np.nan
+    return q, q, q
+
+
+URDF_CASES = [
+    Case("empty.urdf", "an empty file", "URDFError", "is empty", _urdf("empty.urdf")),
+    Case(
+        "not_xml.urdf",
+        "text that is not XML",
+        "URDFError",
+        "not well-formed XML",
+        _urdf("not_xml.urdf"),
+    ),
+    Case(
+        "truncated.urdf",
+        "XML cut off mid-attribute",
+        "URDFError",
+        "not well-formed XML",
+        _urdf("truncated.urdf"),
+    ),
+    Case(
+        "no_links.urdf",
+        "a robot without links",
+        "URDFError",
+        "no <link> element",
+        _urdf("no_links.urdf"),
+    ),
+    Case(
+        "unknown_link.urdf",
+        "a joint naming an undefined link",
+        "URDFError",
+        "names child link 'ghost', which is not defined",
+        _urdf("unknown_link.urdf"),
+    ),
+    Case(
+        "kinematic_loop.urdf",
+        "joints forming a closed loop",
+        "URDFError",
+        "closed loop",
+        _urdf("kinematic_loop.urdf"),
+    ),
+    Case(
+        "duplicate_names.urdf",
+        "two links with one name",
+        "URDFError",
+        "more than once",
+        _urdf("duplicate_names.urdf"),
+    ),
+    Case(
+        "two_trees.urdf",
+        "links that form two trees",
+        "URDFError",
+        "2 root links",
+        _urdf("two_trees.urdf"),
+    ),
+    Case(
+        "revolute_without_limits.urdf",
+        "a revolute joint without <limit>",
+        "URDFError",
+        "has no <limit",
+        _urdf("revolute_without_limits.urdf"),
+    ),
+    Case(
+        "unknown_joint_type.urdf",
+        "a joint of type 'screw'",
+        "URDFError",
+        "has type 'screw'",
+        _urdf("unknown_joint_type.urdf"),
+    ),
+    Case(
+        "floating_root.urdf",
+        "a floating base",
+        "URDFError",
+        "fixed-base",
+        _urdf("floating_root.urdf"),
+    ),
+    Case(
+        "planar_root.urdf",
+        "a planar root joint",
+        "URDFError",
+        "planar joint",
+        _urdf("planar_root.urdf"),
+    ),
+    Case(
+        "negative_mass.urdf",
+        "a link of mass -2 kg",
+        "URDFError",
+        "mass -2 kg",
+        _urdf("negative_mass.urdf"),
+    ),
+    Case(
+        "zero_mass_moving_link.urdf",
+        "a moving link with zero mass and inertia",
+        "URDFError",
+        "moves no mass or inertia",
+        _urdf("zero_mass_moving_link.urdf"),
+    ),
+    Case(
+        "inertia_not_positive.urdf",
+        "an inertia tensor with a negative moment",
+        "URDFError",
+        "positive semi-definite",
+        _urdf("inertia_not_positive.urdf"),
+    ),
+    Case(
+        "mass_not_a_number.urdf",
+        "mass value='abc'",
+        "URDFError",
+        "expected a number",
+        _urdf("mass_not_a_number.urdf"),
+    ),
+    Case(
+        "mimic_nowhere.urdf",
+        "a mimic joint pointing nowhere",
+        "URDFError",
+        "mimics joint 'nowhere'",
+        _urdf("mimic_nowhere.urdf"),
+    ),
+    Case(
+        "no_moving_joint.urdf",
+        "only fixed joints",
+        "URDFError",
+        "no movable joint",
+        _urdf("no_moving_joint.urdf"),
+    ),
+    Case(
+        "missing_mesh.urdf",
+        "a mesh file that does not exist",
+        "warning",
+        "mesh file\\(s\\) not found",
+        _urdf("missing_mesh.urdf"),
+    ),
+    Case(
+        "directory.urdf",
+        "a directory instead of a file",
+        "URDFError",
+        "is a directory",
+        _urdf("directory.urdf"),
+    ),
+    Case(
+        "external_entity.urdf",
+        "an external entity (file:///etc/passwd)",
+        "URDFError",
+        "entities are never expanded",
+        _urdf("external_entity.urdf"),
+    ),
+    Case(
+        "missing.urdf",
+        "a path that does not exist",
+        "URDFError",
+        "does not exist",
+        _urdf("missing.urdf"),
+    ),
+]
+
+OTHER_CASES = [
+    Case(
+        "K2 < 0",
+        "RBFNN(K2=[-1, 3])",
+        "ParameterError",
+        r"The 'K2' parameter of RBFNN must be positive",
+        lambda: rbfnn.RBFNN(K2=[-1, 3]),
+    ),
+    Case(
+        "sigma = 0",
+        "RBFNN(sigma=0)",
+        "ParameterError",
+        "'sigma' parameter of RBFNN",
+        lambda: rbfnn.RBFNN(sigma=0),
+    ),
+    Case(
+        "unknown controller",
+        "make_controller('lqr')",
+        "ParameterError",
+        "Unknown controller 'lqr'",
+        lambda: rbfnn.make_controller("lqr"),
+    ),
+    Case(
+        "more nodes than samples",
+        "RBFNN(m=20, kmeans_samples=10) on the paper arm",
+        "ParameterError",
+        "exceeds the 10 samples",
+        lambda: _simulate(rbfnn.RBFNN(m=20, kmeans_samples=10)),
+    ),
+    Case(
+        "gains of the wrong length",
+        "PID(K1=[1, 2, 3]) on a 2-DOF arm",
+        "ParameterError",
+        "one entry per joint",
+        lambda: _simulate(rbfnn.PID(K1=[1, 2, 3])),
+    ),
+    Case(
+        "non-periodic reference",
+        "a ramp claimed periodic with T = 3 s",
+        "TrajectoryError",
+        "not periodic with period 3",
+        lambda: rbfnn.trajectories.FunctionTrajectory(_ramp, period=3.0),
+    ),
+    Case(
+        "reference with NaN",
+        "q_d becomes NaN after 1 s",
+        "TrajectoryError",
+        "NaN or Inf",
+        lambda: rbfnn.trajectories.FunctionTrajectory(_nan_ref, 2 * np.pi),
+    ),
+    Case(
+        "control_dt = 0",
+        "simulate(..., control_dt=0)",
+        "ParameterError",
+        "'control_dt' parameter of simulate must be positive",
+        lambda: rbfnn.simulate(*_paper()[:1], "pid", _paper()[1], 1.0, control_dt=0),
+    ),
+    Case(
+        "diverging run",
+        "PID with K2 = 500 at 0.01 s (unstable sampled loop)",
+        "SimulationDiverged",
+        "diverged at t = .* joint",
+        lambda: _simulate(rbfnn.PID(K1=[10, 10], K2=[500, 500], KI=0), duration=20.0),
+    ),
+    Case(
+        "malformed centres CSV",
+        "rbfnn paper --centers with 3 columns",
+        "ParameterError",
+        "6 columns",
+        lambda: rbfnn.published.load_centers(CORPUS / "centers_3cols.csv"),
+    ),
+    Case(
+        "sweep without a grid",
+        "a sweep file with no [grid]",
+        "ParameterError",
+        "non-empty \\[grid\\]",
+        lambda: rbfnn.sweep.spec_from_dict({}),
+    ),
+]
+
+CASES = URDF_CASES + OTHER_CASES
+
+
+def run_case(case: Case) -> tuple[str, str]:
+    """Run a case: ``("ok" | "warning" | <error class>, message)``; other exceptions propagate."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            case.run()
+        except RbfnnError as exc:
+            return type(exc).__name__, str(exc)
+    if caught:
+        return "warning", str(caught[0].message)
+    return "ok", ""
+
+
+def table() -> str:
+    """The Markdown page of every bad input tried and its outcome."""
+    lines = [
+        "# Bad inputs and what rbfnn does with them",
+        "",
+        "Generated from the test corpus (`tests/bad_inputs.py`, `tests/urdf_corpus/`) by",
+        "`python tests/bad_inputs.py > docs/bad_inputs.md`; `tests/test_bad_inputs.py` checks that",
+        "this page is current. Every error is an `rbfnn.errors.RbfnnError`; the command line",
+        "prints it as one line on stderr and exits with code 2 (`--debug` shows the traceback).",
+        "",
+        "| input | what it is | outcome | message |",
+        "|---|---|---|---|",
+    ]
+    for case in CASES:
+        kind, msg = run_case(case)
+        msg = msg.replace("|", "\\|").replace("\n", " ")
+        lines.append(f"| `{case.name}` | {case.what} | {kind} | {msg} |")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    import os
+
+    os.chdir(REPO)
+    sys.stdout.write(table())

@@ -1,0 +1,1 @@
+<robot name="x"><link name="world"/><link name="a"><inertial><origin xyz="0.1 0 0"/><mass value="1.0"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link><joint name="free" type="floating"><parent link="world"/><child link="a"/></joint></robot>
