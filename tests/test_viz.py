@@ -468,3 +468,25 @@ def test_rbfnn_view_serves_until_interrupted(paper, tmp_path):
         if proc.poll() is None:
             proc.kill()
         proc.wait()
+
+
+def test_replay_of_a_result_with_non_finite_rows_stays_finite(paper):
+    robot, _, res = paper
+    bad = res.truncated(len(res))
+    bad.q = bad.q.copy()
+    bad.q[0] = np.inf
+    bad.q[300:400] = np.nan  # as a diverged run's last samples can be
+    cmds = decode_page(viz_api.replay_page(bad, robot)[0])
+
+    def numbers(x):
+        if isinstance(x, float):
+            yield x
+        elif isinstance(x, dict):
+            for v in x.values():
+                yield from numbers(v)
+        elif isinstance(x, list):
+            for v in x:
+                yield from numbers(v)
+
+    moved = [c for c in cmds if c["type"] in ("set_transform", "set_animation", "set_property")]
+    assert all(np.isfinite(v) for c in moved for v in numbers(c))

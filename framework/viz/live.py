@@ -168,7 +168,9 @@ class LiveView:
                 self._trail.clear()
                 self._last_trail_t = -np.inf
             if t - self._last_trail_t >= self.trail_dt:
-                self._trail.append((t, self.arm.tool_position(q)))
+                p = self.arm.tool_position(q)
+                if np.isfinite(p).all():  # a diverging run's state is drawn as far as it is finite
+                    self._trail.append((t, p))
                 self._last_trail_t = t
                 while self._trail and self._trail[0][0] < t - self.trail_seconds:
                     self._trail.popleft()
@@ -177,7 +179,8 @@ class LiveView:
             if now - self._last_frame < self.min_interval:
                 return
             self._last_frame = now
-            self._draw(q, q_des)
+            if np.isfinite(q).all() and np.isfinite(q_des).all():
+                self._draw(q, q_des)
         except Exception as exc:  # never let the viewer end a run
             self._fail(f"stopped ({exc})")
 

@@ -218,6 +218,29 @@ def select_frames(
     return idx.astype(int), t0, t1, note
 
 
+def _finite(r: Result) -> Result:
+    """The result with any non-finite configuration replaced by the last finite one.
+
+    A diverged run's last samples can be huge or NaN; the viewer shows the arm where it last
+    was rather than drawing nothing or breaking the camera.
+    """
+    if np.all(np.isfinite(r.q)) and np.all(np.isfinite(r.q_des)):
+        return r
+    import copy
+
+    out = copy.copy(r)
+    for attr in ("q", "q_des"):
+        Q = np.array(getattr(r, attr), dtype=float)
+        ok = np.all(np.isfinite(Q), axis=1)
+        if not ok.any():
+            raise ParameterError("The result has no finite configuration to show.")
+        last = np.maximum.accumulate(np.where(ok, np.arange(len(Q)), -1))
+        first = int(np.argmax(ok))
+        Q = Q[np.where(last < 0, first, last)]
+        setattr(out, attr, Q)
+    return out
+
+
 def _check_positive(x: Any, name: str) -> float:
     try:
         v = float(x)
@@ -292,7 +315,7 @@ def build_replay(
             f"{max_frames!r} instead."
         )
     names = check_names(list(results))
-    runs = list(results.values())
+    runs = [_finite(r) for r in results.values()]
     arm = ArmGeometry(robot, tool_frame)
 
     # Frames of each run, on a common time base when the runs share their ticks.
