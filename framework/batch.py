@@ -26,6 +26,7 @@ from .simulator import (
     Plant,
     Recorder,
     Snapshots,
+    chunk_for,
     divergence_message,
     friction_torque,
     initial_state,
@@ -163,6 +164,7 @@ def simulate_batch(
     step = batch_step(ctrls)
 
     with np.errstate(all="ignore"):
+        chunk = chunk_for(ctrls, chunk)
         for base in range(0, n_ticks, chunk):
             stop = min(n_ticks, base + chunk)
             tp = time.perf_counter()

@@ -33,6 +33,16 @@ __all__ = ["simulate", "INTEGRATORS", "Plant"]
 
 INTEGRATORS = ("rk4", "euler")
 
+#: Bytes the precomputed features of one chunk of ticks may take.
+FEATURE_BUDGET = 256 * 2**20
+
+
+def chunk_for(ctrls: Controller | list[Controller], chunk: int) -> int:
+    """Ticks per chunk: ``chunk``, or fewer if the controllers' features need it."""
+    ctrls = ctrls if isinstance(ctrls, list) else [ctrls]
+    per_tick = sum(getattr(c, "feature_bytes", 0) or 0 for c in ctrls)
+    return max(1, min(int(chunk), FEATURE_BUDGET // per_tick)) if per_tick else int(chunk)
+
 
 class Plant:
     """The simulated arm: a robot plus what its URDF does not know.
@@ -153,7 +163,8 @@ def simulate(
         Call ``controller.setup(robot, trajectory, control_dt)`` first (resetting it). Pass
         False to continue from a controller's current state.
     chunk : int
-        Ticks per precomputed block of reference and features.
+        Ticks per precomputed block of reference and features (fewer when the controller's
+        features would not fit in :data:`FEATURE_BUDGET` bytes, e.g. a large lattice).
 
     Returns
     -------
@@ -204,6 +215,7 @@ def simulate(
     wall0 = time.perf_counter()
 
     with np.errstate(all="ignore"):  # divergence is detected below, not by warnings
+        chunk = chunk_for(ctrl, chunk)
         for base in range(0, n_ticks, chunk):
             stop = min(n_ticks, base + chunk)
             tp = time.perf_counter()

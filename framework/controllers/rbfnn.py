@@ -178,6 +178,11 @@ class RBFNN(PDController):
         self._w0_check = self.w0_ * (1.0 - 1e-9)  # margin for rounding in the bound
         self._m = self.rbf_.m
 
+    @property
+    def feature_bytes(self) -> int:
+        """Bytes of one tick's precomputed features (``m + 1`` doubles), once set up."""
+        return 8 * (self.rbf_.m + 1) if hasattr(self, "rbf_") else 0
+
     def reset(self) -> None:
         # Fortran order lets BLAS dger update W in place.
         self.weights_ = np.full((self.rbf_.m, self.robot_.nv), self.weights0, order="F")
