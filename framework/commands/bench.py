@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from .args import positive_float, positive_int
+from .args import int_list, positive_float, positive_int
 
 __all__ = ["register"]
 
@@ -25,12 +25,49 @@ def register(sub: argparse._SubParsersAction) -> None:
         "ratios. If mujoco is installed, MuJoCo's Python stepping loop on the same arm too.",
     )
     sp.add_argument("--rounds", type=positive_int, default=5, help="interleaved rounds")
-    sp.add_argument("--seconds", type=positive_float, default=1.0,
-                    help="simulated seconds per step measurement")
+    sp.add_argument(
+        "--seconds", type=positive_float, default=1.0, help="simulated seconds per step measurement"
+    )
     sp.add_argument("--batch", type=positive_int, default=64, help="batch size")
     sp.add_argument("--no-paper", action="store_true", help="skip the paper experiment")
     sp.add_argument("--json", default=None, metavar="FILE", help="write the figures as JSON")
     sp.set_defaults(func=_speed)
+
+    sc = bsub.add_parser(
+        "scaling",
+        help="node count, memory, step cost and tracking against the number of joints",
+        description="On generated n-joint chains and on real arms at their own n: K-means "
+        "with m = 20 and m = 50 against the lattice with 3 levels per input. The lattice is "
+        "run while its centres and weights fit the memory budget; past it, its node count "
+        "and memory are still reported, with feasible = false. Writes DIR/scaling.csv, "
+        "DIR/scaling.md and log-scale PNG plots.",
+    )
+    sc.add_argument(
+        "--dofs",
+        type=int_list,
+        default=[2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64],
+        help="chain sizes (default 2,3,4,6,8,12,16,24,32,48,64)",
+    )
+    sc.add_argument(
+        "--arms",
+        default="ur5,panda,kinova",
+        help="real arms at their own n (comma-separated registry names; '' none)",
+    )
+    sc.add_argument(
+        "--periods",
+        type=positive_float,
+        default=10.0,
+        help="periods of learning before MATE is taken (default 10)",
+    )
+    sc.add_argument("--rate", type=positive_float, default=1000.0, help="control rate, Hz")
+    sc.add_argument(
+        "--budget-gib",
+        type=positive_float,
+        default=8.0,
+        help="memory budget for a scheme's centres and weights (default 8 GiB)",
+    )
+    sc.add_argument("--out", default="rbfnn-scaling", help="output folder")
+    sc.set_defaults(func=_scaling)
 
     pp = bsub.add_parser(
         "paper",
@@ -48,12 +85,31 @@ def _speed(args: argparse.Namespace) -> int:
     from ..bench.speed import format_speed, measure_speed
     from ..io import write_json
 
-    fig = measure_speed(rounds=args.rounds, seconds=args.seconds, batch=args.batch,
-                        paper=not args.no_paper)
+    fig = measure_speed(
+        rounds=args.rounds, seconds=args.seconds, batch=args.batch, paper=not args.no_paper
+    )
     print(format_speed(fig))
     if args.json:
         write_json(Path(args.json), fig)
         print(f"wrote {args.json}")
+    return 0
+
+
+def _scaling(args: argparse.Namespace) -> int:
+    from ..bench.scaling import fit_exponent, run_scaling, scaling_markdown, scaling_plots, to_csv
+    from ..io import write_text
+
+    out = Path(args.out)
+    arms = [a.strip() for a in args.arms.split(",") if a.strip()]
+    budget = args.budget_gib * 2**30
+    rows = run_scaling(args.dofs, arms=arms, periods=args.periods, rate=args.rate, budget=budget)
+    write_text(out / "scaling.csv", to_csv(rows))
+    md = scaling_markdown(rows)
+    write_text(out / "scaling.md", md)
+    plots = scaling_plots(rows, out, budget)
+    print(md)
+    print(f"fitted growth of the RBFNN-O step: n^{fit_exponent(rows):.2f}")
+    print(f"wrote scaling.csv, scaling.md and {len(plots)} plots into {out}/")
     return 0
 
 
@@ -65,9 +121,11 @@ def _paper(args: argparse.Namespace) -> int:
     tm = run.timing
     print(f"K-means (20 clusters, 100 restarts, 6300 samples): {tm['kmeans_s']:.2f} s")
     for g in tm["groups"]:
-        print(f"lockstep batch [{', '.join(g['rows'])}]: {g['ticks']:,} ticks; loop "
-              f"{g['loop_s']:.2f} s, of which reference and features {g['precompute_s']:.2f} s "
-              f"({g['loop_s'] / g['ticks'] * 1e6 * len(g['rows']):.1f} us per tick of the batch)")
+        print(
+            f"lockstep batch [{', '.join(g['rows'])}]: {g['ticks']:,} ticks; loop "
+            f"{g['loop_s']:.2f} s, of which reference and features {g['precompute_s']:.2f} s "
+            f"({g['loop_s'] / g['ticks'] * 1e6 * len(g['rows']):.1f} us per tick of the batch)"
+        )
     print(f"all simulations: {tm['simulate_s']:.2f} s wall on {tm['jobs']} worker(s)")
     if args.json:
         write_json(Path(args.json), tm)

@@ -1,0 +1,277 @@
+"""``rbfnn bench scaling``: node count, memory, cost and tracking against the number of joints.
+
+The paper's claim is about scale: a lattice of ``levels`` per input needs ``levels^(3n)`` nodes,
+while K-means puts a fixed number of nodes along the desired trajectory, a closed curve in 3n-D
+whatever n is. This benchmark measures it on generated n-joint chains
+(:func:`rbfnn.robots.chain`) and on real arms at their own n, one row per (arm, scheme):
+
+- ``nodes`` and ``memory_bytes`` (centres and weights, ``nodes * 4n`` doubles) are computed
+  for every scheme, the lattice included;
+- a scheme whose memory fits the budget (``feasible``) is also run: ``kmeans_s`` (placing the
+  nodes), ``step_us`` (the closed-loop tick, 1 kHz by default), ``controller_us`` (the
+  controller's step alone) and ``mate_max`` (the largest joint's MATE over the last period,
+  after a fixed number of periods).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "SCHEMES",
+    "scheme_nodes",
+    "scaling_row",
+    "run_scaling",
+    "fit_exponent",
+    "scaling_markdown",
+    "COLUMNS",
+]
+
+#: The schemes: K-means with m = 20 and m = 50, and the lattice with 3 levels per input.
+SCHEMES = ("kmeans20", "kmeans50", "lattice3")
+
+COLUMNS = (
+    "n",
+    "scheme",
+    "nodes",
+    "memory_bytes",
+    "kmeans_s",
+    "step_us",
+    "controller_us",
+    "mate_max",
+    "feasible",
+    "robot",
+)
+
+
+def scheme_nodes(scheme: str, n: int) -> int:
+    """Hidden nodes of ``scheme`` for an n-joint arm (exact, a Python int)."""
+    if scheme.startswith("kmeans"):
+        return int(scheme[len("kmeans") :])
+    if scheme.startswith("lattice"):
+        return int(scheme[len("lattice") :]) ** (3 * n)
+    raise ValueError(scheme)
+
+
+def _memory(nodes: int, n: int) -> int:
+    # Centres (nodes x 3n) and weights (nodes x n), as float64.
+    return nodes * 4 * n * 8
+
+
+def scaling_row(
+    robot, scheme: str, *, periods: float, rate: float, budget: float, max_nodes: int = 2_000_000
+) -> dict[str, Any]:
+    """Measure one (arm, scheme) row (see the module notes)."""
+    from rbfnn import RBFNN, simulate
+    from rbfnn.experiment import ExperimentConfig, build_trajectory
+
+    n = robot.nv
+    nodes = scheme_nodes(scheme, n)
+    mem = _memory(nodes, n)
+    row: dict[str, Any] = {
+        "n": n,
+        "scheme": scheme,
+        "nodes": nodes,
+        "memory_bytes": mem,
+        "kmeans_s": float("nan"),
+        "step_us": float("nan"),
+        "controller_us": float("nan"),
+        "mate_max": float("nan"),
+        "feasible": bool(mem <= budget and nodes <= max_nodes),
+        "robot": robot.name,
+    }
+    if not row["feasible"]:
+        return row
+    dt = 1.0 / rate
+    traj = build_trajectory(ExperimentConfig(robot=robot.name, controller="rbfnn-o"), robot)
+    if scheme.startswith("kmeans"):
+        ctrl = RBFNN(centers="kmeans", m=nodes)
+    else:
+        ctrl = RBFNN(centers="lattice", lattice_levels=int(scheme[len("lattice") :]))
+    t0 = time.perf_counter()
+    ctrl.setup(robot, traj, dt)
+    row["kmeans_s"] = time.perf_counter() - t0
+    res = simulate(
+        robot, ctrl, traj, periods * traj.period, control_dt=dt, setup=False, on_divergence="return"
+    )
+    row["step_us"] = res.meta["wall_s"] / max(1, len(res)) * 1e6
+    if res.status == "success":
+        row["mate_max"] = float(max(res.metrics(traj.period)["MATE"]))
+    row["controller_us"] = _controller_us(ctrl, traj, robot, dt, float(res.t[-1]))
+    return row
+
+
+def _controller_us(ctrl, traj, robot, dt: float, t_end: float, calls: int = 2000) -> float:
+    """Median time of the controller's per-tick step alone, on real features and errors."""
+    t = t_end + np.arange(calls) * dt
+    qd, vd, ad = traj.evaluate(t)
+    F = ctrl.features(t, qd, vd, ad)
+    q = robot.configuration(qd)
+    e = np.full(robot.nv, 1e-5)
+    times = np.empty(calls)
+    step, clock = ctrl.step, time.perf_counter_ns
+    for k in range(calls):
+        t0 = clock()
+        step(e, e, q[k], vd[k], F[k])
+        times[k] = clock() - t0
+    return float(np.median(times) / 1e3)
+
+
+def run_scaling(
+    dofs: Sequence[int],
+    *,
+    arms: Sequence[str] = ("ur5", "panda", "kinova"),
+    schemes: Sequence[str] = SCHEMES,
+    periods: float = 10.0,
+    rate: float = 1000.0,
+    budget: float = 8 * 2**30,
+    log: Callable[[str], Any] = print,
+) -> list[dict[str, Any]]:
+    """All rows: generated chains of each n in ``dofs``, then the real ``arms``."""
+    import sklearn.cluster  # noqa: F401  (imported once here, not inside the first timing)
+    from rbfnn.robots import chain, load
+
+    rows = []
+    targets = [(f"chain{n}", lambda n=n: chain(n, seed=0)) for n in dofs]
+    targets += [(a, lambda a=a: load(a)) for a in arms]
+    for name, make in targets:
+        robot = make()
+        for scheme in schemes:
+            t0 = time.perf_counter()
+            row = scaling_row(robot, scheme, periods=periods, rate=rate, budget=budget)
+            rows.append(row)
+            log(
+                f"{name:>8s} n={row['n']:<3d} {scheme:9s} nodes={_nodes_text(row['nodes']):>12s} "
+                + (
+                    f"step {row['step_us']:8.1f} us  MATE {row['mate_max']:.2e} rad"
+                    if row["feasible"]
+                    else "infeasible (memory budget)"
+                )
+                + f"  [{time.perf_counter() - t0:.1f} s]"
+            )
+    return rows
+
+
+def _nodes_text(nodes: int) -> str:
+    return str(nodes) if nodes < 10**9 else f"{float(nodes):.3e}"
+
+
+def fit_exponent(rows: list[dict[str, Any]], scheme: str = "kmeans20") -> float:
+    """Slope of log(step_us) against log(n) over the generated chains of ``scheme``."""
+    pts = [
+        (r["n"], r["step_us"])
+        for r in rows
+        if r["scheme"] == scheme and r["robot"].startswith("chain") and np.isfinite(r["step_us"])
+    ]
+    if len(pts) < 2:
+        return float("nan")
+    n, s = np.array(pts, dtype=float).T
+    return float(np.polyfit(np.log(n), np.log(s), 1)[0])
+
+
+def to_csv(rows: list[dict[str, Any]]) -> str:
+    """The rows as CSV (nodes as exact integers)."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
+    return buf.getvalue()
+
+
+def scaling_markdown(rows: list[dict[str, Any]]) -> str:
+    """The rows as a Markdown table, with the fitted growth exponent."""
+    lines = [
+        "| arm | n | scheme | nodes | memory | K-means / lattice (s) | step (us) | "
+        "controller (us) | MATE max (rad) | feasible |",
+        "|" + "---|" * 10,
+    ]
+    for r in rows:
+        fin = r["feasible"]
+        lines.append(
+            f"| {r['robot']} | {r['n']} | {r['scheme']} | {_nodes_text(r['nodes'])} | "
+            f"{_bytes(r['memory_bytes'])} | "
+            + (
+                f"{r['kmeans_s']:.2f} | {r['step_us']:.1f} | {r['controller_us']:.1f} | "
+                f"{r['mate_max']:.2e}"
+                if fin
+                else "- | - | - | -"
+            )
+            + f" | {'yes' if fin else 'no'} |"
+        )
+    lines.append("")
+    lines.append(
+        f"Per-step cost of RBFNN-O (m = 20) on the chains grows as n^"
+        f"{fit_exponent(rows):.2f} (least-squares slope of log step against log n)."
+    )
+    return "\n".join(lines) + "\n"
+
+
+def _bytes(b: int) -> str:
+    for unit, scale in (("EiB", 2**60), ("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if b >= scale:
+            return f"{b / scale:.3g} {unit}"
+    return f"{b} B"
+
+
+def scaling_plots(rows: list[dict[str, Any]], out: Path, budget: float) -> list[Path]:
+    """Log-scale PNGs: nodes and memory against n, step time against n, MATE against n."""
+    from rbfnn.plots import _plt, save_figure
+
+    plt = _plt()
+    paths = []
+    chains = [r for r in rows if r["robot"].startswith("chain")]
+    markers = {"kmeans20": "o-", "kmeans50": "s-", "lattice3": "^--"}
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for scheme in SCHEMES:
+        rs = [r for r in chains if r["scheme"] == scheme]
+        if not rs:
+            continue
+        n = [r["n"] for r in rs]
+        axes[0].plot(n, [float(r["nodes"]) for r in rs], markers[scheme], label=scheme)
+        axes[1].plot(n, [float(r["memory_bytes"]) for r in rs], markers[scheme], label=scheme)
+    axes[1].axhline(budget, color="k", lw=0.8, ls=":", label="memory budget")
+    for ax, what in zip(axes, ("hidden nodes", "centres + weights (bytes)")):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("joints n")
+        ax.set_ylabel(what)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    paths.append(save_figure(fig, out / "scaling_nodes.png"))
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for scheme in SCHEMES:
+        rs = [r for r in chains if r["scheme"] == scheme and r["feasible"]]
+        if rs:
+            axes[0].plot(
+                [r["n"] for r in rs], [r["step_us"] for r in rs], markers[scheme], label=scheme
+            )
+            axes[1].plot(
+                [r["n"] for r in rs], [r["mate_max"] for r in rs], markers[scheme], label=scheme
+            )
+    for r in rows:
+        if not r["robot"].startswith("chain") and r["feasible"] and r["scheme"] == "kmeans20":
+            axes[0].plot(r["n"], r["step_us"], "k*")
+            axes[1].plot(r["n"], r["mate_max"], "k*")
+            axes[1].annotate(r["robot"], (r["n"], r["mate_max"]), fontsize=7)
+    axes[0].set_title(f"closed-loop step (fitted n^{fit_exponent(rows):.2f} for kmeans20)")
+    axes[1].set_title("MATE over the last period (max over joints)")
+    for ax, what in zip(axes, ("step (us)", "MATE (rad)")):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("joints n")
+        ax.set_ylabel(what)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    paths.append(save_figure(fig, out / "scaling_cost.png"))
+    return paths
