@@ -490,3 +490,34 @@ def test_replay_of_a_result_with_non_finite_rows_stays_finite(paper):
 
     moved = [c for c in cmds if c["type"] in ("set_transform", "set_animation", "set_property")]
     assert all(np.isfinite(v) for c in moved for v in numbers(c))
+
+
+@pytest.mark.parametrize(
+    "path", ["/meshcat/rbfnn/live/arm/00_link", "/meshcat/" + "x" * 40, "/" + "y" * 300]
+)
+def test_fast_transform_packing_equals_meshcats(path):
+    from meshcat.commands import SetTransform
+    from meshcat.path import Path as MPath
+    from rbfnn.viz.windows import TransformPacker, pack
+
+    T = np.random.default_rng(1).normal(size=(4, 4))
+    assert TransformPacker(path)(T) == pack(
+        SetTransform(T, MPath(tuple(path.strip("/").split("/"))))
+    )
+
+
+def test_a_batch_reaches_the_scene_and_a_bad_one_is_refused(server):
+    from rbfnn.viz.windows import ServerWindow, TransformPacker
+
+    win = ServerWindow(server.zmq_url, server.url, timeout=5)
+    batch = [TransformPacker(f"/meshcat/probe{i}")(np.eye(4) * (i + 1)) for i in range(3)]
+    win.send_batch(batch)
+    win.flush()
+    scene = win.request(b"get_scene").decode()  # what a browser opening now would receive
+    for _, _, body in batch:
+        assert base64.b64encode(body).decode() in scene
+    win._send([b"", b"rbfnn_batch", b"\xc1"])  # not msgpack
+    with pytest.raises(ViewerError, match="refused a command"):
+        win.flush()
+    win.close()
+    assert server.alive

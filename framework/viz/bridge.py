@@ -10,6 +10,8 @@ remote machine:
 - a browser that goes away mid-write cannot stall the command socket (meshcat-python's bridge
   raises in that case and never answers the client again);
 - nothing is printed per connection (an unread pipe would otherwise fill up and block it);
+- one ``rbfnn_batch`` request carries a whole live-view frame (every transform and the trail),
+  so that a frame costs the simulating process one round trip instead of one per object;
 - it exits when its parent closes its standard input, so no server outlives its run.
 
 The first line written to standard output is JSON: ``{"zmq_url", "web_url", "host", "port"}``
@@ -30,8 +32,9 @@ import tornado.ioloop
 import tornado.netutil
 import tornado.web
 import tornado.websocket
+import umsgpack
 import zmq
-from meshcat.servers.tree import SceneTree
+from meshcat.servers.tree import SceneTree, find_node
 from meshcat.servers.zmqserver import (
     VIEWER_HTML,
     VIEWER_ROOT,
@@ -46,6 +49,9 @@ __all__ = ["Bridge", "bind_http", "url_host", "main"]
 DEFAULT_PORT = 7000
 #: Ports tried after it, when it is taken.
 PORT_TRIES = 100
+#: The request that carries several scene commands at once: [BATCH, msgpack([[type, path,
+#: command], ...])].
+BATCH = b"rbfnn_batch"
 
 
 class _QuietHandler(WebSocketHandler):
@@ -134,6 +140,47 @@ class Bridge(ZMQWebSocketBridge):
                 (r"/", _QuietHandler, {"bridge": self}),
             ]
         )
+
+    def handle_zmq(self, frames) -> None:
+        if frames[0] == BATCH:
+            try:
+                for kind, path, data in umsgpack.unpackb(frames[1]):
+                    self.apply(kind.decode(), path.decode(), data)
+            except Exception as exc:  # a malformed batch is refused, the server goes on
+                self.zmq_socket.send(f"error: bad batch ({exc})".encode())
+                return
+            self.zmq_socket.send(b"ok")
+            return
+        super().handle_zmq(frames)
+
+    def apply(self, cmd: str, path: str, data: bytes) -> None:
+        """One scene command: update the tree a new browser receives, and forward it.
+
+        The same bookkeeping as meshcat-python's bridge does for its single commands.
+        """
+        parts = [p for p in path.split("/") if p]
+        if cmd == "delete":
+            self.forward_to_websockets((None, None, data))
+            if parts:
+                parent = find_node(self.tree, parts[:-1])
+                parent.pop(parts[-1], None)
+            else:
+                self.tree = SceneTree()
+            return
+        node = find_node(self.tree, parts)
+        if not (cmd == "set_object" and node.object is not None and node.object == data):
+            self.forward_to_websockets((None, None, data))
+        if cmd == "set_transform":
+            node.transform = data
+        elif cmd == "set_object":
+            node.object = data
+            node.properties = []
+        elif cmd == "set_property":
+            node.properties.append(data)
+        elif cmd == "set_animation":
+            node.animation = data
+        else:
+            raise ValueError(f"unknown command {cmd!r}")
 
     def forward_to_websockets(self, frames) -> None:
         _, _, data = frames

@@ -114,10 +114,11 @@ class LiveView:
     # ------------------------------------------------------------------ set-up
     def _start(self, host, port, trajectory, tool_frame, timeout, quiet) -> None:
         import meshcat
+        from meshcat.path import Path as MPath
 
         from .scene import ROOT, ArmGeometry, frame_camera, trail_object, view_direction
         from .server import MeshcatServer
-        from .windows import ServerWindow, pack
+        from .windows import ServerWindow, TransformPacker, pack
 
         self.arm = arm = ArmGeometry(self.robot, tool_frame)
         if self.server is None:
@@ -131,9 +132,9 @@ class LiveView:
         direction, _ = view_direction(lo, hi)
         frame_camera(lo, hi, direction).apply(vis)
         self._window.flush()
-        self._arm_paths = [p.encode() for p in arm.node_paths(self.name)]
-        self._ghost_paths = [p.encode() for p in arm.node_paths(self.name, ghost=True)]
-        self._trail_path = f"/meshcat/{ROOT}/{self.name}/trail".encode()
+        self._arm_packers = [TransformPacker(p) for p in arm.node_paths(self.name)]
+        self._ghost_packers = [TransformPacker(p) for p in arm.node_paths(self.name, ghost=True)]
+        self._trail_path = MPath(("meshcat", ROOT, self.name, "trail"))
         self._trail_object = trail_object
         self._pack = pack
         self.url = self.server.url
@@ -189,32 +190,16 @@ class LiveView:
         if win.poll():  # the previous frame has not been taken yet: drop this one
             self.skipped += 1
             return
-        import umsgpack
+        from meshcat.commands import SetObject
 
-        for paths, T in (
-            (self._arm_paths, self.arm.transforms(q)),
-            (self._ghost_paths, self.arm.transforms(q_des, ghost=True)),
-        ):
-            for path, M in zip(paths, T):
-                body = umsgpack.packb(
-                    {
-                        "type": "set_transform",
-                        "path": path.decode(),
-                        "matrix": M.T.ravel().tolist(),
-                    },
-                    force_float_precision="single",
-                )
-                win.send_frames(b"set_transform", path, body)
+        # One request per frame: every transform and the trail.
+        batch = [pk(T) for pk, T in zip(self._arm_packers, self.arm.transforms(q))]
+        ghost = self.arm.transforms(q_des, ghost=True)
+        batch += [pk(T) for pk, T in zip(self._ghost_packers, ghost)]
         if len(self._trail) >= 2:
-            from meshcat.commands import SetObject
-            from meshcat.path import Path as MPath
-
             pts = np.array([p for _, p in self._trail])
-            cmd = SetObject(
-                self._trail_object(pts),
-                path=MPath(tuple(self._trail_path.decode().strip("/").split("/"))),
-            )
-            win.send_frames(*self._pack(cmd))
+            batch.append(self._pack(SetObject(self._trail_object(pts), path=self._trail_path)))
+        win.send_batch(batch)
         self.frames += 1
 
     def _fail(self, what: str) -> None:

@@ -21,12 +21,53 @@ from collections import deque
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import umsgpack
 import zmq
 
 from ..errors import ViewerError
 
-__all__ = ["ServerWindow", "SceneRecorder", "pack", "viewer_js"]
+__all__ = ["ServerWindow", "SceneRecorder", "TransformPacker", "pack", "viewer_js"]
+
+
+def _msgpack_str(text: str) -> bytes:
+    raw = text.encode()
+    n = len(raw)
+    if n < 32:
+        return bytes([0xA0 | n]) + raw
+    if n < 256:
+        return bytes([0xD9, n]) + raw
+    return b"\xda" + n.to_bytes(2, "big") + raw
+
+
+_FLOAT32 = np.dtype([("tag", "u1"), ("value", ">f4")])
+
+
+class TransformPacker:
+    """Packs ``set_transform`` commands for one path fast (the live view sends many).
+
+    The bytes equal ``umsgpack.packb(SetTransform(T, path).lower(),
+    force_float_precision="single")``; only the 16 floats change from frame to frame.
+    """
+
+    def __init__(self, path: str) -> None:
+        self.path = path.encode()
+        self._head = (
+            b"\x83"
+            + _msgpack_str("type")
+            + _msgpack_str("set_transform")
+            + _msgpack_str("path")
+            + _msgpack_str(path)
+            + _msgpack_str("matrix")
+            + b"\xdc\x00\x10"
+        )
+        self._buf = np.zeros(16, dtype=_FLOAT32)
+        self._buf["tag"] = 0xCA
+
+    def __call__(self, T: np.ndarray) -> tuple[bytes, bytes, bytes]:
+        """(type, path, body) for the 4x4 transform ``T``."""
+        self._buf["value"] = np.asarray(T, dtype=float).T.ravel()  # column-major, as three.js
+        return b"set_transform", self.path, self._head + self._buf.tobytes()
 
 
 def pack(command: Any) -> tuple[bytes, bytes, bytes]:
@@ -75,12 +116,22 @@ class ServerWindow:
 
     def send_frames(self, kind: bytes, path: bytes, body: bytes) -> None:
         """Send one already packed command."""
+        self._send([b"", kind, path, body])
+
+    def send_batch(self, commands: list[tuple[bytes, bytes, bytes]]) -> None:
+        """Send several packed commands ``(type, path, body)`` as one request.
+
+        Only an :mod:`rbfnn.viz.bridge` server understands it (meshcat-server does not).
+        """
+        self._send([b"", b"rbfnn_batch", umsgpack.packb([list(c) for c in commands])])
+
+    def _send(self, frames: list[bytes]) -> None:
         if self.closed:
             raise ViewerError("The Meshcat viewer connection is closed.")
         while len(self._sent) >= self.max_pending:
             self._receive_one(block=True)
         try:
-            self._sock.send_multipart([b"", kind, path, body], flags=zmq.NOBLOCK)
+            self._sock.send_multipart(frames, flags=zmq.NOBLOCK)
         except zmq.ZMQError as exc:
             raise ViewerError(f"The Meshcat server cannot be reached: {exc}") from None
         self._sent.append(time.monotonic())
@@ -193,6 +244,10 @@ class SceneRecorder:
 
     def send(self, command: Any) -> None:
         self.send_frames(*pack(command))
+
+    def send_batch(self, commands: list[tuple[bytes, bytes, bytes]]) -> None:
+        for c in commands:
+            self.send_frames(*c)
 
     def send_frames(self, kind: bytes, path: bytes, body: bytes) -> None:
         parts = [p for p in path.decode().split("/") if p]
