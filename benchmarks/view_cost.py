@@ -12,8 +12,9 @@ For each arm the same run is repeated, interleaved, in two phases:
 
 Measured per run: the simulation loop's wall time (``Result.meta["wall_s"]``) and the process's
 CPU time (the controller is set up once beforehand, so K-means is in neither). Reported: the
-median of each setting and its ratio to ``plain``. On a shared machine the wall-time ratio is
-the noisier of the two; the load average is printed at the start and the end.
+median of each setting and its ratio to ``plain``, and the time spent inside the live view's
+callback (its direct cost) as a share of the ``plain`` run. On a shared machine the ratios are
+noisy (the load average is printed at the start and the end); the share much less so.
 The live view is created once per arm (as ``rbfnn run --view`` does) and the callback is called
 every 10 control ticks (``simulate``'s default), frames capped at 25 per second.
 """
@@ -108,11 +109,24 @@ def run_once(robot, traj, ctrl, duration, dt, callback) -> tuple[float, float]:
     return float(res.meta["wall_s"]), time.process_time() - cpu0
 
 
-def measure(settings, view, run, repeats, times, cpu, frames) -> None:
-    """Run each setting ``repeats`` times, interleaved; append to times/cpu, count frames."""
+class Timed:
+    """The live view, with the wall time spent inside it added up (its direct cost)."""
+
+    def __init__(self, view) -> None:
+        self.view = view
+        self.inside = 0.0
+
+    def __call__(self, t, q, q_des) -> None:
+        t0 = time.perf_counter()
+        self.view(t, q, q_des)
+        self.inside += time.perf_counter() - t0
+
+
+def measure(settings, view, run, repeats, times, cpu, inside, frames) -> None:
+    """Run each setting ``repeats`` times, interleaved; append to times/cpu/inside."""
     for _ in range(repeats):
         for s in settings:
-            cb = view if s.startswith("live") else None
+            cb = Timed(view) if s.startswith("live") else None
             before = view.frames
             with warnings.catch_warnings():
                 # A viewer failure would skew the figures: stop instead.
@@ -120,6 +134,7 @@ def measure(settings, view, run, repeats, times, cpu, frames) -> None:
                 wall, cpu_s = run_once(*run, cb)
             times[s].append(wall)
             cpu[s].append(cpu_s)
+            inside[s].append(cb.inside if cb else 0.0)
             frames[s] = frames.get(s, 0) + view.frames - before
 
 
@@ -138,6 +153,7 @@ def main(argv=None) -> int:
         names = ["plain", "live", "plain (browser open)", "live+browser"]
         times: dict[str, list[float]] = {k: [] for k in names}
         cpu: dict[str, list[float]] = {k: [] for k in names}
+        inside: dict[str, list[float]] = {k: [] for k in names}
         frames: dict[str, int] = {}
         ctrl = rbfnn.make_controller(ctrl)
         ctrl.setup(robot, traj, dt)  # once: K-means etc. are not what is measured
@@ -148,7 +164,7 @@ def main(argv=None) -> int:
             view = live_view(robot, server=srv, trajectory=traj, quiet=True)
             run_once(robot, traj, ctrl, min(duration, 5.0), dt, None)  # warm-up (caches)
             # No browser: what drawing costs the simulating process itself.
-            measure(["plain", "live"], view, run, args.repeats, times, cpu, frames)
+            measure(["plain", "live"], view, run, args.repeats, times, cpu, inside, frames)
             # A browser on this machine renders every frame (on the CPU here: SwiftShader);
             # the idle page is open for the plain runs of this phase too.
             browser, profile = (None, None) if args.no_browser else start_browser(srv.url)
@@ -161,6 +177,7 @@ def main(argv=None) -> int:
                         args.repeats,
                         times,
                         cpu,
+                        inside,
                         frames,
                     )
             finally:
@@ -182,6 +199,8 @@ def main(argv=None) -> int:
                     "cpu_runs_s": cpu[s],
                     "cpu_ratio": statistics.median(cpu[s]) / base_cpu,
                     "frames_per_run": frames.get(s, 0) / len(ts),
+                    "in_callback_median_s": statistics.median(inside[s]),
+                    "in_callback_share": statistics.median(inside[s]) / base,
                 }
         out["cases"].append(row)
         print(
@@ -190,7 +209,7 @@ def main(argv=None) -> int:
         )
         print(
             f"  {'setting':<22}{'median wall s':>14}{'ratio':>8}{'median CPU s':>14}"
-            f"{'ratio':>8}{'frames/run':>12}"
+            f"{'ratio':>8}{'frames/run':>12}{'in view s':>11}{'share':>8}"
         )
         for s in names:
             if s in row:
@@ -198,6 +217,7 @@ def main(argv=None) -> int:
                 print(
                     f"  {s:<22}{r['median_s']:>14.3f}{r['ratio']:>8.3f}{r['cpu_median_s']:>14.3f}"
                     f"{r['cpu_ratio']:>8.3f}{r['frames_per_run']:>12.0f}"
+                    f"{r['in_callback_median_s']:>11.3f}{r['in_callback_share']:>8.3f}"
                 )
     if hasattr(os, "getloadavg"):
         out["loadavg_end"] = os.getloadavg()
