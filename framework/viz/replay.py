@@ -318,7 +318,7 @@ def build_replay(
     runs = [_finite(r) for r in results.values()]
     arm = ArmGeometry(robot, tool_frame)
 
-    # Frames of each run, on a common time base when the runs share their ticks.
+    # Frames of each run (a shorter run holds its last pose to the end of the animation).
     frames = []
     note = ""
     for r in runs:
