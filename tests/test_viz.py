@@ -302,8 +302,21 @@ def test_replay_rejects_a_result_of_another_robot(paper, ur5):
 
 
 def test_replay_needs_a_robot_it_can_find(ur5):
+    res = ur5[2].truncated(len(ur5[2]))
+    res.meta = dict(res.meta, robot="no_such_robot_anywhere")
     with pytest.raises(ParameterError, match="pass the robot"):
-        viz_api.replay_page(ur5[2])  # meta names 'ur5_robot', which is no registry name
+        viz_api.replay_page(res)
+
+
+def test_rbfnn_view_finds_a_registry_robot_by_name(tmp_path):
+    if "ur5" not in rbfnn.robots.available():
+        pytest.skip("no 'ur5' in the robot registry")
+    robot = rbfnn.robots.load("ur5")
+    traj = arm_reference(robot)
+    f = rbfnn.simulate(robot, "pid", traj, 0.2, control_dt=0.002).save(tmp_path / "u.npz")
+    out = rbfnn_cmd("view", str(f), "--html", str(tmp_path / "u.html"))
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "u.html").stat().st_size > 1_000_000
 
 
 def test_view_serves_the_replay_and_the_scene_reaches_the_server(paper, server):
@@ -441,7 +454,9 @@ def test_rbfnn_view_errors_are_one_line(tmp_path, ur5):
     out = rbfnn_cmd("view", str(tmp_path / "nope.npz"))
     assert out.returncode == 2 and out.stderr.startswith("rbfnn: error:")
     assert "no such result file" in out.stderr and "Traceback" not in out.stderr
-    f = ur5[2].save(tmp_path / "ur5.npz")
+    res = ur5[2].truncated(len(ur5[2]))
+    res.meta = dict(res.meta, robot="no_such_robot_anywhere")
+    f = res.save(tmp_path / "ur5.npz")
     out = rbfnn_cmd("view", str(f), "--html", str(tmp_path / "x.html"))
     assert out.returncode == 2 and "--robot NAME_OR_URDF" in out.stderr
 
