@@ -82,14 +82,18 @@ def run_case(arm: str, case: str, controller: str, extra: dict, duration: float,
 
 
 def pe_tables(ms: list[int], seed: int) -> dict:
+    """``rbfnn nodes`` on the paper arm and UR5: each node set with its own default width, and
+    on the paper arm also with the paper's width 1.1 for every set (how the comparison depends
+    on the width)."""
     from rbfnn.commands.nodes import node_table
 
     out = {}
-    for arm in ("paper_2dof", "ur5"):
+    for arm, sigma in (("paper_2dof", None), ("paper_2dof", 1.1), ("ur5", None)):
         cfg = ExperimentConfig(robot=arm, seed=seed)
         robot = build_robot(cfg)
         traj = build_trajectory(cfg, robot)
-        out[arm] = node_table(robot, traj, ms, dt=cfg.control_dt)
+        key = arm if sigma is None else f"{arm} (sigma = {sigma:g})"
+        out[key] = node_table(robot, traj, ms, dt=cfg.control_dt, sigma=sigma)
     return out
 
 
