@@ -59,9 +59,14 @@ def kmeans_centers(
             "fewer nodes."
         )
     from sklearn.cluster import KMeans
+    from threadpoolctl import threadpool_limits
 
     km = KMeans(n_clusters=int(m), n_init=int(n_init), max_iter=int(max_iter), random_state=seed)
-    km.fit(Z)
+    # One OpenMP thread: GNU OpenMP's thread pool does not survive fork(), so a process that
+    # ran K-means multi-threaded and then forks workers (rbfnn.parallel, sweeps) deadlocks
+    # when a worker runs K-means again. One thread is also faster on these small problems.
+    with threadpool_limits(limits=1, user_api="openmp"):
+        km.fit(Z)
     centers = km.cluster_centers_
     # Order the nodes along the path: by the index of the sample closest to each centre.
     d2 = ((Z[:, None, :] - centers[None, :, :]) ** 2).sum(-1) if len(Z) * m < 5e6 else None
