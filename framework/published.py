@@ -331,9 +331,8 @@ _CHUNK = 8192
 
 
 def _features(net, Z: np.ndarray) -> np.ndarray:
-    """``S(Z)`` with ``||S||`` appended, the row layout :meth:`rbfnn.RBFNN.step` takes."""
-    S = net.rbf_(Z)
-    return np.hstack((S, np.sqrt(np.einsum("ij,ij->i", S, S))[:, None]))
+    """``S(Z)`` for a block of steps, the rows :meth:`rbfnn.RBFNN.step` takes."""
+    return net.rbf_(Z)
 
 
 def _replay_row(row: str, centers, fix: tuple[str, ...], duration: float, progress):

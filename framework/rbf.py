@@ -64,9 +64,14 @@ class GaussianRBF:
             # than the arithmetic here.
             d2 = self._c2 - 2.0 * (self.centers @ Z) + Z @ Z
             return np.exp(np.maximum(d2, 0.0) * self._neg_gamma)
-        from sklearn.metrics.pairwise import rbf_kernel
-
-        return rbf_kernel(Z, self.centers, gamma=1.0 / self.sigma**2)
+        # Many inputs: ||Z - mu||^2 = |Z|^2 + |mu|^2 - 2 Z mu^T through one BLAS product, as
+        # scikit-learn's rbf_kernel computes it, in place and without its input copies.
+        d2 = Z @ (-2.0 * self.centers.T)
+        d2 += np.einsum("ij,ij->i", Z, Z)[:, None]
+        d2 += self._c2
+        np.maximum(d2, 0.0, out=d2)
+        d2 *= self._neg_gamma
+        return np.exp(d2, out=d2)
 
     def __repr__(self) -> str:
         return f"GaussianRBF(m={self.m}, p={self.p}, sigma={self.sigma:g})"

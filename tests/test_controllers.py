@@ -68,7 +68,7 @@ def test_delta_modification_switches_at_w0(paper_robot, paper_traj):
         K1, K2, centers=np.zeros((3, 6)), sigma=1.0, gamma=1.0, w0=2.0, delta0=0.5
     ).setup(paper_robot, paper_traj, 0.01)
     S = np.ones(3)
-    feat = np.r_[S, np.sqrt(3.0)]
+    feat = S
     e, de, q = np.zeros(2), np.array([1.0, -1.0]), np.zeros(2)
     # Below W0 the update is the plain gradient step, dt * Gamma * S e2.
     W = np.full((3, 2), 0.5)

@@ -176,8 +176,8 @@ class _NetGroup:
 
     def features(self, t, refs):
         F = [c.features(t, *refs[b]) for c, b in zip(self.nets, self.runs)]
-        self.S = np.stack([f[:, :-1] for f in F], axis=1)  # (K, R, m)
-        self.Snorm = np.stack([f[:, -1] for f in F], axis=1)  # (K, R)
+        self.S = np.stack(F, axis=1)  # (K, R, m)
+        self.Snorm = np.sqrt(np.einsum("krm,krm->kr", self.S, self.S))  # (K, R)
 
     def step(self, j, e2_all, ff_all):
         W, S = self.W, self.S[j]

@@ -180,8 +180,8 @@ class RBFNN(PDController):
 
     @property
     def feature_bytes(self) -> int:
-        """Bytes of one tick's precomputed features (``m + 1`` doubles), once set up."""
-        return 8 * (self.rbf_.m + 1) if hasattr(self, "rbf_") else 0
+        """Bytes of one tick's precomputed features (``m`` doubles), once set up."""
+        return 8 * self.rbf_.m if hasattr(self, "rbf_") else 0
 
     def reset(self) -> None:
         # Fortran order lets BLAS dger update W in place.
@@ -194,26 +194,22 @@ class RBFNN(PDController):
 
     # --------------------------------------------------------------------------- per tick
     def features(self, t, q_d, v_d, a_d):
-        """``S(Z_d)`` for each tick with ``||S(Z_d)||`` appended: shape (K, m + 1)."""
-        S = self.rbf_(np.hstack((q_d, v_d, a_d)))
-        return np.hstack((S, np.sqrt(np.einsum("ij,ij->i", S, S))[:, None]))
+        """``S(Z_d)`` for each tick: shape (K, m)."""
+        return self.rbf_(np.hstack((q_d, v_d, a_d)))
 
     def step(self, e, de, q, v, feat):
-        m = self._m
-        return self._update(e, de, feat[:m], feat[m])
+        return self._update(e, de, feat)
 
     def __call__(self, t, q, v, q_d, v_d, a_d):
         # The real-time path: one Gaussian layer evaluation, no chunk machinery.
         robot = self.robot_
         q_d = np.asarray(q_d, dtype=float)
         S = self.rbf_(np.concatenate((q_d, v_d, a_d)))
-        fb, ff = self._update(
-            robot.difference(q, robot.configuration(q_d)), np.asarray(v_d) - v, S, sqrt(S @ S)
-        )
+        fb, ff = self._update(robot.difference(q, robot.configuration(q_d)), np.asarray(v_d) - v, S)
         return fb + ff
 
-    def _update(self, e, de, S, s_norm):
-        """Output and learning step from the errors, ``S(Z_d)`` (m,) and ``||S||``."""
+    def _update(self, e, de, S):
+        """Output and learning step from the errors and ``S(Z_d)`` (m,)."""
         e2 = de + self.K1_ * e
         W = self.weights_
         ff = S @ W
@@ -231,7 +227,7 @@ class RBFNN(PDController):
             self._bound = self._max_norm()
         else:
             _dger(1.0, S, ge2, a=W, overwrite_a=True)
-            self._bound += sqrt(ge2 @ ge2) * s_norm
+            self._bound += sqrt((ge2 @ ge2) * (S @ S))
         return self.K2_ * e2, ff
 
     def set_weights(self, W: ArrayLike) -> None:
