@@ -25,6 +25,7 @@ import argparse
 import json
 import os
 import shutil
+import signal
 import statistics
 import subprocess
 import sys
@@ -97,6 +98,7 @@ def start_browser(url: str):
         stdin=subprocess.DEVNULL,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
+        start_new_session=True,  # its own process group: killed with its children
     )
     time.sleep(3.0)  # let it load the page and open the websocket
     return proc, profile
@@ -182,7 +184,7 @@ def main(argv=None) -> int:
                     )
             finally:
                 if browser is not None:
-                    browser.kill()
+                    os.killpg(browser.pid, signal.SIGKILL)
                     browser.wait()
                     shutil.rmtree(profile, ignore_errors=True)
             view.close()

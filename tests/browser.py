@@ -17,6 +17,7 @@ import json
 import os
 import select
 import shutil
+import signal
 import subprocess
 import tempfile
 import time
@@ -118,6 +119,7 @@ class Chromium:
             stderr=subprocess.DEVNULL,
             preexec_fn=_fds,
             close_fds=False,
+            start_new_session=True,  # its own process group, so close() ends its children too
         )
         os.close(to_child_r)
         os.close(from_child_w)
@@ -239,8 +241,12 @@ class Chromium:
             return
         self._closed = True
         try:
-            self.proc.kill()
+            try:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
             self.proc.wait(timeout=10)
+            time.sleep(0.1)  # the renderer and GPU processes go with the group
         finally:
             for fd in (self._to_child, self._from_child):
                 try:
