@@ -98,6 +98,7 @@ def start_browser(url: str):
         stdin=subprocess.DEVNULL,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
+        env=dict(os.environ, TMPDIR=profile),  # its temporary folders go with the profile
         start_new_session=True,  # its own process group: killed with its children
     )
     time.sleep(3.0)  # let it load the page and open the websocket

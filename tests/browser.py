@@ -112,8 +112,12 @@ class Chromium:
             os.dup2(a, 3)
             os.dup2(b, 4)
 
+        # Chromium's own temporary folders go inside the profile, which close() removes.
+        tmp = os.path.join(self._profile, "tmp")
+        os.mkdir(tmp)
         self.proc = subprocess.Popen(
             [self.exe, *FLAGS, f"--user-data-dir={self._profile}", "about:blank"],
+            env=dict(os.environ, TMPDIR=tmp),
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
