@@ -57,6 +57,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     pp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     pp.add_argument("--quiet", action="store_true", help="no progress bar")
+    from ..viz import cli as viz_cli
+
+    viz_cli.add_arguments(pp, live=False)
     pp.set_defaults(func=run)
 
 
@@ -74,6 +77,20 @@ def run(args: argparse.Namespace) -> int:
     )
     doc = write_outputs(result, out, figures=not args.no_figures)
     _print_correct(result, out, doc, t0)
+    if args.view or args.html or args.report is not None:
+        from ..paper import paper_setup
+        from ..viz import cli as viz_cli
+
+        robot, _ = paper_setup()
+        viz_cli.finish(
+            args,
+            robot,
+            result.results,
+            metrics=result.metrics,
+            figures=[out / f for f in doc.get("figures", [])],
+            settings=result.settings,
+            out=out,
+        )
     return 0
 
 

@@ -50,6 +50,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "dynamics), and the model-based controllers' nominal model can be perturbed.",
     )
     add_arguments(pp)
+    from ..viz import cli as viz_cli
+
+    viz_cli.add_arguments(pp)
     pp.set_defaults(func=run)
 
 
@@ -189,10 +192,12 @@ class RunOutcome:
 def execute(
     args: argparse.Namespace,
     *,
+    experiment: Experiment | None = None,
     callback: Callable[[float, Any, Any], Any] | None = None,
     callback_every: int = 10,
 ) -> RunOutcome:
-    """Build the experiment, run it, and write ``result.npz``, ``metrics.json``, ``run.json``.
+    """Build the experiment (unless given), run it, and write ``result.npz``,
+    ``metrics.json`` and ``run.json``.
 
     A run that diverges is saved too (partial result, metrics of what was simulated), with
     ``status == "diverged"`` in ``run.json``.
@@ -200,8 +205,8 @@ def execute(
     from ..experiment import build
     from ..io import write_json
 
-    config = config_from_args(args)
-    exp = build(config)
+    exp = experiment if experiment is not None else build(config_from_args(args))
+    config = exp.config
     default_out = Path("rbfnn-run") / f"{exp.robot.name}-{config.controller}"
     out = Path(args.out) if args.out else default_out
     label = False if args.quiet else f"{exp.robot.name} {config.controller}"
@@ -254,9 +259,25 @@ def report(outcome: RunOutcome) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    outcome = execute(args)
-    report(outcome)
-    if not outcome.result.ok:
-        print(f"rbfnn: {outcome.result.message}", file=sys.stderr)
-        return 1
-    return 0
+    from ..experiment import build
+    from ..plots import run_figures
+    from ..viz import cli as viz_cli
+
+    exp = build(config_from_args(args))
+    with viz_cli.Session(args, exp.robot, trajectory=exp.trajectory) as viz:
+        outcome = execute(args, experiment=exp, callback=viz.callback)
+        report(outcome)
+        if not outcome.result.ok:
+            print(f"rbfnn: {outcome.result.message}", file=sys.stderr)
+        if args.report is not None or args.html or args.view:
+            name = exp.config.controller
+            figures = run_figures(outcome.result, outcome.out, name) if len(outcome.result) else []
+            viz.finish(
+                {name: outcome.result},
+                metrics={name: outcome.metrics},
+                figures=figures,
+                settings=exp.config.to_dict(),
+                out=outcome.out,
+                title=f"rbfnn run: {exp.robot.name}, {name}",
+            )
+    return 0 if outcome.result.ok else 1
