@@ -435,10 +435,16 @@ class Recorder:
 
 
 class Snapshots:
-    """Snapshots of a controller's learned state every ``every`` ticks (about 1000 a run)."""
+    """Snapshots of a controller's learned state every ``every`` ticks."""
 
     def __init__(self, n_ticks: int, dt: float, every_s: float | None) -> None:
-        self.every = max(1, int(round(every_s / dt))) if every_s else max(1, n_ticks // 1000)
+        # About 1000 snapshots a run, but never more often than every 10 ms of simulated time
+        # (a weight matrix copy per tick would cost as much as the tick).
+        self.every = (
+            max(1, int(round(every_s / dt)))
+            if every_s
+            else max(1, n_ticks // 1000, int(round(0.01 / dt)))
+        )
         self.dt = dt
         self.t: list[float] = []
         self.arrays: dict[str, list[np.ndarray]] = {}

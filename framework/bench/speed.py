@@ -56,6 +56,24 @@ def aba_us(robot, calls: int = 2000, seed: int = 0) -> float:
     return (time.perf_counter() - t0) / calls * 1e6
 
 
+class ZeroTorque:
+    """A controller that commands no torque: the simulation loop with the plant alone."""
+
+    def __new__(cls):
+        from rbfnn import Controller
+
+        class _Zero(Controller):
+            name = "zero"
+
+            def _setup(self, robot, trajectory, dt):
+                self._z = np.zeros(robot.nv)
+
+            def step(self, e, de, q, v, feat):
+                return self._z, self._z
+
+        return _Zero()
+
+
 def step_us(
     robot,
     controller: str = "rbfnn-o",
@@ -69,9 +87,10 @@ def step_us(
     """Simulation loop time per closed-loop control tick (one plant step), microseconds."""
     from rbfnn import make_controller, simulate
 
+    ctrl = ZeroTorque() if controller == "zero" else make_controller(controller, **params)
     res = simulate(
         robot,
-        make_controller(controller, **params),
+        ctrl,
         traj or reference_for(robot),
         seconds,
         control_dt=dt,
@@ -185,10 +204,11 @@ def measure_speed(
         traj = reference_for(robot)
         log(f"{name}: ABA alone and closed-loop steps at 1 kHz, {rounds} interleaved rounds")
         series: dict[str, list[float]] = {
-            k: [] for k in ("aba", "rk4_rbfnn", "rk4_pd", "euler_rbfnn")
+            k: [] for k in ("aba", "rk4_zero", "rk4_rbfnn", "rk4_pd", "euler_rbfnn")
         }
         for _ in range(rounds):
             series["aba"].append(aba_us(robot))
+            series["rk4_zero"].append(step_us(robot, "zero", seconds=seconds, traj=traj))
             series["rk4_rbfnn"].append(step_us(robot, "rbfnn-o", seconds=seconds, traj=traj))
             series["rk4_pd"].append(step_us(robot, "pd", seconds=seconds, traj=traj))
             series["euler_rbfnn"].append(
@@ -198,6 +218,8 @@ def measure_speed(
         details[name] = {
             "nv": robot.nv,
             "aba_us": med["aba"],
+            "step_rk4_plant_us": med["rk4_zero"],
+            "ratio_rk4_plant": med["rk4_zero"] / (4 * med["aba"]),
             "step_rk4_rbfnn_o_us": med["rk4_rbfnn"],
             "step_rk4_pd_us": med["rk4_pd"],
             "step_euler_rbfnn_o_us": med["euler_rbfnn"],
@@ -260,7 +282,9 @@ def format_speed(fig: dict[str, Any]) -> str:
     for name, v in d.items():
         if isinstance(v, dict) and "aba_us" in v:
             lines.append(
-                f"{name} (nv = {v['nv']}): ABA {v['aba_us']:.2f} us | RK4 step with RBFNN-O "
+                f"{name} (nv = {v['nv']}): ABA {v['aba_us']:.2f} us | RK4 tick, plant alone "
+                f"{v['step_rk4_plant_us']:.1f} us = {v['ratio_rk4_plant']:.2f} x 4 ABA | "
+                "with RBFNN-O "
                 f"{v['step_rk4_rbfnn_o_us']:.1f} us = {v['ratio_rk4_rbfnn_o']:.2f} x 4 ABA | "
                 "with PD "
                 f"{v['step_rk4_pd_us']:.1f} us = {v['ratio_rk4_pd']:.2f} x 4 ABA | semi-implicit "
