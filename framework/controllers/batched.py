@@ -120,7 +120,7 @@ class PDFamilyStep(BatchStep):
             for b in self.pre:
                 self.PRE[:, b] = self.ctrls[b].features(t, *refs[b])
         self.F1 = [
-            (b, self.ctrls[b].step, self.ctrls[b].features(t, *refs[b])) for b in self.single
+            (b, self.ctrls[b].learn, self.ctrls[b].features(t, *refs[b])) for b in self.single
         ]
         for g in self.nets:
             g.features(t, refs)
@@ -135,8 +135,8 @@ class PDFamilyStep(BatchStep):
         if self.nets or self.single:
             if self.pre and not self.pid:
                 ff = ff.copy()  # PRE[j] is a view into the precomputed chunk
-            for b, step, F in self.F1:
-                ff[b] += step(E[b], DE[b], Q[b], V[b], F[j])[1]
+            for b, learn, F in self.F1:
+                ff[b] += learn(e2[b], F[j])
             for g in self.nets:
                 g.step(j, e2, ff)
         return fb, ff

@@ -155,9 +155,9 @@ class RBFNN(PDController):
                 lv = self.lattice_levels
                 if np.ndim(lv) == 0:
                     levels = lattice_levels_for(Z, check_int(lv, "lattice_levels", "RBFNN"))
-                    c = lattice_centers(levels)
                 else:
-                    c = lattice_centers(np.asarray(lv, dtype=float), p)
+                    levels = [np.asarray(lv, dtype=float).ravel()] * p
+                c = lattice_centers(levels)
         else:
             c = self.centers
         if c.shape[1] != p:
@@ -198,19 +198,32 @@ class RBFNN(PDController):
         return self.rbf_(np.hstack((q_d, v_d, a_d)))
 
     def step(self, e, de, q, v, feat):
-        return self._update(e, de, feat)
+        e2 = de + self.K1_ * e
+        return self.K2_ * e2, self.learn(e2, feat)
 
     def __call__(self, t, q, v, q_d, v_d, a_d):
         # The real-time path: one Gaussian layer evaluation, no chunk machinery.
         robot = self.robot_
         q_d = np.asarray(q_d, dtype=float)
         S = self.rbf_(np.concatenate((q_d, v_d, a_d)))
-        fb, ff = self._update(robot.difference(q, robot.configuration(q_d)), np.asarray(v_d) - v, S)
-        return fb + ff
+        e2 = np.asarray(v_d) - v + self.K1_ * robot.difference(q, robot.configuration(q_d))
+        return self.K2_ * e2 + self.learn(e2, S)
 
-    def _update(self, e, de, S):
-        """Output and learning step from the errors and ``S(Z_d)`` (m,)."""
-        e2 = de + self.K1_ * e
+    def learn(self, e2: np.ndarray, S: np.ndarray) -> np.ndarray:
+        """The network's output ``W^T S`` (nv,), then one step of the learning law.
+
+        Parameters
+        ----------
+        e2 : numpy.ndarray, shape (nv,)
+            Composite error ``e1' + K1 e1``.
+        S : numpy.ndarray, shape (m,)
+            ``S(Z_d)`` of this tick.
+
+        Returns
+        -------
+        numpy.ndarray, shape (nv,)
+            The feedforward torque from the weights before this step's update, N m.
+        """
         W = self.weights_
         ff = S @ W
         ge2 = self._gdt * e2
@@ -228,7 +241,7 @@ class RBFNN(PDController):
         else:
             _dger(1.0, S, ge2, a=W, overwrite_a=True)
             self._bound += sqrt((ge2 @ ge2) * (S @ S))
-        return self.K2_ * e2, ff
+        return ff
 
     def set_weights(self, W: ArrayLike) -> None:
         """Replace the weights (m, nv), e.g. to warm-start from a previous run."""
