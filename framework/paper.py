@@ -193,7 +193,7 @@ def run_paper(
     centers : numpy.ndarray, shape (20, 6), optional
         RBFNN-O's centres; default K-means as in the paper (:func:`paper_centers`).
     jobs : int, optional
-        Worker processes; default the available cores.
+        Worker processes for the two groups of rows (default: the available cores).
     progress : bool
         One progress bar over all rows.
 

@@ -40,7 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--jobs",
         type=positive_int,
         default=None,
-        help="worker processes (default: the available cores)",
+        help="worker processes for the two groups of rows (default: the available cores)",
     )
     pp.add_argument(
         "--published",

@@ -250,7 +250,8 @@ def batch_step(ctrls: Sequence[Controller]) -> BatchStep:
     others = [b for b in range(len(ctrls)) if b not in family]
     if not others:
         return PDFamilyStep(ctrls)
-    if not family:
+    if len(family) < 4:
+        # Gathering rows for a few family runs costs more than stepping them one by one.
         return LoopedStep(ctrls)
     return CompositeStep(
         ctrls,
