@@ -54,42 +54,30 @@ def test_external_entities_are_never_read(tmp_path):
 
 
 def test_cli_prints_one_line_and_exits_2(tmp_path):
-    res = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "rbfnn.cli",
-            "run",
-            "--robot",
-            str(REPO / "tests" / "urdf_corpus" / "floating_root.urdf"),
-            "--duration",
-            "1",
-            "--out",
-            str(tmp_path),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    bad = str(REPO / "tests" / "urdf_corpus" / "floating_root.urdf")
+
+    def cli(*pre):
+        return subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "rbfnn.cli",
+                *pre,
+                "run",
+                "--robot",
+                bad,
+                "--duration",
+                "1",
+                "--out",
+                str(tmp_path),
+            ],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+
+    res = cli()
     assert res.returncode == 2
     err = res.stderr.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("rbfnn: error:") and "fixed-base" in err[0]
-    res = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "rbfnn.cli",
-            "--debug",
-            "run",
-            "--robot",
-            str(REPO / "tests" / "urdf_corpus" / "floating_root.urdf"),
-            "--duration",
-            "1",
-            "--out",
-            str(tmp_path),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert "Traceback" in res.stderr
+    assert "Traceback" in cli("--debug").stderr

@@ -155,44 +155,21 @@ def test_simulator_parameter_errors(paper_robot, paper_traj):
 
 
 def test_torque_saturation_at_the_effort_limits(paper_robot, paper_traj, caplog):
-    ctrl = rbfnn.PID(K1=[10, 6], K2=[3, 1.8], KI=0)
     lim = np.array([2.0, 0.5])
+    kw = dict(control_dt=0.01, q0=np.zeros(2), v0=np.zeros(2))
+
+    def pid():
+        return rbfnn.PID(K1=[10, 6], K2=[3, 1.8], KI=0)
+
     with caplog.at_level("WARNING", logger="rbfnn"):
-        res = rbfnn.simulate(
-            paper_robot,
-            ctrl,
-            paper_traj,
-            2.0,
-            control_dt=0.01,
-            q0=np.zeros(2),
-            v0=np.zeros(2),
-            torque_limit=lim,
-        )
+        res = rbfnn.simulate(paper_robot, pid(), paper_traj, 2.0, torque_limit=lim, **kw)
     sat = res.meta["saturation"]
-    commanded = np.abs(res.tau)
-    assert sat["ticks"] == (commanded > lim).sum(axis=0).tolist()
+    assert sat["ticks"] == (np.abs(res.tau) > lim).sum(axis=0).tolist()
     assert sat["ticks"][0] > 0 and "torque saturated" in caplog.text
-    # The plant saw the clipped torque: the same run with a clipping controller agrees.
-    free = rbfnn.simulate(
-        paper_robot,
-        rbfnn.PID(K1=[10, 6], K2=[3, 1.8], KI=0),
-        paper_traj,
-        2.0,
-        control_dt=0.01,
-        q0=np.zeros(2),
-        v0=np.zeros(2),
-    )
+    # The plant saw the clipped torque: without the limit the arm moves differently.
+    free = rbfnn.simulate(paper_robot, pid(), paper_traj, 2.0, **kw)
     assert np.abs(free.q - res.q).max() > 1e-3
-    batch = simulate_batch(
-        paper_robot,
-        [rbfnn.PID(K1=[10, 6], K2=[3, 1.8], KI=0)],
-        paper_traj,
-        2.0,
-        control_dt=0.01,
-        q0=np.zeros(2),
-        v0=np.zeros(2),
-        torque_limit=lim,
-    )[0]
+    batch = simulate_batch(paper_robot, [pid()], paper_traj, 2.0, torque_limit=lim, **kw)[0]
     np.testing.assert_allclose(batch.q, res.q, atol=1e-12)
     assert batch.meta["saturation"]["ticks"] == sat["ticks"]
     urdf = rbfnn.simulate(paper_robot, "pid", paper_traj, 0.5, control_dt=0.01, torque_limit=True)

@@ -223,7 +223,7 @@ def _bytes(b: int) -> str:
 
 def scaling_plots(rows: list[dict[str, Any]], out: Path, budget: float) -> list[Path]:
     """Log-scale PNGs: nodes and memory against n, step time against n, MATE against n."""
-    from rbfnn.plots import _plt, save_figure
+    from rbfnn.plots import _plt
 
     plt = _plt()
     paths = []
@@ -238,15 +238,11 @@ def scaling_plots(rows: list[dict[str, Any]], out: Path, budget: float) -> list[
         axes[0].plot(n, [float(r["nodes"]) for r in rs], markers[scheme], label=scheme)
         axes[1].plot(n, [float(r["memory_bytes"]) for r in rs], markers[scheme], label=scheme)
     axes[1].axhline(budget, color="k", lw=0.8, ls=":", label="memory budget")
-    for ax, what in zip(axes, ("hidden nodes", "centres + weights (bytes)")):
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("joints n")
-        ax.set_ylabel(what)
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8)
-    fig.tight_layout()
-    paths.append(save_figure(fig, out / "scaling_nodes.png"))
+    paths.append(
+        _finish_loglog(
+            fig, axes, ("hidden nodes", "centres + weights (bytes)"), out / "scaling_nodes.png"
+        )
+    )
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for scheme in SCHEMES:
@@ -265,7 +261,15 @@ def scaling_plots(rows: list[dict[str, Any]], out: Path, budget: float) -> list[
             axes[1].annotate(r["robot"], (r["n"], r["mate_max"]), fontsize=7)
     axes[0].set_title(f"closed-loop step (fitted n^{fit_exponent(rows):.2f} for kmeans20)")
     axes[1].set_title("MATE over the last period (max over joints)")
-    for ax, what in zip(axes, ("step (us)", "MATE (rad)")):
+    paths.append(_finish_loglog(fig, axes, ("step (us)", "MATE (rad)"), out / "scaling_cost.png"))
+    return paths
+
+
+def _finish_loglog(fig, axes, ylabels, path: Path) -> Path:
+    """Log-log axes against n, labelled, gridded, with legends; the figure saved to ``path``."""
+    from rbfnn.plots import save_figure
+
+    for ax, what in zip(axes, ylabels):
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("joints n")
@@ -273,5 +277,4 @@ def scaling_plots(rows: list[dict[str, Any]], out: Path, budget: float) -> list[
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
     fig.tight_layout()
-    paths.append(save_figure(fig, out / "scaling_cost.png"))
-    return paths
+    return save_figure(fig, path)
