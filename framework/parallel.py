@@ -65,14 +65,9 @@ def run_tasks(
     """
     bar = None
     if progress:
-        from tqdm.auto import tqdm
+        from .progress import bar as seconds_bar
 
-        bar = tqdm(
-            total=round(total, 3) if total else None,
-            desc=label,
-            unit="s",
-            bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}]",
-        )
+        bar = seconds_bar(total or None, label)
     tick = bar.update if bar is not None else (lambda _s: None)
     try:
         if jobs <= 1 or len(tasks) <= 1:

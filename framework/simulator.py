@@ -525,15 +525,9 @@ def progress_bar(progress: bool | str | Callable[[float], Any], total: float):
         return None
     if callable(progress):
         return _CallableProgress(progress)
-    from tqdm.auto import tqdm
+    from .progress import bar
 
-    label = progress if isinstance(progress, str) else "simulate"
-    return tqdm(
-        total=round(total, 6),
-        desc=label,
-        unit="s",
-        bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}]",
-    )
+    return bar(total, progress if isinstance(progress, str) else "simulate")
 
 
 class _CallableProgress:

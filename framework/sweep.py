@@ -245,9 +245,9 @@ def run_sweep(
     )
     bar = None
     if progress and todo:
-        from tqdm.auto import tqdm
+        from .progress import bar as count_bar
 
-        bar = tqdm(total=len(todo), desc="sweep", unit="run")
+        bar = count_bar(len(todo), "sweep", unit="run")
 
     def finished(rec: dict[str, Any]) -> None:
         write_json(runs / f"{rec['id']}.json", rec)  # as soon as it finishes, atomically
