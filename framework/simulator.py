@@ -434,8 +434,13 @@ class Recorder:
         )
 
 
+#: Bytes the snapshots of one run's learned state may take (a 500k-node lattice's weights are
+#: 17 MB each, so they are taken less often than a small network's).
+SNAPSHOT_BUDGET = 64 * 2**20
+
+
 class Snapshots:
-    """Snapshots of a controller's learned state every ``every`` ticks."""
+    """Snapshots of a controller's learned state every ``every`` ticks, within a byte budget."""
 
     def __init__(self, n_ticks: int, dt: float, every_s: float | None) -> None:
         # About 1000 snapshots a run, but never more often than every 10 ms of simulated time
@@ -446,13 +451,23 @@ class Snapshots:
             else max(1, n_ticks // 1000, int(round(0.01 / dt)))
         )
         self.dt = dt
+        self.n_ticks = n_ticks
         self.t: list[float] = []
         self.arrays: dict[str, list[np.ndarray]] = {}
+        self._calls = 0
+        self._stride = 0  # keep one call in _stride; set by the first snapshot's size
 
     def take(self, k: int, ctrl: Controller) -> None:
         self.take_state(k, ctrl.state())
 
     def take_state(self, k: int, state: dict[str, np.ndarray]) -> None:
+        if not self._stride:
+            size = sum(a.nbytes for a in state.values()) or 1
+            calls = max(1, self.n_ticks // self.every)
+            self._stride = max(1, -(-calls * size // SNAPSHOT_BUDGET))
+        self._calls += 1
+        if (self._calls - 1) % self._stride:
+            return
         self.t.append(k * self.dt)
         for name, arr in state.items():
             self.arrays.setdefault(name, []).append(arr)
