@@ -193,7 +193,7 @@ def run_paper(
     centers : numpy.ndarray, shape (20, 6), optional
         RBFNN-O's centres; default K-means as in the paper (:func:`paper_centers`).
     jobs : int, optional
-        Worker processes for the two groups of rows (default: the available cores).
+        Worker processes for the two groups of rows (default 1: one after the other).
     progress : bool
         One progress bar over all rows.
 
@@ -201,13 +201,16 @@ def run_paper(
     -------
     PaperRun
     """
-    from .parallel import default_jobs, run_tasks
+    from .parallel import run_tasks
 
     t0 = time.perf_counter()
     if centers is None:
         centers = paper_centers()
     kmeans_s = time.perf_counter() - t0
-    jobs = default_jobs() if jobs is None else max(1, int(jobs))
+    # One process by default: the paper's four rows alone in one lockstep batch, then the
+    # extra rows. Where the two logical cores share a physical core, a second worker slows
+    # the first by about 1.4 x (measured), so running the groups side by side is opt-in.
+    jobs = 1 if jobs is None else max(1, int(jobs))
     # The paper's rows run in one lockstep batch (one process); the extra rows, if any, in a
     # second batch, on a second worker when there is one.
     groups = [

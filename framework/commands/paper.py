@@ -40,7 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--jobs",
         type=positive_int,
         default=None,
-        help="worker processes for the two groups of rows (default: the available cores)",
+        help="2 runs the extra rows in a second worker beside the paper's (default 1)",
     )
     pp.add_argument(
         "--published",
