@@ -176,6 +176,28 @@ def fit_exponent(rows: list[dict[str, Any]], scheme: str = "kmeans20") -> float:
     return float(np.polyfit(np.log(n), np.log(s), 1)[0])
 
 
+def load_csv(path: str | Path) -> list[dict[str, Any]]:
+    """Rows written by :func:`to_csv` (to redraw plots or tables without re-running)."""
+    rows = []
+    with open(path, newline="") as fh:
+        for r in csv.DictReader(fh):
+            rows.append(
+                {
+                    "n": int(r["n"]),
+                    "scheme": r["scheme"],
+                    "nodes": int(r["nodes"]),
+                    "memory_bytes": int(r["memory_bytes"]),
+                    "kmeans_s": float(r["kmeans_s"]),
+                    "step_us": float(r["step_us"]),
+                    "controller_us": float(r["controller_us"]),
+                    "mate_max": float(r["mate_max"]),
+                    "feasible": r["feasible"] == "True",
+                    "robot": r["robot"],
+                }
+            )
+    return rows
+
+
 def to_csv(rows: list[dict[str, Any]]) -> str:
     """The rows as CSV (nodes as exact integers)."""
     buf = io.StringIO()
@@ -228,6 +250,7 @@ def scaling_plots(rows: list[dict[str, Any]], out: Path, budget: float) -> list[
     plt = _plt()
     paths = []
     chains = [r for r in rows if r["robot"].startswith("chain")]
+    ns = sorted({r["n"] for r in rows})
     markers = {"kmeans20": "o-", "kmeans50": "s-", "lattice3": "^--"}
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for scheme in SCHEMES:
@@ -240,7 +263,11 @@ def scaling_plots(rows: list[dict[str, Any]], out: Path, budget: float) -> list[
     axes[1].axhline(budget, color="k", lw=0.8, ls=":", label="memory budget")
     paths.append(
         _finish_loglog(
-            fig, axes, ("hidden nodes", "centres + weights (bytes)"), out / "scaling_nodes.png"
+            fig,
+            axes,
+            ("hidden nodes", "centres + weights (bytes)"),
+            out / "scaling_nodes.png",
+            ns,
         )
     )
 
@@ -261,17 +288,27 @@ def scaling_plots(rows: list[dict[str, Any]], out: Path, budget: float) -> list[
             axes[1].annotate(r["robot"], (r["n"], r["mate_max"]), fontsize=7)
     axes[0].set_title(f"closed-loop step (fitted n^{fit_exponent(rows):.2f} for kmeans20)")
     axes[1].set_title("MATE over the last period (max over joints)")
-    paths.append(_finish_loglog(fig, axes, ("step (us)", "MATE (rad)"), out / "scaling_cost.png"))
+    paths.append(
+        _finish_loglog(fig, axes, ("step (us)", "MATE (rad)"), out / "scaling_cost.png", ns)
+    )
     return paths
 
 
-def _finish_loglog(fig, axes, ylabels, path: Path) -> Path:
+def plt_ticker():
+    import matplotlib.ticker
+
+    return matplotlib.ticker
+
+
+def _finish_loglog(fig, axes, ylabels, path: Path, ns: list[int]) -> Path:
     """Log-log axes against n, labelled, gridded, with legends; the figure saved to ``path``."""
     from rbfnn.plots import save_figure
 
     for ax, what in zip(axes, ylabels):
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.set_xticks(ns, [str(n) for n in ns], fontsize=7)
+        ax.xaxis.set_minor_locator(plt_ticker().NullLocator())
         ax.set_xlabel("joints n")
         ax.set_ylabel(what)
         ax.grid(alpha=0.3, which="both")
