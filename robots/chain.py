@@ -16,10 +16,14 @@ n. The arm is meant to be physically plausible rather than any real robot:
   column every twist axis lies on the vertical, which makes the joint-space inertia matrix
   nearly singular exactly where references are centred;
 - each joint is driven through a gearbox of ratio ``gear_ratio`` (default 100) by a rotor of a
-  tenth of its actuator's mass and a third of its radius; the rotor's reflected inertia
-  ``J N^2`` is the joint's armature (``model.armature``, which Pinocchio adds to the
-  joint-space inertia in CRBA, RNEA and ABA). Geared arms are dominated by it near the tip,
-  and without it a long chain's inertia matrix is so ill-conditioned that no decentralised
+  tenth of its actuator's mass and a third of its radius, or by the larger rotor that a motor
+  rated at the joint's effort limit over the ratio needs: by the geometric similarity of
+  motors, ``J = J_ref (T / 1 N m)^(5/3)`` (torque grows as the cube of the size, inertia as
+  the fifth power), with ``J_ref`` = :data:`ROTOR_INERTIA_1NM`, the order of an industrial
+  servo motor of 1 N m. The rotor's reflected inertia ``J N^2`` is the joint's armature
+  (``model.armature``, which Pinocchio adds to the joint-space inertia in CRBA, RNEA and
+  ABA). It dominates the heavily loaded joints of a long arm, as in real geared arms, and
+  without it a long chain's inertia matrix is so ill-conditioned that no decentralised
   feedback can be fast at a 1 kHz sampling rate. URDF has no armature element, so the file
   written by :func:`chain_urdf` does not carry it: load arms through :func:`chain` (or
   ``rbfnn.robots.load("chain12")``), or set ``robot.model.armature`` from
@@ -44,10 +48,14 @@ from rbfnn.errors import ParameterError
 
 from .robot import Robot
 
-__all__ = ["chain", "chain_urdf", "ChainSpec"]
+__all__ = ["chain", "chain_urdf", "ChainSpec", "ROTOR_INERTIA_1NM"]
 
 _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 _G = 9.81
+
+#: Rotor inertia of a servo motor of 1 N m rated torque, kg m^2 (the generated chains' motors
+#: scale from it as ``T^(5/3)``).
+ROTOR_INERTIA_1NM = 5e-5
 
 
 @dataclass(frozen=True)
@@ -177,10 +185,13 @@ def chain_spec(
     bends = np.zeros((n, 3))
     for i in range(1, n):
         bends[i, rng.integers(0, 2)] = rng.choice([-1.0, 1.0]) * rng.uniform(np.pi / 12, np.pi / 4)
-    # Rotor: a tenth of the actuator's mass, a third of its radius, seen through the gearbox.
+    # The rotor: the one the actuator's housing holds (a tenth of its mass, a third of its
+    # radius), or the larger one a motor rated at effort / N needs (geometric similarity);
+    # seen through the gearbox as J N^2.
     ra = 1.1 * radii
-    rotor = 0.5 * (0.1 * 1.5 * density * np.pi * ra**2 * 2.0 * radii) * (ra / 3) ** 2
-    armature = rotor * float(gear_ratio) ** 2
+    housed = 0.5 * (0.1 * 1.5 * density * np.pi * ra**2 * 2.0 * radii) * (ra / 3) ** 2
+    rated = ROTOR_INERTIA_1NM * (effort / max(float(gear_ratio), 1e-12)) ** (5.0 / 3.0)
+    armature = np.maximum(housed, rated) * float(gear_ratio) ** 2
     return ChainSpec(
         lengths, radii, ax, bends, masses, coms, inertias, limits, velocity, effort, armature
     )
@@ -337,7 +348,7 @@ def chain(
         See :func:`chain_urdf`.
     gear_ratio : float
         Gearbox ratio ``N`` of every joint; the armature is ``N^2`` times the rotor inertia
-        (0: no armature).
+        (see the module notes; 0: no armature).
     **kwargs
         Passed to :meth:`Robot.from_urdf` (``lock_joints``).
 

@@ -99,7 +99,11 @@ def test_total_energy_is_conserved_with_gravity():
     r = chain(6, seed=1)
     traj = Sinusoid(np.zeros(6), omega=1.0)
     q0 = np.full(6, 0.4)
-    res = rbfnn.simulate(r, ZeroTorque(), traj, 1.0, control_dt=1e-3, q0=q0, v0=np.zeros(6))
+    # Four RK4 substeps of 0.25 ms: the light tip joint swings fast, and at 1 ms the RK4
+    # truncation alone would be ~1e-8 of the swing.
+    res = rbfnn.simulate(
+        r, ZeroTorque(), traj, 1.0, control_dt=1e-3, substeps=4, q0=q0, v0=np.zeros(6)
+    )
     total = [
         0.5 * v @ r.mass_matrix(q) @ v + pin.computePotentialEnergy(r.model, r.data, q)
         for q, v in zip(res.q, res.v)

@@ -33,25 +33,32 @@ def test_default_gains_keep_the_sampled_loop_stable(paper_robot, paper_traj):
     )
     np.testing.assert_allclose(K2, 50.0 * M, rtol=1e-12)
     np.testing.assert_allclose(K1, 10.0)
-    # A 12-joint chain is strongly coupled: the cap holds its fastest mode at a dt = 0.5.
-    exp = build(ExperimentConfig(robot="chain12", controller="pd", duration=0.01))
-    _, K2c = default_gains(exp.robot, exp.trajectory, 1e-3)
-    assert closed_loop_rate(exp.robot, exp.trajectory, K2c) * 1e-3 == pytest.approx(0.5, rel=1e-9)
+    # A 12-joint chain without its gearboxes' armature is strongly coupled: the cap holds its
+    # fastest mode at a dt = 0.5.
+    from rbfnn.robots import chain
+    from rbfnn.trajectories import FourierTrajectory
+
+    bare = chain(12, gear_ratio=0)
+    traj = FourierTrajectory.random(bare)
+    K2c = default_gains(bare, traj, 1e-3)[1]
+    assert closed_loop_rate(bare, traj, K2c) * 1e-3 == pytest.approx(0.5, rel=1e-9)
     # ... by lowering only the joints of the fast modes: the distal joints keep the bandwidth.
     D = np.max(
         [
-            np.diag(exp.robot.mass_matrix(q))
-            for q in exp.trajectory.evaluate(
-                np.linspace(0, exp.trajectory.period, 64, endpoint=False)
-            )[0]
+            np.diag(bare.mass_matrix(q))
+            for q in traj.evaluate(np.linspace(0, traj.period, 64, endpoint=False))[0]
         ],
         axis=0,
     )
     assert np.all(K2c <= 50 * D * (1 + 1e-12)) and K2c[-1] == pytest.approx(50 * D[-1], rel=0.01)
     # A slower controller gets lower gains, within the same bound.
-    _, K2s = default_gains(exp.robot, exp.trajectory, 1e-2)
+    _, K2s = default_gains(bare, traj, 1e-2)
     assert np.all(K2s < K2c)
-    assert closed_loop_rate(exp.robot, exp.trajectory, K2s) * 1e-2 <= 0.5 * (1 + 1e-9)
+    assert closed_loop_rate(bare, traj, K2s) * 1e-2 <= 0.5 * (1 + 1e-9)
+    # With the armature (the default chain) the same reference needs no cap at 1 kHz.
+    geared = chain(12)
+    K2g = default_gains(geared, traj, 1e-3)[1]
+    assert closed_loop_rate(geared, traj, K2g) * 1e-3 < 0.5
 
 
 def test_default_gamma_w0_sigma():

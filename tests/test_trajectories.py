@@ -73,3 +73,36 @@ def test_lattice():
     assert set(np.unique(C)) == {-1.0, 0.0, 1.0}
     with pytest.raises(ParameterError, match="max_nodes"):
         lattice_centers([-1.0, 0.0, 1.0], dim=21)
+
+
+def test_random_reference_stays_within_the_effort_limits():
+    from rbfnn.robots import chain, load
+    from rbfnn.trajectories import FourierTrajectory
+
+    # A 24-joint chain cannot drive the full 1 rad series: its amplitude is scaled down.
+    r = chain(24)
+    free = FourierTrajectory.random(r, effort=False)
+    held = FourierTrajectory.random(r)
+    t = np.linspace(0.0, held.period, 2001)
+
+    def torque_share(traj):
+        q, v, a = traj.evaluate(t)
+        tau = np.array([r.rnea(c, vk, ak) for c, vk, ak in zip(r.configuration(q), v, a)])
+        return np.abs(tau).max(axis=0) / r.effort_limit
+
+    assert torque_share(free).max() > 1.0
+    assert torque_share(held).max() <= 0.9 * (1 + 1e-3)  # margin 0.1, on a finer grid
+    assert torque_share(held).max() > 0.85  # the largest amplitude that fits, not a guess
+    np.testing.assert_allclose(held.offset, free.offset)
+    ratio = held.sin_coeffs / free.sin_coeffs
+    np.testing.assert_allclose(ratio, ratio.flat[0])  # one factor for every joint
+    # UR5's default reference needs a third of its effort limits: unchanged.
+    ur5 = load("ur5")
+    a, b = FourierTrajectory.random(ur5), FourierTrajectory.random(ur5, effort=False)
+    np.testing.assert_array_equal(a.sin_coeffs, b.sin_coeffs)
+    # Motors too weak to hold the reference's centre: a warning, not a silent shrink to zero.
+    weak = ur5.copy()
+    weak.model.effortLimit = np.full(ur5.nv, 1e-3)
+    with pytest.warns(UserWarning, match="effort limit"):
+        w = FourierTrajectory.random(weak)
+    np.testing.assert_array_equal(w.sin_coeffs, b.sin_coeffs)

@@ -102,6 +102,7 @@ class FourierTrajectory(PeriodicTrajectory):
         center: str | ArrayLike = "conditioned",
         acceleration_limit: ArrayLike | None = None,
         decay: float = 1.0,
+        effort: bool = True,
     ) -> FourierTrajectory:
         """A seeded random series that stays inside the robot's limits with a margin.
 
@@ -111,7 +112,12 @@ class FourierTrajectory(PeriodicTrajectory):
         - ``[lower + margin * range, upper - margin * range]`` around ``center``, and within
           ``max_amplitude`` of it;
         - ``(1 - margin)`` times the velocity limit;
-        - ``(1 - margin)`` times the acceleration limit.
+        - ``(1 - margin)`` times the acceleration limit;
+        - with ``effort``, ``(1 - margin)`` times the URDF's effort limits for the torque the
+          arm needs along the reference (RNEA on ``robot``): when the series above needs more,
+          its excursion is scaled down, every joint by the same factor, until it fits. A
+          reference the motors cannot drive cannot be tracked by any controller; on long arms
+          this is what bounds the amplitude.
 
         The result is checked with :func:`~rbfnn.trajectories.check_limits`.
 
@@ -144,6 +150,10 @@ class FourierTrajectory(PeriodicTrajectory):
             rad/s^2; default :data:`~rbfnn.trajectories.limits.DEFAULT_ACCELERATION_LIMIT`.
         decay : float
             Spectral decay of the random coefficients.
+        effort : bool
+            Keep the torque the reference needs within the effort limits (joints without a
+            limit are free). If the arm cannot even hold the centre of the reference, a
+            warning says so and the excursion is left as the other limits set it.
 
         Returns
         -------
@@ -215,8 +225,56 @@ class FourierTrajectory(PeriodicTrajectory):
             traj = _best_conditioned(robot, around, lo_m, hi_m)
         else:
             traj = around(_center(robot, center, finite, lo, hi, lo_m, hi_m))
+        if effort:
+            traj = _within_effort(robot, traj, 1.0 - margin)
         check_limits(traj, robot, margin=margin, acceleration_limit=acceleration_limit)
         return traj
+
+
+def _torque_share(robot: Robot, traj: FourierTrajectory, samples: int) -> tuple[float, int]:
+    """Largest ``|tau_i(t)| / effort_i`` along ``traj`` (RNEA), and the joint where it is."""
+    t = np.linspace(0.0, traj.period, samples, endpoint=False)
+    q, v, a = traj.evaluate(t)
+    share = np.abs(robot.rnea_batch(robot.configuration(q), v, a)).max(axis=0)
+    share = share / robot.effort_limit
+    j = int(np.argmax(share))
+    return float(share[j]), j
+
+
+def _within_effort(
+    robot: Robot, traj: FourierTrajectory, level: float, *, iters: int = 20
+) -> FourierTrajectory:
+    """``traj`` with its excursion scaled so that the torque it needs stays below ``level``
+    times the effort limits (bisection on the common scale of the harmonics)."""
+    if not np.isfinite(robot.effort_limit).any():
+        return traj
+    samples = 128 * traj.harmonics + 256
+
+    def scaled(s: float) -> FourierTrajectory:
+        return FourierTrajectory(traj.offset, s * traj.sin_coeffs, s * traj.cos_coeffs, traj.period)
+
+    share, _ = _torque_share(robot, traj, samples)
+    if share <= level:
+        return traj
+    hold, j = _torque_share(robot, scaled(0.0), 8)
+    if hold > level:
+        import warnings
+
+        warnings.warn(
+            f"{robot.name}: holding the reference's centre takes {hold:.0%} of joint "
+            f"{robot.joint_names[j]!r}'s effort limit ({robot.effort_limit[j]:g} N m), more "
+            f"than the {level:.0%} allowed; the reference's amplitude is not reduced for effort.",
+            stacklevel=3,
+        )
+        return traj
+    lo, hi = 0.0, 1.0  # feasible, infeasible
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        if _torque_share(robot, scaled(mid), samples)[0] <= level:
+            lo = mid
+        else:
+            hi = mid
+    return scaled(lo)
 
 
 def _coupling(robot: Robot, q_angles: np.ndarray, D: np.ndarray | None = None) -> float:
