@@ -11,6 +11,11 @@ whatever n is. This benchmark measures it on generated n-joint chains
   nodes), ``step_us`` (the closed-loop tick, 1 kHz by default), ``controller_us`` (the
   controller's step alone) and ``mate_max`` (the largest joint's MATE over the last period,
   after a fixed number of periods).
+
+Every row also gives its reference's ``amplitude`` (the largest half-range of a joint over one
+period, rad): the random reference keeps the torque it needs within the effort limits, so long
+chains get smaller excursions than short ones (see
+:meth:`rbfnn.trajectories.FourierTrajectory.random`).
 """
 
 from __future__ import annotations
@@ -48,6 +53,7 @@ COLUMNS = (
     "mate_max",
     "feasible",
     "robot",
+    "amplitude",
 )
 
 
@@ -66,9 +72,20 @@ def _memory(nodes: int, n: int) -> int:
 
 
 def scaling_row(
-    robot, scheme: str, *, periods: float, rate: float, budget: float, max_nodes: int = 2_000_000
+    robot,
+    scheme: str,
+    *,
+    periods: float,
+    rate: float,
+    budget: float,
+    max_nodes: int = 2_000_000,
+    trajectory=None,
 ) -> dict[str, Any]:
-    """Measure one (arm, scheme) row (see the module notes)."""
+    """Measure one (arm, scheme) row (see the module notes).
+
+    ``trajectory`` defaults to ``rbfnn run``'s reference for the arm (pass it to share one
+    between the schemes of an arm).
+    """
     from rbfnn import RBFNN, simulate
     from rbfnn.experiment import ExperimentConfig, build_trajectory
 
@@ -87,10 +104,14 @@ def scaling_row(
         "feasible": bool(mem <= budget and nodes <= max_nodes),
         "robot": robot.name,
     }
+    traj = trajectory or build_trajectory(
+        ExperimentConfig(robot=robot.name, controller="rbfnn-o"), robot
+    )
+    q = traj.evaluate(np.linspace(0.0, traj.period, 1024, endpoint=False))[0]
+    row["amplitude"] = float(np.max(np.ptp(q, axis=0)) / 2)
     if not row["feasible"]:
         return row
     dt = 1.0 / rate
-    traj = build_trajectory(ExperimentConfig(robot=robot.name, controller="rbfnn-o"), robot)
     if scheme.startswith("kmeans"):
         ctrl = RBFNN(centers="kmeans", m=nodes)
     else:
@@ -136,6 +157,7 @@ def run_scaling(
 ) -> list[dict[str, Any]]:
     """All rows: generated chains of each n in ``dofs``, then the real ``arms``."""
     import sklearn.cluster  # noqa: F401  (imported once here, not inside the first timing)
+    from rbfnn.experiment import ExperimentConfig, build_trajectory
     from rbfnn.robots import chain, load
 
     rows = []
@@ -143,9 +165,12 @@ def run_scaling(
     targets += [(a, lambda a=a: load(a)) for a in arms]
     for name, make in targets:
         robot = make()
+        traj = build_trajectory(ExperimentConfig(robot=robot.name, controller="rbfnn-o"), robot)
         for scheme in schemes:
             t0 = time.perf_counter()
-            row = scaling_row(robot, scheme, periods=periods, rate=rate, budget=budget)
+            row = scaling_row(
+                robot, scheme, periods=periods, rate=rate, budget=budget, trajectory=traj
+            )
             rows.append(row)
             log(
                 f"{name:>8s} n={row['n']:<3d} {scheme:9s} nodes={_nodes_text(row['nodes']):>12s} "
@@ -193,6 +218,7 @@ def load_csv(path: str | Path) -> list[dict[str, Any]]:
                     "mate_max": float(r["mate_max"]),
                     "feasible": r["feasible"] == "True",
                     "robot": r["robot"],
+                    "amplitude": float(r["amplitude"]),
                 }
             )
     return rows
@@ -211,14 +237,15 @@ def to_csv(rows: list[dict[str, Any]]) -> str:
 def scaling_markdown(rows: list[dict[str, Any]]) -> str:
     """The rows as a Markdown table, with the fitted growth exponent."""
     lines = [
-        "| arm | n | scheme | nodes | memory | K-means / lattice (s) | step (us) | "
-        "controller (us) | MATE max (rad) | feasible |",
-        "|" + "---|" * 10,
+        "| arm | n | reference amplitude (rad) | scheme | nodes | memory | "
+        "K-means / lattice (s) | step (us) | controller (us) | MATE max (rad) | feasible |",
+        "|" + "---|" * 11,
     ]
     for r in rows:
         fin = r["feasible"]
         lines.append(
-            f"| {r['robot']} | {r['n']} | {r['scheme']} | {_nodes_text(r['nodes'])} | "
+            f"| {r['robot']} | {r['n']} | {r['amplitude']:.2f} | {r['scheme']} | "
+            f"{_nodes_text(r['nodes'])} | "
             f"{_bytes(r['memory_bytes'])} | "
             + (
                 f"{r['kmeans_s']:.2f} | {r['step_us']:.1f} | {r['controller_us']:.1f} | "
