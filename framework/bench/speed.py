@@ -2,7 +2,14 @@
 
 Everything is measured side by side in one process, interleaved over several rounds, and
 reported as medians: the machines this runs on are shared and noisy, so a ratio taken in one
-run says more than an absolute time.
+run says more than an absolute time. Each ratio is taken within a round (a step against the ABA
+timed just before it) and the median of those is reported.
+
+The headline step figures (``step_rk4_us``, ``step_ratio_rk4``, ``step_euler_us``) are the
+1 kHz closed-loop tick with PD, the simplest real controller, as in the peers' comparison
+(MuJoCo's loop with a Python PD controller): they measure the simulator. The same tick with
+RBFNN-O, and with the plant alone, are in ``details``; the RBFNN-O call alone is the controller
+latency.
 """
 
 from __future__ import annotations
@@ -42,7 +49,7 @@ def reference_for(robot, seed: int = 0):
     )
 
 
-def aba_us(robot, calls: int = 2000, seed: int = 0) -> float:
+def aba_us(robot, calls: int = 20000, seed: int = 0) -> float:
     """Mean time of one ``pin.aba`` call from Python at random states, microseconds."""
     rng = np.random.default_rng(seed)
     qs = [robot.random_configuration(rng) for _ in range(64)]
@@ -155,6 +162,11 @@ def batch_throughput(
     return B * len(out[0]) / out[0].meta["wall_s"]
 
 
+def _round_ratio(steps: list[float], abas: list[float], calls: int) -> float:
+    """Median over rounds of ``step / (calls * aba)``, each step against its round's ABA."""
+    return statistics.median(s / (calls * a) for s, a in zip(steps, abas))
+
+
 def _median_of(fn: Callable[[], float], rounds: int) -> float:
     return statistics.median(fn() for _ in range(rounds))
 
@@ -204,34 +216,45 @@ def measure_speed(
         traj = reference_for(robot)
         log(f"{name}: ABA alone and closed-loop steps at 1 kHz, {rounds} interleaved rounds")
         series: dict[str, list[float]] = {
-            k: [] for k in ("aba", "rk4_zero", "rk4_rbfnn", "rk4_pd", "euler_rbfnn")
+            k: [] for k in ("aba", "rk4_zero", "rk4_pd", "rk4_rbfnn", "euler_pd", "euler_rbfnn")
+        }
+        runs = {
+            "rk4_zero": ("zero", "rk4"),
+            "rk4_pd": ("pd", "rk4"),
+            "rk4_rbfnn": ("rbfnn-o", "rk4"),
+            "euler_pd": ("pd", "euler"),
+            "euler_rbfnn": ("rbfnn-o", "euler"),
         }
         for _ in range(rounds):
             series["aba"].append(aba_us(robot))
-            series["rk4_zero"].append(step_us(robot, "zero", seconds=seconds, traj=traj))
-            series["rk4_rbfnn"].append(step_us(robot, "rbfnn-o", seconds=seconds, traj=traj))
-            series["rk4_pd"].append(step_us(robot, "pd", seconds=seconds, traj=traj))
-            series["euler_rbfnn"].append(
-                step_us(robot, "rbfnn-o", integrator="euler", seconds=seconds, traj=traj)
-            )
+            for key, (ctrl, integ) in runs.items():
+                series[key].append(
+                    step_us(robot, ctrl, integrator=integ, seconds=seconds, traj=traj)
+                )
         med = {k: statistics.median(v) for k, v in series.items()}
+
+        def ratio(key: str, calls: int = 4, series=series) -> float:
+            return _round_ratio(series[key], series["aba"], calls)
+
         details[name] = {
             "nv": robot.nv,
             "aba_us": med["aba"],
             "step_rk4_plant_us": med["rk4_zero"],
-            "ratio_rk4_plant": med["rk4_zero"] / (4 * med["aba"]),
-            "step_rk4_rbfnn_o_us": med["rk4_rbfnn"],
+            "ratio_rk4_plant": ratio("rk4_zero"),
             "step_rk4_pd_us": med["rk4_pd"],
+            "ratio_rk4_pd": ratio("rk4_pd"),
+            "step_rk4_rbfnn_o_us": med["rk4_rbfnn"],
+            "ratio_rk4_rbfnn_o": ratio("rk4_rbfnn"),
+            "step_euler_pd_us": med["euler_pd"],
+            "ratio_euler_pd": ratio("euler_pd", 1),
             "step_euler_rbfnn_o_us": med["euler_rbfnn"],
-            "ratio_rk4_rbfnn_o": med["rk4_rbfnn"] / (4 * med["aba"]),
-            "ratio_rk4_pd": med["rk4_pd"] / (4 * med["aba"]),
-            "ratio_euler_rbfnn_o": med["euler_rbfnn"] / med["aba"],
+            "ratio_euler_rbfnn_o": ratio("euler_rbfnn", 1),
         }
         if name == step_robot:
             out["aba_us"] = med["aba"]
-            out["step_rk4_us"] = med["rk4_rbfnn"]
-            out["step_ratio_rk4"] = med["rk4_rbfnn"] / (4 * med["aba"])
-            out["step_euler_us"] = med["euler_rbfnn"]
+            out["step_rk4_us"] = med["rk4_pd"]
+            out["step_ratio_rk4"] = ratio("rk4_pd")
+            out["step_euler_us"] = med["euler_pd"]
     robot = load(controller_robot)
     log(f"{controller_robot}: RBFNN-O (m = 50) controller calls in a closed loop")
     lat = controller_latency(robot)
@@ -245,7 +268,8 @@ def measure_speed(
     }
     robot = load(step_robot)
     log(f"{step_robot}: batched simulation, B = {batch}, against one run at a time")
-    seq_rate = 1e6 / out["step_rk4_us"]
+    # Against one RBFNN-O run at a time: the batch runs RBFNN-O too.
+    seq_rate = 1e6 / details[step_robot]["step_rk4_rbfnn_o_us"]
     bat = _median_of(lambda: batch_throughput(robot, batch), max(1, rounds // 2))
     out[f"batch_speedup_{batch}"] = bat / seq_rate
     details["batch"] = {"B": batch, "robot_steps_per_s": bat, "sequential_per_s": seq_rate}
@@ -282,13 +306,13 @@ def format_speed(fig: dict[str, Any]) -> str:
     for name, v in d.items():
         if isinstance(v, dict) and "aba_us" in v:
             lines.append(
-                f"{name} (nv = {v['nv']}): ABA {v['aba_us']:.2f} us | RK4 tick, plant alone "
-                f"{v['step_rk4_plant_us']:.1f} us = {v['ratio_rk4_plant']:.2f} x 4 ABA | "
-                "with RBFNN-O "
-                f"{v['step_rk4_rbfnn_o_us']:.1f} us = {v['ratio_rk4_rbfnn_o']:.2f} x 4 ABA | "
-                "with PD "
-                f"{v['step_rk4_pd_us']:.1f} us = {v['ratio_rk4_pd']:.2f} x 4 ABA | semi-implicit "
-                f"Euler {v['step_euler_rbfnn_o_us']:.1f} us = {v['ratio_euler_rbfnn_o']:.2f} x ABA"
+                f"{name} (nv = {v['nv']}): ABA {v['aba_us']:.2f} us | 1 kHz RK4 tick: plant "
+                f"alone {v['step_rk4_plant_us']:.1f} us = {v['ratio_rk4_plant']:.2f} x 4 ABA, "
+                f"with PD {v['step_rk4_pd_us']:.1f} us = {v['ratio_rk4_pd']:.2f} x, with "
+                f"RBFNN-O {v['step_rk4_rbfnn_o_us']:.1f} us = {v['ratio_rk4_rbfnn_o']:.2f} x | "
+                f"semi-implicit Euler tick: PD {v['step_euler_pd_us']:.1f} us = "
+                f"{v['ratio_euler_pd']:.2f} x ABA, RBFNN-O {v['step_euler_rbfnn_o_us']:.1f} us "
+                f"= {v['ratio_euler_rbfnn_o']:.2f} x"
             )
     c = d["controller"]
     lines.append(
