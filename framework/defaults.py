@@ -227,10 +227,9 @@ def default_sigma(centers: np.ndarray, factor: float = 1.0) -> float:
     c = np.asarray(centers, dtype=float)
     if len(c) < 2:
         return 1.0
-    from sklearn.neighbors import NearestNeighbors
+    from rbfnn.trajectories.nodes import nearest_distances
 
-    dist, _ = NearestNeighbors(n_neighbors=2).fit(c).kneighbors(c)
-    spacing = float(np.median(dist[:, 1]))
+    spacing = float(np.median(nearest_distances(c, c, 2)[:, 1]))
     return factor * spacing if spacing > 0 else 1.0
 
 

@@ -9,7 +9,49 @@ import numpy as np
 from numpy.typing import ArrayLike
 from rbfnn.errors import ParameterError
 
-__all__ = ["kmeans_centers", "lattice_centers", "lattice_size", "lattice_levels_for"]
+__all__ = [
+    "kmeans_centers",
+    "lattice_centers",
+    "lattice_size",
+    "lattice_levels_for",
+    "nearest_distances",
+    "one_openmp_thread",
+]
+
+
+def one_openmp_thread():
+    """A context in which scikit-learn's OpenMP code runs on one thread.
+
+    Three reasons. GNU OpenMP's thread pool does not survive fork(), so a process that ran
+    K-means multi-threaded and then forks workers (rbfnn.parallel, sweeps) deadlocks when a
+    worker runs K-means again. An idle pool spins for a while after its last task and takes
+    CPU from the simulation loop that follows a controller's setup (about 10 % of the first
+    tens of milliseconds on two cores). And one thread is faster on these small problems.
+    """
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="openmp")
+
+
+def nearest_distances(points: np.ndarray, queries: np.ndarray, k: int) -> np.ndarray:
+    """Distances from each query to its ``k`` nearest ``points`` (scikit-learn, one thread).
+
+    Parameters
+    ----------
+    points : numpy.ndarray, shape (P, p)
+    queries : numpy.ndarray, shape (K, p)
+    k : int
+
+    Returns
+    -------
+    numpy.ndarray, shape (K, k)
+        Sorted, nearest first.
+    """
+    from sklearn.neighbors import NearestNeighbors
+
+    with one_openmp_thread():
+        nn = NearestNeighbors(n_neighbors=int(k)).fit(np.asarray(points, dtype=float))
+        return nn.kneighbors(np.asarray(queries, dtype=float))[0]
 
 
 def kmeans_centers(
@@ -59,13 +101,9 @@ def kmeans_centers(
             "fewer nodes."
         )
     from sklearn.cluster import KMeans
-    from threadpoolctl import threadpool_limits
 
     km = KMeans(n_clusters=int(m), n_init=int(n_init), max_iter=int(max_iter), random_state=seed)
-    # One OpenMP thread: GNU OpenMP's thread pool does not survive fork(), so a process that
-    # ran K-means multi-threaded and then forks workers (rbfnn.parallel, sweeps) deadlocks
-    # when a worker runs K-means again. One thread is also faster on these small problems.
-    with threadpool_limits(limits=1, user_api="openmp"):
+    with one_openmp_thread():
         km.fit(Z)
     centers = km.cluster_centers_
     # Order the nodes along the path: by the index of the sample closest to each centre.

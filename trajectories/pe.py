@@ -88,11 +88,9 @@ def pe_level(
 
 def fill_distance(Z: ArrayLike, centers: ArrayLike) -> float:
     """``max_k min_j ||Z_k - mu_j||`` over samples ``Z`` (K, p) of the trajectory."""
-    from sklearn.neighbors import NearestNeighbors
+    from .nodes import nearest_distances
 
-    Z = np.asarray(Z, dtype=float)
-    dist, _ = NearestNeighbors(n_neighbors=1).fit(np.asarray(centers, dtype=float)).kneighbors(Z)
-    return float(dist.max())
+    return float(nearest_distances(centers, Z, 1).max())
 
 
 def separation_distance(centers: ArrayLike) -> float:
@@ -100,10 +98,9 @@ def separation_distance(centers: ArrayLike) -> float:
     c = np.asarray(centers, dtype=float)
     if len(c) < 2:
         return float("inf")
-    from sklearn.neighbors import NearestNeighbors
+    from .nodes import nearest_distances
 
-    dist, _ = NearestNeighbors(n_neighbors=2).fit(c).kneighbors(c)
-    return float(dist[:, 1].min()) / 2.0
+    return float(nearest_distances(c, c, 2)[:, 1].min()) / 2.0
 
 
 def comparable_lattice(Z: ArrayLike, m: int) -> tuple[np.ndarray, list[int]]:
