@@ -130,8 +130,16 @@ def test_batch_equals_sequential(paper_robot, paper_traj):
             rbfnn.ComputedTorque(),
         ]
 
+    # Chunks of 128 ticks in the batch against one chunk of 600 in each sequential run.
     batch = simulate_batch(
-        paper_robot, make(), paper_traj, 6.0, control_dt=0.01, q0=np.zeros(2), v0=np.zeros(2)
+        paper_robot,
+        make(),
+        paper_traj,
+        6.0,
+        control_dt=0.01,
+        q0=np.zeros(2),
+        v0=np.zeros(2),
+        chunk=128,
     )
     for ctrl, res in zip(make(), batch):
         seq = rbfnn.simulate(
@@ -141,6 +149,23 @@ def test_batch_equals_sequential(paper_robot, paper_traj):
             np.testing.assert_allclose(getattr(res, k), getattr(seq, k), rtol=0, atol=1e-12)
         if "weights" in seq.extras:
             np.testing.assert_allclose(res.extras["weights"], seq.extras["weights"], atol=1e-12)
+
+
+def test_chunks_fit_the_feature_and_cache_budgets():
+    from rbfnn.simulator import FEATURE_BUDGET, chunk_for
+
+    nets = [rbfnn.RBFNN(centers="kmeans", m=20) for _ in range(64)]
+    for c in nets:
+        c.setup(rbfnn.robots.load("paper_2dof"), rbfnn.trajectories.paper_trajectory(), 0.01)
+    per_tick = 64 * 20 * 8
+    assert chunk_for(nets, 4096) == 4096  # 42 MB of features: within the hard budget
+    assert chunk_for(nets, 4096, cache_bytes=8 * 2**20) == 8 * 2**20 // per_tick  # 819
+    assert chunk_for(nets, 4096, cache_bytes=1) == 256  # never below the floor
+    assert chunk_for(nets, 100, cache_bytes=8 * 2**20) == 100
+    big = rbfnn.RBFNN(centers="lattice", lattice_levels=3)
+    big.setup(rbfnn.robots.load("paper_2dof"), rbfnn.trajectories.paper_trajectory(), 0.01)
+    assert chunk_for(big, 10**9) == FEATURE_BUDGET // (729 * 8)
+    assert chunk_for(rbfnn.PID(), 4096, cache_bytes=1) == 4096  # no features, no limit
 
 
 def test_simulator_parameter_errors(paper_robot, paper_traj):
