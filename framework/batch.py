@@ -41,12 +41,7 @@ if TYPE_CHECKING:
     from rbfnn.robots import Robot
     from rbfnn.trajectories import PeriodicTrajectory
 
-__all__ = ["simulate_batch", "BATCH_CACHE_BYTES"]
-
-#: Bytes of precomputed features a batch's chunk aims at (see :func:`rbfnn.simulator.chunk_for`):
-#: on UR5 with B = 64 and m = 20, chunks of 512-1024 ticks (5-10 MiB) ran a 4 s batch about
-#: 20 % faster than chunks of 4096 (42 MiB).
-BATCH_CACHE_BYTES = 8 * 2**20
+__all__ = ["simulate_batch"]
 
 
 def simulate_batch(
@@ -169,7 +164,7 @@ def simulate_batch(
     step = batch_step(ctrls)
 
     with np.errstate(all="ignore"):
-        chunk = chunk_for(ctrls, chunk, cache_bytes=BATCH_CACHE_BYTES)
+        chunk = chunk_for(ctrls, chunk)
         for base in range(0, n_ticks, chunk):
             stop = min(n_ticks, base + chunk)
             tp = time.perf_counter()

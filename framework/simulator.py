@@ -37,27 +37,11 @@ INTEGRATORS = ("rk4", "euler")
 FEATURE_BUDGET = 256 * 2**20
 
 
-def chunk_for(
-    ctrls: Controller | list[Controller],
-    chunk: int,
-    cache_bytes: int | None = None,
-    floor: int = 256,
-) -> int:
-    """Ticks per chunk: ``chunk``, or fewer if the controllers' features need it.
-
-    The features of a chunk never exceed :data:`FEATURE_BUDGET` bytes. With ``cache_bytes``
-    they are also kept near that size (but at least ``floor`` ticks, so that the per-chunk
-    work stays amortised): a batch reads one tick's row of every run's features per tick, and
-    a chunk far larger than the caches makes those reads slower than the precomputation saves.
-    """
+def chunk_for(ctrls: Controller | list[Controller], chunk: int) -> int:
+    """Ticks per chunk: ``chunk``, or fewer if the controllers' features need it."""
     ctrls = ctrls if isinstance(ctrls, list) else [ctrls]
     per_tick = sum(getattr(c, "feature_bytes", 0) or 0 for c in ctrls)
-    if not per_tick:
-        return int(chunk)
-    n = min(int(chunk), FEATURE_BUDGET // per_tick)
-    if cache_bytes is not None:
-        n = min(n, max(int(floor), int(cache_bytes) // per_tick))
-    return max(1, n)
+    return max(1, min(int(chunk), FEATURE_BUDGET // per_tick)) if per_tick else int(chunk)
 
 
 class Plant:

@@ -151,21 +151,15 @@ def test_batch_equals_sequential(paper_robot, paper_traj):
             np.testing.assert_allclose(res.extras["weights"], seq.extras["weights"], atol=1e-12)
 
 
-def test_chunks_fit_the_feature_and_cache_budgets():
+def test_chunks_fit_the_feature_budget():
     from rbfnn.simulator import FEATURE_BUDGET, chunk_for
 
-    nets = [rbfnn.RBFNN(centers="kmeans", m=20) for _ in range(64)]
-    for c in nets:
-        c.setup(rbfnn.robots.load("paper_2dof"), rbfnn.trajectories.paper_trajectory(), 0.01)
-    per_tick = 64 * 20 * 8
-    assert chunk_for(nets, 4096) == 4096  # 42 MB of features: within the hard budget
-    assert chunk_for(nets, 4096, cache_bytes=8 * 2**20) == 8 * 2**20 // per_tick  # 819
-    assert chunk_for(nets, 4096, cache_bytes=1) == 256  # never below the floor
-    assert chunk_for(nets, 100, cache_bytes=8 * 2**20) == 100
-    big = rbfnn.RBFNN(centers="lattice", lattice_levels=3)
-    big.setup(rbfnn.robots.load("paper_2dof"), rbfnn.trajectories.paper_trajectory(), 0.01)
+    arm, ref = rbfnn.robots.load("paper_2dof"), rbfnn.trajectories.paper_trajectory()
+    nets = [rbfnn.RBFNN(centers="kmeans", m=20, n_init=1).setup(arm, ref, 0.01) for _ in range(3)]
+    assert chunk_for(nets, 4096) == 4096  # 3 x 20 doubles a tick: far within the budget
+    big = rbfnn.RBFNN(centers="lattice", lattice_levels=3).setup(arm, ref, 0.01)
     assert chunk_for(big, 10**9) == FEATURE_BUDGET // (729 * 8)
-    assert chunk_for(rbfnn.PID(), 4096, cache_bytes=1) == 4096  # no features, no limit
+    assert chunk_for(rbfnn.PID(), 4096) == 4096  # no features, no limit
 
 
 def test_simulator_parameter_errors(paper_robot, paper_traj):
