@@ -233,12 +233,20 @@ def chain_urdf(
         URDF (XML) text with links ``base_link``, ``link1`` .. ``link<n>``, ``tool``, joints
         ``joint1`` .. ``joint<n>`` and ``tool_joint`` (fixed).
     """
-    import yourdfpy as y
-
     spec = chain_spec(
         n, seed=seed, link_length=link_length, radius=radius, density=density, axes=axes
     )
-    name = name or (f"chain{n}" if seed == 0 else f"chain{n}-s{seed}")
+    return _urdf_text(spec, name or _default_name(n, seed))
+
+
+def _default_name(n: int, seed: int) -> str:
+    return f"chain{n}" if seed == 0 else f"chain{n}-s{seed}"
+
+
+def _urdf_text(spec: ChainSpec, name: str) -> str:
+    """The URDF of ``spec``, written by yourdfpy (see :func:`chain_urdf`)."""
+    import yourdfpy as y
+
     grey = y.Material(name="grey", color=y.Color(rgba=np.array([0.6, 0.6, 0.65, 1.0])))
     blue = y.Material(name="blue", color=y.Color(rgba=np.array([0.2, 0.4, 0.8, 1.0])))
     orange = y.Material(name="orange", color=y.Color(rgba=np.array([0.9, 0.5, 0.1, 1.0])))
@@ -260,7 +268,7 @@ def chain_urdf(
     ]
     joints = []
     parent, z0 = "base_link", 0.1
-    for i in range(n):
+    for i in range(len(spec.lengths)):
         L, r = float(spec.lengths[i]), float(spec.radii[i])
         tube = y.Geometry(cylinder=y.Cylinder(radius=r, length=L))
         motor = y.Geometry(cylinder=y.Cylinder(radius=1.1 * r, length=2.0 * r))
@@ -366,16 +374,8 @@ def chain(
         axes=axes,
         gear_ratio=gear_ratio,
     )
-    xml = chain_urdf(
-        n,
-        seed=seed,
-        link_length=link_length,
-        radius=radius,
-        density=density,
-        axes=axes,
-        name=name,
-    )
-    robot_name = name or (f"chain{n}" if seed == 0 else f"chain{n}-s{seed}")
+    robot_name = name or _default_name(n, seed)
+    xml = _urdf_text(spec, robot_name)
     if path is not None:
         from rbfnn.io import write_text
 

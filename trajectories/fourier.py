@@ -256,7 +256,7 @@ def _within_effort(
     share, _ = _torque_share(robot, traj, samples)
     if share <= level:
         return traj
-    hold, j = _torque_share(robot, scaled(0.0), 8)
+    hold, j = _torque_share(robot, scaled(0.0), 1)  # gravity at the centre alone
     if hold > level:
         import warnings
 

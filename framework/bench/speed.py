@@ -215,46 +215,31 @@ def measure_speed(
         robot = load(name)
         traj = reference_for(robot)
         log(f"{name}: ABA alone and closed-loop steps at 1 kHz, {rounds} interleaved rounds")
-        series: dict[str, list[float]] = {
-            k: [] for k in ("aba", "rk4_zero", "rk4_pd", "rk4_rbfnn", "euler_pd", "euler_rbfnn")
-        }
+        # name -> (controller, integrator, ABA calls per tick)
         runs = {
-            "rk4_zero": ("zero", "rk4"),
-            "rk4_pd": ("pd", "rk4"),
-            "rk4_rbfnn": ("rbfnn-o", "rk4"),
-            "euler_pd": ("pd", "euler"),
-            "euler_rbfnn": ("rbfnn-o", "euler"),
+            "rk4_plant": ("zero", "rk4", 4),
+            "rk4_pd": ("pd", "rk4", 4),
+            "rk4_rbfnn_o": ("rbfnn-o", "rk4", 4),
+            "euler_pd": ("pd", "euler", 1),
+            "euler_rbfnn_o": ("rbfnn-o", "euler", 1),
         }
+        series: dict[str, list[float]] = {k: [] for k in ("aba", *runs)}
         for _ in range(rounds):
             series["aba"].append(aba_us(robot))
-            for key, (ctrl, integ) in runs.items():
+            for key, (ctrl, integ, _) in runs.items():
                 series[key].append(
                     step_us(robot, ctrl, integrator=integ, seconds=seconds, traj=traj)
                 )
-        med = {k: statistics.median(v) for k, v in series.items()}
-
-        def ratio(key: str, calls: int = 4, series=series) -> float:
-            return _round_ratio(series[key], series["aba"], calls)
-
-        details[name] = {
-            "nv": robot.nv,
-            "aba_us": med["aba"],
-            "step_rk4_plant_us": med["rk4_zero"],
-            "ratio_rk4_plant": ratio("rk4_zero"),
-            "step_rk4_pd_us": med["rk4_pd"],
-            "ratio_rk4_pd": ratio("rk4_pd"),
-            "step_rk4_rbfnn_o_us": med["rk4_rbfnn"],
-            "ratio_rk4_rbfnn_o": ratio("rk4_rbfnn"),
-            "step_euler_pd_us": med["euler_pd"],
-            "ratio_euler_pd": ratio("euler_pd", 1),
-            "step_euler_rbfnn_o_us": med["euler_rbfnn"],
-            "ratio_euler_rbfnn_o": ratio("euler_rbfnn", 1),
-        }
+        det: dict[str, Any] = {"nv": robot.nv, "aba_us": statistics.median(series["aba"])}
+        for key, (_, _, calls) in runs.items():
+            det[f"step_{key}_us"] = statistics.median(series[key])
+            det[f"ratio_{key}"] = _round_ratio(series[key], series["aba"], calls)
+        details[name] = det
         if name == step_robot:
-            out["aba_us"] = med["aba"]
-            out["step_rk4_us"] = med["rk4_pd"]
-            out["step_ratio_rk4"] = ratio("rk4_pd")
-            out["step_euler_us"] = med["euler_pd"]
+            out["aba_us"] = det["aba_us"]
+            out["step_rk4_us"] = det["step_rk4_pd_us"]
+            out["step_ratio_rk4"] = det["ratio_rk4_pd"]
+            out["step_euler_us"] = det["step_euler_pd_us"]
     robot = load(controller_robot)
     log(f"{controller_robot}: RBFNN-O (m = 50) controller calls in a closed loop")
     lat = controller_latency(robot)

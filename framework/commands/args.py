@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["positive_float", "positive_int", "float_list", "int_list"]
+__all__ = ["positive_float", "positive_int", "float_list", "int_list", "name_list"]
 
 
 def positive_float(text: str) -> float:
@@ -48,3 +48,8 @@ def float_list(text: str) -> list[float]:
                 f"expected numbers separated by commas, got {text!r}"
             ) from None
     return out
+
+
+def name_list(text: str) -> list[str]:
+    """argparse type: comma-separated names, e.g. ``ur5,panda`` (empty entries dropped)."""
+    return [p.strip() for p in text.split(",") if p.strip()]
