@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 import rbfnn
+from rbfnn.commands.args import name_list
 from rbfnn.experiment import ExperimentConfig, build, build_robot, build_trajectory
 from rbfnn.io import write_json, write_text
 from rbfnn.parallel import default_jobs, run_tasks
@@ -174,12 +175,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="rbfnn-arms", help="output folder")
     p.add_argument("--duration", type=float, default=300.0, help="simulated s per run")
     p.add_argument("--seed", type=int, default=0, help="seed of the Fourier references")
-    p.add_argument("--arms", default=",".join(ARMS), help="comma-separated arms")
+    p.add_argument("--arms", type=name_list, default=",".join(ARMS), help="comma-separated arms")
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument("--no-pe", action="store_true", help="skip the PE-level tables")
     args = p.parse_args(argv)
     out = Path(args.out)
-    arms = [a.strip() for a in args.arms.split(",") if a.strip()]
+    arms = args.arms
     jobs = args.jobs or min(2, default_jobs())
     tasks = [
         functools.partial(run_case, arm, case, ctrl, extra, args.duration, args.seed, out)

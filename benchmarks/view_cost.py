@@ -45,15 +45,8 @@ from rbfnn.viz import MeshcatServer, ViewerWarning, live_view  # noqa: E402
 
 
 def ur5():
-    import importlib.metadata as md
-
-    dist = md.distribution("example-robot-data")
-    urdf = next(
-        dist.locate_file(f)
-        for f in dist.files
-        if str(f).endswith("ur_description/urdf/ur5_robot.urdf")
-    )
-    robot = rbfnn.Robot.from_urdf(Path(urdf))
+    # The registry's file as is: rbfnn.robots.load("ur5") would also set the tool frame.
+    robot = rbfnn.Robot.from_urdf(rbfnn.robots.entry("ur5").path())
     centre = np.array([0.0, -1.3, 1.1, -1.4, -1.57, 0.0])
     traj = Sinusoid(
         amplitude=np.full(6, 0.3), omega=1.0, phase=np.linspace(0, np.pi, 6), offset=centre

@@ -130,10 +130,9 @@ def simulate_batch(
         for c, tr in zip(ctrls, trajs):
             c.setup(robot, tr, dt)
     nq, nv = robot.nq, robot.nv
-    lim = None
-    if torque_limit is not False and torque_limit is not None:
-        lim = np.array([torque_limits(p.robot, torque_limit) for p in plants])
-        nlim = -lim
+    lims = [torque_limits(p.robot, torque_limit) for p in plants]
+    lim = None if lims[0] is None else np.array(lims)
+    nlim = None if lim is None else -lim
     vector_space = nq == nv
 
     Q = np.empty((B, nq))
@@ -143,7 +142,7 @@ def simulate_batch(
     for b in range(B):
         Q[b], V[b] = initial_state(robot, trajs[b], q0s[b], v0s[b])
 
-    rec = Recorder(n_ticks, nq, nv, batch=B)
+    rec = Recorder(n_ticks, nq, nv, batch=B, shared_ref=shared_ref)
     snaps = [Snapshots(n_ticks, dt, record_state_every) for _ in range(B)]
     every_state = snaps[0].every
     fd = _BatchDynamics(plants, B, threads)
@@ -154,6 +153,7 @@ def simulate_batch(
     rk4 = integrator == "rk4"
     E = np.empty((B, nv))
     done = np.full(B, n_ticks)  # first bad tick of each run
+    bad_joint: list[int | None] = [None] * B  # and the velocity index that was bad there
     bar = progress_bar(progress, n_ticks * dt)
     precompute = 0.0
     wall0 = time.perf_counter()
@@ -222,7 +222,7 @@ def simulate_batch(
                 bad = rec.first_bad(base, stop, vbound, Q[b], V[b], b=b)
                 if bad is not None:
                     done[b] = bad[0]
-                    snaps[b].bad_joint = bad[1]
+                    bad_joint[b] = bad[1]
             if bar is not None:
                 bar.update((stop - base) * dt)
             if (done < n_ticks).all():
@@ -237,9 +237,7 @@ def simulate_batch(
         status, message = "success", ""
         if n_done < n_ticks:
             status = "diverged"
-            message = divergence_message(
-                robot, n_done, dt, getattr(snaps[b], "bad_joint", None), vbound
-            )
+            message = divergence_message(robot, n_done, dt, bad_joint[b], vbound)
         meta = run_meta(
             robot, ctrls[b], trajs[b], plants[b], dt, substeps, integrator, n_ticks, wall
         )

@@ -25,6 +25,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+from rbfnn.trajectories.limits import reference_torques, sample_period
 
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
@@ -49,8 +50,7 @@ DEFAULT_M = 40
 
 
 def _inertias(robot: Robot, trajectory: PeriodicTrajectory, samples: int) -> list[np.ndarray]:
-    t = np.linspace(0.0, trajectory.period, samples, endpoint=False)
-    q, _, _ = trajectory.evaluate(t)
+    q, _, _ = sample_period(trajectory, samples)
     return [robot.mass_matrix(c) for c in robot.configuration(q)]
 
 
@@ -197,10 +197,7 @@ def default_w0(
     -------
     float
     """
-    t = np.linspace(0.0, trajectory.period, samples, endpoint=False)
-    q, v, a = trajectory.evaluate(t)
-    tau = robot.rnea_batch(robot.configuration(q), v, a)
-    scale = float(np.abs(tau).max())
+    scale = float(np.abs(reference_torques(robot, trajectory, samples)).max())
     return factor * np.sqrt(m) * max(scale, 1e-3)
 
 

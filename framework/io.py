@@ -19,15 +19,13 @@ __all__ = ["atomic_write", "atomic_writer", "write_json", "write_text"]
 
 
 @contextmanager
-def atomic_writer(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO[Any]]:
-    """Open a temporary file beside ``path``; on success it replaces ``path`` atomically.
+def atomic_writer(path: str | os.PathLike) -> Iterator[IO[bytes]]:
+    """Open a binary temporary file beside ``path``; on success it replaces ``path`` atomically.
 
     Parameters
     ----------
     path : str or os.PathLike
         Destination. Its folder is created if missing.
-    mode : {"wb", "w"}
-        Binary or text.
     """
     dest = Path(path)
     dest.parent.mkdir(parents=True, exist_ok=True)
@@ -37,7 +35,7 @@ def atomic_writer(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO[Any]
     os.umask(mask)
     os.chmod(tmp, 0o666 & ~mask)
     try:
-        with os.fdopen(fd, mode) as fh:
+        with os.fdopen(fd, "wb") as fh:
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
@@ -52,7 +50,7 @@ def atomic_writer(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO[Any]
 
 def atomic_write(path: str | os.PathLike, write: Callable[[IO[bytes]], Any]) -> Path:
     """Call ``write(fh)`` on a binary temporary file, then move it to ``path`` atomically."""
-    with atomic_writer(path, "wb") as fh:
+    with atomic_writer(path) as fh:
         write(fh)
     return Path(path)
 

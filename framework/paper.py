@@ -207,10 +207,6 @@ def run_paper(
     if centers is None:
         centers = paper_centers()
     kmeans_s = time.perf_counter() - t0
-    # One process by default: the paper's four rows alone in one lockstep batch, then the
-    # extra rows. Where the two logical cores share a physical core, a second worker slows
-    # the first by about 1.4 x (measured), so running the groups side by side is opt-in.
-    jobs = 1 if jobs is None else max(1, int(jobs))
     # The paper's rows run in one lockstep batch (one process); the extra rows, if any, in a
     # second batch, on a second worker when there is one.
     groups = [
@@ -221,11 +217,15 @@ def run_paper(
         )
         if g
     ]
+    # One process by default: the paper's four rows alone in one lockstep batch, then the
+    # extra rows. Where the two logical cores share a physical core, a second worker slows
+    # the first by about 1.4 x (measured), so running the groups side by side is opt-in.
+    jobs = min(1 if jobs is None else max(1, int(jobs)), len(groups))
     tasks = [partial(_run_group, g, centers, duration) for g in groups]
     t1 = time.perf_counter()
     out = run_tasks(
         tasks,
-        min(jobs, len(groups)),
+        jobs,
         total=duration * len(rows),
         label="rbfnn paper",
         progress=progress,
@@ -241,7 +241,7 @@ def run_paper(
     timing = {
         "kmeans_s": kmeans_s,
         "simulate_s": simulate_s,
-        "jobs": min(jobs, len(groups)),
+        "jobs": jobs,
         "groups": [
             {
                 "rows": list(g),
@@ -302,16 +302,16 @@ def format_table(
     return "\n".join(lines)
 
 
-def write_outputs(
-    run: PaperRun,
-    out: Path,
-    *,
-    figures: bool = True,
-    save_runs: bool = True,
-    mode: str = "correct-physics",
-    extra_json: dict | None = None,
-) -> dict[str, Any]:
+def write_outputs(run: PaperRun, out: Path, *, figures: bool = True) -> dict[str, Any]:
     """Write ``results.json``, ``table.md``, the figures and the runs into ``out``.
+
+    Parameters
+    ----------
+    run : PaperRun
+    out : path
+        Output folder (created); the runs go to ``out/runs/<row>.npz``.
+    figures : bool
+        Also draw the PNG figures.
 
     Returns
     -------
@@ -323,7 +323,7 @@ def write_outputs(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     doc: dict[str, Any] = {
-        "mode": mode,
+        "mode": "correct-physics",
         "controllers": run.metrics,
         "published": PUBLISHED,
         "not_in_paper": [r for r in run.metrics if r in EXTRA_ROWS],
@@ -331,14 +331,10 @@ def write_outputs(
         "timing": run.timing,
         "centers": run.centers.tolist(),
     }
-    if extra_json:
-        doc.update(extra_json)
-    if save_runs:
-        t0 = time.perf_counter()
-        runs = out / "runs"
-        for name, res in run.results.items():
-            res.save(runs / f"{name}.npz")
-        doc["timing"]["save_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for name, res in run.results.items():
+        res.save(out / "runs" / f"{name}.npz")
+    doc["timing"]["save_s"] = time.perf_counter() - t0
     if figures:
         from .plots import paper_figures
 

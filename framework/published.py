@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ParameterError
+from .paper import PAPER_ROWS
 
 __all__ = [
     "DIFFERENCES",
@@ -59,8 +60,6 @@ DIFFERENCES = {
     "signed_max_100s": "indices are signed maxima over the last 10001 samples (100 s)",
     "mbff_at_state": "MBFF's model feedforward is taken at the measured state, not the desired",
 }
-
-ROWS = ("PID", "MBFF", "RBFNN-L", "RBFNN-O")
 
 
 @dataclass(frozen=True)
@@ -246,7 +245,7 @@ class Replay:
 def replay(
     centers: np.ndarray | None = None,
     *,
-    rows: Iterable[str] = ROWS,
+    rows: Iterable[str] = PAPER_ROWS,
     fix: Iterable[str] = (),
     duration: float = 2000.0,
     jobs: int = 1,
@@ -284,10 +283,10 @@ def replay(
     rows = tuple(rows)
     fix = tuple(fix)
     unknown = [f for f in fix if f not in DIFFERENCES]
-    if unknown or any(r not in ROWS for r in rows):
+    if unknown or any(r not in PAPER_ROWS for r in rows):
         raise ParameterError(
             f"replay: unknown difference(s) {unknown} or row(s); expected differences from "
-            f"{sorted(DIFFERENCES)} and rows from {list(ROWS)}."
+            f"{sorted(DIFFERENCES)} and rows from {list(PAPER_ROWS)}."
         )
     t0 = time.perf_counter()
     if centers is None and "RBFNN-O" in rows:
@@ -341,15 +340,12 @@ def _replay_row(row: str, centers, fix: tuple[str, ...], duration: float, progre
     The 2-DOF arithmetic is done on Python floats, as the scripts' scalar code does it; the
     RBFNN rows call the framework's controller.
     """
-    from rbfnn.robots import paper_arm
-    from rbfnn.trajectories import paper_trajectory
+    from .paper import PAPER, paper_controller, paper_setup
 
-    from .paper import PAPER, paper_controller
-
-    P = arm_parameters()
+    robot, traj = paper_setup()
+    P = arm_parameters(robot)
     h = PAPER["control_dt"]
     N = int(round(duration / h)) + 1  # t_i = (i - 1) h, i = 1 .. N
-    traj = paper_trajectory()
     qd, vd, ad = traj.evaluate(np.arange(N) * h)
     QD1, QD2 = qd[:, 0].tolist(), qd[:, 1].tolist()
     VD1, VD2 = vd[:, 0].tolist(), vd[:, 1].tolist()
@@ -366,28 +362,28 @@ def _replay_row(row: str, centers, fix: tuple[str, ...], duration: float, progre
         # The framework's RBFNN: its setup builds the centres, the Gaussian layer and the
         # learning rate; its step is the paper's law with the weights from before the update.
         net = paper_controller(row, centers if row == "RBFNN-O" else None)
-        net.setup(paper_arm(), traj, h)
+        net.setup(robot, traj, h)
         Z = mixed_time_input(qd, vd, ad, mixed="mixed_time_input" not in fix)
     q1 = q2 = v1 = v2 = ap1 = ap2 = 0.0
-    E1, E2, R1, R2 = [0.0], [QD2[0]], [0.0], [0.0]
-    E1[0] = QD1[0]
+    E1, E2, R1, R2 = [QD1[0]], [QD2[0]], [0.0], [0.0]
     for i in range(1, N):
         e1, e2 = QD1[i - 1] - q1, QD2[i - 1] - q2
         de1, de2 = VD1[i - 1] - v1, VD2[i - 1] - v2
         r1, r2 = de1 + L1 * e1, de2 + L2 * e2
         kr1, kr2 = K21 * r1, K22 * r2
-        m11, m12, m22, c11, c12, c21, g1, g2 = dyn(P, q1, q2, v1, v2)
+        mcg = dyn(P, q1, q2, v1, v2)  # the plant's model at the state
+        m11, m12, m22, c11, c12, c21, g1, g2 = mcg
         if pid is not None:
             u1, u2 = pid(r1, r2)
         elif net is None:
-            # MBFF: M q''_d + C q'_d + G at t_i, published at the current state.
+            # MBFF: M q''_d + C q'_d + G at t_i; published with the model at the state (the
+            # plant's), fixed at the desired point.
             a1, a2, w1, w2 = AD1[i], AD2[i], VD1[i], VD2[i]
-            if mbff_desired:
-                m11, m12, m22, c11, c12, c21, g1, g2 = dyn(P, QD1[i], QD2[i], w1, w2)
-            u1 = m11 * a1 + m12 * a2 + c11 * w1 + c12 * w2 + g1
-            u2 = m12 * a1 + m22 * a2 + c21 * w1 + g2
-            if mbff_desired:  # the plant still needs the model at the state
-                m11, m12, m22, c11, c12, c21, g1, g2 = dyn(P, q1, q2, v1, v2)
+            n11, n12, n22, d11, d12, d21, f1, f2 = (
+                dyn(P, QD1[i], QD2[i], w1, w2) if mbff_desired else mcg
+            )
+            u1 = n11 * a1 + n12 * a2 + d11 * w1 + d12 * w2 + f1
+            u2 = n12 * a1 + n22 * a2 + d21 * w1 + f2
         else:
             j = (i - 1) % _CHUNK
             if j == 0:  # the network's features for the next block of steps (a 729-node
@@ -442,7 +438,7 @@ def published_table(replayed: dict, correct: dict | None) -> str:
     columns = {"published": PUBLISHED, "replayed": replayed}
     if correct:
         columns["correct physics"] = correct
-    return format_table(columns, tuple(r for r in ROWS if r in replayed), extra=())
+    return format_table(columns, tuple(r for r in PAPER_ROWS if r in replayed), extra=())
 
 
 def match_report(replayed: dict) -> dict[str, dict[str, list[bool]]]:

@@ -21,6 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from .controllers import Controller, make_controller
+from .controllers.base import check_step_output
 from .errors import ParameterError, SimulationDiverged
 from .result import Result
 from .validation import check_choice, check_int, check_positive_scalar
@@ -327,22 +328,6 @@ def saturation_log(tau: np.ndarray, lim: np.ndarray, dt: float, robot: Robot) ->
     return out
 
 
-def check_step_output(ctrl: Controller, out: Any, nv: int) -> tuple[np.ndarray, np.ndarray]:
-    """Validate what a controller's ``step`` returned (once, on the first tick)."""
-    try:
-        fb, ff = out
-        fb = np.asarray(fb, dtype=float)
-        ff = np.asarray(ff, dtype=float)
-    except (TypeError, ValueError):
-        fb = ff = None
-    if fb is None or fb.shape != (nv,) or ff.shape != (nv,):
-        raise ParameterError(
-            f"{type(ctrl).__name__}.step must return (tau_fb, tau_ff), two arrays of shape "
-            f"({nv},). Got {out!r:.80} instead."
-        )
-    return fb, ff
-
-
 def initial_state(
     robot: Robot, trajectory: PeriodicTrajectory, q0: Any, v0: Any
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -356,16 +341,21 @@ def initial_state(
 class Recorder:
     """Preallocated time-major records of one run, or of a batch (``batch`` = B runs).
 
-    Arrays have shape (N, n) for one run and (N, B, n) for a batch.
+    Arrays have shape (N, n) for one run and (N, B, n) for a batch. With ``shared_ref`` (all
+    runs of the batch track one reference) the reference records ``QD``, ``VD``, ``AD`` are
+    stored once, with shape (N, 1, n).
     """
 
-    def __init__(self, n_ticks: int, nq: int, nv: int, batch: int | None = None) -> None:
+    def __init__(
+        self, n_ticks: int, nq: int, nv: int, batch: int | None = None, shared_ref: bool = False
+    ) -> None:
         pre = (n_ticks,) if batch is None else (n_ticks, batch)
+        ref = (n_ticks, 1) if batch is not None and shared_ref else pre
         self.n_ticks = n_ticks
-        self.Q, self.QD = np.empty(pre + (nq,)), np.empty(pre + (nq,))
-        self.V, self.VD, self.AD, self.E, self.FB, self.FF = (
-            np.empty(pre + (nv,)) for _ in range(6)
-        )
+        self.batch = batch
+        self.Q, self.QD = np.empty(pre + (nq,)), np.empty(ref + (nq,))
+        self.V, self.E, self.FB, self.FF = (np.empty(pre + (nv,)) for _ in range(4))
+        self.VD, self.AD = np.empty(ref + (nv,)), np.empty(ref + (nv,))
 
     def reference(self, robot, trajectory, base, stop, dt):
         """Evaluate and record the reference for ticks ``[base, stop)``."""
@@ -409,9 +399,18 @@ class Recorder:
 
     def result(self, n_done, status, message, meta, extras, b: int | None = None) -> Result:
         """The first ``n_done`` ticks as a :class:`Result` (run ``b`` of a batch)."""
-        sel = (slice(0, n_done),) if b is None else (slice(0, n_done), b)
+
+        def take(arr: np.ndarray) -> np.ndarray:
+            if b is None:
+                return np.ascontiguousarray(arr[:n_done])
+            if arr.shape[1] < self.batch:
+                # A shared reference column: copied, so that the runs' results do not share
+                # (and cannot alter each other through) one buffer.
+                return arr[:n_done, 0].copy()
+            return np.ascontiguousarray(arr[:n_done, b])
+
         arrays = {
-            name: np.ascontiguousarray(getattr(self, attr)[sel])
+            name: take(getattr(self, attr))
             for name, attr in (
                 ("q", "Q"),
                 ("v", "V"),

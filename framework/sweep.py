@@ -28,6 +28,7 @@ The sweep file is TOML::
 from __future__ import annotations
 
 import csv
+import functools
 import hashlib
 import io
 import itertools
@@ -35,7 +36,7 @@ import json
 import os
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -67,7 +68,6 @@ class SweepSpec:
     grid: dict[str, list[Any]]
     heatmap: tuple[str, ...] = ()
     source: str = "<spec>"
-    _settings: frozenset = field(default=frozenset(), repr=False)
 
     def points(self) -> Iterator[dict[str, Any]]:
         """The grid points, in grid order (the last key varies fastest)."""
@@ -76,18 +76,25 @@ class SweepSpec:
             yield dict(zip(keys, values))
 
     def config(self, point: dict[str, Any]) -> dict[str, Any]:
-        """The full :class:`ExperimentConfig` dict of one grid point."""
+        """The full :class:`ExperimentConfig` dict of one grid point.
+
+        A grid key that names an experiment setting sets it; any other key is a controller
+        parameter.
+        """
+        settings = _settings()
         cfg = json.loads(json.dumps(self.base))
         cfg.setdefault("params", {})
         for k, v in point.items():
-            if k in self._settings:
+            if k in settings:
                 cfg[k] = v
             else:
                 cfg["params"][k] = v
         return cfg
 
 
-def _settings() -> frozenset:
+@functools.cache
+def _settings() -> frozenset[str]:
+    """The experiment settings a grid key can name: ExperimentConfig's fields but ``params``."""
     from .experiment import ExperimentConfig
 
     return frozenset(f.name for f in fields(ExperimentConfig)) - {"params"}
@@ -132,9 +139,7 @@ def spec_from_dict(doc: dict[str, Any], source: str = "<spec>") -> SweepSpec:
             raise ParameterError(
                 f"{source}: grid key '{k}' must be a non-empty list of values. Got {v!r} instead."
             )
-    settings = _settings()
-    bad = sorted(k for k in grid if k == "params")
-    if bad:
+    if "params" in grid:
         raise ParameterError(f"{source}: 'params' cannot be a grid key; name the parameters.")
     try:  # checks the base settings (names and values) once, before any run
         ExperimentConfig.from_dict(base)
@@ -147,7 +152,7 @@ def spec_from_dict(doc: dict[str, Any], source: str = "<spec>") -> SweepSpec:
         raise ParameterError(
             f"{source}: [output] heatmap must name one or two grid keys. Got {list(heatmap)}."
         )
-    return SweepSpec(base=base, grid=grid, heatmap=heatmap, source=source, _settings=settings)
+    return SweepSpec(base=base, grid=grid, heatmap=heatmap, source=source)
 
 
 def point_id(config: dict[str, Any]) -> str:

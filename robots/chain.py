@@ -45,6 +45,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 from rbfnn.errors import ParameterError
+from rbfnn.validation import check_choice, check_int
 
 from .robot import Robot
 
@@ -98,10 +99,7 @@ class ChainSpec:
 
 
 def _check(n: int, link_length: float, radius: tuple[float, float], density: float) -> None:
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise ParameterError(
-            f"The 'n' parameter of chain must be a positive integer (joints). Got {n!r} instead."
-        )
+    check_int(n, "n", "chain")
     for name, val in (("link_length", link_length), ("density", density)):
         if not np.isfinite(val) or val <= 0:
             raise ParameterError(
@@ -116,15 +114,11 @@ def _check(n: int, link_length: float, radius: tuple[float, float], density: flo
 
 
 def _axes(n: int, rng: np.random.Generator, pattern: str) -> list[str]:
+    check_choice(pattern, "axes", "chain", ("random", "alternating", "planar"))
     if pattern == "alternating":
         return ["z" if i % 2 == 0 else "y" for i in range(n)]
     if pattern == "planar":
         return ["y"] * n
-    if pattern != "random":
-        raise ParameterError(
-            f"The 'axes' parameter of chain must be 'random', 'alternating' or 'planar'. Got "
-            f"{pattern!r} instead."
-        )
     out = ["z"]
     for _ in range(1, n):
         choices = ["x", "y"] if out[-1] == "z" else ["x", "y", "z"]

@@ -8,10 +8,9 @@ random factor per link, as a nominal model that differs from the plant.
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 from rbfnn.errors import ParameterError
 
-from .robot import Robot
+from .robot import Robot, _check_mass_scale, _with_scaled_inertias
 
 __all__ = ["perturbed"]
 
@@ -45,10 +44,7 @@ def perturbed(
     rbfnn.errors.ParameterError
         ``mass_scale <= 0`` or ``spread`` outside ``[0, 1)``.
     """
-    if not np.isfinite(mass_scale) or mass_scale <= 0:
-        raise ParameterError(
-            f"The 'mass_scale' parameter of perturbed must be positive. Got {mass_scale} instead."
-        )
+    _check_mass_scale(mass_scale, "perturbed")
     if not np.isfinite(spread) or not 0 <= spread < 1:
         raise ParameterError(
             f"The 'spread' parameter of perturbed must be in [0, 1). Got {spread} instead."
@@ -56,11 +52,5 @@ def perturbed(
     if spread == 0:
         return robot.scaled(mass_scale)
     rng = np.random.default_rng(seed)
-    out = robot.copy()
-    factors = mass_scale * rng.uniform(1 - spread, 1 + spread, out.model.njoints - 1)
-    for i, k in zip(range(1, out.model.njoints), factors):
-        inertia = out.model.inertias[i]
-        out.model.inertias[i] = pin.Inertia(inertia.mass * k, inertia.lever, inertia.inertia * k)
-    out.data = out.model.createData()
-    out.name = f"{robot.name}*{mass_scale:g}~{spread:g}"
-    return out
+    factors = mass_scale * rng.uniform(1 - spread, 1 + spread, robot.model.njoints - 1)
+    return _with_scaled_inertias(robot, factors, f"{robot.name}*{mass_scale:g}~{spread:g}")

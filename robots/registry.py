@@ -368,7 +368,8 @@ def load(name_or_path: str | os.PathLike, **kwargs) -> Robot:
     """
     key = str(name_or_path)
     if key == "paper_2dof":
-        return paper_arm() if not kwargs else Robot.from_urdf(PAPER_URDF, **kwargs)
+        # The file's stem names it "paper_2dof", as paper_arm() does, unless kwargs say otherwise.
+        return Robot.from_urdf(PAPER_URDF, **kwargs)
     if key.lower() in ROBOTS:
         return _load_entry(ROBOTS[key.lower()], **kwargs)
     match = _CHAIN.fullmatch(key.lower())

@@ -118,7 +118,10 @@ class Robot:
             Missing or malformed file, floating or planar base, unknown locked joint, or an
             inertia that leaves the joint-space inertia matrix singular.
         """
-        checked = read_urdf(path, _package_search_path(Path(path), package_dirs))
+        # One list for the mesh check and the robot: checked.path is this path resolved, and
+        # the search path starts from the resolved folder either way.
+        search = _package_search_path(Path(path), package_dirs)
+        checked = read_urdf(path, search)
         p = Path(path).expanduser()  # messages name the file as the user gave it
         with _native_stderr() as said:
             try:
@@ -148,7 +151,7 @@ class Robot:
             model,
             name=name or p.stem,
             urdf_path=checked.path,
-            package_dirs=_package_search_path(checked.path, package_dirs),
+            package_dirs=search,
             locked=locked,
             xml=checked.xml,
         )
@@ -389,23 +392,32 @@ class Robot:
 
         Used as a deliberately wrong nominal model for the model-based baselines.
         """
-        if not np.isfinite(mass_scale) or mass_scale <= 0:
-            raise ParameterError(
-                f"The 'mass_scale' parameter of Robot.scaled must be positive. Got {mass_scale} "
-                "instead."
-            )
-        r = self.copy()
-        for i in range(1, r.model.njoints):
-            inertia = r.model.inertias[i]
-            r.model.inertias[i] = pin.Inertia(
-                inertia.mass * mass_scale, inertia.lever, inertia.inertia * mass_scale
-            )
-        r.data = r.model.createData()
-        r.name = f"{self.name}*{mass_scale:g}"
-        return r
+        _check_mass_scale(mass_scale, "Robot.scaled")
+        return _with_scaled_inertias(
+            self, [mass_scale] * (self.model.njoints - 1), f"{self.name}*{mass_scale:g}"
+        )
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, joints={self.joint_names})"
+
+
+def _check_mass_scale(mass_scale: float, owner: str) -> None:
+    if not np.isfinite(mass_scale) or mass_scale <= 0:
+        raise ParameterError(
+            f"The 'mass_scale' parameter of {owner} must be positive. Got {mass_scale} instead."
+        )
+
+
+def _with_scaled_inertias(robot: Robot, factors: Sequence[float], name: str) -> Robot:
+    """A copy of ``robot`` named ``name`` with body ``i``'s mass and rotational inertia times
+    ``factors[i - 1]``, centres of mass unchanged (:meth:`Robot.scaled`, ``perturbed``)."""
+    r = robot.copy()
+    for i, k in zip(range(1, r.model.njoints), factors):
+        inertia = r.model.inertias[i]
+        r.model.inertias[i] = pin.Inertia(inertia.mass * k, inertia.lever, inertia.inertia * k)
+    r.data = r.model.createData()
+    r.name = name
+    return r
 
 
 def _package_search_path(urdf: Path, extra: Sequence[str | os.PathLike] | None) -> list[Path]:

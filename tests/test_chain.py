@@ -9,18 +9,10 @@ import pinocchio as pin
 import pytest
 import rbfnn
 import yourdfpy
-from rbfnn.controllers import Controller
+from rbfnn.bench.speed import ZeroTorque  # commands nothing: the plant moves freely
 from rbfnn.errors import ParameterError
 from rbfnn.robots import chain, chain_spec, chain_urdf
 from rbfnn.trajectories import Sinusoid
-
-
-class ZeroTorque(Controller):
-    """Commands nothing: the plant moves freely."""
-
-    def step(self, e, de, q, v, feat):
-        z = np.zeros_like(de)
-        return z, z
 
 
 def test_generator_is_seeded():

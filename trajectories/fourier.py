@@ -12,9 +12,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 from rbfnn.errors import ParameterError, TrajectoryError
+from rbfnn.validation import check_int
 
 from .base import PeriodicTrajectory, _check_period, check_periodic
-from .limits import check_limits, joint_limits
+from .limits import check_limits, joint_limits, reference_torques
 
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
@@ -165,15 +166,7 @@ class FourierTrajectory(PeriodicTrajectory):
             Bad ``harmonics``, ``margin``, ``max_amplitude`` or ``center``.
         """
         period = _check_period(period)
-        if (
-            isinstance(harmonics, bool)
-            or not isinstance(harmonics, (int, np.integer))
-            or harmonics < 1
-        ):
-            raise ParameterError(
-                "The 'harmonics' parameter of FourierTrajectory.random must be a positive "
-                f"integer. Got {harmonics!r} instead."
-            )
+        check_int(harmonics, "harmonics", "FourierTrajectory.random")
         if not 0 <= margin < 0.5:
             raise ParameterError(
                 "The 'margin' parameter of FourierTrajectory.random must be in [0, 0.5). Got "
@@ -233,10 +226,7 @@ class FourierTrajectory(PeriodicTrajectory):
 
 def _torque_share(robot: Robot, traj: FourierTrajectory, samples: int) -> tuple[float, int]:
     """Largest ``|tau_i(t)| / effort_i`` along ``traj`` (RNEA), and the joint where it is."""
-    t = np.linspace(0.0, traj.period, samples, endpoint=False)
-    q, v, a = traj.evaluate(t)
-    share = np.abs(robot.rnea_batch(robot.configuration(q), v, a)).max(axis=0)
-    share = share / robot.effort_limit
+    share = np.abs(reference_torques(robot, traj, samples)).max(axis=0) / robot.effort_limit
     j = int(np.argmax(share))
     return float(share[j]), j
 
@@ -279,9 +269,14 @@ def _within_effort(
 
 def _coupling(robot: Robot, q_angles: np.ndarray, D: np.ndarray | None = None) -> float:
     """``max_k lambda_max(D^1/2 M(q_k)^-1 D^1/2)``; ``D`` defaults to each ``diag M(q_k)``."""
+    Ms = [robot.mass_matrix(q) for q in robot.configuration(np.atleast_2d(q_angles))]
+    return _coupling_of(Ms, D)
+
+
+def _coupling_of(Ms: list[np.ndarray], D: np.ndarray | None = None) -> float:
+    """:func:`_coupling` from the mass matrices ``M(q_k)`` themselves."""
     worst = 0.0
-    for q in robot.configuration(np.atleast_2d(q_angles)):
-        M = robot.mass_matrix(q)
+    for M in Ms:
         d = np.sqrt(np.diag(M) if D is None else D)
         worst = max(
             worst, float(np.linalg.eigvalsh(np.linalg.inv(M) * d[:, None] * d[None, :])[-1])
@@ -299,8 +294,9 @@ def _best_conditioned(robot, around, lo_m, hi_m, *, keep: int = 16, samples: int
     for i in order[:keep]:
         traj = around(np.clip(cands[i], lo_m, hi_m))
         q, _, _ = traj.evaluate(t * traj.period)
-        D = np.max([np.diag(robot.mass_matrix(c)) for c in robot.configuration(q)], axis=0)
-        rho = _coupling(robot, q, D)
+        # D and rho come from the same matrices: build each M(q_k) once.
+        Ms = [robot.mass_matrix(c) for c in robot.configuration(q)]
+        rho = _coupling_of(Ms, np.max([np.diag(M) for M in Ms], axis=0))
         if rho < best_rho:
             best, best_rho = traj, rho
     return best

@@ -13,7 +13,14 @@ from .base import PeriodicTrajectory
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
 
-__all__ = ["DEFAULT_ACCELERATION_LIMIT", "joint_limits", "limit_usage", "check_limits"]
+__all__ = [
+    "DEFAULT_ACCELERATION_LIMIT",
+    "joint_limits",
+    "limit_usage",
+    "check_limits",
+    "sample_period",
+    "reference_torques",
+]
 
 #: Acceleration limit assumed when none is given, rad/s^2 (or m/s^2). URDF has no acceleration
 #: limits; 10 rad/s^2 is the order of the rated joint accelerations of collaborative arms
@@ -51,9 +58,29 @@ def joint_limits(
     }
 
 
-def _dense(traj: PeriodicTrajectory, samples: int) -> tuple[np.ndarray, ...]:
+def sample_period(traj: PeriodicTrajectory, samples: int) -> tuple[np.ndarray, ...]:
+    """``q``, ``q'``, ``q''`` of ``traj`` at ``t_k = k T / samples``, each (samples, n)."""
     t = np.linspace(0.0, traj.period, int(samples), endpoint=False)
     return traj.evaluate(t)
+
+
+def reference_torques(robot: Robot, traj: PeriodicTrajectory, samples: int) -> np.ndarray:
+    """The torque the reference needs, by RNEA on ``robot``, over one period.
+
+    Parameters
+    ----------
+    robot : Robot
+    traj : PeriodicTrajectory
+    samples : int
+        Evaluation points per period, ``t_k = k T / samples``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (samples, nv)
+        N m.
+    """
+    q, v, a = sample_period(traj, samples)
+    return robot.rnea_batch(robot.configuration(q), v, a)
 
 
 def limit_usage(
@@ -87,7 +114,7 @@ def limit_usage(
             f"{robot.nv}; expected one reference per joint."
         )
     lim = joint_limits(robot, acceleration_limit)
-    q, v, a = _dense(traj, samples)
+    q, v, a = sample_period(traj, samples)
     lo, hi = lim["position"]
     finite = np.isfinite(lo) & np.isfinite(hi)
     lo0, hi0 = np.where(finite, lo, 0.0), np.where(finite, hi, 0.0)
@@ -131,7 +158,7 @@ def check_limits(
     if not 0 <= margin < 0.5:
         raise ParameterError(f"The 'margin' parameter must be in [0, 0.5). Got {margin} instead.")
     lim = joint_limits(robot, acceleration_limit)
-    q, v, a = _dense(traj, samples)
+    q, v, a = sample_period(traj, samples)
     lo, hi = lim["position"]
     finite = np.isfinite(lo) & np.isfinite(hi)
     span = np.where(finite, np.where(finite, hi, 0.0) - np.where(finite, lo, 0.0), 0.0)

@@ -57,13 +57,25 @@ COLUMNS = (
 )
 
 
+def _scheme_param(scheme: str) -> int:
+    """The number in a scheme's name: K-means' node count or the lattice's levels per input."""
+    for kind in ("kmeans", "lattice"):
+        if scheme.startswith(kind):
+            return int(scheme[len(kind) :])
+    raise ValueError(scheme)
+
+
 def scheme_nodes(scheme: str, n: int) -> int:
     """Hidden nodes of ``scheme`` for an n-joint arm (exact, a Python int)."""
-    if scheme.startswith("kmeans"):
-        return int(scheme[len("kmeans") :])
-    if scheme.startswith("lattice"):
-        return int(scheme[len("lattice") :]) ** (3 * n)
-    raise ValueError(scheme)
+    k = _scheme_param(scheme)
+    return k if scheme.startswith("kmeans") else k ** (3 * n)
+
+
+def _reference(robot):
+    """``rbfnn run``'s reference for ``robot`` (the one every scheme of the arm tracks)."""
+    from rbfnn.experiment import ExperimentConfig, build_trajectory
+
+    return build_trajectory(ExperimentConfig(robot=robot.name, controller="rbfnn-o"), robot)
 
 
 def _memory(nodes: int, n: int) -> int:
@@ -87,7 +99,6 @@ def scaling_row(
     between the schemes of an arm).
     """
     from rbfnn import RBFNN, simulate
-    from rbfnn.experiment import ExperimentConfig, build_trajectory
 
     n = robot.nv
     nodes = scheme_nodes(scheme, n)
@@ -104,9 +115,7 @@ def scaling_row(
         "feasible": bool(mem <= budget and nodes <= max_nodes),
         "robot": robot.name,
     }
-    traj = trajectory or build_trajectory(
-        ExperimentConfig(robot=robot.name, controller="rbfnn-o"), robot
-    )
+    traj = trajectory or _reference(robot)
     q = traj.evaluate(np.linspace(0.0, traj.period, 1024, endpoint=False))[0]
     row["amplitude"] = float(np.max(np.ptp(q, axis=0)) / 2)
     if not row["feasible"]:
@@ -115,7 +124,7 @@ def scaling_row(
     if scheme.startswith("kmeans"):
         ctrl = RBFNN(centers="kmeans", m=nodes)
     else:
-        ctrl = RBFNN(centers="lattice", lattice_levels=int(scheme[len("lattice") :]))
+        ctrl = RBFNN(centers="lattice", lattice_levels=_scheme_param(scheme))
     t0 = time.perf_counter()
     ctrl.setup(robot, traj, dt)
     row["kmeans_s"] = time.perf_counter() - t0
@@ -157,7 +166,6 @@ def run_scaling(
 ) -> list[dict[str, Any]]:
     """All rows: generated chains of each n in ``dofs``, then the real ``arms``."""
     import sklearn.cluster  # noqa: F401  (imported once here, not inside the first timing)
-    from rbfnn.experiment import ExperimentConfig, build_trajectory
     from rbfnn.robots import chain, load
 
     rows = []
@@ -165,7 +173,7 @@ def run_scaling(
     targets += [(a, lambda a=a: load(a)) for a in arms]
     for name, make in targets:
         robot = make()
-        traj = build_trajectory(ExperimentConfig(robot=robot.name, controller="rbfnn-o"), robot)
+        traj = _reference(robot)
         for scheme in schemes:
             t0 = time.perf_counter()
             row = scaling_row(
@@ -199,29 +207,6 @@ def fit_exponent(rows: list[dict[str, Any]], scheme: str = "kmeans20") -> float:
         return float("nan")
     n, s = np.array(pts, dtype=float).T
     return float(np.polyfit(np.log(n), np.log(s), 1)[0])
-
-
-def load_csv(path: str | Path) -> list[dict[str, Any]]:
-    """Rows written by :func:`to_csv` (to redraw plots or tables without re-running)."""
-    rows = []
-    with open(path, newline="") as fh:
-        for r in csv.DictReader(fh):
-            rows.append(
-                {
-                    "n": int(r["n"]),
-                    "scheme": r["scheme"],
-                    "nodes": int(r["nodes"]),
-                    "memory_bytes": int(r["memory_bytes"]),
-                    "kmeans_s": float(r["kmeans_s"]),
-                    "step_us": float(r["step_us"]),
-                    "controller_us": float(r["controller_us"]),
-                    "mate_max": float(r["mate_max"]),
-                    "feasible": r["feasible"] == "True",
-                    "robot": r["robot"],
-                    "amplitude": float(r["amplitude"]),
-                }
-            )
-    return rows
 
 
 def to_csv(rows: list[dict[str, Any]]) -> str:
@@ -321,21 +306,16 @@ def scaling_plots(rows: list[dict[str, Any]], out: Path, budget: float) -> list[
     return paths
 
 
-def plt_ticker():
-    import matplotlib.ticker
-
-    return matplotlib.ticker
-
-
 def _finish_loglog(fig, axes, ylabels, path: Path, ns: list[int]) -> Path:
     """Log-log axes against n, labelled, gridded, with legends; the figure saved to ``path``."""
+    from matplotlib.ticker import NullLocator
     from rbfnn.plots import save_figure
 
     for ax, what in zip(axes, ylabels):
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xticks(ns, [str(n) for n in ns], fontsize=7)
-        ax.xaxis.set_minor_locator(plt_ticker().NullLocator())
+        ax.xaxis.set_minor_locator(NullLocator())
         ax.set_xlabel("joints n")
         ax.set_ylabel(what)
         ax.grid(alpha=0.3, which="both")

@@ -22,7 +22,10 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from ..controllers import Controller
+
 __all__ = [
+    "ZeroTorque",
     "measure_speed",
     "aba_us",
     "step_us",
@@ -63,22 +66,16 @@ def aba_us(robot, calls: int = 20000, seed: int = 0) -> float:
     return (time.perf_counter() - t0) / calls * 1e6
 
 
-class ZeroTorque:
+class ZeroTorque(Controller):
     """A controller that commands no torque: the simulation loop with the plant alone."""
 
-    def __new__(cls):
-        from rbfnn import Controller
+    name = "zero"
 
-        class _Zero(Controller):
-            name = "zero"
+    def _setup(self, robot, trajectory, dt):
+        self._z = np.zeros(robot.nv)
 
-            def _setup(self, robot, trajectory, dt):
-                self._z = np.zeros(robot.nv)
-
-            def step(self, e, de, q, v, feat):
-                return self._z, self._z
-
-        return _Zero()
+    def step(self, e, de, q, v, feat):
+        return self._z, self._z
 
 
 def step_us(
@@ -89,12 +86,11 @@ def step_us(
     dt: float = 1e-3,
     seconds: float = 1.0,
     traj=None,
-    **params,
 ) -> float:
     """Simulation loop time per closed-loop control tick (one plant step), microseconds."""
     from rbfnn import make_controller, simulate
 
-    ctrl = ZeroTorque() if controller == "zero" else make_controller(controller, **params)
+    ctrl = ZeroTorque() if controller == "zero" else make_controller(controller)
     res = simulate(
         robot,
         ctrl,
@@ -211,8 +207,8 @@ def measure_speed(
 
     out: dict[str, Any] = {}
     details: dict[str, Any] = {"rounds": rounds}
-    for name in dict.fromkeys((step_robot, controller_robot)):
-        robot = load(name)
+    robots = {name: load(name) for name in dict.fromkeys((step_robot, controller_robot))}
+    for name, robot in robots.items():
         traj = reference_for(robot)
         log(f"{name}: ABA alone and closed-loop steps at 1 kHz, {rounds} interleaved rounds")
         # name -> (controller, integrator, ABA calls per tick)
@@ -240,7 +236,7 @@ def measure_speed(
             out["step_rk4_us"] = det["step_rk4_pd_us"]
             out["step_ratio_rk4"] = det["ratio_rk4_pd"]
             out["step_euler_us"] = det["step_euler_pd_us"]
-    robot = load(controller_robot)
+    robot = robots[controller_robot]
     log(f"{controller_robot}: RBFNN-O (m = 50) controller calls in a closed loop")
     lat = controller_latency(robot)
     out["controller_p50_us"] = float(np.percentile(lat, 50))
@@ -251,7 +247,7 @@ def measure_speed(
         "calls": len(lat),
         "max_us": float(lat.max()),
     }
-    robot = load(step_robot)
+    robot = robots[step_robot]
     log(f"{step_robot}: batched simulation, B = {batch}, against one run at a time")
     # Against one RBFNN-O run at a time: the batch runs RBFNN-O too.
     seq_rate = 1e6 / details[step_robot]["step_rk4_rbfnn_o_us"]
@@ -266,7 +262,7 @@ def measure_speed(
         run = run_paper(progress=False)
         out["paper_s"] = time.perf_counter() - t0
         details["paper"] = run.timing
-    mj = _mujoco(load(step_robot))
+    mj = _mujoco(robots[step_robot])
     if mj is not None:
         details["mujoco_step_us"] = mj
     out["details"] = details

@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from .args import int_list, positive_float, positive_int
+from .args import int_list, name_list, positive_float, positive_int
 
 __all__ = ["register"]
 
@@ -50,6 +50,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     sc.add_argument(
         "--arms",
+        type=name_list,
         default="ur5,panda,kinova",
         help="real arms at their own n (comma-separated registry names; '' none)",
     )
@@ -100,9 +101,10 @@ def _scaling(args: argparse.Namespace) -> int:
     from ..io import write_text
 
     out = Path(args.out)
-    arms = [a.strip() for a in args.arms.split(",") if a.strip()]
     budget = args.budget_gib * 2**30
-    rows = run_scaling(args.dofs, arms=arms, periods=args.periods, rate=args.rate, budget=budget)
+    rows = run_scaling(
+        args.dofs, arms=args.arms, periods=args.periods, rate=args.rate, budget=budget
+    )
     write_text(out / "scaling.csv", to_csv(rows))
     md = scaling_markdown(rows)
     write_text(out / "scaling.md", md)

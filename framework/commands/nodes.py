@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 from .args import int_list, positive_float, positive_int
+from .run import add_reference_arguments, reference_changes
 
 __all__ = ["register", "run", "node_table", "format_levels"]
 
@@ -25,12 +26,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "K-means nodes along the reference, and of the smallest lattice with at least m "
         "nodes. The reference is the one 'rbfnn run' uses with the same options.",
     )
-    pp.add_argument("--robot", default="ur5", help="registry name, chain<N> or URDF path")
+    add_reference_arguments(pp, rate_help="sampling rate, Hz")
     pp.add_argument("--m", type=int_list, default=[10, 20, 40], help="node counts, e.g. 10,20,40")
-    pp.add_argument("--rate", type=positive_float, default=1000.0, help="sampling rate, Hz")
-    pp.add_argument("--seed", type=int, default=0, help="seed of the Fourier reference")
-    pp.add_argument("--period", type=positive_float, default=None, help="reference period, s")
-    pp.add_argument("--harmonics", type=positive_int, default=None, help="Fourier harmonics")
     pp.add_argument(
         "--sigma",
         type=positive_float,
@@ -80,12 +77,7 @@ def run(args: argparse.Namespace) -> int:
     from ..experiment import ExperimentConfig, build_robot, build_trajectory
     from ..io import write_json
 
-    changes = {"robot": args.robot, "seed": args.seed, "rate": args.rate}
-    if args.period is not None:
-        changes["period"] = args.period
-    if args.harmonics is not None:
-        changes["harmonics"] = args.harmonics
-    config = ExperimentConfig(**changes)
+    config = ExperimentConfig(**reference_changes(args))
     robot = build_robot(config)
     traj = build_trajectory(config, robot)
     t0 = time.perf_counter()

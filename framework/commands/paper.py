@@ -78,13 +78,13 @@ def run(args: argparse.Namespace) -> int:
     doc = write_outputs(result, out, figures=not args.no_figures)
     _print_correct(result, out, doc, t0)
     if args.view or args.html or args.report is not None:
-        from ..paper import paper_setup
+        from rbfnn.robots import paper_arm
+
         from ..viz import cli as viz_cli
 
-        robot, _ = paper_setup()
         viz_cli.finish(
             args,
-            robot,
+            paper_arm(),
             result.results,
             metrics=result.metrics,
             figures=[out / f for f in doc.get("figures", [])],

@@ -7,9 +7,11 @@ metrics of the last period and writes ``DIR/result.npz`` (:class:`rbfnn.Result`)
 ``DIR/run.json`` (the configuration, status and timing).
 
 The work is split so that more outputs are a few lines each: :func:`add_arguments` (options),
-:func:`config_from_args`, :func:`execute` (build, run, save; returns a :class:`RunOutcome` with
-the experiment, robot and result at hand, and takes a simulation ``callback``) and
-:func:`report` (printing).
+:func:`config_from_args`, :func:`execute` (run, save; returns a :class:`RunOutcome` with the
+experiment and result at hand, and takes a simulation ``callback``) and :func:`report`
+(printing). :func:`add_reference_arguments` and :func:`reference_changes` are the options that
+choose the arm and its reference, shared with ``rbfnn nodes`` so that the same options give the
+same reference there.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .args import float_list, positive_float, positive_int
+from .args import float_list, name_list, positive_float, positive_int
 
 if TYPE_CHECKING:
     from ..experiment import Experiment, ExperimentConfig
@@ -32,6 +34,8 @@ if TYPE_CHECKING:
 __all__ = [
     "register",
     "add_arguments",
+    "add_reference_arguments",
+    "reference_changes",
     "config_from_args",
     "execute",
     "report",
@@ -68,11 +72,53 @@ def _param(text: str) -> tuple[str, Any]:
     return name.strip(), parsed
 
 
+def add_reference_arguments(pp, *, rate_help: str = "control rate, Hz") -> None:
+    """Add the options that choose the arm and its reference to a parser or argument group.
+
+    Parameters
+    ----------
+    pp : argparse.ArgumentParser or argument group
+    rate_help : str
+        Help of ``--rate`` (``rbfnn nodes`` samples the reference at it rather than controls).
+
+    Notes
+    -----
+    ``--robot``, ``--rate``, ``--seed``, ``--period`` and ``--harmonics``; see
+    :func:`reference_changes`.
+    """
+    pp.add_argument("--robot", default="ur5", help="registry name (rbfnn robots), chain<N>, URDF")
+    pp.add_argument("--rate", type=positive_float, default=1000.0, help=rate_help)
+    pp.add_argument("--seed", type=int, default=0, help="seed of the Fourier reference")
+    pp.add_argument("--period", type=positive_float, default=None, help="reference period, s")
+    pp.add_argument("--harmonics", type=positive_int, default=None, help="Fourier harmonics")
+
+
+def reference_changes(args: argparse.Namespace) -> dict[str, Any]:
+    """The :class:`~rbfnn.experiment.ExperimentConfig` settings of
+    :func:`add_reference_arguments`' options.
+
+    ``period`` and ``harmonics`` are left out unless given, so that the configuration's own
+    defaults apply.
+    """
+    changes: dict[str, Any] = {"robot": args.robot, "rate": args.rate, "seed": args.seed}
+    if args.period is not None:
+        changes["period"] = args.period
+    if args.harmonics is not None:
+        changes["harmonics"] = args.harmonics
+    return changes
+
+
 def add_arguments(pp: argparse.ArgumentParser) -> None:
     """The options of ``rbfnn run``."""
-    g = pp.add_argument_group("robot and controller")
-    g.add_argument("--robot", default="ur5", help="registry name (rbfnn robots), chain<N>, URDF")
-    g.add_argument("--lock", default=None, help="joints to lock, comma-separated")
+    from ..experiment import TRAJECTORIES
+    from ..simulator import INTEGRATORS
+
+    g = pp.add_argument_group("robot, rate and reference")
+    add_reference_arguments(g)
+    g.add_argument("--lock", type=name_list, default=None, help="joints to lock, comma-separated")
+    g.add_argument("--trajectory", choices=TRAJECTORIES, default="auto")
+    g.add_argument("--amplitude", type=positive_float, default=1.0, help="max excursion, rad")
+    g = pp.add_argument_group("controller")
     g.add_argument("--controller", default="rbfnn-o", help="pd, pid, mbff, ctc, rbfnn-o, ...")
     g.add_argument(
         "--param",
@@ -85,15 +131,8 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
     g.add_argument("--m", type=positive_int, default=None, help="RBFNN node count")
     g = pp.add_argument_group("simulation")
     g.add_argument("--duration", type=positive_float, default=300.0, help="simulated s")
-    g.add_argument("--rate", type=positive_float, default=1000.0, help="control rate, Hz")
     g.add_argument("--substeps", type=positive_int, default=1, help="plant steps per tick")
-    g.add_argument("--integrator", choices=("rk4", "euler"), default="rk4")
-    g = pp.add_argument_group("reference")
-    g.add_argument("--trajectory", choices=("auto", "fourier", "paper"), default="auto")
-    g.add_argument("--seed", type=int, default=0, help="seed of the Fourier reference")
-    g.add_argument("--period", type=positive_float, default=None, help="period, s")
-    g.add_argument("--harmonics", type=positive_int, default=None, help="Fourier harmonics")
-    g.add_argument("--amplitude", type=positive_float, default=1.0, help="max excursion, rad")
+    g.add_argument("--integrator", choices=INTEGRATORS, default="rk4")
     g = pp.add_argument_group("unknown dynamics (plant only) and nominal model")
     g.add_argument("--friction", type=float_list, default=[0.0], help="viscous friction, N m s/rad")
     g.add_argument("--coulomb", type=float_list, default=[0.0], help="Coulomb friction, N m")
@@ -130,18 +169,14 @@ def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
             f"{args.payload_offset} instead."
         )
     changes: dict[str, Any] = {
-        "robot": args.robot,
-        "lock_joints": [j.strip() for j in args.lock.split(",") if j.strip()]
-        if args.lock
-        else None,
+        **reference_changes(args),
+        "lock_joints": args.lock or None,  # '--lock ""': the arm's own locks
         "controller": args.controller,
         "params": params,
         "duration": args.duration,
-        "rate": args.rate,
         "substeps": args.substeps,
         "integrator": args.integrator,
         "trajectory": args.trajectory,
-        "seed": args.seed,
         "amplitude": args.amplitude,
         "viscous": _scalar_or_list(args.friction),
         "coulomb": _scalar_or_list(args.coulomb),
@@ -151,10 +186,6 @@ def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
         "nominal_spread": args.nominal_spread,
         "nominal_seed": args.nominal_seed,
     }
-    if args.period is not None:
-        changes["period"] = args.period
-    if args.harmonics is not None:
-        changes["harmonics"] = args.harmonics
     return ExperimentConfig(**changes)
 
 
@@ -183,37 +214,35 @@ class RunOutcome:
     files: dict[str, Path] = field(default_factory=dict)
     wall: float = 0.0
 
-    @property
-    def robot(self):
-        """The nominal robot (for a viewer: the arm the result's configurations belong to)."""
-        return self.experiment.robot
-
 
 def execute(
     args: argparse.Namespace,
+    exp: Experiment,
     *,
-    experiment: Experiment | None = None,
     callback: Callable[[float, Any, Any], Any] | None = None,
-    callback_every: int = 10,
 ) -> RunOutcome:
-    """Build the experiment (unless given), run it, and write ``result.npz``,
-    ``metrics.json`` and ``run.json``.
+    """Run the experiment and write ``result.npz``, ``metrics.json`` and ``run.json``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options (``--out``, ``--quiet``).
+    exp : Experiment
+        Built from the options (:func:`config_from_args`).
+    callback : callable, optional
+        ``callback(t, q, q_des)`` during the simulation (e.g. the live view).
 
     A run that diverges is saved too (partial result, metrics of what was simulated), with
     ``status == "diverged"`` in ``run.json``.
     """
-    from ..experiment import build
     from ..io import write_json
 
-    exp = experiment if experiment is not None else build(config_from_args(args))
     config = exp.config
     default_out = Path("rbfnn-run") / f"{exp.robot.name}-{config.controller}"
     out = Path(args.out) if args.out else default_out
     label = False if args.quiet else f"{exp.robot.name} {config.controller}"
     t0 = time.perf_counter()
-    result = exp.run(
-        progress=label, callback=callback, callback_every=callback_every, on_divergence="return"
-    )
+    result = exp.run(progress=label, callback=callback, on_divergence="return")
     wall = time.perf_counter() - t0
     metrics = exp.metrics_doc(result)
     files = {
@@ -265,7 +294,7 @@ def run(args: argparse.Namespace) -> int:
 
     exp = build(config_from_args(args))
     with viz_cli.Session(args, exp.robot, trajectory=exp.trajectory) as viz:
-        outcome = execute(args, experiment=exp, callback=viz.callback)
+        outcome = execute(args, exp, callback=viz.callback)
         report(outcome)
         if not outcome.result.ok:
             print(f"rbfnn: {outcome.result.message}", file=sys.stderr)

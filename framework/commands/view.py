@@ -9,7 +9,9 @@ __all__ = ["register", "run"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from ..viz.cli import _positive, port_type, window_type
+    from ..viz.cli import port_type, window_type
+    from ..viz.server import DEFAULT_HOST, DEFAULT_PORT, tunnel_command
+    from .args import name_list, positive_float
 
     p = sub.add_parser(
         "view",
@@ -18,8 +20,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "rbfnn paper's runs/) as a Meshcat animation: the arm, a translucent ghost of the "
         "desired configuration and the tool trail, side by side when several are given. "
         "The browser plays, pauses and scrubs it (Controls > Animations). Without --html or "
-        "--report the page is served until Ctrl-C, on 127.0.0.1 by default; from another "
-        "machine use an SSH tunnel (ssh -L 7000:127.0.0.1:7000 USER@HOST) rather than --host.",
+        f"--report the page is served until Ctrl-C, on {DEFAULT_HOST} by default; from another "
+        f"machine use an SSH tunnel ({tunnel_command(login='USER@HOST')}) rather than --host.",
     )
     p.add_argument("results", nargs="+", metavar="RESULT", help="saved result files (.npz)")
     p.add_argument(
@@ -31,20 +33,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--lock",
         metavar="JOINTS",
+        type=name_list,
         default=None,
         help="comma-separated joints to lock at 0 when --robot is a URDF (e.g. fingers)",
     )
     p.add_argument(
         "--host",
-        default="127.0.0.1",
-        help="address the page listens on (default 127.0.0.1; any other host is reachable "
+        default=DEFAULT_HOST,
+        help=f"address the page listens on (default {DEFAULT_HOST}; any other host is reachable "
         "without authentication and prints a warning)",
     )
     p.add_argument(
         "--port",
         type=port_type,
         default=None,
-        help="HTTP port (default 7000 or the next free one; 0: any free port)",
+        help=f"HTTP port (default {DEFAULT_PORT} or the next free one; 0: any free port)",
     )
     p.add_argument("--html", metavar="FILE", help="write a standalone HTML replay and exit")
     p.add_argument(
@@ -59,23 +62,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--speed",
-        type=_positive,
+        type=positive_float,
         default=1.0,
         help="simulated seconds per second of playback (default 1)",
     )
-    p.add_argument("--fps", type=_positive, default=30.0, help="animation frames per second")
+    p.add_argument("--fps", type=positive_float, default=30.0, help="animation frames per second")
     p.add_argument("--tool-frame", default=None, help="frame that leaves the trail")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    import warnings
-
     from ..errors import ParameterError
     from ..result import Result
-    from ..viz.cli import _cli_warning
+    from ..viz.cli import cli_warnings
     from ..viz.replay import as_results, resolve_robot
-    from ..viz.server import ViewerWarning
 
     results = {}
     for f in args.results:
@@ -89,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
     if robot is not None and args.lock:
         from .. import robots
 
-        robot = robots.load(robot, lock_joints=[j.strip() for j in args.lock.split(",")])
+        robot = robots.load(robot, lock_joints=args.lock)
     elif args.lock:
         raise ParameterError("--lock needs --robot (a URDF path or name).")
     robot = resolve_robot(robot, runs)
@@ -99,18 +99,19 @@ def run(args: argparse.Namespace) -> int:
         "fps": args.fps,
         "tool_frame": args.tool_frame,
     }
-    with warnings.catch_warnings():
-        warnings.showwarning = _cli_warning
-        warnings.simplefilter("always", ViewerWarning)
+    with cli_warnings():
         if args.html or args.report:
+            page = None  # replay_page's (page, info, recorder): the report embeds the same one
             if args.html:
-                from ..viz.api import to_html
+                from ..io import write_text
+                from ..viz.api import replay_page
 
-                print(f"Wrote the replay to {to_html(runs, args.html, robot, **replay)}")
+                page = replay_page(runs, robot, **replay)
+                print(f"Wrote the replay to {write_text(args.html, page[0])}")
             if args.report:
                 from ..viz.report import write_report
 
-                p = write_report(args.report, runs, robot, replay=replay)
+                p = write_report(args.report, runs, robot, replay=replay, prebuilt=page)
                 print(f"Wrote the report to {p}")
             return 0
         from ..viz.api import view

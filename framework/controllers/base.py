@@ -211,4 +211,40 @@ class PDController(Controller):
 
 
 def _is_auto(x: Any) -> bool:
+    """Whether a parameter is the string ``"auto"`` (an array gain is not, and is not compared)."""
     return isinstance(x, str) and x == "auto"
+
+
+def check_step_output(ctrl: Controller, out: Any, nv: int) -> tuple[np.ndarray, np.ndarray]:
+    """Validate what a controller's ``step`` returned (once, on the first tick).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The controller, named in the error.
+    out : object
+        What ``ctrl.step`` returned.
+    nv : int
+        Number of velocity DOF.
+
+    Returns
+    -------
+    tau_fb, tau_ff : numpy.ndarray, shape (nv,)
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        ``out`` is not two arrays of shape (nv,).
+    """
+    try:
+        fb, ff = out
+        fb = np.asarray(fb, dtype=float)
+        ff = np.asarray(ff, dtype=float)
+    except (TypeError, ValueError):
+        fb = ff = None
+    if fb is None or fb.shape != (nv,) or ff.shape != (nv,):
+        raise ParameterError(
+            f"{type(ctrl).__name__}.step must return (tau_fb, tau_ff), two arrays of shape "
+            f"({nv},). Got {out!r:.80} instead."
+        )
+    return fb, ff

@@ -62,6 +62,7 @@ class LoopedStep(BatchStep):
     def __init__(self, ctrls):
         super().__init__(ctrls)
         self.steps = [(b, c.step) for b, c in enumerate(self.ctrls)]
+        self.checked = False
 
     def features(self, t, refs):
         F = [c.features(t, *r) for c, r in zip(self.ctrls, refs)]
@@ -71,8 +72,19 @@ class LoopedStep(BatchStep):
         FB = np.empty((self.B, self.nv))
         FF = np.empty((self.B, self.nv))
         rows = self.rows
-        for b, step in self.steps:
-            FB[b], FF[b] = step(E[b], DE[b], Q[b], V[b], rows[b][j])
+        if self.checked:
+            for b, step in self.steps:
+                FB[b], FF[b] = step(E[b], DE[b], Q[b], V[b], rows[b][j])
+        else:
+            # As in simulate: the first tick checks what each controller returns (a scalar
+            # tau_ff would otherwise broadcast silently into FF[b]).
+            from .base import check_step_output  # base imports this module
+
+            for b, step in self.steps:
+                FB[b], FF[b] = check_step_output(
+                    self.ctrls[b], step(E[b], DE[b], Q[b], V[b], rows[b][j]), self.nv
+                )
+            self.checked = True
         return FB, FF
 
 
@@ -168,7 +180,7 @@ class _NetGroup:
         self.idx = np.array(self.runs)
         self.W = np.ascontiguousarray(np.stack([c.weights_.T for c in nets]))
         self.gdt = np.array([c._gdt for c in nets])
-        self.leak = np.array([c._gdt * c.delta0 for c in nets])
+        self.leak = np.array([c._leak for c in nets])
         self.w0sq = np.array([[c._w0sq] for c in nets])
         self.w0check = np.array([c._w0_check for c in nets])
         self.bound = np.array([c._bound for c in nets])

@@ -8,7 +8,7 @@ import pinocchio as pin
 
 from ..errors import ParameterError
 from ..validation import as_gain
-from .base import Controller
+from .base import Controller, _is_auto
 
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
@@ -39,7 +39,7 @@ class ComputedTorque(Controller):
 
     def __init__(self, kp: Any = "auto", kd: Any = "auto", model: Robot | None = None) -> None:
         for name, val in (("kp", kp), ("kd", kd)):
-            if not (isinstance(val, str) and val == "auto"):
+            if not _is_auto(val):
                 as_gain(val, name, "ComputedTorque")
         self.kp = kp
         self.kd = kd
@@ -50,8 +50,8 @@ class ComputedTorque(Controller):
 
         kp0, kd0 = default_ctc_gains(dt)
         n = robot.nv
-        self.kp_ = as_gain(kp0 if self.kp == "auto" else self.kp, "kp", "ComputedTorque", n)
-        self.kd_ = as_gain(kd0 if self.kd == "auto" else self.kd, "kd", "ComputedTorque", n)
+        self.kp_ = as_gain(kp0 if _is_auto(self.kp) else self.kp, "kp", "ComputedTorque", n)
+        self.kd_ = as_gain(kd0 if _is_auto(self.kd) else self.kd, "kd", "ComputedTorque", n)
         nominal = self.model if self.model is not None else robot
         if nominal.nv != robot.nv or nominal.nq != robot.nq:
             raise ParameterError(

@@ -23,7 +23,7 @@ from ..defaults import DEFAULT_M
 from ..errors import ParameterError
 from ..rbf import GaussianRBF
 from ..validation import as_gain, check_int, check_positive_scalar, fmt
-from .base import PDController
+from .base import PDController, _is_auto
 from .batched import PDFamilyStep
 
 __all__ = ["RBFNN"]
@@ -113,13 +113,13 @@ class RBFNN(PDController):
                 )
         self.centers = centers
         self.m = check_int(m, "m", owner)
-        if not (isinstance(sigma, str) and sigma == "auto"):
+        if not _is_auto(sigma):
             check_positive_scalar(sigma, "sigma", owner)
         self.sigma = sigma
-        if not _auto(gamma):
+        if not _is_auto(gamma):
             as_gain(gamma, "gamma", owner)
         self.gamma = gamma
-        self.w0 = w0 if _auto(w0) else check_positive_scalar(w0, "w0", owner)
+        self.w0 = w0 if _is_auto(w0) else check_positive_scalar(w0, "w0", owner)
         self.delta0 = check_positive_scalar(delta0, "delta0", owner, allow_zero=True)
         self.lattice_levels = lattice_levels
         self.seed = int(seed)
@@ -166,17 +166,17 @@ class RBFNN(PDController):
                 f"robot. Got {c.shape[1]} instead."
             )
         self.centers_ = c
-        self.sigma_ = default_sigma(c) if self.sigma == "auto" else float(self.sigma)
+        self.sigma_ = default_sigma(c) if _is_auto(self.sigma) else float(self.sigma)
         self.rbf_ = GaussianRBF(c, self.sigma_)
-        if _auto(self.gamma):
+        if _is_auto(self.gamma):
             self.gamma_ = default_gamma(self.K2_)
         else:
             self.gamma_ = as_gain(self.gamma, "gamma", "RBFNN", robot.nv)
-        self.w0_ = default_w0(robot, trajectory, self.rbf_.m) if _auto(self.w0) else self.w0
+        self.w0_ = default_w0(robot, trajectory, self.rbf_.m) if _is_auto(self.w0) else self.w0
         self._gdt = self.gamma_ * dt
+        self._leak = self._gdt * self.delta0  # per-joint leakage step once a column reaches W0
         self._w0sq = self.w0_**2
         self._w0_check = self.w0_ * (1.0 - 1e-9)  # margin for rounding in the bound
-        self._m = self.rbf_.m
 
     @property
     def feature_bytes(self) -> int:
@@ -235,7 +235,7 @@ class RBFNN(PDController):
             on = norms2 >= self._w0sq
             if on.any():
                 self.switched_ += on
-                W -= (self._gdt * self.delta0 * on) * W
+                W -= (self._leak * on) * W
             _dger(1.0, S, ge2, a=W, overwrite_a=True)
             self._bound = self._max_norm()
         else:
@@ -272,7 +272,3 @@ class RBFNN(PDController):
         if isinstance(self.lattice_levels, np.ndarray):
             out["lattice_levels"] = fmt(self.lattice_levels)
         return out
-
-
-def _auto(x: Any) -> bool:
-    return isinstance(x, str) and x == "auto"

@@ -19,29 +19,20 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
-__all__ = [
-    "view",
-    "to_html",
-    "live_view",
-    "LiveView",
-    "write_report",
-    "MeshcatServer",
-    "Viewer",
-    "ViewerWarning",
-    "is_loopback",
-]
-
+# The public names and the module each loads from on first use.
 _WHERE = {
     "view": "api",
     "to_html": "api",
-    "Viewer": "api",
     "live_view": "live",
     "LiveView": "live",
     "write_report": "report",
     "MeshcatServer": "server",
+    "Viewer": "api",
     "ViewerWarning": "server",
     "is_loopback": "server",
 }
+
+__all__ = list(_WHERE)
 
 
 def __getattr__(name: str) -> Any:

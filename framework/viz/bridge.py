@@ -43,12 +43,10 @@ from meshcat.servers.zmqserver import (
     ZMQWebSocketBridge,
 )
 
+from .server import DEFAULT_HOST, DEFAULT_PORT, PORT_RANGE, PORT_TRIES
+
 __all__ = ["Bridge", "bind_http", "url_host", "main"]
 
-#: First port tried when none is given (meshcat-python's own default).
-DEFAULT_PORT = 7000
-#: Ports tried after it, when it is taken.
-PORT_TRIES = 100
 #: The request that carries several scene commands at once: [BATCH, msgpack([[type, path,
 #: command], ...])].
 BATCH = b"rbfnn_batch"
@@ -92,7 +90,7 @@ def bind_http(host: str, port: int | None) -> tuple[list[socket.socket], int]:
             last = exc
     raise OSError(
         errno.EADDRINUSE,
-        f"ports {DEFAULT_PORT}-{DEFAULT_PORT + PORT_TRIES - 1} are all in use ({last})",
+        f"ports {PORT_RANGE} are all in use ({last})",
     )
 
 
@@ -114,7 +112,7 @@ class Bridge(ZMQWebSocketBridge):
         HTTP port; None tries 7000 and the next ones, 0 lets the OS choose.
     """
 
-    def __init__(self, host: str = "127.0.0.1", port: int | None = None) -> None:
+    def __init__(self, host: str = DEFAULT_HOST, port: int | None = None) -> None:
         # The parent's __init__ binds the HTTP server to every interface and the ZMQ socket to
         # the web host; this one sets up the same attributes with the right bindings.
         self.host = host
@@ -223,7 +221,7 @@ class Bridge(ZMQWebSocketBridge):
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the server process (see the module docstring)."""
     p = argparse.ArgumentParser(prog="python -m rbfnn.viz.bridge")
-    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--host", default=DEFAULT_HOST)
     p.add_argument("--port", type=int, default=None)
     p.add_argument("--no-parent-watch", action="store_true", help="keep serving without stdin")
     args = p.parse_args(argv)

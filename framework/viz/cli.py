@@ -30,11 +30,15 @@ import argparse
 import os
 import sys
 import warnings
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Any
 
-__all__ = ["add_arguments", "Session", "finish", "port_type", "window_type"]
+from ..commands.args import positive_float
+from .server import DEFAULT_HOST, DEFAULT_PORT, ViewerWarning, tunnel_command
+
+__all__ = ["add_arguments", "Session", "finish", "cli_warnings", "port_type", "window_type"]
 
 
 def port_type(text: str) -> int:
@@ -59,16 +63,6 @@ def window_type(text: str) -> tuple[float, float]:
     return t0, t1
 
 
-def _positive(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError:
-        x = float("nan")
-    if not x > 0 or x == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return x
-
-
 def add_arguments(parser: argparse.ArgumentParser, *, live: bool = True) -> None:
     """Add the viewer options to a command's parser (their own help group).
 
@@ -83,8 +77,8 @@ def add_arguments(parser: argparse.ArgumentParser, *, live: bool = True) -> None
     """
     g = parser.add_argument_group(
         "viewer (Meshcat in the browser; see docs/viewer.md)",
-        "The page is served on 127.0.0.1 unless --host says otherwise; from another machine "
-        "use an SSH tunnel: ssh -L 7000:127.0.0.1:7000 USER@HOST.",
+        f"The page is served on {DEFAULT_HOST} unless --host says otherwise; from another "
+        f"machine use an SSH tunnel: {tunnel_command(login='USER@HOST')}.",
     )
     what = "show the arm live while it simulates, then replay" if live else "replay"
     g.add_argument(
@@ -95,14 +89,14 @@ def add_arguments(parser: argparse.ArgumentParser, *, live: bool = True) -> None
     g.add_argument(
         "--host",
         default=None,
-        help="address the viewer page listens on (default 127.0.0.1; any other host is "
+        help=f"address the viewer page listens on (default {DEFAULT_HOST}; any other host is "
         "reachable without authentication and prints a warning)",
     )
     g.add_argument(
         "--port",
         type=port_type,
         default=None,
-        help="viewer HTTP port (default 7000 or the next free one; 0: any free port)",
+        help=f"viewer HTTP port (default {DEFAULT_PORT} or the next free one; 0: any free port)",
     )
     g.add_argument(
         "--html", metavar="FILE", default=None, help="write the replay as a standalone HTML file"
@@ -126,7 +120,7 @@ def add_arguments(parser: argparse.ArgumentParser, *, live: bool = True) -> None
     g.add_argument(
         "--view-speed",
         metavar="S",
-        type=_positive,
+        type=positive_float,
         default=1.0,
         help="replay speed, simulated seconds per second (default 1)",
     )
@@ -134,6 +128,18 @@ def add_arguments(parser: argparse.ArgumentParser, *, live: bool = True) -> None
 
 def _cli_warning(message, category, filename, lineno, file=None, line=None) -> None:
     print(f"rbfnn: warning: {message}", file=sys.stderr, flush=True)
+
+
+@contextmanager
+def cli_warnings() -> Iterator[None]:
+    """Show every viewer warning as one ``rbfnn: warning: ...`` line on stderr, while inside.
+
+    The previous warning settings come back on exit.
+    """
+    with warnings.catch_warnings():
+        warnings.showwarning = _cli_warning
+        warnings.simplefilter("always", ViewerWarning)
+        yield
 
 
 class Session:
@@ -172,7 +178,7 @@ class Session:
         self.robot = robot
         self.quiet = quiet
         self.view = bool(getattr(args, "view", False))
-        self.host = getattr(args, "host", None) or "127.0.0.1"
+        self.host = getattr(args, "host", None) or DEFAULT_HOST
         self.port = getattr(args, "port", None)
         self.replay = {
             "window": getattr(args, "view_window", None),
@@ -180,24 +186,15 @@ class Session:
         }
         self.live = None
         self.viewer = None
-        self._warnings = None
-        self._enter_warnings()
+        # Viewer warnings as one plain line each, for as long as the session lasts.
+        self._stack = ExitStack()
+        self._stack.enter_context(cli_warnings())
         if self.view and live:
             from .live import LiveView
 
             self.live = LiveView(
                 robot, host=self.host, port=self.port, trajectory=trajectory, quiet=quiet
             )
-
-    def _enter_warnings(self) -> None:
-        # Viewer warnings as one plain line each, for as long as the session lasts.
-        if self._warnings is None:
-            self._warnings = warnings.catch_warnings()
-            self._warnings.__enter__()
-            warnings.showwarning = _cli_warning
-            from .server import ViewerWarning
-
-            warnings.simplefilter("always", ViewerWarning)
 
     @property
     def callback(self):
@@ -233,7 +230,6 @@ class Session:
             when serving without waiting) and ``"errors"`` (messages of what failed).
         """
         from ..errors import RbfnnError
-        from .server import ViewerWarning
 
         done: dict[str, Any] = {"errors": []}
 
@@ -248,7 +244,8 @@ class Session:
                 )
                 return None
 
-        from .api import to_html, view
+        from ..io import write_text
+        from .api import replay_page, view
         from .replay import as_results
         from .report import write_report
 
@@ -258,8 +255,11 @@ class Session:
         if self.live is not None:
             self.live.finish()
         html = getattr(self.args, "html", None)
+        page = None  # replay_page's (page, info, recorder): --report embeds the same replay
         if html:
-            p = attempt(f"writing {html}", lambda: to_html(runs, html, self.robot, **self.replay))
+            what = f"writing {html}"
+            page = attempt(what, lambda: replay_page(runs, self.robot, **self.replay))
+            p = None if page is None else attempt(what, lambda: write_text(html, page[0]))
             if p is not None:
                 done["html"] = p
                 self._say(f"Wrote the replay to {p}")
@@ -277,6 +277,7 @@ class Session:
                     settings=settings,
                     title=title,
                     replay=self.replay,
+                    prebuilt=page,
                 ),
             )
             if p is not None:
@@ -319,9 +320,7 @@ class Session:
             self.viewer.close()
         if self.live is not None:
             self.live.close()
-        if self._warnings is not None:
-            self._warnings.__exit__(None, None, None)
-            self._warnings = None
+        self._stack.close()  # safe to call twice
 
     def __enter__(self) -> Session:
         return self

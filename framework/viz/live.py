@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError
+from ..validation import check_positive_scalar
 from .server import DEFAULT_HOST, ViewerWarning
 
 __all__ = ["LiveView", "live_view"]
@@ -81,15 +82,12 @@ class LiveView:
         quiet: bool = False,
         name: str = "live",
     ) -> None:
-        for val, what in ((fps, "fps"), (trail_seconds, "trail_seconds"), (timeout, "timeout")):
-            if not isinstance(val, (int, float)) or not val > 0 or val != val:
-                raise ParameterError(
-                    f"The '{what}' parameter of LiveView must be a positive number. Got "
-                    f"{val!r} instead."
-                )
+        fps = check_positive_scalar(fps, "fps", "LiveView")
+        trail_seconds = check_positive_scalar(trail_seconds, "trail_seconds", "LiveView")
+        timeout = check_positive_scalar(timeout, "timeout", "LiveView")
         self.robot = robot
-        self.min_interval = 1.0 / float(fps)
-        self.trail_seconds = float(trail_seconds)
+        self.min_interval = 1.0 / fps
+        self.trail_seconds = trail_seconds
         self.trail_dt = self.trail_seconds / 400.0
         self.name = name
         self.active = False
@@ -114,9 +112,9 @@ class LiveView:
     # ------------------------------------------------------------------ set-up
     def _start(self, host, port, trajectory, tool_frame, timeout, quiet) -> None:
         import meshcat
-        from meshcat.path import Path as MPath
+        from meshcat.commands import SetObject
 
-        from .scene import ROOT, ArmGeometry, frame_camera, trail_object, view_direction
+        from .scene import ROOT, ArmGeometry, frame_camera, node, trail_object
         from .server import MeshcatServer
         from .windows import ServerWindow, TransformPacker, pack
 
@@ -129,12 +127,13 @@ class LiveView:
         vis[ROOT].delete()
         arm.load(vis, self.name)
         lo, hi = arm.bounds(self._framing_configurations(trajectory))
-        direction, _ = view_direction(lo, hi)
-        frame_camera(lo, hi, direction).apply(vis)
+        frame_camera(lo, hi).apply(vis)
         self._window.flush()
         self._arm_packers = [TransformPacker(p) for p in arm.node_paths(self.name)]
         self._ghost_packers = [TransformPacker(p) for p in arm.node_paths(self.name, ghost=True)]
-        self._trail_path = MPath(("meshcat", ROOT, self.name, "trail"))
+        self._trail_path = node(self.name, "trail")
+        # Imported once here, not per frame.
+        self._set_object = SetObject
         self._trail_object = trail_object
         self._pack = pack
         self.url = self.server.url
@@ -190,15 +189,14 @@ class LiveView:
         if win.poll():  # the previous frame has not been taken yet: drop this one
             self.skipped += 1
             return
-        from meshcat.commands import SetObject
-
         # One request per frame: every transform and the trail.
         batch = [pk(T) for pk, T in zip(self._arm_packers, self.arm.transforms(q))]
         ghost = self.arm.transforms(q_des, ghost=True)
         batch += [pk(T) for pk, T in zip(self._ghost_packers, ghost)]
         if len(self._trail) >= 2:
             pts = np.array([p for _, p in self._trail])
-            batch.append(self._pack(SetObject(self._trail_object(pts), path=self._trail_path)))
+            trail = self._set_object(self._trail_object(pts), path=self._trail_path)
+            batch.append(self._pack(trail))
         win.send_batch(batch)
         self.frames += 1
 

@@ -19,6 +19,7 @@ import pinocchio as pin
 
 from ..errors import ParameterError, RbfnnError
 from ..result import Result
+from ..validation import check_positive_scalar
 from .scene import ROOT
 
 __all__ = ["ReplayInfo", "build_replay", "as_results", "resolve_robot", "select_frames"]
@@ -241,18 +242,6 @@ def _finite(r: Result) -> Result:
     return out
 
 
-def _check_positive(x: Any, name: str) -> float:
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        v = float("nan")
-    if not (v > 0 and math.isfinite(v)):
-        raise ParameterError(
-            f"The '{name}' parameter of the viewer must be a positive number. Got {x!r} instead."
-        )
-    return v
-
-
 def build_replay(
     vis,
     robot,
@@ -307,8 +296,8 @@ def build_replay(
         view_direction,
     )
 
-    fps = _check_positive(fps, "fps")
-    speed = _check_positive(speed, "speed")
+    fps = check_positive_scalar(fps, "fps", "the viewer")
+    speed = check_positive_scalar(speed, "speed", "the viewer")
     if not isinstance(max_frames, int) or max_frames < 2:
         raise ParameterError(
             f"The 'max_frames' parameter of the viewer must be an integer >= 2. Got "
@@ -329,7 +318,7 @@ def build_replay(
     if trail_seconds is None:
         period = runs[0].meta.get("period")
         trail_seconds = float(period) if period and math.isfinite(float(period)) else 5.0
-    trail_seconds = _check_positive(trail_seconds, "trail_seconds")
+    trail_seconds = check_positive_scalar(trail_seconds, "trail_seconds", "the viewer")
 
     # Bounds of each run over its frames (a subsample is enough for the camera).
     boxes = []

@@ -157,6 +157,7 @@ def report_html(
     title: str | None = None,
     replay: bool | Mapping[str, Any] = True,
     default_plots: bool | None = None,
+    prebuilt: tuple | None = None,
 ) -> str:
     """The report as one HTML string (see :func:`write_report`)."""
     from .api import replay_page
@@ -179,8 +180,11 @@ def report_html(
         sections.append(f"<p class='warn'>Runs that did not finish: {html.escape(msgs)}</p>")
     sections.append("<h2>Metrics</h2>" + metrics_tables(metrics))
     if replay:
-        kw = dict(replay) if isinstance(replay, Mapping) else {}
-        page, info, _ = replay_page(runs, rob, **kw)
+        if prebuilt is not None:
+            page, info = prebuilt[0], prebuilt[1]
+        else:
+            kw = dict(replay) if isinstance(replay, Mapping) else {}
+            page, info, _ = replay_page(runs, rob, **kw)
         note = f" ({html.escape(info.note)})" if info.note else ""
         sections.append(
             "<h2>Replay</h2>"
@@ -224,6 +228,7 @@ def write_report(
     title: str | None = None,
     replay: bool | Mapping[str, Any] = True,
     default_plots: bool | None = None,
+    prebuilt: tuple | None = None,
 ) -> Path:
     """Write one self-contained HTML report of some runs.
 
@@ -246,6 +251,9 @@ def write_report(
         Include the replay; a dict passes options (``window``, ``speed``, ...) to it.
     default_plots : bool, optional
         Add tracking-error and torque plots; default only when no figures are given.
+    prebuilt : tuple, optional
+        What :func:`rbfnn.viz.api.replay_page` returned for these results and ``replay``
+        options, embedded as it is instead of building the replay again.
 
     Returns
     -------
@@ -262,6 +270,7 @@ def write_report(
         title=title,
         replay=replay,
         default_plots=default_plots,
+        prebuilt=prebuilt,
     )
     return write_text(path, page)
 

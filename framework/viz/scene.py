@@ -131,9 +131,11 @@ class ArmGeometry:
                 ViewerWarning,
                 stacklevel=2,
             )
-        self._local = {
-            id(self.visual): _local_bounds(self.visual),
-            id(self.ghost): _local_bounds(self.ghost),
+        self._corners = _local_bounds(self.visual)  # only the visual geometry is framed
+        # Mesh scales, read once: through Pinocchio's wrappers they are slow to read per frame.
+        self._scales = {
+            ghost: [np.array(g.meshScale, dtype=float)[None, :] for g in geom.geometryObjects]
+            for ghost, geom in ((False, self.visual), (True, self.ghost))
         }
 
     # ------------------------------------------------------------------ kinematics
@@ -155,7 +157,7 @@ class ArmGeometry:
 
     def bounds(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Axis-aligned box holding the visual geometry over configurations ``Q`` (N, nq), m."""
-        corners = self._local[id(self.visual)]
+        corners = self._corners
         pts = []
         for q in np.atleast_2d(Q):
             for k, M in enumerate(self.placements(q)):
@@ -194,11 +196,10 @@ class ArmGeometry:
 
     def transforms(self, q: np.ndarray, ghost: bool = False) -> list[np.ndarray]:
         """4x4 transforms (with mesh scale) of each geometry node at ``q``."""
-        geom = self.ghost if ghost else self.visual
         out = []
-        for gobj, M in zip(geom.geometryObjects, self.placements(q, ghost)):
+        for scale, M in zip(self._scales[ghost], self.placements(q, ghost)):
             T = M.homogeneous.copy()
-            T[:3, :3] *= np.asarray(gobj.meshScale)[None, :]
+            T[:3, :3] *= scale
             out.append(T)
         return out
 
@@ -281,13 +282,10 @@ class Camera:
         World point (m) moved to the orbit centre by shifting the scene.
     position : numpy.ndarray, shape (3,)
         Camera position relative to that point, world axes (z up), m.
-    side : numpy.ndarray, shape (3,)
-        Horizontal axis across the view, along which several runs are laid out.
     """
 
     center: np.ndarray
     position: np.ndarray
-    side: np.ndarray
 
     def apply(self, vis) -> None:
         """Shift the scene (and the floor grid and axes) and place the camera."""
@@ -337,8 +335,9 @@ def frame_camera(
         Extra room around the box (1.1: 10 %).
     """
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    d, side = view_direction(lo, hi)
-    if direction is not None:
+    if direction is None:
+        d, _ = view_direction(lo, hi)
+    else:
         d = np.asarray(direction, float) / np.linalg.norm(direction)
     center = 0.5 * (lo + hi)
     half = np.maximum(0.5 * (hi - lo), 0.05)
@@ -354,7 +353,7 @@ def frame_camera(
     f = corners @ d
     need = np.maximum(np.abs(corners @ up) / tv, np.abs(corners @ right) / th)
     dist = float(np.max(f + margin * need))
-    return Camera(center=center, position=dist * d, side=side)
+    return Camera(center=center, position=dist * d)
 
 
 # ---------------------------------------------------------------------- trail and labels

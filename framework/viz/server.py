@@ -32,12 +32,21 @@ __all__ = [
     "is_loopback",
     "DEFAULT_HOST",
     "DEFAULT_PORT",
+    "PORT_TRIES",
+    "PORT_RANGE",
+    "tunnel_command",
     "tunnel_hint",
 ]
 
+# The constants both ends share live here, not in :mod:`rbfnn.viz.bridge`: this module imports
+# only the standard library, so the bridge, the windows and the CLI can all import it.
 DEFAULT_HOST = "127.0.0.1"
 #: The fixed port tried first; the next free ones follow (see :mod:`rbfnn.viz.bridge`).
 DEFAULT_PORT = 7000
+#: Ports tried from DEFAULT_PORT on, when none is given.
+PORT_TRIES = 100
+#: Ports tried when none is given, as text for messages: "7000-7099".
+PORT_RANGE = f"{DEFAULT_PORT}-{DEFAULT_PORT + PORT_TRIES - 1}"
 
 
 class ViewerWarning(UserWarning):
@@ -62,12 +71,14 @@ def is_loopback(host: str) -> bool:
     return bool(addrs) and all(ipaddress.ip_address(a.split("%")[0]).is_loopback for a in addrs)
 
 
+def tunnel_command(port: int = DEFAULT_PORT, login: str = "USER@THIS_MACHINE") -> str:
+    """The SSH command that forwards ``port`` to a viewer on this machine's loopback host."""
+    return f"ssh -L {port}:{DEFAULT_HOST}:{port} {login}"
+
+
 def tunnel_hint(port: int) -> str:
     """The SSH tunnel command that reaches a loopback viewer on ``port`` from another machine."""
-    return (
-        f"ssh -L {port}:127.0.0.1:{port} USER@THIS_MACHINE, then open "
-        f"http://127.0.0.1:{port}/static/"
-    )
+    return f"{tunnel_command(port)}, then open http://{DEFAULT_HOST}:{port}/static/"
 
 
 def _check_port(port: object) -> int | None:
@@ -76,7 +87,7 @@ def _check_port(port: object) -> int | None:
     if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
         raise ParameterError(
             f"The 'port' parameter of the viewer must be an integer in 0-65535 (0: any free "
-            f"port) or None (7000 or the next free one). Got {port!r} instead."
+            f"port) or None ({DEFAULT_PORT} or the next free one). Got {port!r} instead."
         )
     return port
 
@@ -174,7 +185,7 @@ class MeshcatServer:
         info = self._handshake(timeout)
         if "error" in info:
             self.close()
-            where = f"{host}:{port}" if port is not None else f"{host} (ports 7000-7099)"
+            where = f"{host}:{port}" if port is not None else f"{host} (ports {PORT_RANGE})"
             raise ViewerError(
                 f"The Meshcat viewer could not listen on {where}: {info['error']}. Expected a "
                 "free port and an address of this machine (--port, --host)."

@@ -26,6 +26,7 @@ import umsgpack
 import zmq
 
 from ..errors import ViewerError
+from .bridge import BATCH  # costs nothing: whoever opens a window has imported meshcat (tornado)
 
 __all__ = ["ServerWindow", "SceneRecorder", "TransformPacker", "pack", "viewer_js"]
 
@@ -123,7 +124,7 @@ class ServerWindow:
 
         Only an :mod:`rbfnn.viz.bridge` server understands it (meshcat-server does not).
         """
-        self._send([b"", b"rbfnn_batch", umsgpack.packb([list(c) for c in commands])])
+        self._send([b"", BATCH, umsgpack.packb([list(c) for c in commands])])
 
     def _send(self, frames: list[bytes]) -> None:
         if self.closed:
