@@ -195,12 +195,11 @@ def simulate_batch(
                     tau = np.minimum(np.maximum(tau, nlim), lim)
                 rec.Q[k] = Q
                 rec.V[k] = V
-                rec.E[k] = E
                 rec.FB[k] = FB
                 rec.FF[k] = FF
                 if k % every_state == 0:
-                    for b in range(B):
-                        snaps[b].take_state(k, step.state(b))
+                    for snap, st in zip(snaps, step.states()):
+                        snap.take_state(k, st)
                 for _ in range(substeps):
                     if rk4:
                         a1 = fd(Q, V, tau, 0)
@@ -218,6 +217,7 @@ def simulate_batch(
                     else:
                         V = V + h * fd(Q, V, tau, 0)
                         Q = Q + h * V if vector_space else add(Q, h * V)
+            rec.errors(model, base, stop)
             for b in np.flatnonzero(done == n_ticks):
                 bad = rec.first_bad(base, stop, vbound, Q[b], V[b], b=b)
                 if bad is not None:

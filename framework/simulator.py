@@ -197,7 +197,7 @@ def simulate(
     nlim = None if lim is None else -lim
     q, v = initial_state(robot, trajectory, q0, v0)
     rec = Recorder(n_ticks, nq, nv)
-    Q, V, E, FB, FF = rec.Q, rec.V, rec.E, rec.FB, rec.FF
+    Q, V, FB, FF = rec.Q, rec.V, rec.FB, rec.FF
     snap = Snapshots(n_ticks, dt, record_state_every)
 
     fric = _friction(plant)
@@ -237,7 +237,6 @@ def simulate(
                     tau = np.minimum(np.maximum(tau, nlim), lim)
                 Q[k] = q
                 V[k] = v
-                E[k] = e
                 FB[k] = fb
                 FF[k] = ff
                 if k % every_state == 0:
@@ -264,6 +263,7 @@ def simulate(
                     else:
                         v = v + h * aba(model, data, q, v, tau if fric is None else tau + fric(v))
                         q = integ(model, q, h * v)
+            rec.errors(model, base, stop)
             bad = rec.first_bad(base, stop, vbound, q, v)
             if bad is not None:
                 n_done, joint = bad
@@ -371,6 +371,21 @@ class Recorder:
                 ad[:, None],
             )
         return t, qd_ang, vd, ad, qd
+
+    def errors(self, model: pin.Model, lo: int, hi: int) -> None:
+        """Record the errors ``e1 = q_d - q`` of ticks ``[lo, hi)`` from the recorded states.
+
+        The same ``pin.difference`` the loop took for the controller, done once per chunk
+        instead of stored tick by tick (a plain subtraction, bit for bit the same, on a
+        vector-space configuration).
+        """
+        Q, QD, E = self.Q[lo:hi], self.QD[lo:hi], self.E[lo:hi]
+        if model.nq == model.nv:
+            np.subtract(QD, Q, out=E)
+            return
+        QD = np.broadcast_to(QD, Q.shape)
+        for i in np.ndindex(Q.shape[:-1]):
+            E[i] = pin.difference(model, Q[i], QD[i])
 
     def first_bad(self, lo, hi, vbound, q, v, b: int | None = None):
         """First tick in ``[lo, hi]`` (``hi``: the state after the block) that is non-finite or

@@ -95,6 +95,10 @@ def test_a_short_run_on_an_arm_with_continuous_joints(tmp_path):
     for j in exp.robot.model.joints[1:]:
         if j.nq == 2:
             np.testing.assert_allclose(np.hypot(*res.q[:, j.idx_q : j.idx_q + 2].T), 1.0, atol=1e-9)
+    # The recorded error is the manifold difference of the recorded states, tick by tick.
+    m = exp.robot.model
+    e = [pin.difference(m, q, qd) for q, qd in zip(res.q, res.q_des)]
+    np.testing.assert_array_equal(res.e, e)
     # It starts on the reference and has not learnt yet: PD-sized errors, well below a radian.
     assert np.abs(res.e).max() < 0.5
 

@@ -147,8 +147,10 @@ def test_batch_equals_sequential(paper_robot, paper_traj):
         )
         for k in ("q", "v", "e", "tau_fb", "tau_ff"):
             np.testing.assert_allclose(getattr(res, k), getattr(seq, k), rtol=0, atol=1e-12)
-        if "weights" in seq.extras:
-            np.testing.assert_allclose(res.extras["weights"], seq.extras["weights"], atol=1e-12)
+        # The learned-state snapshots too (weights, PID integral), taken at the same ticks.
+        assert res.extras.keys() == seq.extras.keys()
+        for k, arr in seq.extras.items():
+            np.testing.assert_allclose(res.extras[k], arr, rtol=0, atol=1e-12)
 
 
 def test_chunks_fit_the_feature_budget():

@@ -30,6 +30,7 @@ __all__ = [
     "aba_us",
     "step_us",
     "controller_latency",
+    "batch_controllers",
     "batch_throughput",
     "reference_for",
     "format_speed",
@@ -41,8 +42,10 @@ def reference_for(robot, seed: int = 0):
     from rbfnn.trajectories import Sinusoid
 
     lo, hi = robot.angle_limits()
-    mid = np.where(np.isfinite(lo + hi), (lo + hi) / 2, 0.0)
-    half = np.where(np.isfinite(hi - lo), (hi - lo) / 2, np.pi)
+    bounded = np.isfinite(lo) & np.isfinite(hi)  # continuous joints have no limits
+    lo, hi = np.where(bounded, lo, 0.0), np.where(bounded, hi, 0.0)
+    mid = (lo + hi) / 2
+    half = np.where(bounded, (hi - lo) / 2, np.pi)
     rng = np.random.default_rng(seed)
     return Sinusoid(
         amplitude=np.minimum(0.3, 0.5 * half),
@@ -80,7 +83,7 @@ class ZeroTorque(Controller):
 
 def step_us(
     robot,
-    controller: str = "rbfnn-o",
+    controller: str | Controller = "rbfnn-o",
     *,
     integrator: str = "rk4",
     dt: float = 1e-3,
@@ -137,23 +140,37 @@ def controller_latency(
     return lat / 1e3
 
 
-def batch_throughput(
-    robot, B: int = 64, *, dt: float = 1e-3, seconds: float = 0.5, threads: int | None = None
-) -> float:
-    """Robot-steps per second of :func:`rbfnn.batch.simulate_batch` with B RBFNN-O runs.
-
-    The runs differ in their K-means seed and width, so each has its own centres.
-    """
+def batch_controllers(B: int) -> list[Controller]:
+    """The B RBFNN-O runs of the batch figure: K-means seeds and widths differ, so each run has
+    its own centres; run 0 is also the sequential run the batch is compared with."""
     from rbfnn import RBFNN
+
+    return [
+        RBFNN(centers="kmeans", m=20, seed=b, n_init=1, sigma=0.8 + 0.4 * b / B) for b in range(B)
+    ]
+
+
+def batch_throughput(
+    robot,
+    B: int = 64,
+    *,
+    dt: float = 1e-3,
+    seconds: float = 0.5,
+    threads: int | None = None,
+    traj=None,
+) -> float:
+    """Robot-steps per second of :func:`rbfnn.batch.simulate_batch` with the B RBFNN-O runs of
+    :func:`batch_controllers` (``threads`` of ``abaInParallel``; default: the usable cores)."""
     from rbfnn.batch import simulate_batch
     from rbfnn.parallel import default_jobs
 
-    traj = reference_for(robot)
-    ctrls = [
-        RBFNN(centers="kmeans", m=20, seed=b, n_init=1, sigma=0.8 + 0.4 * b / B) for b in range(B)
-    ]
     out = simulate_batch(
-        robot, ctrls, traj, seconds, control_dt=dt, threads=threads or default_jobs()
+        robot,
+        batch_controllers(B),
+        traj or reference_for(robot),
+        seconds,
+        control_dt=dt,
+        threads=threads or default_jobs(),
     )
     return B * len(out[0]) / out[0].meta["wall_s"]
 
@@ -161,10 +178,6 @@ def batch_throughput(
 def _round_ratio(steps: list[float], abas: list[float], calls: int) -> float:
     """Median over rounds of ``step / (calls * aba)``, each step against its round's ABA."""
     return statistics.median(s / (calls * a) for s, a in zip(steps, abas))
-
-
-def _median_of(fn: Callable[[], float], rounds: int) -> float:
-    return statistics.median(fn() for _ in range(rounds))
 
 
 def measure_speed(
@@ -249,11 +262,20 @@ def measure_speed(
     }
     robot = robots[step_robot]
     log(f"{step_robot}: batched simulation, B = {batch}, against one run at a time")
-    # Against one RBFNN-O run at a time: the batch runs RBFNN-O too.
-    seq_rate = 1e6 / details[step_robot]["step_rk4_rbfnn_o_us"]
-    bat = _median_of(lambda: batch_throughput(robot, batch), max(1, rounds // 2))
-    out[f"batch_speedup_{batch}"] = bat / seq_rate
-    details["batch"] = {"B": batch, "robot_steps_per_s": bat, "sequential_per_s": seq_rate}
+    # Each round times one of the batch's runs alone, then the batch: the same controllers,
+    # side by side, and the speedup is the median of the rounds' ratios.
+    traj = reference_for(robot)
+    seq, bat = [], []
+    for _ in range(rounds):
+        alone = batch_controllers(batch)[0]
+        seq.append(1e6 / step_us(robot, alone, seconds=seconds, traj=traj))
+        bat.append(batch_throughput(robot, batch, seconds=seconds / 2, traj=traj))
+    out[f"batch_speedup_{batch}"] = statistics.median(b / s for b, s in zip(bat, seq))
+    details["batch"] = {
+        "B": batch,
+        "robot_steps_per_s": statistics.median(bat),
+        "sequential_per_s": statistics.median(seq),
+    }
     if paper:
         from rbfnn.paper import run_paper
 

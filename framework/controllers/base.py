@@ -203,11 +203,13 @@ class PDController(Controller):
             auto = default_gains(robot, trajectory, dt)
         self.K1_ = auto[0] if _is_auto(self.K1) else as_gain(self.K1, "K1", owner, robot.nv)
         self.K2_ = auto[1] if _is_auto(self.K2) else as_gain(self.K2, "K2", owner, robot.nv)
+        # PD's feedforward: one read-only zero vector, not a fresh one every tick.
+        self._no_ff = np.zeros(robot.nv)
+        self._no_ff.flags.writeable = False
 
     def step(self, e, de, q, v, feat):
         e2 = de + self.K1_ * e
-        fb = self.K2_ * e2
-        return fb, 0.0 * fb
+        return self.K2_ * e2, self._no_ff
 
 
 def _is_auto(x: Any) -> bool:

@@ -55,6 +55,10 @@ class BatchStep:
         """Snapshot of run ``i``'s learned state (as :meth:`Controller.state`)."""
         return self.ctrls[i].state()
 
+    def states(self) -> list[dict[str, np.ndarray]]:
+        """Snapshots of every run's learned state, in run order (as :meth:`state`)."""
+        return [self.state(i) for i in range(self.B)]
+
 
 class LoopedStep(BatchStep):
     """One :meth:`Controller.step` call per run (any controller)."""
@@ -169,6 +173,22 @@ class PDFamilyStep(BatchStep):
             return {"integral": self.I[i].copy()}
         return {}
 
+    def states(self):
+        # One copy per group instead of one per run: a B = 64 batch snapshotting run by run
+        # spent a tenth of its loop here.
+        out: list[dict[str, np.ndarray]] = [{} for _ in range(self.B)]
+        if self.pid:
+            integral = self.I.copy()
+            for b in self.pid:
+                out[b] = {"integral": integral[b]}
+        for b in self.single:
+            out[b] = self.ctrls[b].state()
+        for g in self.nets:
+            weights = g.W.transpose(0, 2, 1).copy()  # (R, m, nv): each run's (m, nv) weights
+            for r, b in enumerate(g.runs):
+                out[b] = {"weights": weights[r]}
+        return out
+
 
 class _NetGroup:
     """R RBFNN runs with the same node count m, stepped together (see :class:`PDFamilyStep`)."""
@@ -250,6 +270,13 @@ class CompositeStep(BatchStep):
     def state(self, i):
         step, k = self.where[i]
         return step.state(k)
+
+    def states(self):
+        out: list[dict[str, np.ndarray]] = [{} for _ in range(self.B)]
+        for idx, step in self.parts:
+            for b, st in zip(idx, step.states()):
+                out[int(b)] = st
+        return out
 
 
 def batch_step(ctrls: Sequence[Controller]) -> BatchStep:
