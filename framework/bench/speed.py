@@ -37,6 +37,10 @@ __all__ = [
 ]
 
 
+#: Controller calls timed per round of ``rbfnn bench speed``.
+LATENCY_CALLS = 20000
+
+
 def reference_for(robot, seed: int = 0):
     """A periodic reference inside the arm's limits (a 1 rad/s sinusoid about mid-range)."""
     from rbfnn.trajectories import Sinusoid
@@ -251,13 +255,17 @@ def measure_speed(
             out["step_euler_us"] = det["step_euler_pd_us"]
     robot = robots[controller_robot]
     log(f"{controller_robot}: RBFNN-O (m = 50) controller calls in a closed loop")
-    lat = controller_latency(robot)
-    out["controller_p50_us"] = float(np.percentile(lat, 50))
-    out["controller_p99_us"] = float(np.percentile(lat, 99))
+    # One loop of 20,000 calls per round; each round's percentiles, then their medians, so
+    # that a burst of load from elsewhere on the machine moves one round's tail, not the figure.
+    lat = controller_latency(robot, calls=LATENCY_CALLS * rounds)
+    per_round = np.percentile(np.array_split(lat, rounds), [50, 99], axis=1)  # (2, rounds)
+    out["controller_p50_us"] = float(np.median(per_round[0]))
+    out["controller_p99_us"] = float(np.median(per_round[1]))
     details["controller"] = {
         "robot": controller_robot,
         "m": 50,
         "calls": len(lat),
+        "p99_us_by_round": per_round[1].round(2).tolist(),
         "max_us": float(lat.max()),
     }
     robot = robots[step_robot]
@@ -319,9 +327,11 @@ def format_speed(fig: dict[str, Any]) -> str:
             )
     c = d["controller"]
     lines.append(
-        f"RBFNN-O call ({c['robot']}, m = {c['m']}, {c['calls']} calls in a closed loop): p50 "
-        f"{fig['controller_p50_us']:.1f} us, p99 {fig['controller_p99_us']:.1f} us "
-        f"({fig['controller_p99_us'] / 10:.1f} % of a 1 ms period)"
+        f"RBFNN-O call ({c['robot']}, m = {c['m']}, {c['calls']} calls in a closed loop, "
+        f"medians over {len(c['p99_us_by_round'])} rounds): p50 {fig['controller_p50_us']:.1f} "
+        f"us, p99 {fig['controller_p99_us']:.1f} us ({fig['controller_p99_us'] / 10:.1f} % of a "
+        f"1 ms period; p99 by round {min(c['p99_us_by_round']):.1f}-"
+        f"{max(c['p99_us_by_round']):.1f} us, max {c['max_us']:.0f} us)"
     )
     b = d["batch"]
     key = f"batch_speedup_{b['B']}"
