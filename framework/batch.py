@@ -20,6 +20,7 @@ import pinocchio as pin
 from .controllers import Controller, make_controller
 from .controllers.batched import batch_step
 from .errors import ParameterError
+from .parallel import one_blas_thread
 from .result import Result
 from .simulator import (
     INTEGRATORS,
@@ -44,6 +45,7 @@ if TYPE_CHECKING:
 __all__ = ["simulate_batch"]
 
 
+@one_blas_thread
 def simulate_batch(
     robot: Robot,
     controllers: Sequence[Controller | str],

@@ -1,7 +1,8 @@
 """Running independent tasks in local worker processes, with one progress bar in the parent.
 
 Each task is a picklable callable taking a ``progress`` function (called with the simulated
-seconds it completed); results come back in task order.
+seconds it completed); results come back in task order. Also the thread policy of the
+simulation loops (:func:`one_blas_thread`).
 """
 
 from __future__ import annotations
@@ -12,9 +13,30 @@ import queue as queue_mod
 import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from functools import wraps
 from typing import Any
 
-__all__ = ["run_tasks", "default_jobs"]
+__all__ = ["run_tasks", "default_jobs", "one_blas_thread"]
+
+
+def one_blas_thread(fn: Callable) -> Callable:
+    """Run ``fn`` with BLAS (OpenBLAS, through threadpoolctl) on one thread.
+
+    For the simulation loops. A multi-threaded BLAS product (a chunk's features) leaves its
+    threads spinning after it returns, and on two cores they take CPU from the per-tick loop
+    and from ``abaInParallel``'s OpenMP threads: a 2 s UR5 RBFNN-O run ticked at 34 us instead
+    of 24 us, and a B = 64 batch 1.4 x slower. The loops' own BLAS calls are too small to gain
+    from threads.
+    """
+
+    @wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(limits=1, user_api="blas"):
+            return fn(*args, **kwargs)
+
+    return wrapper
 
 
 def default_jobs() -> int:

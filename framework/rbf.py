@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .errors import ParameterError
 from .validation import check_positive_scalar
 
-__all__ = ["GaussianRBF"]
+__all__ = ["GaussianRBF", "StackedRBF"]
 
 
 class GaussianRBF:
@@ -64,14 +66,51 @@ class GaussianRBF:
             # than the arithmetic here.
             d2 = self._c2 - 2.0 * (self.centers @ Z) + Z @ Z
             return np.exp(np.maximum(d2, 0.0) * self._neg_gamma)
-        # Many inputs: ||Z - mu||^2 = |Z|^2 + |mu|^2 - 2 Z mu^T through one BLAS product, as
-        # scikit-learn's rbf_kernel computes it, in place and without its input copies.
-        d2 = Z @ (-2.0 * self.centers.T)
-        d2 += np.einsum("ij,ij->i", Z, Z)[:, None]
-        d2 += self._c2
-        np.maximum(d2, 0.0, out=d2)
-        d2 *= self._neg_gamma
-        return np.exp(d2, out=d2)
+        return _activations(Z, -2.0 * self.centers.T, self._c2, self._neg_gamma)
 
     def __repr__(self) -> str:
         return f"GaussianRBF(m={self.m}, p={self.p}, sigma={self.sigma:g})"
+
+
+class StackedRBF:
+    """Several Gaussian layers with the same node count on one input, evaluated together.
+
+    The activations of R layers (different centres and widths) at the same inputs, as R calls
+    of :class:`GaussianRBF` would give them, but through one BLAS product over all R m nodes:
+    a batch of runs that track one reference (seeds, widths) gets its features in one pass.
+
+    Parameters
+    ----------
+    layers : sequence of GaussianRBF
+        R layers with equal ``m`` and ``p``.
+    """
+
+    def __init__(self, layers: Sequence[GaussianRBF]) -> None:
+        layers = list(layers)
+        if not layers or len({(g.m, g.p) for g in layers}) != 1:
+            raise ParameterError("StackedRBF needs one or more layers with equal m and p.")
+        self.R, self.m, self.p = len(layers), layers[0].m, layers[0].p
+        self._neg2ct = np.concatenate([-2.0 * g.centers.T for g in layers], axis=1)  # (p, R m)
+        self._c2 = np.concatenate([g._c2 for g in layers])
+        self._neg_gamma = np.repeat([g._neg_gamma for g in layers], self.m)
+
+    def __call__(self, Z: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Activations at inputs ``Z`` (K, p): shape (K, R, m), written into ``out`` if given
+        (a (K, R, m) C-contiguous buffer, e.g. reused chunk after chunk)."""
+        K = len(Z)
+        flat = None if out is None else out.reshape(K, self.R * self.m)
+        return _activations(Z, self._neg2ct, self._c2, self._neg_gamma, flat).reshape(
+            K, self.R, self.m
+        )
+
+
+def _activations(Z, neg2ct, c2, neg_gamma, out=None):
+    """``exp(-gamma ||Z - mu||^2)`` for inputs (K, p) and nodes given by ``-2 mu^T`` (p, m)."""
+    # ||Z - mu||^2 = |Z|^2 + |mu|^2 - 2 Z mu^T through one BLAS product, as scikit-learn's
+    # rbf_kernel computes it, in place and without its input copies.
+    d2 = np.matmul(Z, neg2ct, out=out)
+    d2 += np.einsum("ij,ij->i", Z, Z)[:, None]
+    d2 += c2
+    np.maximum(d2, 0.0, out=d2)
+    d2 *= neg_gamma
+    return np.exp(d2, out=d2)

@@ -23,6 +23,7 @@ import pinocchio as pin
 from .controllers import Controller, make_controller
 from .controllers.base import check_step_output
 from .errors import ParameterError, SimulationDiverged
+from .parallel import one_blas_thread
 from .result import Result
 from .validation import check_choice, check_int, check_positive_scalar
 
@@ -98,6 +99,7 @@ def friction_torque(viscous, coulomb, eps, v: np.ndarray) -> np.ndarray:
     return -viscous * v - coulomb * np.tanh(v / eps)
 
 
+@one_blas_thread
 def simulate(
     robot: Robot,
     controller: Controller | str,

@@ -205,11 +205,30 @@ class _NetGroup:
         self.w0check = np.array([c._w0_check for c in nets])
         self.bound = np.array([c._bound for c in nets])
         self.switched = np.array([c.switched_ for c in nets])
+        from ..rbf import StackedRBF
+        from .rbfnn import RBFNN
+
+        # Runs that track one reference get their features in one BLAS product (seeds,
+        # widths), when their features are RBFNN's own.
+        plain = all(type(c).features is RBFNN.features for c in nets)
+        self.stacked = StackedRBF([c.rbf_ for c in nets]) if plain else None
+        self.buf = np.empty((0, self.R, nets[0].rbf_.m))  # reused chunk after chunk
 
     def features(self, t, refs):
-        F = [c.features(t, *refs[b]) for c, b in zip(self.nets, self.runs)]
-        self.S = np.stack(F, axis=1)  # (K, R, m)
-        self.Snorm = np.sqrt(np.einsum("krm,krm->kr", self.S, self.S))  # (K, R)
+        from .rbfnn import network_input
+
+        K = len(t)
+        if len(self.buf) < K:
+            self.buf = np.empty((K, *self.buf.shape[1:]))
+        S = self.buf[:K]  # (K, R, m)
+        first = refs[self.runs[0]]
+        if self.stacked is not None and all(refs[b] is first for b in self.runs):
+            self.stacked(network_input(*first), out=S)
+        else:
+            for r, (c, b) in enumerate(zip(self.nets, self.runs)):
+                S[:, r] = c.features(t, *refs[b])
+        self.S = S
+        self.Snorm = np.sqrt(np.einsum("krm,krm->kr", S, S))  # (K, R)
 
     def step(self, j, e2_all, ff_all):
         W, S = self.W, self.S[j]

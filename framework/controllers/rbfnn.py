@@ -26,7 +26,12 @@ from ..validation import as_gain, check_int, check_positive_scalar, fmt
 from .base import PDController, _is_auto
 from .batched import PDFamilyStep
 
-__all__ = ["RBFNN"]
+__all__ = ["RBFNN", "network_input"]
+
+
+def network_input(q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray) -> np.ndarray:
+    """The network input ``Z_d = [q_d, q'_d, q''_d]`` of each tick: (K, nv) x 3 -> (K, 3 nv)."""
+    return np.hstack((q_d, v_d, a_d))
 
 
 class RBFNN(PDController):
@@ -195,7 +200,7 @@ class RBFNN(PDController):
     # --------------------------------------------------------------------------- per tick
     def features(self, t, q_d, v_d, a_d):
         """``S(Z_d)`` for each tick: shape (K, m)."""
-        return self.rbf_(np.hstack((q_d, v_d, a_d)))
+        return self.rbf_(network_input(q_d, v_d, a_d))
 
     def step(self, e, de, q, v, feat):
         e2 = de + self.K1_ * e
