@@ -42,6 +42,7 @@ class GaussianRBF:
         self.m, self.p = c.shape
         self._neg_gamma = -1.0 / self.sigma**2
         self._c2 = np.einsum("ij,ij->i", self.centers, self.centers)
+        self._neg2ct = np.ascontiguousarray(-2.0 * self.centers.T)  # (p, m)
 
     def __call__(self, Z: ArrayLike) -> np.ndarray:
         """Activations.
@@ -61,12 +62,15 @@ class GaussianRBF:
                 f"{Z.shape} instead."
             )
         if Z.ndim == 1:
-            # One input (a controller call in a real-time loop): ||mu - Z||^2 expanded as
-            # rbf_kernel does, without scikit-learn's input validation, which costs more
-            # than the arithmetic here.
-            d2 = self._c2 - 2.0 * (self.centers @ Z) + Z @ Z
-            return np.exp(np.maximum(d2, 0.0) * self._neg_gamma)
-        return _activations(Z, -2.0 * self.centers.T, self._c2, self._neg_gamma)
+            # One input (a controller call in a real-time loop): the same expansion and order
+            # of operations as for many, in place, with a scalar |Z|^2.
+            d2 = Z @ self._neg2ct
+            d2 += Z @ Z
+            d2 += self._c2
+            np.maximum(d2, 0.0, out=d2)
+            d2 *= self._neg_gamma
+            return np.exp(d2, out=d2)
+        return _activations(Z, self._neg2ct, self._c2, self._neg_gamma)
 
     def __repr__(self) -> str:
         return f"GaussianRBF(m={self.m}, p={self.p}, sigma={self.sigma:g})"
@@ -90,7 +94,7 @@ class StackedRBF:
         if not layers or len({(g.m, g.p) for g in layers}) != 1:
             raise ParameterError("StackedRBF needs one or more layers with equal m and p.")
         self.R, self.m, self.p = len(layers), layers[0].m, layers[0].p
-        self._neg2ct = np.concatenate([-2.0 * g.centers.T for g in layers], axis=1)  # (p, R m)
+        self._neg2ct = np.concatenate([g._neg2ct for g in layers], axis=1)  # (p, R m)
         self._c2 = np.concatenate([g._c2 for g in layers])
         self._neg_gamma = np.repeat([g._neg_gamma for g in layers], self.m)
 
