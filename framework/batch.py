@@ -145,8 +145,8 @@ def simulate_batch(
         Q[b], V[b] = initial_state(robot, trajs[b], q0s[b], v0s[b])
 
     rec = Recorder(n_ticks, nq, nv, batch=B, shared_ref=shared_ref)
-    snaps = [Snapshots(n_ticks, dt, record_state_every) for _ in range(B)]
-    every_state = snaps[0].every
+    snaps = Snapshots(n_ticks, dt, record_state_every)
+    every_state = snaps.every
     fd = _BatchDynamics(plants, B, threads)
     model = robot.model
     integ, diff = pin.integrate, pin.difference
@@ -200,8 +200,7 @@ def simulate_batch(
                 rec.FB[k] = FB
                 rec.FF[k] = FF
                 if k % every_state == 0:
-                    for snap, st in zip(snaps, step.states()):
-                        snap.take_state(k, st)
+                    snaps.take_states(k, step.states())
                 for _ in range(substeps):
                     if rk4:
                         a1 = fd(Q, V, tau, 0)
@@ -220,7 +219,7 @@ def simulate_batch(
                         V = V + h * fd(Q, V, tau, 0)
                         Q = Q + h * V if vector_space else add(Q, h * V)
             rec.errors(model, base, stop)
-            for b in np.flatnonzero(done == n_ticks):
+            for b in np.flatnonzero((done == n_ticks) & rec.bad_runs(base, stop, vbound, Q, V)):
                 bad = rec.first_bad(base, stop, vbound, Q[b], V[b], b=b)
                 if bad is not None:
                     done[b] = bad[0]
@@ -249,7 +248,7 @@ def simulate_batch(
             meta["saturation"] = saturation_log(
                 rec.FB[:n_done, b] + rec.FF[:n_done, b], lim[b], dt, robot
             )
-        results.append(rec.result(n_done, status, message, meta, snaps[b].extras(n_done), b=b))
+        results.append(rec.result(n_done, status, message, meta, snaps.extras(n_done, b), b=b))
     return results
 
 

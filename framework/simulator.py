@@ -389,6 +389,17 @@ class Recorder:
         for i in np.ndindex(Q.shape[:-1]):
             E[i] = pin.difference(model, Q[i], QD[i])
 
+    def bad_runs(self, lo: int, hi: int, vbound: float, Q: np.ndarray, V: np.ndarray) -> np.ndarray:
+        """Which runs of a batch have a bad tick in ``[lo, hi]`` (as :meth:`first_bad` checks;
+        ``Q``, ``V`` (B, n): the states after the block): bool (B,), in one pass over the block
+        for all runs."""
+        sel = slice(lo, hi)
+        Vb = self.V[sel]
+        ok = (np.abs(Vb) <= vbound).all(axis=(0, 2)) & (np.abs(V) <= vbound).all(axis=1)
+        for arr in (self.Q[sel], self.E[sel], self.FB[sel], self.FF[sel]):
+            ok &= np.isfinite(arr).all(axis=(0, 2))
+        return ~(ok & np.isfinite(Q).all(axis=1))
+
     def first_bad(self, lo, hi, vbound, q, v, b: int | None = None):
         """First tick in ``[lo, hi]`` (``hi``: the state after the block) that is non-finite or
         over the velocity bound, with the offending velocity index; None if all are fine."""
@@ -456,7 +467,14 @@ SNAPSHOT_BUDGET = 64 * 2**20
 
 
 class Snapshots:
-    """Snapshots of a controller's learned state every ``every`` ticks, within a byte budget."""
+    """Snapshots of learned state every ``every`` ticks, within a byte budget per run.
+
+    One object serves one run (:meth:`take`, :meth:`take_state`) or the B runs of a batch
+    (:meth:`take_states`, one call per snapshot for all of them). Each run keeps one snapshot
+    in ``stride``, set by the size of its first one so that the kept ones take at most
+    :data:`SNAPSHOT_BUDGET` bytes plus one snapshot: a large lattice's weights are kept less often
+    than a small network's. A batch keeps for each run what its sequential run would.
+    """
 
     def __init__(self, n_ticks: int, dt: float, every_s: float | None) -> None:
         # About 1000 snapshots a run, but never more often than every 10 ms of simulated time
@@ -468,32 +486,47 @@ class Snapshots:
         )
         self.dt = dt
         self.n_ticks = n_ticks
-        self.t: list[float] = []
-        self.arrays: dict[str, list[np.ndarray]] = {}
+        self.kept: list[tuple[int, int, Any]] = []  # (call number, tick, state or states)
         self._calls = 0
-        self._stride = 0  # keep one call in _stride; set by the first snapshot's size
+        self._strides: np.ndarray | None = None  # one per run, from the first snapshot's size
 
     def take(self, k: int, ctrl: Controller) -> None:
         self.take_state(k, ctrl.state())
 
     def take_state(self, k: int, state: dict[str, np.ndarray]) -> None:
-        if not self._stride:
-            size = sum(a.nbytes for a in state.values()) or 1
-            calls = max(1, self.n_ticks // self.every)
-            self._stride = max(1, -(-calls * size // SNAPSHOT_BUDGET))
-        self._calls += 1
-        if (self._calls - 1) % self._stride:
-            return
-        self.t.append(k * self.dt)
-        for name, arr in state.items():
-            self.arrays.setdefault(name, []).append(arr)
+        """Tick ``k``'s state of a single run."""
+        self._take(k, state, [state])
 
-    def extras(self, n_done: int) -> dict[str, np.ndarray]:
-        keep = int(np.searchsorted(self.t, n_done * self.dt, side="left"))
-        out = {"t_state": np.array(self.t[:keep])} if keep else {}
-        for name, arrs in self.arrays.items():
-            if keep:
-                out[name] = np.array(arrs[:keep])
+    def take_states(self, k: int, states: list[dict[str, np.ndarray]]) -> None:
+        """Tick ``k``'s states of a batch's runs, in run order."""
+        self._take(k, states, states)
+
+    def _take(self, k, entry, states):
+        if self._strides is None:
+            calls = max(1, self.n_ticks // self.every)
+            sizes = np.array([sum(a.nbytes for a in st.values()) or 1 for st in states])
+            self._strides = np.maximum(1, -(-calls * sizes // SNAPSHOT_BUDGET))
+        c = self._calls
+        self._calls += 1
+        if not (c % self._strides == 0).any():
+            return
+        self.kept.append((c, k, entry))
+
+    def extras(self, n_done: int, b: int | None = None) -> dict[str, np.ndarray]:
+        """The snapshots before tick ``n_done`` (of run ``b`` of a batch) as ``Result.extras``."""
+        if self._strides is None:
+            return {}
+        stride = self._strides[0 if b is None else b]
+        rows = [
+            (k * self.dt, st if b is None else st[b])
+            for c, k, st in self.kept
+            if c % stride == 0 and k < n_done
+        ]
+        if not rows:
+            return {}
+        out = {"t_state": np.array([t for t, _ in rows])}
+        for name in rows[0][1]:
+            out[name] = np.array([st[name] for _, st in rows])
         return out
 
 

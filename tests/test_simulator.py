@@ -119,6 +119,20 @@ def test_unstable_gains_diverge_with_the_joint_named(paper_robot, paper_traj):
         rbfnn.simulate(paper_robot, ctrl, paper_traj, 20.0, control_dt=0.01)
 
 
+def test_a_diverging_run_of_a_batch_stops_alone(paper_robot, paper_traj):
+    unstable = dict(K1=[10, 10], K2=[500, 500], KI=0)
+    seq = rbfnn.simulate(
+        paper_robot, rbfnn.PID(**unstable), paper_traj, 5.0, control_dt=0.01, on_divergence="return"
+    )
+    ctrls = [_Blowup([0, 0]), rbfnn.PID(K1, K2), rbfnn.PID(**unstable)]
+    batch = simulate_batch(paper_robot, ctrls, paper_traj, 5.0, control_dt=0.01, chunk=64)
+    assert [r.status for r in batch] == ["diverged", "success", "diverged"]
+    # The same ticks and message as alone, wherever in a chunk the first bad tick falls.
+    assert len(batch[0]) == 57 and "t = 0.57 s" in batch[0].message
+    assert len(batch[2]) == len(seq) < 500 and batch[2].message == seq.message
+    assert len(batch[1]) == 500 and all(np.isfinite(r.q).all() for r in batch)
+
+
 def test_batch_equals_sequential(paper_robot, paper_traj):
     def make():
         return [
@@ -151,6 +165,30 @@ def test_batch_equals_sequential(paper_robot, paper_traj):
         assert res.extras.keys() == seq.extras.keys()
         for k, arr in seq.extras.items():
             np.testing.assert_allclose(res.extras[k], arr, rtol=0, atol=1e-12)
+
+
+def test_snapshots_keep_within_their_budget_in_batches_too(paper_robot, paper_traj, monkeypatch):
+    import rbfnn.simulator as sim
+
+    budget = 6400  # bytes of snapshots a run may keep
+    monkeypatch.setattr(sim, "SNAPSHOT_BUDGET", budget)
+
+    def make():  # weights of 128 and 384 bytes, an integral of 16: three strides
+        return [
+            rbfnn.RBFNN(K1, K2, centers="kmeans", m=8, n_init=1),
+            rbfnn.RBFNN(K1, K2, centers="kmeans", m=24, n_init=1),
+            rbfnn.PID(K1, K2),
+        ]
+
+    kw = dict(control_dt=0.01, record_state_every=0.01)  # 600 snapshot ticks
+    batch = simulate_batch(paper_robot, make(), paper_traj, 6.0, **kw)
+    for ctrl, res, n_kept in zip(make(), batch, (50, 17, 300)):
+        seq = rbfnn.simulate(paper_robot, ctrl, paper_traj, 6.0, **kw)
+        (name,) = set(seq.extras) - {"t_state"}
+        assert len(seq.extras["t_state"]) == n_kept  # every 12th, 36th, 2nd snapshot
+        assert seq.extras[name].nbytes <= budget + seq.extras[name][0].nbytes  # one over at most
+        np.testing.assert_array_equal(res.extras["t_state"], seq.extras["t_state"])
+        np.testing.assert_allclose(res.extras[name], seq.extras[name], rtol=0, atol=1e-12)
 
 
 def test_chunks_fit_the_feature_budget():
