@@ -278,11 +278,13 @@ def measure_speed(
         alone = batch_controllers(batch)[0]
         seq.append(1e6 / step_us(robot, alone, seconds=seconds, traj=traj))
         bat.append(batch_throughput(robot, batch, seconds=seconds / 2, traj=traj))
-    out[f"batch_speedup_{batch}"] = statistics.median(b / s for b, s in zip(bat, seq))
+    ratios = [b / s for b, s in zip(bat, seq)]
+    out[f"batch_speedup_{batch}"] = statistics.median(ratios)
     details["batch"] = {
         "B": batch,
         "robot_steps_per_s": statistics.median(bat),
         "sequential_per_s": statistics.median(seq),
+        "speedup_by_round": [round(x, 2) for x in ratios],
     }
     if paper:
         from rbfnn.paper import run_paper
@@ -337,7 +339,8 @@ def format_speed(fig: dict[str, Any]) -> str:
     key = f"batch_speedup_{b['B']}"
     lines.append(
         f"batched, B = {b['B']}: {b['robot_steps_per_s']:,.0f} robot-steps/s against "
-        f"{b['sequential_per_s']:,.0f} one at a time = {fig[key]:.1f} x"
+        f"{b['sequential_per_s']:,.0f} one at a time = {fig[key]:.1f} x (median of rounds, "
+        f"{min(b['speedup_by_round']):.1f}-{max(b['speedup_by_round']):.1f} x)"
     )
     if "paper_s" in fig:
         lines.append(f"paper experiment end to end: {fig['paper_s']:.1f} s")
