@@ -98,6 +98,11 @@ def simulate_batch(
     list of Result, length B
         A run that diverges stops being recorded at its first bad tick (``status ==
         "diverged"``, partial arrays); the others go on. Nothing is raised.
+
+    Notes
+    -----
+    Called from the main thread, the run holds BLAS to one thread (see
+    :func:`rbfnn.parallel.one_blas_thread`): spinning BLAS threads would slow its loop.
     """
     check_positive_scalar(duration, "duration", "simulate_batch")
     dt = check_positive_scalar(control_dt, "control_dt", "simulate_batch")
@@ -197,10 +202,12 @@ def simulate_batch(
                     tau = np.minimum(np.maximum(tau, nlim), lim)
                 rec.Q[k] = Q
                 rec.V[k] = V
+                if not vector_space:
+                    rec.E[k] = E
                 rec.FB[k] = FB
                 rec.FF[k] = FF
                 if k % every_state == 0:
-                    snaps.take_states(k, step.states())
+                    snaps.take(k, step.states)
                 for _ in range(substeps):
                     if rk4:
                         a1 = fd(Q, V, tau, 0)
@@ -218,7 +225,8 @@ def simulate_batch(
                     else:
                         V = V + h * fd(Q, V, tau, 0)
                         Q = Q + h * V if vector_space else add(Q, h * V)
-            rec.errors(model, base, stop)
+            if vector_space:
+                rec.errors(base, stop)
             for b in np.flatnonzero((done == n_ticks) & rec.bad_runs(base, stop, vbound, Q, V)):
                 bad = rec.first_bad(base, stop, vbound, Q[b], V[b], b=b)
                 if bad is not None:

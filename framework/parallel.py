@@ -20,17 +20,23 @@ __all__ = ["run_tasks", "default_jobs", "one_blas_thread"]
 
 
 def one_blas_thread(fn: Callable) -> Callable:
-    """Run ``fn`` with BLAS (OpenBLAS, through threadpoolctl) on one thread.
+    """Run ``fn`` with BLAS (OpenBLAS, through threadpoolctl) on one thread, from the main
+    thread.
 
     For the simulation loops. A multi-threaded BLAS product (a chunk's features) leaves its
     threads spinning after it returns, and on two cores they take CPU from the per-tick loop
     and from ``abaInParallel``'s OpenMP threads: a 2 s UR5 RBFNN-O run ticked at 34 us instead
-    of 24 us, and a B = 64 batch 1.4 x slower. The loops' own BLAS calls are too small to gain
-    from threads.
+    of 24 us. The loops' own BLAS calls are small; a large lattice's feature products run on
+    one thread too, which costs little beside its per-tick weight update.
+
+    The limit is the process's, so only the main thread sets it: simulations that run in
+    other threads (a Dask worker's) leave it as it is, rather than race to restore it.
     """
 
     @wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        if threading.current_thread() is not threading.main_thread():
+            return fn(*args, **kwargs)
         from threadpoolctl import threadpool_limits
 
         with threadpool_limits(limits=1, user_api="blas"):

@@ -102,7 +102,11 @@ class StackedRBF:
         """Activations at inputs ``Z`` (K, p): shape (K, R, m), written into ``out`` if given
         (a (K, R, m) C-contiguous buffer, e.g. reused chunk after chunk)."""
         K = len(Z)
-        flat = None if out is None else out.reshape(K, self.R * self.m)
+        if out is not None and not (out.shape == (K, self.R, self.m) and out.flags.c_contiguous):
+            raise ParameterError(
+                f"StackedRBF's out must be C-contiguous of shape {(K, self.R, self.m)}."
+            )
+        flat = None if out is None else out.reshape(K, self.R * self.m)  # a view
         return _activations(Z, self._neg2ct, self._c2, self._neg_gamma, flat).reshape(
             K, self.R, self.m
         )

@@ -172,6 +172,11 @@ def simulate(
     Returns
     -------
     Result
+
+    Notes
+    -----
+    Called from the main thread, the run holds BLAS to one thread (see
+    :func:`rbfnn.parallel.one_blas_thread`): spinning BLAS threads would slow its loop.
     """
     check_positive_scalar(duration, "duration", "simulate")
     dt = check_positive_scalar(control_dt, "control_dt", "simulate")
@@ -199,7 +204,8 @@ def simulate(
     nlim = None if lim is None else -lim
     q, v = initial_state(robot, trajectory, q0, v0)
     rec = Recorder(n_ticks, nq, nv)
-    Q, V, FB, FF = rec.Q, rec.V, rec.FB, rec.FF
+    Q, V, E, FB, FF = rec.Q, rec.V, rec.E, rec.FB, rec.FF
+    vector_space = nq == nv
     snap = Snapshots(n_ticks, dt, record_state_every)
 
     fric = _friction(plant)
@@ -239,10 +245,12 @@ def simulate(
                     tau = np.minimum(np.maximum(tau, nlim), lim)
                 Q[k] = q
                 V[k] = v
+                if not vector_space:
+                    E[k] = e
                 FB[k] = fb
                 FF[k] = ff
                 if k % every_state == 0:
-                    snap.take(k, ctrl)
+                    snap.take(k, ctrl.state)
                 if callback is not None and k % cb_every == 0:
                     callback = _call_safely(callback, k * dt, q, qd_c[j])
                 for _ in range(substeps):
@@ -265,7 +273,8 @@ def simulate(
                     else:
                         v = v + h * aba(model, data, q, v, tau if fric is None else tau + fric(v))
                         q = integ(model, q, h * v)
-            rec.errors(model, base, stop)
+            if vector_space:
+                rec.errors(base, stop)
             bad = rec.first_bad(base, stop, vbound, q, v)
             if bad is not None:
                 n_done, joint = bad
@@ -374,20 +383,15 @@ class Recorder:
             )
         return t, qd_ang, vd, ad, qd
 
-    def errors(self, model: pin.Model, lo: int, hi: int) -> None:
-        """Record the errors ``e1 = q_d - q`` of ticks ``[lo, hi)`` from the recorded states.
+    def errors(self, lo: int, hi: int) -> None:
+        """Record the errors ``e1 = q_d - q`` of ticks ``[lo, hi)`` from the recorded states,
+        for a vector-space configuration (``nq == nv``).
 
-        The same ``pin.difference`` the loop took for the controller, done once per chunk
-        instead of stored tick by tick (a plain subtraction, bit for bit the same, on a
-        vector-space configuration).
+        There ``pin.difference`` is a subtraction, so one over the chunk gives, bit for bit,
+        the errors the loop took for the controller, without storing them tick by tick. On a
+        manifold the loop stores its own.
         """
-        Q, QD, E = self.Q[lo:hi], self.QD[lo:hi], self.E[lo:hi]
-        if model.nq == model.nv:
-            np.subtract(QD, Q, out=E)
-            return
-        QD = np.broadcast_to(QD, Q.shape)
-        for i in np.ndindex(Q.shape[:-1]):
-            E[i] = pin.difference(model, Q[i], QD[i])
+        np.subtract(self.QD[lo:hi], self.Q[lo:hi], out=self.E[lo:hi])
 
     def bad_runs(self, lo: int, hi: int, vbound: float, Q: np.ndarray, V: np.ndarray) -> np.ndarray:
         """Which runs of a batch have a bad tick in ``[lo, hi]`` (as :meth:`first_bad` checks;
@@ -469,11 +473,12 @@ SNAPSHOT_BUDGET = 64 * 2**20
 class Snapshots:
     """Snapshots of learned state every ``every`` ticks, within a byte budget per run.
 
-    One object serves one run (:meth:`take`, :meth:`take_state`) or the B runs of a batch
-    (:meth:`take_states`, one call per snapshot for all of them). Each run keeps one snapshot
-    in ``stride``, set by the size of its first one so that the kept ones take at most
-    :data:`SNAPSHOT_BUDGET` bytes plus one snapshot: a large lattice's weights are kept less often
-    than a small network's. A batch keeps for each run what its sequential run would.
+    One object serves one run or the B runs of a batch: :meth:`take` gets the state (a dict)
+    or the states (a list of dicts, in run order) from a callable, and only when some run keeps
+    this snapshot. Each run keeps one snapshot in ``stride``, set by the size of its first one
+    so that the kept ones take at most :data:`SNAPSHOT_BUDGET` bytes plus one snapshot: a large
+    lattice's weights are kept less often than a small network's. A batch keeps for each run
+    what its sequential run would, and holds no more.
     """
 
     def __init__(self, n_ticks: int, dt: float, every_s: float | None) -> None:
@@ -486,41 +491,36 @@ class Snapshots:
         )
         self.dt = dt
         self.n_ticks = n_ticks
-        self.kept: list[tuple[int, int, Any]] = []  # (call number, tick, state or states)
+        self.kept: list[tuple[int, Any]] = []  # (tick, state), or (tick, states: None if not kept)
         self._calls = 0
-        self._strides: np.ndarray | None = None  # one per run, from the first snapshot's size
+        self._strides: list[int] | None = None  # one per run, from the first snapshot's size
+        self._batch = False
 
-    def take(self, k: int, ctrl: Controller) -> None:
-        self.take_state(k, ctrl.state())
-
-    def take_state(self, k: int, state: dict[str, np.ndarray]) -> None:
-        """Tick ``k``'s state of a single run."""
-        self._take(k, state, [state])
-
-    def take_states(self, k: int, states: list[dict[str, np.ndarray]]) -> None:
-        """Tick ``k``'s states of a batch's runs, in run order."""
-        self._take(k, states, states)
-
-    def _take(self, k, entry, states):
-        if self._strides is None:
-            calls = max(1, self.n_ticks // self.every)
-            sizes = np.array([sum(a.nbytes for a in st.values()) or 1 for st in states])
-            self._strides = np.maximum(1, -(-calls * sizes // SNAPSHOT_BUDGET))
+    def take(self, k: int, get: Callable[[], Any]) -> None:
+        """The snapshot of tick ``k``: ``get()`` returns the state, or a batch's states."""
         c = self._calls
         self._calls += 1
-        if not (c % self._strides == 0).any():
-            return
-        self.kept.append((c, k, entry))
+        if self._strides is None:
+            entry = get()
+            self._batch = isinstance(entry, list)
+            states = entry if self._batch else [entry]
+            calls = max(1, self.n_ticks // self.every)
+            sizes = [sum(a.nbytes for a in st.values()) or 1 for st in states]
+            self._strides = [max(1, -(-calls * size // SNAPSHOT_BUDGET)) for size in sizes]
+        elif all(c % stride for stride in self._strides):
+            return  # no run keeps this one: its state is not even copied
+        else:
+            entry = get()
+        if self._batch:
+            entry = [st if c % stride == 0 else None for st, stride in zip(entry, self._strides)]
+        self.kept.append((k, entry))
 
     def extras(self, n_done: int, b: int | None = None) -> dict[str, np.ndarray]:
         """The snapshots before tick ``n_done`` (of run ``b`` of a batch) as ``Result.extras``."""
-        if self._strides is None:
-            return {}
-        stride = self._strides[0 if b is None else b]
         rows = [
             (k * self.dt, st if b is None else st[b])
-            for c, k, st in self.kept
-            if c % stride == 0 and k < n_done
+            for k, st in self.kept
+            if k < n_done and (b is None or st[b] is not None)
         ]
         if not rows:
             return {}

@@ -191,6 +191,27 @@ def test_snapshots_keep_within_their_budget_in_batches_too(paper_robot, paper_tr
         np.testing.assert_allclose(res.extras[name], seq.extras[name], rtol=0, atol=1e-12)
 
 
+def test_a_batch_holds_only_the_snapshots_its_runs_keep(monkeypatch):
+    import rbfnn.simulator as sim
+
+    monkeypatch.setattr(sim, "SNAPSHOT_BUDGET", 6400)
+    snaps = sim.Snapshots(600, 0.01, 0.01)
+    small, large = {"integral": np.zeros(2)}, {"weights": np.zeros((24, 20))}  # 16 B, 3840 B
+    gets = []
+
+    def get():
+        gets.append(1)
+        return [small, large]
+
+    for k in range(600):
+        snaps.take(k, get)
+    held = [st[1] is not None for _, st in snaps.kept]
+    assert sum(held) == 2 and len(gets) == len(snaps.kept) == 300  # every 360th, every 2nd
+    assert len(snaps.extras(600, 0)["t_state"]) == 300
+    np.testing.assert_array_equal(snaps.extras(600, 1)["t_state"], [0.0, 3.6])
+    assert snaps.extras(300, 1)["weights"].shape == (1, 24, 20)
+
+
 def test_chunks_fit_the_feature_budget():
     from rbfnn.simulator import FEATURE_BUDGET, chunk_for
 

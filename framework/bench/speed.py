@@ -255,8 +255,8 @@ def measure_speed(
             out["step_euler_us"] = det["step_euler_pd_us"]
     robot = robots[controller_robot]
     log(f"{controller_robot}: RBFNN-O (m = 50) controller calls in a closed loop")
-    # One loop of 20,000 calls per round; each round's percentiles, then their medians, so
-    # that a burst of load from elsewhere on the machine moves one round's tail, not the figure.
+    # One closed loop of 20,000 calls a round, cut into rounds; each round's percentiles, then
+    # their medians, so that a burst of load from elsewhere moves one round's tail, not the figure.
     lat = controller_latency(robot, calls=LATENCY_CALLS * rounds)
     per_round = np.percentile(np.array_split(lat, rounds), [50, 99], axis=1)  # (2, rounds)
     out["controller_p50_us"] = float(np.median(per_round[0]))

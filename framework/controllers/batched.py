@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..rbf import StackedRBF
+
 if TYPE_CHECKING:
     from .base import Controller
 
@@ -205,13 +207,12 @@ class _NetGroup:
         self.w0check = np.array([c._w0_check for c in nets])
         self.bound = np.array([c._bound for c in nets])
         self.switched = np.array([c.switched_ for c in nets])
-        from ..rbf import StackedRBF
         from .rbfnn import RBFNN
 
         # Runs that track one reference get their features in one BLAS product (seeds,
-        # widths), when their features are RBFNN's own.
-        plain = all(type(c).features is RBFNN.features for c in nets)
-        self.stacked = StackedRBF([c.rbf_ for c in nets]) if plain else None
+        # widths), when their features are RBFNN's own; made at the first such chunk.
+        self.plain = all(type(c).features is RBFNN.features for c in nets)
+        self.stacked: StackedRBF | None = None
         self.buf = np.empty((0, self.R, nets[0].rbf_.m))  # reused chunk after chunk
 
     def features(self, t, refs):
@@ -222,7 +223,9 @@ class _NetGroup:
             self.buf = np.empty((K, *self.buf.shape[1:]))
         S = self.buf[:K]  # (K, R, m)
         first = refs[self.runs[0]]
-        if self.stacked is not None and all(refs[b] is first for b in self.runs):
+        if self.plain and all(refs[b] is first for b in self.runs):
+            if self.stacked is None:
+                self.stacked = StackedRBF([c.rbf_ for c in self.nets])
             self.stacked(network_input(*first), out=S)
         else:
             for r, (c, b) in enumerate(zip(self.nets, self.runs)):

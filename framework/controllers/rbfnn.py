@@ -30,8 +30,8 @@ __all__ = ["RBFNN", "network_input"]
 
 
 def network_input(q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray) -> np.ndarray:
-    """The network input ``Z_d = [q_d, q'_d, q''_d]`` of each tick: (K, nv) x 3 -> (K, 3 nv)."""
-    return np.hstack((q_d, v_d, a_d))
+    """The network input ``Z_d = [q_d, q'_d, q''_d]``: (..., nv) x 3 -> (..., 3 nv)."""
+    return np.concatenate((q_d, v_d, a_d), axis=-1)
 
 
 class RBFNN(PDController):
@@ -210,7 +210,7 @@ class RBFNN(PDController):
         # The real-time path: one Gaussian layer evaluation, no chunk machinery.
         robot = self.robot_
         q_d = np.asarray(q_d, dtype=float)
-        S = self.rbf_(np.concatenate((q_d, v_d, a_d)))
+        S = self.rbf_(network_input(q_d, v_d, a_d))
         e2 = np.asarray(v_d) - v + self.K1_ * robot.difference(q, robot.configuration(q_d))
         return self.K2_ * e2 + self.learn(e2, S)
 
