@@ -64,8 +64,8 @@ class GaussianRBF:
         if Z.ndim == 1:
             # One input (a controller call in a real-time loop): the same expansion and order
             # of operations as for many, in place, with a scalar |Z|^2.
-            d2 = Z @ self._neg2ct
-            d2 += Z @ Z
+            d2 = Z.dot(self._neg2ct)  # ndarray.dot: less dispatch than @ on one vector
+            d2 += Z.dot(Z)
             d2 += self._c2
             np.maximum(d2, 0.0, out=d2)
             d2 *= self._neg_gamma

@@ -230,7 +230,9 @@ class RBFNN(PDController):
             The feedforward torque from the weights before this step's update, N m.
         """
         W = self.weights_
-        ff = S @ W
+        # ndarray.dot, not @: on vectors this small the matmul ufunc's dispatch costs twice
+        # the product.
+        ff = S.dot(W)
         ge2 = self._gdt * e2
         # Switching delta-modification, decided on exact column norms. A cheap upper bound on
         # the largest norm skips the exact check while no column can have reached W0: by the
@@ -245,7 +247,7 @@ class RBFNN(PDController):
             self._bound = self._max_norm()
         else:
             _dger(1.0, S, ge2, a=W, overwrite_a=True)
-            self._bound += sqrt((ge2 @ ge2) * (S @ S))
+            self._bound += sqrt(ge2.dot(ge2) * S.dot(S))
         return ff
 
     def set_weights(self, W: ArrayLike) -> None:
