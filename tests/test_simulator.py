@@ -212,6 +212,34 @@ def test_a_batch_holds_only_the_snapshots_its_runs_keep(monkeypatch):
     assert snaps.extras(300, 1)["weights"].shape == (1, 24, 20)
 
 
+def test_runs_hold_blas_to_one_thread_from_the_main_thread_only(paper_robot, paper_traj):
+    import threading
+
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    def blas_threads():
+        return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+
+    seen = []
+
+    def run():
+        rbfnn.simulate(
+            paper_robot, "pd", paper_traj, 0.05, callback=lambda *a: seen.append(blas_threads())
+        )
+
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = blas_threads()
+        if not before:
+            pytest.skip("no BLAS library that threadpoolctl controls")
+        run()
+        assert all(n == [1] * len(before) for n in seen) and blas_threads() == before
+        seen.clear()
+        worker = threading.Thread(target=run)  # e.g. a Dask worker's thread: left as it is
+        worker.start()
+        worker.join()
+        assert seen and all(n == before for n in seen)
+
+
 def test_chunks_fit_the_feature_budget():
     from rbfnn.simulator import FEATURE_BUDGET, chunk_for
 
