@@ -20,9 +20,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="time per step against Pinocchio's ABA, controller latency, batched throughput",
         description="Measures, side by side in one process and as medians over interleaved "
         "rounds: Pinocchio's ABA alone, one closed-loop 1 kHz control step (RK4 and "
-        "semi-implicit Euler) on UR5 and Panda, the RBFNN-O controller call alone (p50, p99), "
-        "batched against sequential throughput, and the paper experiment end to end. Prints "
-        "ratios. If mujoco is installed, MuJoCo's Python stepping loop on the same arm too.",
+        "semi-implicit Euler) on UR5 and Panda, the RBFNN-O controller call alone (p50, p99 "
+        "of each round's 20,000 calls of one closed loop), a B-run batch against one of its "
+        "runs alone in the same round, and the paper experiment end to end. Prints ratios. If "
+        "mujoco is installed, MuJoCo's Python stepping loop on the same arm too.",
     )
     sp.add_argument("--rounds", type=positive_int, default=5, help="interleaved rounds")
     sp.add_argument(
