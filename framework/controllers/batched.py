@@ -53,13 +53,9 @@ class BatchStep:
     def finish(self) -> None:
         """Write the learned state back into the controllers."""
 
-    def state(self, i: int) -> dict[str, np.ndarray]:
-        """Snapshot of run ``i``'s learned state (as :meth:`Controller.state`)."""
-        return self.ctrls[i].state()
-
     def states(self) -> list[dict[str, np.ndarray]]:
-        """Snapshots of every run's learned state, in run order (as :meth:`state`)."""
-        return [self.state(i) for i in range(self.B)]
+        """Snapshots of every run's learned state, in run order (as :meth:`Controller.state`)."""
+        return [c.state() for c in self.ctrls]
 
 
 class LoopedStep(BatchStep):
@@ -130,7 +126,6 @@ class PDFamilyStep(BatchStep):
         self.nets = [
             _NetGroup([cs[b] for b in ix], ix, self.B) for ix in by_m.values() if len(ix) > 1
         ]
-        self.where = {b: (g, r) for g in self.nets for r, b in enumerate(g.runs)}
 
     def features(self, t, refs):
         if self.pre:
@@ -165,19 +160,9 @@ class PDFamilyStep(BatchStep):
         for g in self.nets:
             g.finish()
 
-    def state(self, i):
-        if i in self.single:
-            return self.ctrls[i].state()
-        if i in self.where:
-            g, r = self.where[i]
-            return {"weights": g.W[r].T.copy()}
-        if i in self.pid:
-            return {"integral": self.I[i].copy()}
-        return {}
-
     def states(self):
-        # One copy per group instead of one per run: a B = 64 batch snapshotting run by run
-        # spent a tenth of its loop here.
+        # One copy per group of networks instead of one per run: half the time of a B = 64
+        # batch's snapshot.
         out: list[dict[str, np.ndarray]] = [{} for _ in range(self.B)]
         if self.pid:
             integral = self.I.copy()
@@ -269,10 +254,6 @@ class CompositeStep(BatchStep):
     def __init__(self, ctrls, parts: Sequence[tuple[np.ndarray, BatchStep]]):
         super().__init__(ctrls)
         self.parts = list(parts)
-        self.where = {}
-        for idx, step in self.parts:
-            for i, b in enumerate(idx):
-                self.where[int(b)] = (step, i)
 
     def features(self, t, refs):
         for idx, step in self.parts:
@@ -288,10 +269,6 @@ class CompositeStep(BatchStep):
     def finish(self):
         for _, step in self.parts:
             step.finish()
-
-    def state(self, i):
-        step, k = self.where[i]
-        return step.state(k)
 
     def states(self):
         out: list[dict[str, np.ndarray]] = [{} for _ in range(self.B)]
