@@ -5,7 +5,9 @@ point is one run, identified by a hash of its full configuration. Its metrics ar
 ``OUT/runs/<id>.json`` (atomically) as soon as it finishes, so a sweep that is killed part-way
 and started again skips the runs it already has and ends with the same summary as an
 uninterrupted one. Locally the runs go to worker processes; with a scheduler address they go to
-a Dask cluster (``dask.distributed``), which also retries a run whose worker died.
+a Dask cluster (``dask.distributed``), which also retries a run whose worker died. With
+``batch`` > 1, each task is a lockstep batch of runs that share :data:`BATCH_KEYS`
+(:func:`run_points`).
 
 The sweep file is TOML::
 
@@ -44,8 +46,19 @@ import numpy as np
 
 from .errors import ParameterError, RbfnnError
 from .io import write_json, write_text
+from .validation import check_int
 
-__all__ = ["SweepSpec", "load_spec", "run_sweep", "summary_rows", "run_point", "point_id"]
+__all__ = [
+    "SweepSpec",
+    "load_spec",
+    "run_sweep",
+    "summary_rows",
+    "run_point",
+    "run_points",
+    "batches",
+    "point_id",
+    "BATCH_KEYS",
+]
 
 
 @dataclass
@@ -185,6 +198,122 @@ def run_point(config: dict[str, Any]) -> dict[str, Any]:
     return record
 
 
+#: Settings the runs of one lockstep batch must share (the rest may differ run by run).
+BATCH_KEYS = ("robot", "lock_joints", "duration", "rate", "substeps", "integrator")
+
+
+def run_points(configs: list[dict[str, Any]], threads: int = 1) -> list[dict[str, Any]]:
+    """Run configurations that share :data:`BATCH_KEYS` in one lockstep batch (a worker's task).
+
+    The runs go through :func:`rbfnn.batch.simulate_batch` on one robot, each with its own
+    reference, plant and controller, and give the records :func:`run_point` would (to rounding;
+    a batch equals its sequential runs to 1e-12). A run whose configuration or controller setup
+    fails is recorded with its message and the others go on.
+
+    Parameters
+    ----------
+    configs : list of dict
+        Experiment configurations (:meth:`~rbfnn.experiment.ExperimentConfig.to_dict`).
+    threads : int
+        Threads of ``abaInParallel``.
+
+    Returns
+    -------
+    list of dict
+        One record per configuration, in order; ``wall_s`` is the batch's and ``batch`` its
+        size.
+    """
+    from .batch import simulate_batch
+    from .experiment import (
+        Experiment,
+        ExperimentConfig,
+        build_controller,
+        build_nominal,
+        build_plant,
+        build_robot,
+        build_trajectory,
+    )
+
+    if len({json.dumps([c.get(k) for k in BATCH_KEYS]) for c in configs}) > 1:
+        raise ParameterError(f"run_points needs configurations that share {BATCH_KEYS}.")
+    t0 = time.perf_counter()
+    records: list[dict[str, Any]] = [
+        {"id": point_id(c), "config": c, "status": "error", "metrics": None} for c in configs
+    ]
+    try:
+        cfgs = [ExperimentConfig.from_dict(c) for c in configs]
+        robot = build_robot(cfgs[0])
+    except RbfnnError:  # a bad setting: each run reports its own error
+        return [run_point(c) for c in configs]
+    trajectories: dict[str, Any] = {}  # runs with one reference share it (one feature pass)
+    runs: list[tuple[int, Experiment]] = []
+    for i, cfg in enumerate(cfgs):
+        try:
+            key = json.dumps([configs[i].get(k) for k in _TRAJECTORY_KEYS])
+            if key not in trajectories:
+                trajectories[key] = build_trajectory(cfg, robot)
+            nominal = build_nominal(cfg, robot)
+            exp = Experiment(
+                cfg,
+                robot,
+                trajectories[key],
+                build_plant(cfg, robot),
+                nominal,
+                build_controller(cfg, nominal),
+            )
+            exp.controller.setup(robot, exp.trajectory, cfg.control_dt)
+            runs.append((i, exp))
+        except RbfnnError as exc:
+            records[i]["message"] = str(exc)
+    if runs:
+        c0 = runs[0][1].config
+        results = simulate_batch(
+            robot,
+            [e.controller for _, e in runs],
+            [e.trajectory for _, e in runs],
+            c0.duration,
+            control_dt=c0.control_dt,
+            substeps=c0.substeps,
+            integrator=c0.integrator,
+            plants=[e.plant for _, e in runs],
+            threads=threads,
+            setup=False,
+        )
+        for (i, exp), res in zip(runs, results):
+            records[i].update(
+                status=res.status,
+                message=res.message,
+                metrics=exp.metrics(res) if len(res) else None,
+            )
+    wall = time.perf_counter() - t0
+    for rec in records:
+        rec["wall_s"] = wall
+        rec["batch"] = len(configs)
+    return records
+
+
+#: Settings that make the reference (runs that agree on them share one).
+_TRAJECTORY_KEYS = (
+    "robot",
+    "lock_joints",
+    "trajectory",
+    "period",
+    "harmonics",
+    "seed",
+    "margin",
+    "amplitude",
+)
+
+
+def batches(todo: list[tuple[str, dict[str, Any]]], size: int) -> list[list[tuple[str, dict]]]:
+    """Split runs into lockstep batches of at most ``size`` runs that share
+    :data:`BATCH_KEYS`, in order of first appearance."""
+    groups: dict[str, list[tuple[str, dict]]] = {}
+    for rid, cfg in todo:
+        groups.setdefault(json.dumps([cfg.get(k) for k in BATCH_KEYS]), []).append((rid, cfg))
+    return [g[i : i + size] for g in groups.values() for i in range(0, len(g), size)]
+
+
 def _load_done(runs: Path, ids: set[str]) -> dict[str, dict[str, Any]]:
     done = {}
     for rid in ids:
@@ -206,6 +335,7 @@ def run_sweep(
     jobs: int | None = None,
     scheduler: str | None = None,
     retries: int = 2,
+    batch: int = 1,
     progress: bool = True,
     log: Callable[[str], Any] = print,
 ) -> list[dict[str, Any]]:
@@ -222,6 +352,10 @@ def run_sweep(
         ``tcp://HOST:PORT`` of a Dask scheduler; the runs go to its workers.
     retries : int
         Dask retries of a run whose task failed or whose worker died.
+    batch : int
+        Runs per task: grid points that share :data:`BATCH_KEYS` are stepped together in
+        lockstep batches of up to this many (:func:`run_points`), and written when their
+        batch finishes. 1: one run per task.
     progress : bool
         tqdm bar over runs.
 
@@ -260,11 +394,12 @@ def run_sweep(
         if bar is not None:
             bar.update(1)
 
+    tasks = batches(todo, check_int(batch, "batch", "run_sweep"))
     try:
         if todo and scheduler:
-            _run_dask(todo, scheduler, retries, finished)
+            _run_dask(tasks, scheduler, retries, finished)
         elif todo:
-            _run_local(todo, jobs or default_jobs(), finished)
+            _run_local(tasks, jobs or default_jobs(), finished)
     finally:
         if bar is not None:
             bar.close()
@@ -279,22 +414,29 @@ def run_sweep(
     return records
 
 
-def _run_local(todo, jobs: int, finished) -> None:
+def _task(configs: list[dict[str, Any]], threads: int = 1) -> list[dict[str, Any]]:
+    """One task of a sweep: a single run, or a lockstep batch of runs."""
+    return [run_point(configs[0])] if len(configs) == 1 else run_points(configs, threads)
+
+
+def _run_local(tasks, jobs: int, finished) -> None:
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    from .parallel import _context
+    from .parallel import _context, default_jobs
 
-    if jobs <= 1:
-        for _, cfg in todo:
-            finished(run_point(cfg))
+    if jobs <= 1:  # one process: a batch may use every core for its ABA calls
+        for task in tasks:
+            for rec in _task([cfg for _, cfg in task], default_jobs()):
+                finished(rec)
         return
     with ProcessPoolExecutor(max_workers=jobs, mp_context=_context()) as ex:
-        futures = [ex.submit(run_point, cfg) for _, cfg in todo]
+        futures = [ex.submit(_task, [cfg for _, cfg in task]) for task in tasks]
         for f in as_completed(futures):
-            finished(f.result())
+            for rec in f.result():
+                finished(rec)
 
 
-def _run_dask(todo, scheduler: str, retries: int, finished) -> None:
+def _run_dask(tasks, scheduler: str, retries: int, finished) -> None:
     try:
         from distributed import Client, as_completed
     except ImportError:
@@ -310,11 +452,18 @@ def _run_dask(todo, scheduler: str, retries: int, finished) -> None:
         ) from None
     with client:
         futures = [
-            client.submit(run_point, cfg, key=f"rbfnn-{rid}", retries=retries, pure=False)
-            for rid, cfg in todo
+            client.submit(
+                _task,
+                [cfg for _, cfg in task],
+                key=f"rbfnn-{task[0][0]}" + (f"-{len(task)}" if len(task) > 1 else ""),
+                retries=retries,
+                pure=False,
+            )
+            for task in tasks
         ]
         for fut in as_completed(futures):
-            finished(fut.result())
+            for rec in fut.result():
+                finished(rec)
 
 
 def summary_rows(spec: SweepSpec, records: list[dict[str, Any]]) -> list[dict[str, Any]]:

@@ -11,6 +11,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from rbfnn.errors import ParameterError
 from rbfnn.sweep import load_spec, run_sweep, spec_from_dict
@@ -55,6 +56,32 @@ def test_local_sweep_writes_runs_summary_and_heatmap(tmp_path):
     run_sweep(spec, out, jobs=2, progress=False, log=msgs.append)
     assert "0 to run" in msgs[0]
     assert (out / "summary.csv").read_text() == before
+
+
+def test_a_batched_sweep_gives_the_records_of_one_run_per_task(tmp_path):
+    spec = load_spec(write_spec(tmp_path, gammas="[3.0, 6.0]"))
+    spec.grid["m"] = [5, 10, 100000]  # more nodes than samples: a setup error inside a batch
+    one = run_sweep(spec, tmp_path / "one", jobs=1, progress=False, log=lambda s: None)
+    both = run_sweep(spec, tmp_path / "both", jobs=2, batch=4, progress=False, log=lambda s: None)
+    assert len(one) == len(both) == 12 and [r["id"] for r in one] == [r["id"] for r in both]
+    assert sorted({r.get("batch") for r in both}) == [4]  # 12 runs in 3 batches of 4
+    for a, b in zip(one, both):
+        assert a["status"] == b["status"] and a["message"] == b["message"]
+        if a["status"] == "success":
+            for k in ("MATE", "MAAE", "RMS"):
+                np.testing.assert_allclose(b["metrics"][k], a["metrics"][k], rtol=1e-9)
+    assert sum(r["status"] == "error" for r in both) == 4
+    assert all("exceeds the" in r["message"] for r in both if r["status"] == "error")
+
+
+def test_batches_group_runs_that_can_step_together():
+    from rbfnn.sweep import batches
+
+    todo = [
+        (str(i), {"robot": "ur5", "duration": d, "seed": i}) for i, d in enumerate([1, 2, 1, 1])
+    ]
+    assert [[rid for rid, _ in b] for b in batches(todo, 2)] == [["0", "2"], ["3"], ["1"]]
+    assert [len(b) for b in batches(todo, 1)] == [1, 1, 1, 1]
 
 
 def test_bad_sweep_files(tmp_path):
@@ -183,3 +210,20 @@ def test_dask_retries_a_run_whose_worker_died(tmp_path, cluster):
     recs = result["recs"]
     assert len(recs) == 4 and all(r["status"] == "success" for r in recs)
     assert not psutil.pid_exists(victim) or psutil.Process(victim).status() == "zombie"
+
+
+def test_dask_sweep_in_batches(tmp_path, cluster):
+    spec = load_spec(write_spec(tmp_path, gammas="[3.0, 6.0]"))
+    one = run_sweep(spec, tmp_path / "one", jobs=1, progress=False, log=lambda s: None)
+    recs = run_sweep(
+        spec,
+        tmp_path / "dask",
+        scheduler=cluster.scheduler_address,
+        batch=3,
+        progress=False,
+        log=lambda s: None,
+    )
+    assert [r.get("batch") for r in recs].count(3) == 6 and recs[-1]["batch"] == 2  # 3 + 3 + 2
+    np.testing.assert_allclose(
+        [r["metrics"]["MATE"] for r in recs], [r["metrics"]["MATE"] for r in one], rtol=1e-9
+    )

@@ -38,6 +38,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     sp.add_argument(
         "--retries", type=int, default=2, help="Dask retries of a run whose worker died (default 2)"
     )
+    sp.add_argument(
+        "--batch",
+        type=positive_int,
+        default=1,
+        help="step up to this many runs that share robot, duration, rate, substeps and "
+        "integrator together in one lockstep batch (rbfnn.batch); default 1",
+    )
     sp.add_argument("--quiet", action="store_true", help="no progress bar")
     sp.set_defaults(func=_run)
 
@@ -53,6 +60,7 @@ def _run(args: argparse.Namespace) -> int:
         jobs=args.jobs,
         scheduler=args.scheduler,
         retries=args.retries,
+        batch=args.batch,
         progress=not args.quiet,
     )
     ok = [r for r in records if r["status"] == "success"]
