@@ -7,7 +7,7 @@ and started again skips the runs it already has and ends with the same summary a
 uninterrupted one. Locally the runs go to worker processes; with a scheduler address they go to
 a Dask cluster (``dask.distributed``), which also retries a run whose worker died. With
 ``batch`` > 1, each task is a lockstep batch of runs that share :data:`BATCH_KEYS`
-(:func:`run_points`).
+(:func:`run_points`), written and retried together when the batch finishes.
 
 The sweep file is TOML::
 
@@ -201,14 +201,31 @@ def run_point(config: dict[str, Any]) -> dict[str, Any]:
 #: Settings the runs of one lockstep batch must share (the rest may differ run by run).
 BATCH_KEYS = ("robot", "lock_joints", "duration", "rate", "substeps", "integrator")
 
+#: Settings that make the reference: runs of a batch that agree on them share one.
+_TRAJECTORY_KEYS = (
+    "robot",
+    "lock_joints",
+    "trajectory",
+    "period",
+    "harmonics",
+    "seed",
+    "margin",
+    "amplitude",
+)
+
+
+def _key(config: dict[str, Any], keys: tuple[str, ...]) -> str:
+    return json.dumps([config.get(k) for k in keys])
+
 
 def run_points(configs: list[dict[str, Any]], threads: int = 1) -> list[dict[str, Any]]:
     """Run configurations that share :data:`BATCH_KEYS` in one lockstep batch (a worker's task).
 
     The runs go through :func:`rbfnn.batch.simulate_batch` on one robot, each with its own
-    reference, plant and controller, and give the records :func:`run_point` would (to rounding;
-    a batch equals its sequential runs to 1e-12). A run whose configuration or controller setup
-    fails is recorded with its message and the others go on.
+    reference, plant and controller, and give the records :func:`run_point` would, to rounding
+    (a batch equals its sequential runs to 1e-12). A run whose configuration or controller setup
+    fails is recorded with its message and the others go on; if the batch itself fails, each
+    run is run alone.
 
     Parameters
     ----------
@@ -220,8 +237,7 @@ def run_points(configs: list[dict[str, Any]], threads: int = 1) -> list[dict[str
     Returns
     -------
     list of dict
-        One record per configuration, in order; ``wall_s`` is the batch's and ``batch`` its
-        size.
+        One record per configuration, in order; ``wall_s`` is the whole batch's.
     """
     from .batch import simulate_batch
     from .experiment import (
@@ -234,22 +250,21 @@ def run_points(configs: list[dict[str, Any]], threads: int = 1) -> list[dict[str
         build_trajectory,
     )
 
-    if len({json.dumps([c.get(k) for k in BATCH_KEYS]) for c in configs}) > 1:
+    if len({_key(c, BATCH_KEYS) for c in configs}) > 1:
         raise ParameterError(f"run_points needs configurations that share {BATCH_KEYS}.")
     t0 = time.perf_counter()
     records: list[dict[str, Any]] = [
         {"id": point_id(c), "config": c, "status": "error", "metrics": None} for c in configs
     ]
-    try:
-        cfgs = [ExperimentConfig.from_dict(c) for c in configs]
-        robot = build_robot(cfgs[0])
-    except RbfnnError:  # a bad setting: each run reports its own error
-        return [run_point(c) for c in configs]
-    trajectories: dict[str, Any] = {}  # runs with one reference share it (one feature pass)
+    robot = None
+    trajectories: dict[str, Any] = {}
     runs: list[tuple[int, Experiment]] = []
-    for i, cfg in enumerate(cfgs):
+    for i, config in enumerate(configs):
         try:
-            key = json.dumps([configs[i].get(k) for k in _TRAJECTORY_KEYS])
+            cfg = ExperimentConfig.from_dict(config)
+            if robot is None:
+                robot = build_robot(cfg)
+            key = _key(config, _TRAJECTORY_KEYS)
             if key not in trajectories:
                 trajectories[key] = build_trajectory(cfg, robot)
             nominal = build_nominal(cfg, robot)
@@ -263,46 +278,37 @@ def run_points(configs: list[dict[str, Any]], threads: int = 1) -> list[dict[str
             )
             exp.controller.setup(robot, exp.trajectory, cfg.control_dt)
             runs.append((i, exp))
-        except RbfnnError as exc:
+        except RbfnnError as exc:  # as run_point records it
             records[i]["message"] = str(exc)
-    if runs:
-        c0 = runs[0][1].config
-        results = simulate_batch(
-            robot,
-            [e.controller for _, e in runs],
-            [e.trajectory for _, e in runs],
-            c0.duration,
-            control_dt=c0.control_dt,
-            substeps=c0.substeps,
-            integrator=c0.integrator,
-            plants=[e.plant for _, e in runs],
-            threads=threads,
-            setup=False,
-        )
-        for (i, exp), res in zip(runs, results):
-            records[i].update(
-                status=res.status,
-                message=res.message,
-                metrics=exp.metrics(res) if len(res) else None,
+    try:
+        results = (
+            simulate_batch(
+                robot,
+                [e.controller for _, e in runs],
+                [e.trajectory for _, e in runs],
+                runs[0][1].config.duration,
+                control_dt=runs[0][1].config.control_dt,
+                substeps=runs[0][1].config.substeps,
+                integrator=runs[0][1].config.integrator,
+                plants=[e.plant for _, e in runs],
+                threads=threads,
+                setup=False,
             )
+            if runs
+            else []
+        )
+    except RbfnnError:  # e.g. shorter than one control period: each run reports its own
+        return [run_point(c) for c in configs]
+    for (i, exp), res in zip(runs, results):
+        records[i].update(
+            status=res.status,
+            message=res.message,
+            metrics=exp.metrics(res) if len(res) else None,
+        )
     wall = time.perf_counter() - t0
     for rec in records:
         rec["wall_s"] = wall
-        rec["batch"] = len(configs)
     return records
-
-
-#: Settings that make the reference (runs that agree on them share one).
-_TRAJECTORY_KEYS = (
-    "robot",
-    "lock_joints",
-    "trajectory",
-    "period",
-    "harmonics",
-    "seed",
-    "margin",
-    "amplitude",
-)
 
 
 def batches(todo: list[tuple[str, dict[str, Any]]], size: int) -> list[list[tuple[str, dict]]]:
@@ -310,7 +316,7 @@ def batches(todo: list[tuple[str, dict[str, Any]]], size: int) -> list[list[tupl
     :data:`BATCH_KEYS`, in order of first appearance."""
     groups: dict[str, list[tuple[str, dict]]] = {}
     for rid, cfg in todo:
-        groups.setdefault(json.dumps([cfg.get(k) for k in BATCH_KEYS]), []).append((rid, cfg))
+        groups.setdefault(_key(cfg, BATCH_KEYS), []).append((rid, cfg))
     return [g[i : i + size] for g in groups.values() for i in range(0, len(g), size)]
 
 
@@ -354,8 +360,11 @@ def run_sweep(
         Dask retries of a run whose task failed or whose worker died.
     batch : int
         Runs per task: grid points that share :data:`BATCH_KEYS` are stepped together in
-        lockstep batches of up to this many (:func:`run_points`), and written when their
-        batch finishes. 1: one run per task.
+        lockstep batches of up to this many (:func:`run_points`; locally, no more than it
+        takes to give every worker a batch), written when their batch finishes and retried
+        together. Their metrics equal one run per task's to rounding, so a resumed sweep whose
+        batches regroup matches an uninterrupted one to rounding, not bit for bit. A batch
+        holds all its runs' records in memory. 1: one run per task.
     progress : bool
         tqdm bar over runs.
 
@@ -394,7 +403,10 @@ def run_sweep(
         if bar is not None:
             bar.update(1)
 
-    tasks = batches(todo, check_int(batch, "batch", "run_sweep"))
+    size = check_int(batch, "batch", "run_sweep")
+    if not scheduler:  # as many tasks as workers at least, while there are runs for them
+        size = min(size, max(1, -(-len(todo) // (jobs or default_jobs()))))
+    tasks = batches(todo, size)
     try:
         if todo and scheduler:
             _run_dask(tasks, scheduler, retries, finished)
@@ -415,8 +427,12 @@ def run_sweep(
 
 
 def _task(configs: list[dict[str, Any]], threads: int = 1) -> list[dict[str, Any]]:
-    """One task of a sweep: a single run, or a lockstep batch of runs."""
-    return [run_point(configs[0])] if len(configs) == 1 else run_points(configs, threads)
+    """One task of a sweep: a single run, or a lockstep batch of runs; each record notes the
+    task's size (``batch``)."""
+    records = [run_point(configs[0])] if len(configs) == 1 else run_points(configs, threads)
+    for rec in records:
+        rec["batch"] = len(configs)
+    return records
 
 
 def _run_local(tasks, jobs: int, finished) -> None:
@@ -434,6 +450,11 @@ def _run_local(tasks, jobs: int, finished) -> None:
         for f in as_completed(futures):
             for rec in f.result():
                 finished(rec)
+
+
+def _batch_id(task: list[tuple[str, dict[str, Any]]]) -> str:
+    """A batch's identifier: the hash of its runs' ids (a Dask key no other batch has)."""
+    return "batch-" + hashlib.sha1(",".join(rid for rid, _ in task).encode()).hexdigest()[:12]
 
 
 def _run_dask(tasks, scheduler: str, retries: int, finished) -> None:
@@ -455,7 +476,7 @@ def _run_dask(tasks, scheduler: str, retries: int, finished) -> None:
             client.submit(
                 _task,
                 [cfg for _, cfg in task],
-                key=f"rbfnn-{task[0][0]}" + (f"-{len(task)}" if len(task) > 1 else ""),
+                key="rbfnn-" + (task[0][0] if len(task) == 1 else _batch_id(task)),
                 retries=retries,
                 pure=False,
             )

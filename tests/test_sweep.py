@@ -74,6 +74,20 @@ def test_a_batched_sweep_gives_the_records_of_one_run_per_task(tmp_path):
     assert all("exceeds the" in r["message"] for r in both if r["status"] == "error")
 
 
+def test_a_batch_that_cannot_run_records_each_runs_own_error():
+    from rbfnn.sweep import run_point, run_points
+
+    base = {"robot": "paper_2dof", "controller": "pid", "rate": 100.0}
+    bad = [dict(base, duration=0.001), dict(base, duration=0.001, params={"KI": 0.1})]
+    recs = run_points(bad)
+    assert [r["status"] for r in recs] == ["error", "error"]
+    assert [r["message"] for r in recs] == [run_point(c)["message"] for c in bad]
+    assert "shorter than one control period" in recs[0]["message"]
+    # A bad robot: every run of the batch says so, as alone.
+    recs = run_points([dict(base, robot="no_such_arm", duration=1.0)] * 2)
+    assert all(r["status"] == "error" and "no_such_arm" in r["message"] for r in recs)
+
+
 def test_batches_group_runs_that_can_step_together():
     from rbfnn.sweep import batches
 

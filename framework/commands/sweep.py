@@ -16,7 +16,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="run a grid of experiments (e.g. m x sigma x Gamma), resumable",
         description="Runs every point of the sweep file's [grid] on the [experiment] it "
         "describes (see rbfnn.sweep for the format). Each run's metrics are written to "
-        "OUT/runs/<id>.json as soon as it finishes; a sweep started again skips the runs it "
+        "OUT/runs/<id>.json as soon as it (with --batch, its batch) finishes; a sweep started "
+        "again skips the runs it "
         "has. Ends with OUT/summary.csv and OUT/heatmap.png of MATE over the grid.",
     )
     sp.add_argument("spec", metavar="SWEEP.toml", help="the sweep file")
@@ -36,14 +37,18 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="run on this Dask scheduler's workers instead",
     )
     sp.add_argument(
-        "--retries", type=int, default=2, help="Dask retries of a run whose worker died (default 2)"
+        "--retries",
+        type=int,
+        default=2,
+        help="Dask retries of a run (or batch) whose worker died (default 2)",
     )
     sp.add_argument(
         "--batch",
         type=positive_int,
         default=1,
-        help="step up to this many runs that share robot, duration, rate, substeps and "
-        "integrator together in one lockstep batch (rbfnn.batch); default 1",
+        help="step up to this many runs that share robot, locked joints, duration, rate, "
+        "substeps and integrator together in one lockstep batch (rbfnn.batch), written and "
+        "retried together; default 1",
     )
     sp.add_argument("--quiet", action="store_true", help="no progress bar")
     sp.set_defaults(func=_run)
