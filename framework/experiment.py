@@ -327,16 +327,27 @@ def build_controller(config: ExperimentConfig, nominal: Robot) -> Controller:
     return make_controller(name, **params)
 
 
-def build(config: ExperimentConfig) -> Experiment:
+def build(
+    config: ExperimentConfig,
+    *,
+    robot: Robot | None = None,
+    trajectory: PeriodicTrajectory | None = None,
+) -> Experiment:
     """Robot, reference, plant, nominal model and controller of ``config``.
+
+    Parameters
+    ----------
+    config : ExperimentConfig
+    robot, trajectory : optional
+        Already built for this configuration (runs that share them, e.g. a sweep's batch).
 
     Raises
     ------
     rbfnn.errors.RbfnnError
         Unknown robot or controller, a bad parameter, a reference that cannot fit the limits.
     """
-    robot = build_robot(config)
-    trajectory = build_trajectory(config, robot)
+    robot = build_robot(config) if robot is None else robot
+    trajectory = build_trajectory(config, robot) if trajectory is None else trajectory
     plant = build_plant(config, robot)
     nominal = build_nominal(config, robot)
     controller = build_controller(config, nominal)

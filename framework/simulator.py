@@ -250,7 +250,7 @@ def simulate(
                 FB[k] = fb
                 FF[k] = ff
                 if k % every_state == 0:
-                    snap.take(k, ctrl.state)
+                    snap.take(k, lambda: [ctrl.state()])
                 if callback is not None and k % cb_every == 0:
                     callback = _call_safely(callback, k * dt, q, qd_c[j])
                 for _ in range(substeps):
@@ -473,10 +473,10 @@ SNAPSHOT_BUDGET = 64 * 2**20
 class Snapshots:
     """Snapshots of learned state every ``every`` ticks, within a byte budget per run.
 
-    One object serves one run or the B runs of a batch: :meth:`take` gets the state (a dict)
-    or the states (a list of dicts, in run order) from a callable, and only when some run keeps
-    this snapshot. Each run keeps one snapshot in ``stride``, set by the size of its first one
-    so that the kept ones take at most :data:`SNAPSHOT_BUDGET` bytes plus one snapshot: a large
+    One object serves the B runs of a batch, or a single run (B = 1): :meth:`take` gets their
+    states (a list of dicts, in run order) from a callable, and only when some run keeps this
+    snapshot. Each run keeps one snapshot in ``stride``, set by the size of its first one so
+    that the kept ones take at most :data:`SNAPSHOT_BUDGET` bytes plus one snapshot: a large
     lattice's weights are kept less often than a small network's. A batch keeps for each run
     what its sequential run would, and holds no more.
     """
@@ -491,37 +491,30 @@ class Snapshots:
         )
         self.dt = dt
         self.n_ticks = n_ticks
-        self.kept: list[tuple[int, Any]] = []  # (tick, state), or (tick, states: None if not kept)
+        self.kept: list[tuple[int, list]] = []  # (tick, each run's state or None if not kept)
         self._calls = 0
         self._strides: list[int] | None = None  # one per run, from the first snapshot's size
-        self._batch = False
 
-    def take(self, k: int, get: Callable[[], Any]) -> None:
-        """The snapshot of tick ``k``: ``get()`` returns the state, or a batch's states."""
+    def take(self, k: int, get: Callable[[], list[dict[str, np.ndarray]]]) -> None:
+        """The snapshot of tick ``k``: ``get()`` returns the runs' states."""
         c = self._calls
         self._calls += 1
         if self._strides is None:
-            entry = get()
-            self._batch = isinstance(entry, list)
-            states = entry if self._batch else [entry]
+            states = get()
             calls = max(1, self.n_ticks // self.every)
             sizes = [sum(a.nbytes for a in st.values()) or 1 for st in states]
             self._strides = [max(1, -(-calls * size // SNAPSHOT_BUDGET)) for size in sizes]
         elif all(c % stride for stride in self._strides):
             return  # no run keeps this one: its state is not even copied
         else:
-            entry = get()
-        if self._batch:
-            entry = [st if c % stride == 0 else None for st, stride in zip(entry, self._strides)]
-        self.kept.append((k, entry))
+            states = get()
+        self.kept.append(
+            (k, [st if c % stride == 0 else None for st, stride in zip(states, self._strides)])
+        )
 
-    def extras(self, n_done: int, b: int | None = None) -> dict[str, np.ndarray]:
-        """The snapshots before tick ``n_done`` (of run ``b`` of a batch) as ``Result.extras``."""
-        rows = [
-            (k * self.dt, st if b is None else st[b])
-            for k, st in self.kept
-            if k < n_done and (b is None or st[b] is not None)
-        ]
+    def extras(self, n_done: int, b: int = 0) -> dict[str, np.ndarray]:
+        """Run ``b``'s snapshots before tick ``n_done``, as ``Result.extras``."""
+        rows = [(k * self.dt, st[b]) for k, st in self.kept if k < n_done and st[b] is not None]
         if not rows:
             return {}
         out = {"t_state": np.array([t for t, _ in rows])}

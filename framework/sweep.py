@@ -202,9 +202,7 @@ def run_point(config: dict[str, Any]) -> dict[str, Any]:
 BATCH_KEYS = ("robot", "lock_joints", "duration", "rate", "substeps", "integrator")
 
 #: Settings that make the reference: runs of a batch that agree on them share one.
-_TRAJECTORY_KEYS = (
-    "robot",
-    "lock_joints",
+_TRAJECTORY_KEYS = (  # within a batch, which shares BATCH_KEYS (the robot among them)
     "trajectory",
     "period",
     "harmonics",
@@ -240,15 +238,7 @@ def run_points(configs: list[dict[str, Any]], threads: int = 1) -> list[dict[str
         One record per configuration, in order; ``wall_s`` is the whole batch's.
     """
     from .batch import simulate_batch
-    from .experiment import (
-        Experiment,
-        ExperimentConfig,
-        build_controller,
-        build_nominal,
-        build_plant,
-        build_robot,
-        build_trajectory,
-    )
+    from .experiment import Experiment, ExperimentConfig, build, build_robot, build_trajectory
 
     if len({_key(c, BATCH_KEYS) for c in configs}) > 1:
         raise ParameterError(f"run_points needs configurations that share {BATCH_KEYS}.")
@@ -267,15 +257,7 @@ def run_points(configs: list[dict[str, Any]], threads: int = 1) -> list[dict[str
             key = _key(config, _TRAJECTORY_KEYS)
             if key not in trajectories:
                 trajectories[key] = build_trajectory(cfg, robot)
-            nominal = build_nominal(cfg, robot)
-            exp = Experiment(
-                cfg,
-                robot,
-                trajectories[key],
-                build_plant(cfg, robot),
-                nominal,
-                build_controller(cfg, nominal),
-            )
+            exp = build(cfg, robot=robot, trajectory=trajectories[key])
             exp.controller.setup(robot, exp.trajectory, cfg.control_dt)
             runs.append((i, exp))
         except RbfnnError as exc:  # as run_point records it
@@ -375,6 +357,8 @@ def run_sweep(
     """
     from .parallel import default_jobs
 
+    size = check_int(batch, "batch", "run_sweep")
+    workers = jobs or default_jobs()
     outp = Path(out)
     runs = outp / "runs"
     runs.mkdir(parents=True, exist_ok=True)
@@ -403,15 +387,14 @@ def run_sweep(
         if bar is not None:
             bar.update(1)
 
-    size = check_int(batch, "batch", "run_sweep")
     if not scheduler:  # as many tasks as workers at least, while there are runs for them
-        size = min(size, max(1, -(-len(todo) // (jobs or default_jobs()))))
+        size = min(size, max(1, -(-len(todo) // workers)))
     tasks = batches(todo, size)
     try:
         if todo and scheduler:
             _run_dask(tasks, scheduler, retries, finished)
         elif todo:
-            _run_local(tasks, jobs or default_jobs(), finished)
+            _run_local(tasks, workers, finished)
     finally:
         if bar is not None:
             bar.close()

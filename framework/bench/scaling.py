@@ -7,7 +7,8 @@ whatever n is. This benchmark measures it on generated n-joint chains
 
 - ``nodes`` and ``memory_bytes`` (centres and weights, ``nodes * 4n`` doubles) are computed
   for every scheme, the lattice included;
-- a scheme whose memory fits the budget (``feasible``) is also run: ``kmeans_s`` (placing the
+- a scheme whose memory fits the budget and whose nodes are at most ``max_nodes`` (2,000,000
+  by default) is ``feasible``, and is also run: ``kmeans_s`` (placing the
   nodes), ``step_us`` (the closed-loop tick, 1 kHz by default), ``controller_us`` (the
   controller's step alone) and ``mate_max`` (the largest joint's MATE over the last period,
   after a fixed number of periods).
@@ -28,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from rbfnn.trajectories.limits import sample_period
 
 __all__ = [
     "SCHEMES",
@@ -116,7 +118,7 @@ def scaling_row(
         "robot": robot.name,
     }
     traj = trajectory or _reference(robot)
-    q = traj.evaluate(np.linspace(0.0, traj.period, 1024, endpoint=False))[0]
+    q = sample_period(traj, 1024)[0]
     row["amplitude"] = float(np.max(np.ptp(q, axis=0)) / 2)
     if not row["feasible"]:
         return row
@@ -186,6 +188,8 @@ def run_scaling(
                     f"step {row['step_us']:8.1f} us  MATE {row['mate_max']:.2e} rad"
                     if row["feasible"]
                     else "infeasible (memory budget)"
+                    if row["memory_bytes"] > budget
+                    else "infeasible (node cap)"
                 )
                 + f"  [{time.perf_counter() - t0:.1f} s]"
             )

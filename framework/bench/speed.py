@@ -87,7 +87,7 @@ class ZeroTorque(Controller):
 
 def step_us(
     robot,
-    controller: str | Controller = "rbfnn-o",
+    controller: str | Controller | type[Controller] = "rbfnn-o",
     *,
     integrator: str = "rk4",
     dt: float = 1e-3,
@@ -97,7 +97,7 @@ def step_us(
     """Simulation loop time per closed-loop control tick (one plant step), microseconds."""
     from rbfnn import make_controller, simulate
 
-    ctrl = ZeroTorque() if controller == "zero" else make_controller(controller)
+    ctrl = make_controller(controller)
     res = simulate(
         robot,
         ctrl,
@@ -110,7 +110,13 @@ def step_us(
 
 
 def controller_latency(
-    robot, *, m: int = 50, dt: float = 1e-3, calls: int = 20000, warmup_s: float = 10.0, traj=None
+    robot,
+    *,
+    m: int = 50,
+    dt: float = 1e-3,
+    calls: int = LATENCY_CALLS,
+    warmup_s: float = 10.0,
+    traj=None,
 ) -> np.ndarray:
     """Latencies of RBFNN-O controller calls in a closed loop, as a hardware loop makes them.
 
@@ -225,12 +231,13 @@ def measure_speed(
     out: dict[str, Any] = {}
     details: dict[str, Any] = {"rounds": rounds}
     robots = {name: load(name) for name in dict.fromkeys((step_robot, controller_robot))}
+    refs = {name: reference_for(robot) for name, robot in robots.items()}
     for name, robot in robots.items():
-        traj = reference_for(robot)
+        traj = refs[name]
         log(f"{name}: ABA alone and closed-loop steps at 1 kHz, {rounds} interleaved rounds")
         # name -> (controller, integrator, ABA calls per tick)
         runs = {
-            "rk4_plant": ("zero", "rk4", 4),
+            "rk4_plant": (ZeroTorque, "rk4", 4),
             "rk4_pd": ("pd", "rk4", 4),
             "rk4_rbfnn_o": ("rbfnn-o", "rk4", 4),
             "euler_pd": ("pd", "euler", 1),
@@ -272,7 +279,7 @@ def measure_speed(
     log(f"{step_robot}: batched simulation, B = {batch}, against one run at a time")
     # Each round times one of the batch's runs alone, then the batch: the same controllers,
     # side by side, and the speedup is the median of the rounds' ratios.
-    traj = reference_for(robot)
+    traj = refs[step_robot]
     seq, bat = [], []
     for _ in range(rounds):
         alone = batch_controllers(batch)[0]

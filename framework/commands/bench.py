@@ -39,8 +39,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="node count, memory, step cost and tracking against the number of joints",
         description="On generated n-joint chains and on real arms at their own n: K-means "
         "with m = 20 and m = 50 against the lattice with 3 levels per input. The lattice is "
-        "run while its centres and weights fit the memory budget; past it, its node count "
-        "and memory are still reported, with feasible = false. Writes DIR/scaling.csv, "
+        "run while its centres and weights fit the memory budget and it has at most 2,000,000 "
+        "nodes; past either, its node count and memory are still reported, with feasible = "
+        "false. Writes DIR/scaling.csv, "
         "DIR/scaling.md and log-scale PNG plots.",
     )
     sc.add_argument(

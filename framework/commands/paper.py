@@ -40,7 +40,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--jobs",
         type=positive_int,
         default=None,
-        help="2 runs the extra rows in a second worker beside the paper's (default 1)",
+        help="2 runs the extra rows in a second worker beside the paper's (default 1); with "
+        "--published, workers of the replay (default: the available cores)",
     )
     pp.add_argument(
         "--published",

@@ -47,8 +47,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=positive_int,
         default=1,
         help="step up to this many runs that share robot, locked joints, duration, rate, "
-        "substeps and integrator together in one lockstep batch (rbfnn.batch), written and "
-        "retried together; default 1",
+        "substeps and integrator together in one lockstep batch (rbfnn.batch; locally no more "
+        "than it takes to give every worker a batch), written and retried together; default 1",
     )
     sp.add_argument("--quiet", action="store_true", help="no progress bar")
     sp.set_defaults(func=_run)

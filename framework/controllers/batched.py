@@ -62,8 +62,11 @@ class LoopedStep(BatchStep):
     """One :meth:`Controller.step` call per run (any controller)."""
 
     def __init__(self, ctrls):
+        from .base import check_step_output  # base imports this module
+
         super().__init__(ctrls)
         self.steps = [(b, c.step) for b, c in enumerate(self.ctrls)]
+        self.check = check_step_output
         self.checked = False
 
     def features(self, t, refs):
@@ -74,19 +77,14 @@ class LoopedStep(BatchStep):
         FB = np.empty((self.B, self.nv))
         FF = np.empty((self.B, self.nv))
         rows = self.rows
-        if self.checked:
-            for b, step in self.steps:
-                FB[b], FF[b] = step(E[b], DE[b], Q[b], V[b], rows[b][j])
-        else:
-            # As in simulate: the first tick checks what each controller returns (a scalar
-            # tau_ff would otherwise broadcast silently into FF[b]).
-            from .base import check_step_output  # base imports this module
-
-            for b, step in self.steps:
-                FB[b], FF[b] = check_step_output(
-                    self.ctrls[b], step(E[b], DE[b], Q[b], V[b], rows[b][j]), self.nv
-                )
-            self.checked = True
+        for b, step in self.steps:
+            out = step(E[b], DE[b], Q[b], V[b], rows[b][j])
+            if not self.checked:
+                # As in simulate: the first tick checks what each controller returns (a scalar
+                # tau_ff would otherwise broadcast silently into FF[b]).
+                out = self.check(self.ctrls[b], out, self.nv)
+            FB[b], FF[b] = out
+        self.checked = True
         return FB, FF
 
 
@@ -192,7 +190,9 @@ class _NetGroup:
         self.w0check = np.array([c._w0_check for c in nets])
         self.bound = np.array([c._bound for c in nets])
         self.switched = np.array([c.switched_ for c in nets])
-        from .rbfnn import RBFNN
+        from .rbfnn import RBFNN, network_input
+
+        self.network_input = network_input
 
         # Runs that track one reference get their features in one BLAS product (seeds,
         # widths), when their features are RBFNN's own; made at the first such chunk.
@@ -201,8 +201,6 @@ class _NetGroup:
         self.buf = np.empty((0, self.R, nets[0].rbf_.m))  # reused chunk after chunk
 
     def features(self, t, refs):
-        from .rbfnn import network_input
-
         K = len(t)
         if len(self.buf) < K:
             self.buf = np.empty((K, *self.buf.shape[1:]))
@@ -211,7 +209,7 @@ class _NetGroup:
         if self.plain and all(refs[b] is first for b in self.runs):
             if self.stacked is None:
                 self.stacked = StackedRBF([c.rbf_ for c in self.nets])
-            self.stacked(network_input(*first), out=S)
+            self.stacked(self.network_input(*first), out=S)
         else:
             for r, (c, b) in enumerate(zip(self.nets, self.runs)):
                 S[:, r] = c.features(t, *refs[b])

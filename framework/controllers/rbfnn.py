@@ -160,9 +160,9 @@ class RBFNN(PDController):
                 lv = self.lattice_levels
                 if np.ndim(lv) == 0:
                     levels = lattice_levels_for(Z, check_int(lv, "lattice_levels", "RBFNN"))
+                    c = lattice_centers(levels)
                 else:
-                    levels = [np.asarray(lv, dtype=float).ravel()] * p
-                c = lattice_centers(levels)
+                    c = lattice_centers(lv, p)
         else:
             c = self.centers
         if c.shape[1] != p:
@@ -211,8 +211,9 @@ class RBFNN(PDController):
         robot = self.robot_
         q_d = np.asarray(q_d, dtype=float)
         S = self.rbf_(network_input(q_d, v_d, a_d))
-        e2 = np.asarray(v_d) - v + self.K1_ * robot.difference(q, robot.configuration(q_d))
-        return self.K2_ * e2 + self.learn(e2, S)
+        e = robot.difference(q, robot.configuration(q_d))
+        fb, ff = self.step(e, np.asarray(v_d) - v, q, v, S)
+        return fb + ff
 
     def learn(self, e2: np.ndarray, S: np.ndarray) -> np.ndarray:
         """The network's output ``W^T S`` (nv,), then one step of the learning law.
