@@ -56,21 +56,67 @@ def test_bench_speed_json(tmp_path, monkeypatch):
     ):
         assert np.isfinite(fig[key]) and fig[key] > 0, key
     assert fig["step_ratio_rk4"] > 0.9
+    from rbfnn.bench.peers import installed_peers
+
+    peers = fig["details"].get("peers", {})
+    assert sorted(peers) == sorted(installed_peers())
+    for v in peers.values():
+        assert v["step_us"] > 0 and v["rbfnn_ratio"] > 0 and 0 < v["four_aba_ratio"] < 100
+
+
+def _random_state(r):
+    rng = np.random.default_rng(1)
+    return r.random_configuration(rng), rng.normal(size=r.nv), rng.normal(size=r.nv)
 
 
 def test_mujoco_peer_integrates_the_same_dynamics():
     mujoco = pytest.importorskip("mujoco")
-    from rbfnn.bench.mujoco_peer import mjcf_from_model
+    from rbfnn.bench.peer_models import mjcf_from_model
 
     for name in ("paper_2dof", "ur5"):
         r = rbfnn.robots.load(name)
         m = mujoco.MjModel.from_xml_string(mjcf_from_model(r.model))
         d = mujoco.MjData(m)
-        rng = np.random.default_rng(1)
-        q, v, tau = r.random_configuration(rng), rng.normal(size=r.nv), rng.normal(size=r.nv)
+        q, v, tau = _random_state(r)
         d.qpos[:], d.qvel[:], d.ctrl[:] = q, v, tau
         mujoco.mj_forward(m, d)
         np.testing.assert_allclose(d.qacc, r.aba(q, v, tau), atol=1e-8)
+
+
+def test_drake_peer_integrates_the_same_dynamics():
+    pytest.importorskip("pydrake")
+    from rbfnn.bench.peers import drake_plant
+
+    for name in ("paper_2dof", "ur5"):
+        r = rbfnn.robots.load(name)
+        plant = drake_plant(r, 0.0)
+        ctx = plant.CreateDefaultContext()
+        q, v, tau = _random_state(r)
+        plant.SetPositions(ctx, q)
+        plant.SetVelocities(ctx, v)
+        plant.get_applied_generalized_force_input_port().FixValue(ctx, tau)
+        qdd = plant.EvalTimeDerivatives(ctx).CopyToVector()[r.nv :]
+        np.testing.assert_allclose(qdd, r.aba(q, v, tau), atol=1e-8)
+
+
+@pytest.mark.parametrize(
+    "key, tol",
+    # MuJoCo's RK4 is rbfnn's RK4; Drake's RK3 is one order lower; its discrete plant is a
+    # first-order implicit step, so 1 ms steps leave it about 3e-4 rad away after 0.5 s.
+    [("mujoco_rk4", 1e-10), ("drake_rk3", 1e-8), ("drake_discrete", 2e-3)],
+)
+def test_each_peer_loop_closes_the_same_loop_as_rbfnn(key, tol):
+    from rbfnn.bench.peers import PEERS, peer_run
+    from rbfnn.bench.speed import reference_for
+
+    pytest.importorskip(PEERS[key][0])
+    r = rbfnn.robots.load("ur5")
+    # rbfnn's tick k holds the state at t = k dt, so tick 500 is the peers' end after 0.5 s.
+    res = rbfnn.simulate(r, "pd", reference_for(r), duration=0.501, control_dt=1e-3)
+    us, q = peer_run(key, r, seconds=0.5)
+    assert us > 0
+    np.testing.assert_allclose(q, res.q[500], atol=tol)
+    assert np.abs(q - res.q[0]).max() > 5 * max(tol, 2e-3)  # the arm moved well past tol
 
 
 def test_bench_scaling_rows_nodes_and_feasibility(tmp_path):

@@ -6,10 +6,15 @@ run says more than an absolute time. Each ratio is taken within a round (a step 
 timed just before it) and the median of those is reported.
 
 The headline step figures (``step_rk4_us``, ``step_ratio_rk4``, ``step_euler_us``) are the
-1 kHz closed-loop tick with PD, the simplest real controller, as in the peers' comparison
-(MuJoCo's loop with a Python PD controller): they measure the simulator. The same tick with
-RBFNN-O, and with the plant alone, are in ``details``; the RBFNN-O call alone is the controller
-latency.
+1 kHz closed-loop tick with PD, the simplest real controller, as in the peers' loops: they
+measure the simulator. The same tick with RBFNN-O, and with the plant alone, are in
+``details``; the RBFNN-O call alone is the controller latency.
+
+When MuJoCo or Drake is installed, their Python loops with the same PD controller on the same
+arm (:mod:`rbfnn.bench.peers`) are timed in the same rounds as the step-robot ticks, and
+``details.peers`` gives, per peer, its step time, rbfnn's RK4 tick with PD against it, and
+rbfnn's four ABA calls alone against it (the floor of any tick made of four Python ``pin.aba``
+calls), each ratio the median of the rounds' ratios.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..controllers import Controller
+from .peers import PEERS, installed_peers, peer_run
 
 __all__ = [
     "ZeroTorque",
@@ -243,18 +249,40 @@ def measure_speed(
             "euler_pd": ("pd", "euler", 1),
             "euler_rbfnn_o": ("rbfnn-o", "euler", 1),
         }
-        series: dict[str, list[float]] = {k: [] for k in ("aba", *runs)}
+        peers = installed_peers() if name == step_robot and robot.nq == robot.nv else []
+        if peers:
+            log(f"{name}: and, in the same rounds, the peers' Python loops: {', '.join(peers)}")
+        series: dict[str, list[float]] = {k: [] for k in ("aba", *runs, *peers)}
         for _ in range(rounds):
             series["aba"].append(aba_us(robot))
             for key, (ctrl, integ, _) in runs.items():
                 series[key].append(
                     step_us(robot, ctrl, integrator=integ, seconds=seconds, traj=traj)
                 )
+            for key in peers:
+                series[key].append(peer_run(key, robot, seconds=max(seconds, 1.0))[0])
         det: dict[str, Any] = {"nv": robot.nv, "aba_us": statistics.median(series["aba"])}
         for key, (_, _, calls) in runs.items():
             det[f"step_{key}_us"] = statistics.median(series[key])
             det[f"ratio_{key}"] = _round_ratio(series[key], series["aba"], calls)
         details[name] = det
+        if peers:
+            details["peers"] = {
+                key: {
+                    "robot": name,
+                    "label": PEERS[key][1],
+                    "step_us": statistics.median(series[key]),
+                    # rbfnn's RK4 tick with PD, and its four ABA calls alone, against the peer's
+                    # step, each ratio within a round.
+                    "rbfnn_ratio": statistics.median(
+                        r / p for r, p in zip(series["rk4_pd"], series[key])
+                    ),
+                    "four_aba_ratio": statistics.median(
+                        4 * a / p for a, p in zip(series["aba"], series[key])
+                    ),
+                }
+                for key in peers
+            }
         if name == step_robot:
             out["aba_us"] = det["aba_us"]
             out["step_rk4_us"] = det["step_rk4_pd_us"]
@@ -301,22 +329,8 @@ def measure_speed(
         run = run_paper(progress=False)
         out["paper_s"] = time.perf_counter() - t0
         details["paper"] = run.timing
-    mj = _mujoco(robots[step_robot])
-    if mj is not None:
-        details["mujoco_step_us"] = mj
     out["details"] = details
     return out
-
-
-def _mujoco(robot) -> float | None:
-    """MuJoCo's Python stepping loop with a Python PD controller on the same arm, if installed."""
-    try:
-        import mujoco  # noqa: F401
-    except ImportError:
-        return None
-    from .mujoco_peer import mujoco_step_us
-
-    return mujoco_step_us(robot)
 
 
 def format_speed(fig: dict[str, Any]) -> str:
@@ -351,9 +365,10 @@ def format_speed(fig: dict[str, Any]) -> str:
     )
     if "paper_s" in fig:
         lines.append(f"paper experiment end to end: {fig['paper_s']:.1f} s")
-    if "mujoco_step_us" in d:
+    for v in d.get("peers", {}).values():
         lines.append(
-            f"MuJoCo, Python loop with a Python PD controller: {d['mujoco_step_us']:.1f}"
-            " us per 1 ms RK4 step"
+            f"{v['label']}, PD in Python, {v['robot']}: {v['step_us']:.1f} us per 1 ms step; "
+            f"rbfnn's RK4 tick with PD = {v['rbfnn_ratio']:.2f} x that, its four ABA calls "
+            f"alone = {v['four_aba_ratio']:.2f} x"
         )
     return "\n".join(lines)

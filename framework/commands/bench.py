@@ -23,7 +23,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "semi-implicit Euler) on UR5 and Panda, the RBFNN-O controller call alone (p50, p99 "
         "of each round's 20,000 calls of one closed loop), a B-run batch against one of its "
         "runs alone in the same round, and the paper experiment end to end. Prints ratios. If "
-        "mujoco is installed, MuJoCo's Python stepping loop on the same arm too.",
+        "mujoco or drake is installed (the peers extra), their Python stepping loops with the "
+        "same PD controller on the same arm too, in the same rounds.",
     )
     sp.add_argument("--rounds", type=positive_int, default=5, help="interleaved rounds")
     sp.add_argument(
