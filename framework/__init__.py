@@ -31,6 +31,7 @@ from .errors import (
     SimulationDiverged,
     TrajectoryError,
     URDFError,
+    ViewerError,
 )
 from .metrics import compute_metrics
 from .rbf import GaussianRBF
@@ -62,4 +63,5 @@ __all__ = [
     "TrajectoryError",
     "ParameterError",
     "SimulationDiverged",
+    "ViewerError",
 ]

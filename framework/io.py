@@ -15,7 +15,16 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
 
-__all__ = ["atomic_write", "atomic_writer", "write_json", "write_text"]
+from .errors import ParameterError
+
+__all__ = [
+    "atomic_write",
+    "atomic_writer",
+    "write_json",
+    "write_text",
+    "prepare_output_dir",
+    "prepare_output_file",
+]
 
 
 @contextmanager
@@ -63,3 +72,86 @@ def write_text(path: str | os.PathLike, text: str) -> Path:
 def write_json(path: str | os.PathLike, obj: Any) -> Path:
     """Write JSON atomically, indented, with NaN/Inf refused (they are not JSON)."""
     return write_text(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
+
+
+def _writable_dir(folder: Path, option: str, shown: Path, what: str) -> None:
+    """Create ``folder`` if missing and prove it writable by making (and removing) a file."""
+    for p in (folder, *folder.parents):  # the nearest existing ancestor must be a folder
+        if p.exists():
+            if not p.is_dir():
+                reason = "it is an existing file" if p == shown else f"{str(p)!r} is a file"
+                raise ParameterError(
+                    f"The '{option}' option must be {what}. Got {str(shown)!r} instead ({reason})."
+                )
+            break
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".rbfnn-probe.", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ParameterError(
+            f"The '{option}' option must be {what}. Got {str(shown)!r} instead "
+            f"({exc.strerror or exc})."
+        ) from None
+
+
+def prepare_output_dir(path: str | os.PathLike, option: str = "--out") -> Path:
+    """Check, before any work, that results can be written into the folder ``path``.
+
+    The folder (and its parents) is created if missing, so that a long run cannot end in an
+    error about its output.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output folder.
+    option : str
+        The option or parameter that named it, for the message (e.g. ``"--out"``).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        ``path`` is an existing file, or cannot be created or written to.
+    """
+    dest = Path(path)
+    _writable_dir(dest, option, dest, "a folder that can be created and written to")
+    return dest
+
+
+def prepare_output_file(path: str | os.PathLike, option: str = "--json") -> Path:
+    """Check, before any work, that the file ``path`` can be written (atomically).
+
+    Its folder is created if missing; an existing file is fine (it will be replaced).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    option : str
+        The option or parameter that named it, for the message (e.g. ``"--json"``).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        ``path`` is a folder, or its folder is a file or cannot be created or written to.
+    """
+    dest = Path(path)
+    what = "a file path in a folder that can be created and written to"
+    if dest.is_dir():
+        raise ParameterError(
+            f"The '{option}' option must be {what}. Got {str(dest)!r} instead "
+            "(it is an existing folder)."
+        )
+    _writable_dir(dest.parent, option, dest, what)
+    return dest

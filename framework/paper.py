@@ -9,6 +9,7 @@ beside them. Table I is the MAAE/MATE over 1990-2000 s.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
@@ -28,6 +29,7 @@ __all__ = [
     "paper_centers",
     "paper_controller",
     "run_paper",
+    "table_window",
     "PaperRun",
     "format_table",
 ]
@@ -126,6 +128,22 @@ def paper_controller(name: str, centers: np.ndarray | None = None):
     raise KeyError(name)
 
 
+def table_window(duration: float) -> tuple[float, float]:
+    """Table I's window for a run of ``duration`` s: its last ``PAPER["window_s"]`` = 10 s.
+
+    A run shorter than that is indexed over all of it, ``(0, duration)``, with a
+    :class:`UserWarning` (its numbers are not comparable with the paper's).
+    """
+    span = PAPER["window_s"]
+    if duration < span:
+        warnings.warn(
+            f"The paper run ({duration:g} s) is shorter than Table I's {span:g} s window; its "
+            f"indices are over the whole run, 0-{duration:g} s.",
+            stacklevel=3,
+        )
+    return (max(0.0, duration - span), float(duration))
+
+
 @dataclass
 class PaperRun:
     """What :func:`run_paper` measured.
@@ -187,7 +205,8 @@ def run_paper(
     Parameters
     ----------
     duration : float
-        Simulated seconds (paper: 2000). The table window is the last 10 s.
+        Simulated seconds (paper: 2000). The table window is the last 10 s, or the whole run
+        if it is shorter (with a warning; :func:`table_window`).
     rows : tuple of str
         Which controllers to run.
     centers : numpy.ndarray, shape (20, 6), optional
@@ -202,7 +221,9 @@ def run_paper(
     PaperRun
     """
     from .parallel import run_tasks
+    from .validation import check_positive_scalar
 
+    duration = check_positive_scalar(duration, "duration", "run_paper")
     t0 = time.perf_counter()
     if centers is None:
         centers = paper_centers()
@@ -233,7 +254,7 @@ def run_paper(
     simulate_s = time.perf_counter() - t1
     results = {r.meta["row"]: r for group in out for r in group}
     results = {name: results[name] for name in rows}
-    window = (duration - PAPER["window_s"], duration)
+    window = table_window(duration)
     metrics = {}
     for name, res in results.items():
         metrics[name] = res.metrics(window) if len(res) else {}

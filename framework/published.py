@@ -32,7 +32,8 @@ from typing import Any
 import numpy as np
 
 from .errors import ParameterError
-from .paper import PAPER_ROWS
+from .paper import PAPER, PAPER_ROWS
+from .validation import check_positive_scalar
 
 __all__ = [
     "DIFFERENCES",
@@ -200,19 +201,31 @@ def load_centers(path: str | os.PathLike) -> np.ndarray:
     Raises
     ------
     rbfnn.errors.ParameterError
-        Missing file, not numbers, or not shape (m, 6).
+        Missing file, a directory, not numbers, not shape (m, 6), or a NaN/Inf (named by row
+        and column).
     """
     p = Path(path)
+    expected = "expected a CSV file of 6 numbers a row"
+    if p.is_dir():
+        raise ParameterError(f"{p}: is a directory; {expected}.")
     if not p.is_file():
-        raise ParameterError(f"{p}: no such centres file; expected a CSV of 6 numbers a row.")
+        raise ParameterError(f"{p}: no such centres file; {expected}.")
     try:
         c = np.loadtxt(p, delimiter=",", comments="#", ndmin=2)
-    except ValueError as exc:
+    except (ValueError, UnicodeDecodeError) as exc:
         raise ParameterError(f"{p}: not a CSV of numbers ({exc}).") from None
-    if c.ndim != 2 or c.shape[1] != 6 or len(c) < 1 or not np.all(np.isfinite(c)):
+    if c.ndim != 2 or c.shape[1] != 6 or len(c) < 1:
         raise ParameterError(
             f"{p}: expected one centre a row with 6 columns (q_d1, q_d2, dq_d1, dq_d2, ddq_d1, "
             f"ddq_d2). Got an array of shape {c.shape} instead."
+        )
+    bad = np.argwhere(~np.isfinite(c))
+    if len(bad):
+        i, j = bad[0]
+        col = ("q_d1", "q_d2", "dq_d1", "dq_d2", "ddq_d1", "ddq_d2")[j]
+        raise ParameterError(
+            f"{p}: centre {i + 1} (data row {i + 1}, comments not counted), column {j + 1} "
+            f"({col}) is {c[i, j]}; expected finite numbers."
         )
     return c
 
@@ -265,7 +278,7 @@ def replay(
         procedure.
     duration : float
         Simulated seconds (2000 in the paper; the index window is the last 100 s, or the last
-        10 s, 1990-2000 s, when ``signed_max_100s`` is fixed).
+        10 s, 1990-2000 s, when ``signed_max_100s`` is fixed). At least the window.
     jobs : int
         Worker processes (the rows are independent).
     progress : bool
@@ -288,6 +301,15 @@ def replay(
             f"replay: unknown difference(s) {unknown} or row(s); expected differences from "
             f"{sorted(DIFFERENCES)} and rows from {list(PAPER_ROWS)}."
         )
+    window = 10001 if "signed_max_100s" not in fix else 1001
+    duration = check_positive_scalar(duration, "duration", "replay")
+    h = PAPER["control_dt"]
+    if int(round(duration / h)) + 1 < window:  # the samples _replay_row stores
+        raise ParameterError(
+            f"The 'duration' parameter of replay must be at least {(window - 1) * h:g} s, the "
+            f"published index window (the last {window} samples at {h:g} s). Got {duration:g} "
+            "instead."
+        )
     t0 = time.perf_counter()
     if centers is None and "RBFNN-O" in rows:
         centers = paper_centers()
@@ -297,7 +319,6 @@ def replay(
     )
     N = len(out[0][0])
     t = np.arange(N) * (duration / (N - 1))
-    window = 10001 if "signed_max_100s" not in fix else 1001
     metrics = {}
     for row, (E, KR, _) in zip(rows, out):
         if "signed_max_100s" in fix:
@@ -340,7 +361,7 @@ def _replay_row(row: str, centers, fix: tuple[str, ...], duration: float, progre
     The 2-DOF arithmetic is done on Python floats, as the scripts' scalar code does it; the
     RBFNN rows call the framework's controller.
     """
-    from .paper import PAPER, paper_controller, paper_setup
+    from .paper import paper_controller, paper_setup
 
     robot, traj = paper_setup()
     P = arm_parameters(robot)

@@ -142,25 +142,55 @@ class Result:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Result:
-        """Read a result written by :meth:`save` (``allow_pickle=False``)."""
+        """Read a result written by :meth:`save` (``allow_pickle=False``).
+
+        Raises
+        ------
+        rbfnn.errors.ParameterError
+            No such file, a directory, or a file that is not an rbfnn result (not a ``.npz``
+            archive, or one without the result's header and arrays).
+        """
+        import zipfile
+
         p = Path(path)
+        expected = "expected a .npz written by Result.save"
+        if p.is_dir():
+            raise ParameterError(f"{p}: is a directory; {expected}.")
         if not p.is_file():
+            raise ParameterError(f"{p}: no such result file; {expected}.")
+        # np.load would take any other file for a pickle (and advise loading it unsafely).
+        if not zipfile.is_zipfile(p):
             raise ParameterError(
-                f"{p}: no such result file; expected a .npz written by Result.save."
+                f"{p}: not a readable rbfnn result file (not a .npz archive); {expected}."
             )
         try:
             with np.load(p, allow_pickle=False) as z:
+                missing = [k for k in ("header_json", *_ARRAYS) if k not in z.files]
+                if missing:
+                    raise ParameterError(
+                        f"{p}: not a readable rbfnn result file (no {', '.join(missing)} in the "
+                        f"archive); {expected}."
+                    )
                 header = json.loads(bytes(z["header_json"]).decode("utf-8"))
+                if not isinstance(header, dict) or not str(header.get("format", "")).startswith(
+                    "rbfnn-result/"
+                ):
+                    raise ParameterError(
+                        f"{p}: not a readable rbfnn result file (its header has no rbfnn-result "
+                        f"format); {expected}."
+                    )
                 arrays = {k: z[k] for k in _ARRAYS}
                 extras = {k[len("extra__") :]: z[k] for k in z.files if k.startswith("extra__")}
-        except (OSError, ValueError, KeyError) as exc:
+        except ParameterError:
+            raise
+        except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
             raise ParameterError(
-                f"{p}: not a readable rbfnn result ({type(exc).__name__}: {exc})."
+                f"{p}: not a readable rbfnn result ({type(exc).__name__}: {exc}); {expected}."
             ) from None
         return cls(
             **arrays,
-            status=header["status"],
-            message=header["message"],
+            status=header.get("status", "success"),
+            message=header.get("message", ""),
             meta=header.get("meta", {}),
             extras=extras,
         )

@@ -15,6 +15,7 @@ import logging
 import time
 import warnings
 from collections.abc import Callable
+from contextlib import suppress
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -31,12 +32,31 @@ if TYPE_CHECKING:
     from rbfnn.robots import Robot
     from rbfnn.trajectories import PeriodicTrajectory
 
-__all__ = ["simulate", "INTEGRATORS", "Plant"]
+__all__ = ["simulate", "INTEGRATORS", "Plant", "SimulationInterrupted"]
 
 INTEGRATORS = ("rk4", "euler")
 
 #: Bytes the precomputed features of one chunk of ticks may take.
 FEATURE_BUDGET = 256 * 2**20
+
+
+class SimulationInterrupted(KeyboardInterrupt):
+    """Ctrl-C (KeyboardInterrupt) during :func:`simulate`, holding the ticks done so far.
+
+    It is still a KeyboardInterrupt (code that stops on Ctrl-C stops on it), not an
+    :class:`~rbfnn.errors.RbfnnError`.
+
+    Parameters
+    ----------
+    message : str
+        Names the simulated time at which the run was interrupted.
+    result : rbfnn.Result
+        The ticks done before the interrupt, with ``status == "interrupted"``.
+    """
+
+    def __init__(self, message: str, result: Any = None) -> None:
+        self.result = result
+        super().__init__(message)
 
 
 def chunk_for(ctrls: Controller | list[Controller], chunk: int) -> int:
@@ -158,6 +178,8 @@ def simulate(
     on_divergence : {"raise", "return"}
         Raise :class:`~rbfnn.errors.SimulationDiverged` (holding the partial result in
         ``.result``), or return the partial result with ``status == "diverged"``.
+        A KeyboardInterrupt (Ctrl-C) always raises :class:`SimulationInterrupted`, which holds
+        the ticks done so far in ``.result`` (``status == "interrupted"``).
     torque_limit : bool or array_like of shape (nv,)
         Saturate the applied torque: True at the plant URDF's effort limits, or at the given
         limits (N m). The recorded ``tau_fb``/``tau_ff`` are the controller's commands; how
@@ -222,8 +244,12 @@ def simulate(
     every_state = snap.every
     precompute = 0.0
     wall0 = time.perf_counter()
+    base = k = 0
+    interrupted = True  # until the loop ends without a KeyboardInterrupt
 
-    with np.errstate(all="ignore"):  # divergence is detected below, not by warnings
+    # Ctrl-C is caught around the loop, not per tick, so the loop costs what it did.
+    with np.errstate(all="ignore"), suppress(KeyboardInterrupt):
+        # divergence is detected below, not by warnings
         chunk = chunk_for(ctrl, chunk)
         for base in range(0, n_ticks, chunk):
             stop = min(n_ticks, base + chunk)
@@ -282,6 +308,22 @@ def simulate(
                 break
             if bar is not None:
                 bar.update((stop - base) * dt)
+        interrupted = False
+    if interrupted:
+        # Ticks before k are complete (k < base: chunk ``base`` had not started).
+        n_done = max(k, base)
+        interrupt_message = (
+            f"The simulation was interrupted at t = {n_done * dt:.6g} s of {n_ticks * dt:.6g} s."
+        )
+        status, message = "interrupted", interrupt_message
+        if n_done > base:  # the part of the chunk done gets the chunk's own checks
+            with np.errstate(all="ignore"):
+                if vector_space:
+                    rec.errors(base, n_done)
+                bad = rec.first_bad(base, n_done, vbound, Q[n_done - 1], V[n_done - 1])
+            if bad is not None:
+                n_done, joint = bad
+                status, message = "diverged", divergence_message(robot, n_done, dt, joint, vbound)
     if bar is not None:
         bar.close()
     meta = run_meta(
@@ -299,6 +341,8 @@ def simulate(
     if lim is not None:
         meta["saturation"] = saturation_log(FB[:n_done] + FF[:n_done], lim, dt, robot)
     res = rec.result(n_done, status, message, meta, snap.extras(n_done))
+    if interrupted:
+        raise SimulationInterrupted(interrupt_message, res)
     if status != "success" and on_divergence == "raise":
         raise SimulationDiverged(message, res)
     return res
@@ -538,6 +582,9 @@ def run_meta(robot, ctrl, trajectory, plant, dt, substeps, integrator, n_ticks, 
     """JSON-able settings of a run, stored in ``Result.meta``."""
     return {
         "robot": robot.name,
+        # Enough to load the same arm again (``rbfnn view`` rebuilds it from these).
+        "urdf": None if robot.urdf_path is None else str(robot.urdf_path),
+        "locked": {k: float(v) for k, v in robot.locked.items()},
         "joint_names": robot.joint_names,
         "nq": robot.nq,
         "nv": robot.nv,

@@ -88,6 +88,68 @@ class SweepSpec:
         for values in itertools.product(*(self.grid[k] for k in keys)):
             yield dict(zip(keys, values))
 
+    def check(self) -> None:
+        """Check what every grid point shares, before any run.
+
+        The robots load (each value of ``robot`` with each of ``lock_joints``), every value
+        of a grid key that is an experiment setting is valid on the base, and every other key,
+        in ``[grid]`` or ``[experiment.params]``, is a parameter of each controller of the
+        sweep whose values it accepts. What only a run can tell (a controller's setup on the
+        arm, a diverged run) is left to the runs, which record it.
+
+        Raises
+        ------
+        rbfnn.errors.ParameterError
+            Naming the sweep file, the key and the valid choices.
+        """
+        from .controllers import make_controller, parameter_names
+        from .experiment import ExperimentConfig, build_robot
+
+        src, settings = self.source, _settings()
+        try:
+            base = ExperimentConfig.from_dict(self.base)
+        except RbfnnError as exc:
+            raise ParameterError(f"{src}: [experiment]: {exc}") from None
+        for k, values in self.grid.items():
+            for v in values if k in settings else ():
+                try:
+                    ExperimentConfig.from_dict({**self.base, k: v})
+                except RbfnnError as exc:
+                    raise ParameterError(f"{src}: [grid] {k} = {v!r}: {exc}") from None
+        for robot, locks in itertools.product(
+            self.grid.get("robot", [base.robot]), self.grid.get("lock_joints", [base.lock_joints])
+        ):
+            try:
+                build_robot(base.replace(robot=robot, lock_joints=locks))
+            except RbfnnError as exc:
+                raise ParameterError(f"{src}: robot {robot!r}: {exc}") from None
+        fixed = dict(base.params)
+        keys = [k for k in self.grid if k not in settings]
+        for name in self.grid.get("controller", [base.controller]):
+            valid = parameter_names(name)
+            if valid is not None:
+                for where, names in (("[experiment.params]", list(fixed)), ("[grid]", keys)):
+                    unknown = [k for k in names if k not in valid]
+                    if unknown:
+                        what, also = "is not a parameter", ""
+                        if where == "[grid]":
+                            what = "is neither an experiment setting nor a parameter"
+                            also = f"; experiment settings: {', '.join(sorted(settings))}"
+                        raise ParameterError(
+                            f"{src}: {where} key {unknown[0]!r} {what} of controller {name!r}; "
+                            f"its parameters: {', '.join(valid)}{also}."
+                        )
+            try:
+                make_controller(name, **fixed)
+            except RbfnnError as exc:
+                raise ParameterError(f"{src}: [experiment.params]: {exc}") from None
+            for k in keys:
+                for v in self.grid[k]:
+                    try:
+                        make_controller(name, **{**fixed, k: v})
+                    except RbfnnError as exc:
+                        raise ParameterError(f"{src}: [grid] {k} = {v!r}: {exc}") from None
+
     def config(self, point: dict[str, Any]) -> dict[str, Any]:
         """The full :class:`ExperimentConfig` dict of one grid point.
 
@@ -119,8 +181,10 @@ def load_spec(path: str | os.PathLike) -> SweepSpec:
     Raises
     ------
     rbfnn.errors.ParameterError
-        Missing file, bad TOML, no grid, a grid value that is not a non-empty list, or an
-        experiment setting that does not exist; the message names the file and the key.
+        Missing file, bad TOML, no grid, a grid value that is not a non-empty list, an
+        experiment setting or controller parameter that does not exist, a bad value of one, or
+        a robot that does not load (:meth:`SweepSpec.check`); the message names the file and
+        the key.
     """
     import tomllib
 
@@ -135,9 +199,8 @@ def load_spec(path: str | os.PathLike) -> SweepSpec:
 
 
 def spec_from_dict(doc: dict[str, Any], source: str = "<spec>") -> SweepSpec:
-    """A :class:`SweepSpec` from the parsed TOML document (see :func:`load_spec`)."""
-    from .experiment import ExperimentConfig
-
+    """A :class:`SweepSpec` from the parsed TOML document (see :func:`load_spec`), checked with
+    :meth:`SweepSpec.check`."""
     unknown = sorted(set(doc) - {"experiment", "grid", "output"})
     if unknown:
         raise ParameterError(
@@ -154,10 +217,6 @@ def spec_from_dict(doc: dict[str, Any], source: str = "<spec>") -> SweepSpec:
             )
     if "params" in grid:
         raise ParameterError(f"{source}: 'params' cannot be a grid key; name the parameters.")
-    try:  # checks the base settings (names and values) once, before any run
-        ExperimentConfig.from_dict(base)
-    except RbfnnError as exc:
-        raise ParameterError(f"{source}: [experiment]: {exc}") from None
     out = doc.get("output", {})
     heatmap = tuple(out.get("heatmap", list(grid)[:2]))
     missing = [k for k in heatmap if k not in grid]
@@ -165,7 +224,9 @@ def spec_from_dict(doc: dict[str, Any], source: str = "<spec>") -> SweepSpec:
         raise ParameterError(
             f"{source}: [output] heatmap must name one or two grid keys. Got {list(heatmap)}."
         )
-    return SweepSpec(base=base, grid=grid, heatmap=heatmap, source=source)
+    spec = SweepSpec(base=base, grid=grid, heatmap=heatmap, source=source)
+    spec.check()  # what every point shares (names, values, the robot), once, before any run
+    return spec
 
 
 def point_id(config: dict[str, Any]) -> str:
@@ -353,11 +414,18 @@ def run_sweep(
     Returns
     -------
     list of dict
-        One record per grid point, in grid order.
+        One record per grid point, in grid order. ``OUT/heatmap.png`` exists afterwards only
+        if one could be drawn (some run has a finite MATE).
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        What every point shares is wrong (:meth:`SweepSpec.check`); nothing has run.
     """
     from .parallel import default_jobs
 
     size = check_int(batch, "batch", "run_sweep")
+    spec.check()  # errors every point would share end the sweep here, not once per point
     workers = jobs or default_jobs()
     outp = Path(out)
     runs = outp / "runs"
@@ -405,6 +473,8 @@ def run_sweep(
     try:
         heatmap(spec, records, outp / "heatmap.png")
     except ValueError as exc:  # nothing finite to draw
+        # No file then, not an earlier sweep's: OUT/heatmap.png exists iff it shows these runs.
+        (outp / "heatmap.png").unlink(missing_ok=True)
         log(f"no heatmap: {exc}")
     return records
 

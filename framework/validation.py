@@ -14,9 +14,10 @@ __all__ = ["as_gain", "check_positive_scalar", "check_int", "check_choice", "fmt
 
 
 def fmt(value: object) -> str:
-    """Render a value for an error message (arrays as short lists)."""
+    """Render a value for an error message (arrays as short lists, on one line)."""
     if isinstance(value, np.ndarray):
-        return np.array2string(value, separator=", ", threshold=8, precision=6)
+        text = np.array2string(value, separator=", ", threshold=8, precision=6)
+        return " ".join(text.split())  # the CLI prints an error as one line
     return repr(value) if isinstance(value, str) else str(value)
 
 

@@ -233,7 +233,8 @@ ROBOTS: dict[str, RobotEntry] = {
     )
 }
 
-_CHAIN = re.compile(r"chain(\d+)(?::(\d+))?")
+# "chain5:3", and "chain5-s3", the name that arm gets (and results store).
+_CHAIN = re.compile(r"chain(\d+)(?:(?::|-s)(\d+))?")
 
 
 def robot_data_dir() -> Path:
@@ -309,9 +310,16 @@ def entry(name: str) -> RobotEntry:
 
 def _load_entry(e: RobotEntry, **kwargs) -> Robot:
     path = e.path()
-    lock = kwargs.pop("lock_joints", None)
-    if lock is None and (e.keep is not None or e.lock):
-        lock = _entry_locks(e, path)
+    extra = kwargs.pop("lock_joints", None)
+    lock = _entry_locks(e, path) if (e.keep is not None or e.lock) else {}
+    # A user's locks add to the entry's: locking panda_joint7 must not unlock the fingers. A
+    # value given (dict) wins; a bare name keeps the entry's value, or 0 for a new joint.
+    if isinstance(extra, dict):
+        lock.update(extra)
+    else:
+        for n in extra or ():
+            lock.setdefault(n, 0.0)
+    lock = lock or None
     kwargs.setdefault("name", e.name)
     robot = Robot.from_urdf(path, lock_joints=lock, **kwargs)
     robot.tool_frame = e.tool
@@ -355,11 +363,15 @@ def load(name_or_path: str | os.PathLike, **kwargs) -> Robot:
     ----------
     name_or_path : str or os.PathLike
         A name from :func:`available` (``"paper_2dof"``, ``"ur5"``, ``"panda"``, ...),
-        ``"chain<N>"`` or ``"chain<N>:<seed>"`` for a generated arm (:func:`rbfnn.robots.chain`),
+        ``"chain<N>"`` or ``"chain<N>:<seed>"`` for a generated arm (:func:`rbfnn.robots.chain`;
+        ``"chain<N>-s<seed>"``, the name such an arm gets and results store, is accepted too),
         or a path to a ``.urdf`` file.
     **kwargs
         Passed to :meth:`Robot.from_urdf` (``lock_joints``, ``package_dirs``, ``name``). For a
-        registered arm, ``lock_joints`` replaces the entry's own locks.
+        registered arm, ``lock_joints`` adds to the entry's own locks (the Panda's fingers stay
+        locked when ``lock_joints=["panda_joint7"]``); a value given in a dict for one of the
+        entry's joints replaces the entry's. To load the file without the entry's locks, use
+        ``Robot.from_urdf(entry(name).path())``.
 
     Raises
     ------

@@ -56,7 +56,8 @@ class Robot:
     lower, upper : numpy.ndarray, shape (nq,)
         Position limits (rad or m); ``-inf``/``inf`` where the URDF has none.
     velocity_limit, effort_limit : numpy.ndarray, shape (nv,)
-        Velocity (rad/s) and effort (N m) limits; ``inf`` where the URDF gives 0 or none.
+        Velocity (rad/s, m/s) and effort (N m, N) limits; ``inf`` where the URDF gives 0 or
+        none. :meth:`units` says which unit each joint uses.
     """
 
     def __init__(
@@ -204,6 +205,29 @@ class Robot:
         return np.where(e > 0, e, np.inf)
 
     @property
+    def prismatic(self) -> np.ndarray:
+        """bool array, shape (nv,): True for prismatic (sliding) joints, whose positions are in
+        m and efforts in N."""
+        out = np.zeros(self.nv, dtype=bool)
+        for j in self.model.joints[1:]:
+            short = j.shortname()
+            if short in ("JointModelPX", "JointModelPY", "JointModelPZ") or "Prismatic" in short:
+                out[j.idx_v : j.idx_v + j.nv] = True
+        return out
+
+    def units(self) -> list[tuple[str, str]]:
+        """The units of each velocity DOF, for printing and labelling.
+
+        Returns
+        -------
+        list of (str, str), length nv
+            ``(position unit, effort unit)``: ``("rad", "N m")`` for revolute and continuous
+            joints, ``("m", "N")`` for prismatic ones. Velocities and accelerations add
+            ``"/s"`` and ``"/s^2"`` to the position unit.
+        """
+        return [("m", "N") if p else ("rad", "N m") for p in self.prismatic]
+
+    @property
     def continuous(self) -> np.ndarray:
         """bool array, shape (nv,): True for joints whose configuration is (cos, sin)."""
         out = np.zeros(self.nv, dtype=bool)
@@ -300,11 +324,12 @@ class Robot:
 
     # ----------------------------------------------------------------------------- dynamics
     def aba(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """Forward dynamics, ``pin.aba``: joint accelerations (nv,) in rad/s^2."""
+        """Forward dynamics, ``pin.aba``: joint accelerations (nv,), rad/s^2 (m/s^2 prismatic)."""
         return pin.aba(self.model, self.data, q, v, tau).copy()
 
     def rnea(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
-        """Inverse dynamics, ``pin.rnea``: ``M(q) a + C(q, v) v + G(q)``, shape (nv,), N m."""
+        """Inverse dynamics, ``pin.rnea``: ``M(q) a + C(q, v) v + G(q)``, shape (nv,), N m (N for
+        prismatic joints)."""
         return pin.rnea(self.model, self.data, q, v, a).copy()
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
@@ -313,7 +338,7 @@ class Robot:
         return np.triu(M) + np.triu(M, 1).T
 
     def nonlinear_effects(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """``C(q, v) v + G(q)``, shape (nv,), N m."""
+        """``C(q, v) v + G(q)``, shape (nv,), N m (N for prismatic joints)."""
         return pin.nonLinearEffects(self.model, self.data, q, v).copy()
 
     def coriolis_matrix(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -321,7 +346,7 @@ class Robot:
         return pin.computeCoriolisMatrix(self.model, self.data, q, v).copy()
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
-        """Generalised gravity ``G(q)``, shape (nv,), N m."""
+        """Generalised gravity ``G(q)``, shape (nv,), N m (N for prismatic joints)."""
         return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
 
     def rnea_batch(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:

@@ -133,6 +133,8 @@ def _check_structure(path: Path, root: etree._Element) -> None:
                     "limits (use type 'continuous' for an unlimited revolute joint).",
                     where,
                 )
+        if jtype in _MOVING:
+            _check_joint(path, el, jtype, where)
         if el.find("mimic") is not None:
             target = el.find("mimic").get("joint")
             if target not in jnames:
@@ -182,6 +184,66 @@ def _float_attr(path: Path, el: etree._Element, attr: str, where: str) -> float:
     if not np.isfinite(value):
         raise URDFError(path, f"has {attr}={raw!r}; expected a finite number.", where)
     return value
+
+
+def _check_joint(path: Path, el: etree._Element, jtype: str, where: str) -> None:
+    """Axis and limits of a moving joint: errors for what cannot be simulated, warnings for
+    values rbfnn reads in a way the author may not have meant."""
+    axis = el.find("axis")
+    if axis is not None and axis.get("xyz") is not None:
+        raw = axis.get("xyz")
+        try:
+            xyz = np.array([float(x) for x in raw.split()])
+        except ValueError:
+            xyz = np.array([])
+        if xyz.shape != (3,) or not np.all(np.isfinite(xyz)):
+            raise URDFError(
+                path, f"has <axis xyz={raw!r}>; expected three finite numbers.", where + " <axis>"
+            )
+        if not np.any(xyz):
+            raise URDFError(
+                path,
+                f"has <axis xyz={raw!r}>, a zero axis: the joint would move nothing; expected a "
+                "non-zero axis, e.g. '0 0 1'.",
+                where + " <axis>",
+            )
+    lim = el.find("limit")
+    if lim is None:
+        return
+    prismatic = jtype == "prismatic"
+    unit = "m" if prismatic else "rad"
+    if jtype != "continuous":  # urdfdom ignores a continuous joint's lower/upper
+        lo = _float_attr(path, lim, "lower", where + " <limit>")
+        hi = _float_attr(path, lim, "upper", where + " <limit>")
+        if lo > hi:
+            raise URDFError(
+                path,
+                f"has lower={lim.get('lower')!r} above upper={lim.get('upper')!r} ({unit}); "
+                "expected lower <= upper.",
+                where + " <limit>",
+            )
+        if lo == hi:
+            warnings.warn(
+                f"{path}: {where}: <limit lower={lim.get('lower')!r} "
+                f"upper={lim.get('upper')!r}> gives the {jtype} joint no range of motion; rbfnn "
+                f"keeps it a joint, and references generated within its limits hold it at "
+                f"{lo:g} {unit} (lock it with lock_joints / --lock, or give it a range).",
+                stacklevel=4,
+            )
+    for attr, units in (
+        ("effort", "N" if prismatic else "N m"),
+        ("velocity", "m/s" if prismatic else "rad/s"),
+    ):
+        if lim.get(attr) is None:
+            continue
+        value = _float_attr(path, lim, attr, where + " <limit>")
+        if value <= 0:  # Robot.effort_limit / velocity_limit read these as infinite
+            kind = "zero" if value == 0 else "negative"
+            warnings.warn(
+                f"{path}: {where}: <limit {attr}={lim.get(attr)!r}> ({units}); rbfnn treats a "
+                f"{kind} {attr} limit as no {attr} limit.",
+                stacklevel=4,
+            )
 
 
 def _check_inertial(path: Path, link: etree._Element, *, welded: bool = False) -> None:

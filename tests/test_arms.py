@@ -254,3 +254,23 @@ def test_unknown_names_and_missing_joints():
         load("ur55")
     with pytest.raises(URDFError, match="no movable joint named 'nope'"):
         load("ur5", lock_joints=["nope"])
+
+
+def test_user_locks_add_to_the_entry_locks():
+    """Locking panda_joint7 used to replace the entry's locks and free the two fingers."""
+    fingers = {"panda_finger_joint1", "panda_finger_joint2"}
+    arm = load("panda", lock_joints=["panda_joint7"])
+    assert arm.nv == 6 and set(arm.locked) == fingers | {"panda_joint7"}
+    one = load("panda", lock_joints=["panda_finger_joint1"])
+    assert one.nv == 7 and set(one.locked) == fingers
+    held = load("panda", lock_joints={"panda_finger_joint1": 0.02})
+    assert held.locked == {"panda_finger_joint1": 0.02, "panda_finger_joint2": 0.0}
+    # An arm whose entry keeps a set of joints: a user's lock removes one more.
+    left = load("baxter_left", lock_joints=["left_w2"])
+    assert left.nv == 6 and "left_w2" not in left.joint_names
+
+
+def test_panda_fingers_are_prismatic_in_m_and_n():
+    full = rbfnn.Robot.from_urdf(ROBOTS["panda"].path())
+    assert full.units()[:7] == [("rad", "N m")] * 7
+    assert full.units()[7:] == [("m", "N")] * 2

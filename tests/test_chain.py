@@ -123,3 +123,13 @@ def test_registry_name_and_locked_chain():
     locked = chain(4, lock_joints=["joint2"])
     assert locked.joint_names == ["joint1", "joint3", "joint4"]
     np.testing.assert_allclose(locked.model.armature, chain_spec(4).armature[[0, 2, 3]])
+
+
+def test_a_seeded_chain_loads_back_by_the_name_it_gets():
+    """Results store 'chain5-s3' for '--robot chain5:3'; that name loads the same arm."""
+    r = rbfnn.robots.load("chain5:3")
+    again = rbfnn.robots.load(r.name)
+    assert again.name == r.name == "chain5-s3"
+    q = np.full(5, 0.3)
+    np.testing.assert_array_equal(again.mass_matrix(q), r.mass_matrix(q))
+    assert rbfnn.robots.load("chain3-s0").name == "chain3"

@@ -108,3 +108,90 @@ def test_registry_names(paper_robot, paper_traj):
         c = rbfnn.make_controller(name)
         c.setup(paper_robot, paper_traj, 0.01)
         c.reset()
+
+
+def test_model_must_be_a_robot():
+    for cls, owner in ((rbfnn.MBFF, "MBFF"), (rbfnn.ComputedTorque, "ComputedTorque")):
+        with pytest.raises(
+            ParameterError, match=rf"The 'model' parameter of {owner} must be a Robot.*Got 'x'"
+        ):
+            cls(model="x")
+
+
+def test_unknown_parameters_list_the_valid_ones():
+    with pytest.raises(
+        ParameterError, match=r"Controller 'rbfnn-o' has no parameter\(s\) 'foo'.*K1, K2, centers"
+    ):
+        rbfnn.make_controller("rbfnn-o", foo=1)
+    with pytest.raises(ParameterError, match=r"'pd' has no parameter\(s\) 'KI'.*are K1, K2\."):
+        rbfnn.make_controller("pd", KI=0.1)
+    from rbfnn.controllers import parameter_names
+
+    assert parameter_names("ctc") == ("kp", "kd", "model")
+
+
+def test_params_record_the_resolved_gains(paper_robot, paper_traj):
+    pid = rbfnn.PID().setup(paper_robot, paper_traj, 0.01)
+    p = pid.params()
+    assert p["K1"] == p["K2"] == "auto"
+    np.testing.assert_array_equal(p["K1_"], pid.K1_)
+    np.testing.assert_array_equal(p["K2_"], pid.K2_)
+    assert p["KI_"] == [0.05, 0.05]
+    ctc = rbfnn.ComputedTorque().setup(paper_robot, paper_traj, 0.01)
+    assert ctc.params()["kp_"] == ctc.kp_.tolist() and ctc.params()["kd_"] == ctc.kd_.tolist()
+    net = rbfnn.RBFNN(m=5, n_init=1).setup(paper_robot, paper_traj, 0.01)
+    assert {"K1_", "K2_", "sigma_", "gamma_"} <= set(net.params())
+    assert "K1_" not in rbfnn.PID().params()  # not before setup
+
+
+def test_gamma_rate_scales_the_default_rule(paper_robot, paper_traj):
+    base = rbfnn.RBFNN(m=5, n_init=1).setup(paper_robot, paper_traj, 0.01)
+    fast = rbfnn.RBFNN(m=5, n_init=1, gamma_rate=8.0).setup(paper_robot, paper_traj, 0.01)
+    np.testing.assert_allclose(base.gamma_, 2.0 * base.K2_)
+    np.testing.assert_allclose(fast.gamma_, 8.0 * fast.K2_)
+    with pytest.raises(ParameterError, match="'gamma_rate' .* cannot be combined with gamma"):
+        rbfnn.RBFNN(gamma=6.0, gamma_rate=2.0)
+    with pytest.raises(ParameterError, match="'gamma_rate' parameter of RBFNN must be positive"):
+        rbfnn.RBFNN(gamma_rate=0.0)
+
+
+def test_kmeans_sees_at_most_kmeans_max_samples(paper_robot, paper_traj, monkeypatch):
+    import sys
+
+    from rbfnn.trajectories import kmeans_centers
+
+    mod = sys.modules[rbfnn.RBFNN.__module__]
+
+    seen = []
+
+    def spy(Z, m, **kw):
+        seen.append(np.array(Z))
+        return kmeans_centers(Z, m, **kw)
+
+    monkeypatch.setattr("rbfnn.trajectories.kmeans_centers", spy)
+    # Below the cap: every tick of the period, as before the cap existed.
+    rbfnn.RBFNN(m=5, n_init=1).setup(paper_robot, paper_traj, 0.01)
+    assert len(seen[-1]) == 628
+    np.testing.assert_array_equal(seen[-1], paper_traj.zd(np.arange(628) * 0.01))
+    # Above it: every stride-th tick, evenly over the period.
+    monkeypatch.setattr(mod, "KMEANS_MAX_SAMPLES", 100)
+    rbfnn.RBFNN(m=5, n_init=1).setup(paper_robot, paper_traj, 0.01)
+    assert len(seen[-1]) == 90  # ceil(628 / 100) = 7: ticks 0, 7, ..., 623
+    np.testing.assert_array_equal(seen[-1], paper_traj.zd(np.arange(0, 628, 7) * 0.01))
+    rbfnn.RBFNN(m=5, n_init=1, kmeans_samples=1000).setup(paper_robot, paper_traj, 0.01)
+    assert len(seen[-1]) == 100
+
+
+@pytest.mark.parametrize(
+    "name, kw, match",
+    [
+        ("rbfnn-o", {"seed": "x"}, r"'seed' parameter of RBFNN must be an integer >= 0"),
+        ("rbfnn-o", {"weights0": "x"}, r"'weights0' parameter of RBFNN must be a finite number"),
+        ("rbfnn-o", {"centers": [["a"]]}, r"'centers' parameter of RBFNN .* array of numbers"),
+        ("rbfnn-l", {"lattice_levels": [0.0, np.nan]}, r"'lattice_levels' .* finite levels"),
+        ("mbff", {"average": "x"}, r"'average' parameter of MBFF must be true or false"),
+    ],
+)
+def test_non_numeric_parameters_are_parameter_errors(name, kw, match):
+    with pytest.raises(ParameterError, match=match):
+        rbfnn.make_controller(name, **kw)

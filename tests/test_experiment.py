@@ -162,7 +162,6 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
     for argv, pattern in (
         (["run", "--robot", str(floating)], "joint 'free'.*fixed-base"),
         (["run", "--robot", "nope"], "known robot name"),
-        (["run", "--robot", "chain2", "--controller", "nn"], "'controller' parameter"),
         (["nodes", "--robot", "chain2", "--m", "100000"], "'m' parameter"),
     ):
         assert main(argv) == 2
@@ -191,3 +190,42 @@ def test_cli_nodes_compares_kmeans_with_a_lattice(tmp_path, capsys):
     assert [r["kind"] for r in rows] == ["kmeans", "lattice", "kmeans", "lattice"]
     for km, lat in zip(rows[::2], rows[1::2]):
         assert lat["m"] >= km["m"] and km["pe_level"] > lat["pe_level"]
+
+
+def test_bad_controller_parameters_from_a_config(tmp_path, capsys):
+    with pytest.raises(ParameterError, match=r"has no parameter\(s\) 'foo'; its parameters are"):
+        build(ExperimentConfig(robot="paper_2dof", controller="rbfnn-o", params={"foo": 1}))
+    for argv, pattern in (
+        (["--controller", "mbff", "--param", "model=x"], r"'model' parameter of MBFF.*Got 'x'"),
+        (["--controller", "pd", "--param", "foo=1"], r"'pd' has no parameter\(s\) 'foo'.*K1, K2"),
+    ):
+        args = ["run", "--robot", "paper_2dof", "--duration", "0.1", "--quiet"]
+        assert main([*args, "--out", str(tmp_path / "r"), *argv]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.count("\n") == 0 and __import__("re").search(pattern, err), err
+
+
+def test_run_json_records_the_resolved_gains(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ["run", "--robot", "paper_2dof", "--controller", "pid", "--duration", "0.1"]
+    assert main([*args, "--rate", "100", "--out", str(out), "--quiet"]) == 0
+    ctrl = json.loads((out / "run.json").read_text())["controller"]
+    assert ctrl["K1"] == ctrl["K2"] == "auto"
+    assert len(ctrl["K1_"]) == len(ctrl["K2_"]) == len(ctrl["KI_"]) == 2
+    assert all(k > 0 for k in ctrl["K2_"])
+
+
+def test_result_load_names_the_real_cause(tmp_path):
+    junk = tmp_path / "junk.npz"
+    junk.write_bytes(b"\x93NUMPY no, not really" * 10)
+    with pytest.raises(
+        ParameterError, match="not a readable rbfnn result file .not a .npz archive"
+    ) as e:
+        rbfnn.Result.load(junk)
+    assert "allow_pickle" not in str(e.value)
+    other = tmp_path / "other.npz"
+    np.savez(other, a=np.zeros(3))
+    with pytest.raises(ParameterError, match="not a readable rbfnn result file .no header_json"):
+        rbfnn.Result.load(other)
+    with pytest.raises(ParameterError, match="is a directory; expected a .npz"):
+        rbfnn.Result.load(tmp_path)

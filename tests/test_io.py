@@ -56,3 +56,30 @@ def test_loading_never_unpickles(tmp_path):
     np.savez(bad, t=np.array([object()], dtype=object), header_json=np.zeros(1, np.uint8))
     with pytest.raises(ParameterError, match="not a readable rbfnn result"):
         rbfnn.Result.load(bad)
+
+
+def test_prepare_output_dir_creates_and_checks(tmp_path):
+    from rbfnn.io import prepare_output_dir
+
+    out = prepare_output_dir(tmp_path / "a" / "b", "--out")
+    assert out.is_dir() and list(out.iterdir()) == []  # the write probe is removed
+    f = tmp_path / "file"
+    f.write_text("x")
+    with pytest.raises(ParameterError, match=r"The '--out' option .* \(it is an existing file\)"):
+        prepare_output_dir(f, "--out")
+    with pytest.raises(ParameterError, match=r"The '--out' option .* is a file\)"):
+        prepare_output_dir(f / "sub" / "dir", "--out")
+    assert not (f.parent / "sub").exists()
+
+
+def test_prepare_output_file_checks_its_folder(tmp_path):
+    from rbfnn.io import prepare_output_file
+
+    assert prepare_output_file(tmp_path / "new" / "x.json").parent.is_dir()
+    with pytest.raises(ParameterError, match=r"The '--json' option .* existing folder"):
+        prepare_output_file(tmp_path, "--json")
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert prepare_output_file(f) == f  # an existing file is replaced later, atomically
+    with pytest.raises(ParameterError, match=r"The '--json' option .* is a file\)"):
+        prepare_output_file(f / "x.json", "--json")

@@ -51,3 +51,13 @@ def test_cli_errors_are_one_line_with_exit_code_2(capsys):
         main(["paper", "--duration", "-3"])
     assert info.value.code == 2
     assert "expected a positive" in capsys.readouterr().err
+
+
+def test_a_run_shorter_than_the_table_window_is_indexed_whole_with_a_warning():
+    from rbfnn.paper import run_paper, table_window
+
+    assert table_window(200.0) == (190.0, 200.0)
+    with pytest.warns(UserWarning, match=r"\(5 s\) is shorter than Table I's 10 s window"):
+        run = run_paper(duration=5.0, rows=("PID",), centers=np.zeros((20, 6)), progress=False)
+    assert run.settings["window"] == [0.0, 5.0]
+    assert run.metrics["PID"]["MATE"] == run.results["PID"].metrics((0.0, 5.0))["MATE"]

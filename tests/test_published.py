@@ -99,7 +99,7 @@ def test_published_cli_writes_the_same_schema(tmp_path, capsys):
                 "paper",
                 "--published",
                 "--duration",
-                "30",
+                "100",  # the replay's index window, the shortest run it takes
                 "--out",
                 str(out),
                 "--quiet",
@@ -123,3 +123,19 @@ def test_published_cli_writes_the_same_schema(tmp_path, capsys):
 def test_replay_refuses_unknown_differences():
     with pytest.raises(ParameterError, match="unknown difference"):
         replay(np.zeros((20, 6)), fix=["no_such_slip"], duration=1.0)
+
+
+def test_centres_file_errors_name_the_real_cause(tmp_path):
+    bad = tmp_path / "nan.csv"
+    bad.write_text("# a comment\n0,0,0,0,0,0\n1,nan,0,0,0,0\n")
+    with pytest.raises(ParameterError, match=r"centre 2 .*column 2 \(q_d2\) is nan; expected fin"):
+        load_centers(bad)
+    with pytest.raises(ParameterError, match="is a directory; expected a CSV file"):
+        load_centers(tmp_path)
+
+
+def test_replay_refuses_a_run_shorter_than_its_window():
+    with pytest.raises(ParameterError, match=r"'duration' .* at least 100 s.*Got 50 instead"):
+        replay(np.zeros((20, 6)), duration=50.0)
+    with pytest.raises(ParameterError, match=r"at least 10 s"):
+        replay(np.zeros((20, 6)), fix=["signed_max_100s"], duration=5.0)

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import warnings
+from pathlib import Path
+
 import numpy as np
 import pytest
 import rbfnn
@@ -86,3 +89,48 @@ def test_floating_base_is_refused(tmp_path):
 def test_unknown_robot_name():
     with pytest.raises(URDFError, match="known robot name"):
         rbfnn.robots.load("no-such-arm")
+
+
+CORPUS = Path(__file__).parent / "urdf_corpus"
+
+
+@pytest.mark.parametrize(
+    "file, message",
+    [
+        # Was a ValueError from numpy ("high - low < 0") in random_configuration.
+        ("limits_swapped.urdf", r"joint 'j1' <limit>: has lower='2' above upper='-2' \(rad\)"),
+        # Was "moves no mass or inertia", about a 1.5 kg link.
+        ("zero_axis.urdf", r"joint 'j1' <axis>: has <axis xyz='0 0 0'>, a zero axis.*non-zero"),
+        ("axis_not_finite.urdf", r"<axis xyz='0 nan 1'>; expected three finite numbers"),
+    ],
+)
+def test_joint_limits_and_axes_that_cannot_be_simulated(file, message):
+    with pytest.raises(URDFError, match=message) as err:
+        rbfnn.robots.load(CORPUS / file)
+    assert file in str(err.value)
+
+
+@pytest.mark.parametrize(
+    "file, message",
+    [
+        ("zero_effort.urdf", r"joint 'j1': <limit effort='0'> \(N m\); .* as no effort limit"),
+        ("zero_velocity.urdf", r"<limit velocity='0'> \(m/s\); .* as no velocity limit"),
+        ("no_range.urdf", r"lower='0.5' upper='0.5'> gives the revolute joint no range"),
+    ],
+)
+def test_suspicious_joint_limits_warn(file, message):
+    with pytest.warns(UserWarning, match=message) as got:
+        robot = rbfnn.Robot.from_urdf(CORPUS / file)
+    assert file in str(got[0].message)
+    # What the warning says the framework does with them.
+    assert np.all(np.isinf(robot.effort_limit)) == (file == "zero_effort.urdf")
+    assert np.all(np.isinf(robot.velocity_limit)) == (file == "zero_velocity.urdf")
+
+
+def test_units_say_m_and_n_for_prismatic_joints(paper_robot):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        slider = rbfnn.Robot.from_urdf(CORPUS / "zero_velocity.urdf")
+    assert slider.units() == [("m", "N")] and slider.prismatic.tolist() == [True]
+    assert paper_robot.units() == [("rad", "N m")] * 2
+    assert not paper_robot.prismatic.any()

@@ -241,3 +241,53 @@ def test_dask_sweep_in_batches(tmp_path, cluster):
     np.testing.assert_allclose(
         [r["metrics"]["MATE"] for r in recs], [r["metrics"]["MATE"] for r in one], rtol=1e-9
     )
+
+
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        ({"experiment": {"robot": "ur6"}}, r"robot 'ur6': .*known names"),
+        ({"grid": {"mm": [5]}}, r"\[grid\] key 'mm' is neither an experiment setting nor a "
+         r"parameter of controller 'rbfnn-o'; its parameters: K1, K2, .*experiment settings:"),
+        ({"params": {"foo": 1}}, r"\[experiment.params\] key 'foo' is not a parameter"),
+        ({"grid": {"m": [5, 0]}}, r"\[grid\] m = 0: The 'm' parameter of RBFNN"),
+        ({"grid": {"rate": [100.0, -1.0]}}, r"\[grid\] rate = -1.0: The 'rate' parameter"),
+        ({"grid": {"robot": ["paper_2dof", "nope"]}}, r"robot 'nope'"),
+        ({"grid": {"controller": ["rbfnn-o", "pd"]}}, r"\[experiment.params\] key 'n_init' "
+         r"is not a parameter of controller 'pd'"),
+    ],
+)  # fmt: skip
+def test_errors_every_point_shares_are_caught_before_any_run(tmp_path, change, match):
+    doc = {
+        "experiment": {"robot": "paper_2dof", "controller": "rbfnn-o", "duration": 1.0},
+        "grid": {"m": [5]},
+    }
+    doc["experiment"].update(change.get("experiment", {}))
+    doc["experiment"]["params"] = {"n_init": 1, **change.get("params", {})}
+    doc["grid"].update(change.get("grid", {}))
+    with pytest.raises(ParameterError, match=r"^sweep\.toml: " + match):
+        spec_from_dict(doc, source="sweep.toml")
+
+
+def test_cli_refuses_a_sweep_with_an_unknown_robot_before_any_run(tmp_path, capsys):
+    from rbfnn.cli import main
+
+    p = tmp_path / "sweep.toml"
+    p.write_text('[experiment]\nrobot = "ur6"\nduration = 1.0\n[grid]\nm = [5, 10]\n')
+    assert main(["sweep", str(p), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "sweep.toml: robot 'ur6'" in err
+    assert not (tmp_path / "out" / "runs").exists()
+
+
+def test_no_heatmap_file_when_no_run_has_a_finite_mate(tmp_path):
+    spec = load_spec(write_spec(tmp_path, duration=1.0))
+    spec.grid["m"] = [100000]  # more nodes than samples: every run fails in its setup
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "heatmap.png").write_bytes(b"an earlier sweep's")
+    msgs = []
+    recs = run_sweep(spec, out, jobs=1, progress=False, log=msgs.append)
+    assert all(r["status"] == "error" for r in recs)
+    assert any(m.startswith("no heatmap:") for m in msgs)
+    assert not (out / "heatmap.png").exists()

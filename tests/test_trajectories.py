@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 from rbfnn.errors import ParameterError, TrajectoryError
 from rbfnn.trajectories import (
+    FourierTrajectory,
     FunctionTrajectory,
+    PeriodicSpline,
     Sinusoid,
     kmeans_centers,
     lattice_centers,
@@ -106,3 +108,64 @@ def test_random_reference_stays_within_the_effort_limits():
     with pytest.warns(UserWarning, match="effort limit"):
         w = FourierTrajectory.random(weak)
     np.testing.assert_array_equal(w.sin_coeffs, b.sin_coeffs)
+
+
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda: Sinusoid([np.nan, 1.0]), r"'amplitude' parameter of Sinusoid must be finite"),
+        (lambda: Sinusoid([[1.0, 2.0]]), r"'amplitude' .* 1-D array. Got an array of shape"),
+        (lambda: Sinusoid("x"), r"'amplitude' .* must be a number"),
+        (lambda: Sinusoid([]), r"'amplitude' .* one entry per joint"),
+        (lambda: Sinusoid([1.0, 1.0], omega="a"), r"'omega' parameter of Sinusoid .* positive"),
+        (lambda: Sinusoid([1.0, 1.0], omega=[1.0, 2.0]), r"'omega' .*Got \[1\.0, 2\.0\]"),
+        (lambda: Sinusoid([1.0, 1.0], omega=0.0), r"'omega' .* positive"),
+        (lambda: Sinusoid([1.0, 1.0], phase=[0.0, 1.0, 2.0]), r"'phase' .*Got 3 entries"),
+        (lambda: Sinusoid([1.0, 1.0], offset=[np.inf, 0.0]), r"'offset' .* finite"),
+        (
+            lambda: FourierTrajectory([0.0, 0.0], [[1.0, np.nan]], [[0.0, 0.0]], 6.0),
+            r"'sin_coeffs' parameter of FourierTrajectory must be finite",
+        ),
+        (
+            lambda: FourierTrajectory("a", [[1.0, 1.0]], [[0.0, 0.0]], 6.0),
+            r"'offset' .* must be a number",
+        ),
+        (
+            lambda: FourierTrajectory([0.0, 0.0], [[1.0, 1.0, 1.0]], [[0.0, 0.0, 0.0]], 6.0),
+            r"shape \(H, 2\)",
+        ),
+        (lambda: PeriodicSpline("abc", 2.0), r"'waypoints' .* must be a number"),
+        (lambda: PeriodicSpline([[0.0, 0.0], [1.0, np.nan]], 2.0), r"'waypoints' .* finite"),
+        (
+            lambda: PeriodicSpline([[0.0, 0.0], [1.0, 1.0]], 2.0, times=["a", "b"]),
+            r"'times' .* must be a number",
+        ),
+    ],
+)
+def test_bad_trajectory_parameters_name_the_parameter(make, match):
+    with pytest.raises(TrajectoryError, match=match) as info:
+        make()
+    assert "\n" not in str(info.value)  # one line on the command line
+
+
+def test_a_nan_sinusoid_fails_before_the_simulation(paper_robot):
+    import rbfnn
+
+    with pytest.raises(TrajectoryError, match="'amplitude'"):
+        rbfnn.simulate(paper_robot, "pd", Sinusoid([np.nan, 1.0]), 1.0, control_dt=0.01)
+
+
+def test_good_trajectory_parameters_still_broadcast():
+    s = Sinusoid([1.0, 2.0], phase=0.5)
+    np.testing.assert_array_equal(s.phase, [0.5, 0.5])
+    assert FourierTrajectory([0.0, 0.0], [1.0, 1.0], [0.0, 0.0], 3.0).harmonics == 1
+
+
+def test_random_reference_parameter_errors(paper_robot):
+    for kw, match in (
+        ({"margin": "x"}, "'margin'"),
+        ({"decay": np.nan}, "'decay'"),
+        ({"seed": -1}, "'seed'"),
+    ):
+        with pytest.raises(ParameterError, match=match):
+            FourierTrajectory.random(paper_robot, **kw)

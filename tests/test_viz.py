@@ -301,10 +301,13 @@ def test_replay_rejects_a_result_of_another_robot(paper, ur5):
         viz_api.replay_page(paper[2], ur5[0])
 
 
-def test_replay_needs_a_robot_it_can_find(ur5):
+def test_replay_needs_a_robot_it_can_find(ur5, tmp_path):
     res = ur5[2].truncated(len(ur5[2]))
-    res.meta = dict(res.meta, robot="no_such_robot_anywhere")
-    with pytest.raises(ParameterError, match="pass the robot"):
+    res.meta = dict(res.meta, robot="no_such_robot_anywhere", urdf=None)
+    with pytest.raises(ParameterError, match="pass it as the 'robot' parameter"):
+        viz_api.replay_page(res)
+    res.meta["urdf"] = str(tmp_path / "moved.urdf")
+    with pytest.raises(ParameterError, match=r"moved.urdf\), but that file no longer exists"):
         viz_api.replay_page(res)
 
 
@@ -455,10 +458,100 @@ def test_rbfnn_view_errors_are_one_line(tmp_path, ur5):
     assert out.returncode == 2 and out.stderr.startswith("rbfnn: error:")
     assert "no such result file" in out.stderr and "Traceback" not in out.stderr
     res = ur5[2].truncated(len(ur5[2]))
-    res.meta = dict(res.meta, robot="no_such_robot_anywhere")
+    res.meta = dict(res.meta, robot="no_such_robot_anywhere", urdf=None)
     f = res.save(tmp_path / "ur5.npz")
     out = rbfnn_cmd("view", str(f), "--html", str(tmp_path / "x.html"))
     assert out.returncode == 2 and "--robot NAME_OR_URDF" in out.stderr
+    assert "'robot' parameter" not in out.stderr  # options, not Python, on the command line
+
+
+def test_viewer_error_is_exported_like_the_other_errors():
+    assert rbfnn.ViewerError is ViewerError and "ViewerError" in rbfnn.__all__
+
+
+def test_robot_is_rebuilt_from_meta_with_its_locks(tmp_path):
+    """A locked registered arm, a seeded chain and a user's URDF (locked too) come back as run."""
+    from rbfnn.viz.replay import resolve_robot
+
+    urdf = tmp_path / "my_arm.urdf"
+    urdf.write_text(rbfnn.robots.PAPER_URDF.read_text())
+    arms = [
+        rbfnn.robots.load("panda", lock_joints=["panda_joint7"]),
+        rbfnn.robots.load("chain3:3"),
+        rbfnn.robots.load(urdf, lock_joints={"joint2": 0.4}),
+    ]
+    runs = {}
+    for arm in arms:
+        res = rbfnn.simulate(arm, "pd", arm_reference(arm, 0.1), 0.02, control_dt=0.01)
+        rob = resolve_robot(None, {"run": res})
+        assert (rob.name, rob.nq, rob.locked) == (arm.name, arm.nq, arm.locked)
+        assert rob.joint_names == arm.joint_names
+        runs[arm.name] = res
+    assert rob.urdf_path == urdf.resolve()
+    # --lock adds to the run's locks (here one too many: the message says which).
+    with pytest.raises(ParameterError, match=r"'chain3-s3' locks \['joint1'\], which the run"):
+        resolve_robot(None, {"run": runs["chain3-s3"]}, lock_joints=["joint1"], cli=True)
+
+
+def test_rbfnn_view_rebuilds_a_locked_seeded_chain_and_names_lock_when_missing(tmp_path):
+    run = rbfnn_cmd(
+        "run", "--robot", "chain3:3", "--lock", "joint2", "--controller", "pd",
+        "--duration", "0.2", "--quiet", "--out", str(tmp_path / "c"),
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    f = str(tmp_path / "c" / "result.npz")
+    out = rbfnn_cmd("view", f, "--html", str(tmp_path / "c.html"))
+    assert out.returncode == 0, out.stderr
+    # The arm given without the run's lock: the message names the option that fixes it.
+    out = rbfnn_cmd("view", f, "--robot", "chain3-s3", "--html", str(tmp_path / "x.html"))
+    assert out.returncode == 2 and "The run locked ['joint2']" in out.stderr
+    assert "add --lock joint2" in out.stderr and "Traceback" not in out.stderr
+    out = rbfnn_cmd(
+        "view", f, "--robot", "chain3:3", "--lock", "joint2", "--html", str(tmp_path / "y.html")
+    )
+    assert out.returncode == 0, out.stderr
+
+
+def test_rbfnn_view_labels_runs_by_controller_or_folder(paper, tmp_path):
+    from rbfnn.commands.view import run_labels
+
+    robot, traj, res = paper
+    other = rbfnn.simulate(robot, "mbff", traj, 2.0, control_dt=0.01)
+    files = []
+    for folder, r in (("a-pid", res), ("a-mbff", other)):
+        files.append(str(r.save(tmp_path / folder / "result.npz")))
+    out = rbfnn_cmd("view", *files, "--html", str(tmp_path / "v.html"))
+    assert out.returncode == 0, out.stderr
+    title = re.search(r"<title>(.*?)</title>", (tmp_path / "v.html").read_text()).group(1)
+    assert "pid, mbff on paper_2dof" in title
+    # Same controller: the folders tell them apart; same folder names too: numbered.
+    assert run_labels(["x-pid/result.npz", "y-pid/result.npz"], [res, res]) == ["x-pid", "y-pid"]
+    assert run_labels(["a/pid/result.npz", "b/pid/result.npz"], [res, res]) == ["pid", "pid-2"]
+    bare = res.truncated(len(res))
+    bare.meta = {}
+    assert run_labels(["ur5-ctc/result.npz", "mine.npz"], [bare, bare]) == ["ur5-ctc", "mine"]
+
+
+def test_html_and_report_say_when_only_the_end_of_a_run_is_shown(paper, tmp_path, capsys):
+    f = paper[2].save(tmp_path / "run.npz")
+    out = rbfnn_cmd("view", str(f), "--html", str(tmp_path / "v.html"), "--speed", "0.1")
+    assert out.returncode == 0, out.stderr
+    assert "Replay: showing the last 6.66333 s of 9.99 s" in out.stdout
+    assert "--window T0,T1, or a faster --speed" in out.stdout
+    args = parse(["--report", str(tmp_path / "r.html"), "--view-speed", "0.1"])
+    viz_cli.finish(args, paper[0], {"PID": paper[2]}, out=tmp_path)
+    said = capsys.readouterr().out
+    assert "Replay: showing the last 6.66333 s" in said and "--view-window T0,T1" in said
+
+
+def test_report_tables_and_figures_give_each_joint_its_unit():
+    from rbfnn.viz.report import metrics_tables
+
+    m = {"run": {"MATE": [0.1, 0.2], "MAAE": [1.0, 2.0]}}
+    page = metrics_tables(m, [("rad", "N m"), ("m", "N")])
+    assert "MATE<sub>2</sub> (m)" in page and "MAAE<sub>1</sub> (N m)" in page
+    page = metrics_tables(m, [("rad", "N m")] * 2)
+    assert "<caption>MATE (rad)</caption>" in page and "<caption>MAAE (N m)</caption>" in page
 
 
 def test_rbfnn_view_serves_until_interrupted(paper, tmp_path):

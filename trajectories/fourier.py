@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike
 from rbfnn.errors import ParameterError, TrajectoryError
 from rbfnn.validation import check_int
 
-from .base import PeriodicTrajectory, _check_period, check_periodic
+from .base import PeriodicTrajectory, _check_period, _finite_array, check_periodic
 from .limits import check_limits, joint_limits, reference_torques
 
 if TYPE_CHECKING:
@@ -50,22 +50,25 @@ class FourierTrajectory(PeriodicTrajectory):
     def __init__(
         self, offset: ArrayLike, sin_coeffs: ArrayLike, cos_coeffs: ArrayLike, period: float
     ) -> None:
-        self.offset = np.atleast_1d(np.asarray(offset, dtype=float)).copy()
+        owner = "FourierTrajectory"
+        self.offset = np.atleast_1d(_finite_array(offset, "offset", owner, ndim=1)).copy()
         self.n = self.offset.size
-        a = np.asarray(sin_coeffs, dtype=float)
-        b = np.asarray(cos_coeffs, dtype=float)
+        if self.n == 0:
+            raise TrajectoryError(
+                f"The 'offset' parameter of {owner} must have one entry per joint. Got an empty "
+                "array instead."
+            )
+        a = _finite_array(sin_coeffs, "sin_coeffs", owner, ndim=2)
+        b = _finite_array(cos_coeffs, "cos_coeffs", owner, ndim=2)
+        # One row per harmonic; a single harmonic may be given as a flat (n,) row.
+        if a.shape != b.shape or a.size % self.n or (a.ndim == 2 and a.shape[1] != self.n):
+            raise TrajectoryError(
+                f"The Fourier coefficients of {owner} must both have shape (H, {self.n}), one "
+                f"column per entry of 'offset'. Got {np.shape(sin_coeffs)} and "
+                f"{np.shape(cos_coeffs)} instead."
+            )
         a = a.reshape(-1, self.n) if a.size else np.zeros((0, self.n))
         b = b.reshape(-1, self.n) if b.size else np.zeros((0, self.n))
-        if a.shape != b.shape or a.shape[1] != self.n:
-            raise TrajectoryError(
-                f"The Fourier coefficients of FourierTrajectory must both have shape (H, "
-                f"{self.n}). Got {np.shape(sin_coeffs)} and {np.shape(cos_coeffs)} instead."
-            )
-        for name, x in (("offset", self.offset), ("sin_coeffs", a), ("cos_coeffs", b)):
-            if not np.all(np.isfinite(x)):
-                raise TrajectoryError(
-                    f"The '{name}' parameter of FourierTrajectory must be finite."
-                )
         self.sin_coeffs, self.cos_coeffs = a.copy(), b.copy()
         self.harmonics = a.shape[0]
         self.period = _check_period(period)
@@ -163,19 +166,25 @@ class FourierTrajectory(PeriodicTrajectory):
         Raises
         ------
         rbfnn.errors.ParameterError
-            Bad ``harmonics``, ``margin``, ``max_amplitude`` or ``center``.
+            Bad ``harmonics``, ``seed``, ``margin``, ``max_amplitude``, ``decay`` or ``center``.
         """
         period = _check_period(period)
         check_int(harmonics, "harmonics", "FourierTrajectory.random")
-        if not 0 <= margin < 0.5:
+        check_int(seed, "seed", "FourierTrajectory.random", minimum=0)
+        if not 0 <= _number(margin) < 0.5:
             raise ParameterError(
                 "The 'margin' parameter of FourierTrajectory.random must be in [0, 0.5). Got "
                 f"{margin!r} instead."
             )
-        if not np.isfinite(max_amplitude) or max_amplitude <= 0:
+        if not _number(max_amplitude) > 0 or not np.isfinite(_number(max_amplitude)):
             raise ParameterError(
                 "The 'max_amplitude' parameter of FourierTrajectory.random must be positive. Got "
                 f"{max_amplitude!r} instead."
+            )
+        if not np.isfinite(_number(decay)):
+            raise ParameterError(
+                "The 'decay' parameter of FourierTrajectory.random must be a finite number. Got "
+                f"{decay!r} instead."
             )
         n = robot.nv
         lim = joint_limits(robot, acceleration_limit)
@@ -222,6 +231,14 @@ class FourierTrajectory(PeriodicTrajectory):
             traj = _within_effort(robot, traj, 1.0 - margin)
         check_limits(traj, robot, margin=margin, acceleration_limit=acceleration_limit)
         return traj
+
+
+def _number(x: object) -> float:
+    """``x`` as a float, NaN when it is not one number (so that range checks reject it)."""
+    try:
+        return float(x) if np.ndim(x) == 0 else float("nan")  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return float("nan")
 
 
 def _torque_share(robot: Robot, traj: FourierTrajectory, samples: int) -> tuple[float, int]:

@@ -6,7 +6,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from rbfnn.errors import TrajectoryError
 
-from .base import PeriodicTrajectory
+from .base import PeriodicTrajectory, _finite_array, _positive_scalar
 
 __all__ = ["Sinusoid", "paper_trajectory"]
 
@@ -33,25 +33,29 @@ class Sinusoid(PeriodicTrajectory):
         phase: ArrayLike | None = None,
         offset: ArrayLike | None = None,
     ) -> None:
-        self.amplitude = np.atleast_1d(np.asarray(amplitude, dtype=float))
+        amp = np.atleast_1d(_finite_array(amplitude, "amplitude", "Sinusoid", ndim=1))
+        if amp.size == 0:
+            raise TrajectoryError(
+                "The 'amplitude' parameter of Sinusoid must have one entry per joint. Got an "
+                "empty array instead."
+            )
+        self.amplitude = amp.copy()
         self.n = self.amplitude.size
         self.phase = self._vec(phase, "phase")
         self.offset = self._vec(offset, "offset")
-        if not np.isfinite(omega) or omega <= 0:
-            raise TrajectoryError(
-                f"The 'omega' parameter of Sinusoid must be a positive frequency in rad/s. "
-                f"Got {omega!r} instead."
-            )
-        self.omega = float(omega)
+        self.omega = _positive_scalar(omega, "omega", "Sinusoid", "rad/s")
         self.period = 2.0 * np.pi / self.omega
 
     def _vec(self, x: ArrayLike | None, name: str) -> np.ndarray:
         if x is None:
             return np.zeros(self.n)
-        arr = np.broadcast_to(np.asarray(x, dtype=float), (self.n,)).copy()
-        if not np.all(np.isfinite(arr)):
-            raise TrajectoryError(f"The '{name}' parameter of Sinusoid must be finite.")
-        return arr
+        arr = _finite_array(x, name, "Sinusoid", ndim=1)
+        if arr.ndim == 1 and arr.shape != (self.n,):
+            raise TrajectoryError(
+                f"The '{name}' parameter of Sinusoid must be a scalar or have one entry per "
+                f"joint ({self.n}, as 'amplitude'). Got {arr.size} entries instead."
+            )
+        return np.broadcast_to(arr, (self.n,)).copy()
 
     def evaluate(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         t = np.atleast_1d(np.asarray(t, dtype=float))[:, None]

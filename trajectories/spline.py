@@ -6,7 +6,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from rbfnn.errors import TrajectoryError
 
-from .base import PeriodicTrajectory, _check_period, check_periodic
+from .base import PeriodicTrajectory, _check_period, _finite_array, check_periodic
 
 __all__ = ["PeriodicSpline"]
 
@@ -48,10 +48,10 @@ class PeriodicSpline(PeriodicTrajectory):
     ) -> None:
         from scipy.interpolate import make_interp_spline
 
-        W = np.asarray(waypoints, dtype=float)
+        W = _finite_array(waypoints, "waypoints", "PeriodicSpline", ndim=2)
         if W.ndim == 1:
             W = W[:, None]
-        if W.ndim != 2 or not np.all(np.isfinite(W)):
+        if W.ndim != 2 or W.size == 0:
             raise TrajectoryError(
                 "The 'waypoints' parameter of PeriodicSpline must be a finite array of shape "
                 f"(K, n). Got shape {np.shape(waypoints)} instead."
@@ -72,7 +72,7 @@ class PeriodicSpline(PeriodicTrajectory):
         if times is None:
             tk = np.arange(K) * (self.period / K)
         else:
-            tk = np.asarray(times, dtype=float).ravel()
+            tk = _finite_array(times, "times", "PeriodicSpline", ndim=1).ravel()
             if tk.shape != (K,):
                 raise TrajectoryError(
                     f"The 'times' parameter of PeriodicSpline must have one entry per waypoint "

@@ -4,7 +4,61 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["positive_float", "positive_int", "float_list", "int_list", "name_list"]
+__all__ = [
+    "positive_float",
+    "positive_int",
+    "nonnegative_float",
+    "fraction",
+    "paper_duration",
+    "float_list",
+    "nonnegative_float_list",
+    "int_list",
+    "name_list",
+    "Parser",
+    "HelpFormatter",
+]
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """Help that ends each option with its default, unless the help already names it.
+
+    Options without a meaningful default (None, False, an empty list) are left as they are.
+    """
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text, default = action.help or "", action.default
+        if (
+            not action.option_strings
+            or default in (None, [], argparse.SUPPRESS)
+            or isinstance(default, bool)
+            or "default" in text
+        ):
+            return action.help
+        # '%' would be read as a format by argparse.
+        return f"{text} (default {_shown(default)})".lstrip().replace("%", "%%")
+
+
+def _shown(value) -> str:
+    """A default as typed on the command line: ``0.5``, ``1,2,3``."""
+    if isinstance(value, (list, tuple)):
+        return ",".join(_shown(x) for x in value)
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr (exit code 2).
+
+    ``rbfnn run: error: argument --duration: ... (see rbfnn run --help)`` rather than the
+    whole usage block first. Sub-command parsers are of this class too, and show their
+    options' defaults (:class:`HelpFormatter`).
+    """
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def positive_float(text: str) -> float:
@@ -29,6 +83,41 @@ def positive_int(text: str) -> int:
     return x
 
 
+def nonnegative_float(text: str) -> float:
+    """argparse type: a finite number >= 0."""
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
+    if not 0 <= x < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return x
+
+
+def fraction(text: str) -> float:
+    """argparse type: a number in ``[0, 1)``."""
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1), got {text!r}") from None
+    if not 0 <= x < 1:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1), got {text!r}")
+    return x
+
+
+def paper_duration(text: str) -> float:
+    """argparse type: simulated seconds of the paper experiment, at least its 0.01 s period."""
+    from ..paper import PAPER
+
+    x = positive_float(text)
+    dt = PAPER["control_dt"]
+    if round(x / dt) < 1:
+        raise argparse.ArgumentTypeError(
+            f"expected at least one control period of the paper ({dt:g} s), got {text!r}"
+        )
+    return x
+
+
 def int_list(text: str) -> list[int]:
     """argparse type: comma-separated positive integers, e.g. ``10,20,40``."""
     return [positive_int(p.strip()) for p in text.split(",") if p.strip()]
@@ -47,6 +136,16 @@ def float_list(text: str) -> list[float]:
             raise argparse.ArgumentTypeError(
                 f"expected numbers separated by commas, got {text!r}"
             ) from None
+    return out
+
+
+def nonnegative_float_list(text: str) -> list[float]:
+    """argparse type: comma-separated finite numbers >= 0, e.g. ``0.5,0,2``."""
+    out = float_list(text)
+    if not all(0 <= x < float("inf") for x in out):
+        raise argparse.ArgumentTypeError(
+            f"expected finite numbers >= 0 separated by commas, got {text!r}"
+        )
     return out
 
 

@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from .args import int_list, name_list, positive_float, positive_int
+from .args import int_list, name_list, paper_duration, positive_float, positive_int
 
 __all__ = ["register"]
 
@@ -79,16 +79,28 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Runs `rbfnn paper`'s simulations (no figures) and prints where the time "
         "goes: K-means, the reference and feature precomputation, the simulation loops.",
     )
-    pp.add_argument("--duration", type=positive_float, default=2000.0)
-    pp.add_argument("--jobs", type=positive_int, default=None)
-    pp.add_argument("--json", default=None, metavar="FILE")
+    pp.add_argument(
+        "--duration",
+        type=paper_duration,
+        default=2000.0,
+        help="simulated seconds, at least 0.01 (as in the paper)",
+    )
+    pp.add_argument(
+        "--jobs",
+        type=positive_int,
+        default=None,
+        help="2 runs the extra rows in a second worker (default 1)",
+    )
+    pp.add_argument("--json", default=None, metavar="FILE", help="write the timing as JSON")
     pp.set_defaults(func=_paper)
 
 
 def _speed(args: argparse.Namespace) -> int:
     from ..bench.speed import format_speed, measure_speed
-    from ..io import write_json
+    from ..io import prepare_output_file, write_json
 
+    if args.json:
+        prepare_output_file(args.json, "--json")  # before the measurements
     fig = measure_speed(
         rounds=args.rounds, seconds=args.seconds, batch=args.batch, paper=not args.no_paper
     )
@@ -101,9 +113,9 @@ def _speed(args: argparse.Namespace) -> int:
 
 def _scaling(args: argparse.Namespace) -> int:
     from ..bench.scaling import fit_exponent, run_scaling, scaling_markdown, scaling_plots, to_csv
-    from ..io import write_text
+    from ..io import prepare_output_dir, write_text
 
-    out = Path(args.out)
+    out = prepare_output_dir(args.out, "--out")  # before the runs
     budget = args.budget_gib * 2**30
     rows = run_scaling(
         args.dofs, arms=args.arms, periods=args.periods, rate=args.rate, budget=budget
@@ -119,9 +131,11 @@ def _scaling(args: argparse.Namespace) -> int:
 
 
 def _paper(args: argparse.Namespace) -> int:
-    from ..io import write_json
+    from ..io import prepare_output_file, write_json
     from ..paper import run_paper
 
+    if args.json:
+        prepare_output_file(args.json, "--json")  # before the runs
     run = run_paper(duration=args.duration, jobs=args.jobs, progress=False)
     tm = run.timing
     print(f"K-means (20 clusters, 100 restarts, 6300 samples): {tm['kmeans_s']:.2f} s")

@@ -75,8 +75,10 @@ def node_table(
 
 def run(args: argparse.Namespace) -> int:
     from ..experiment import ExperimentConfig, build_robot, build_trajectory
-    from ..io import write_json
+    from ..io import prepare_output_file, write_json
 
+    if args.json:
+        prepare_output_file(args.json, "--json")  # before the work
     config = ExperimentConfig(**reference_changes(args))
     robot = build_robot(config)
     traj = build_trajectory(config, robot)

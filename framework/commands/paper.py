@@ -11,7 +11,7 @@ import sys
 import time
 from pathlib import Path
 
-from .args import positive_float, positive_int
+from .args import paper_duration, positive_int
 
 __all__ = ["register", "run"]
 
@@ -32,9 +32,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     pp.add_argument(
         "--duration",
-        type=positive_float,
+        type=paper_duration,
         default=2000.0,
-        help="simulated seconds (default 2000, as in the paper)",
+        help="simulated seconds, at least 0.01 (default 2000, as in the paper)",
     )
     pp.add_argument(
         "--jobs",
@@ -65,14 +65,16 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..io import prepare_output_dir
     from ..paper import run_paper, write_outputs
     from ..published import load_centers
 
     t0 = time.perf_counter()
     centers = load_centers(args.centers) if args.centers else None
+    default_out = "rbfnn-paper-published" if args.published else "rbfnn-paper"
+    out = prepare_output_dir(args.out or default_out, "--out")  # before the runs
     if args.published:
-        return _published(args, centers, t0)
-    out = Path(args.out or "rbfnn-paper")
+        return _published(args, centers, t0, out)
     result = run_paper(
         duration=args.duration, jobs=args.jobs, progress=not args.quiet, centers=centers
     )
@@ -123,13 +125,12 @@ def _print_correct(result, out: Path, doc: dict, t0: float) -> None:
     print(f"Wrote results.json, table.md{figs} and runs/ into {out}/")
 
 
-def _published(args: argparse.Namespace, centers, t0: float) -> int:
+def _published(args: argparse.Namespace, centers, t0: float, out: Path) -> int:
     from ..io import write_json, write_text
     from ..paper import PAPER_ROWS, PUBLISHED, paper_centers, run_paper
     from ..parallel import default_jobs
     from ..published import match_report, published_table, replay
 
-    out = Path(args.out or "rbfnn-paper-published")
     jobs = args.jobs or default_jobs()
     source = str(args.centers) if args.centers else "K-means (20 clusters, 100 restarts)"
     tk = time.perf_counter()

@@ -25,7 +25,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .args import float_list, name_list, positive_float, positive_int
+from .args import (
+    float_list,
+    fraction,
+    name_list,
+    nonnegative_float,
+    nonnegative_float_list,
+    positive_float,
+    positive_int,
+)
 
 if TYPE_CHECKING:
     from ..experiment import Experiment, ExperimentConfig
@@ -41,6 +49,8 @@ __all__ = [
     "report",
     "run",
     "RunOutcome",
+    "output_dir",
+    "metrics_window",
 ]
 
 
@@ -61,7 +71,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _param(text: str) -> tuple[str, Any]:
-    """``NAME=VALUE`` with a JSON value (``m=20``, ``K1=[5,5]``) or a plain string."""
+    """``NAME=VALUE`` with a JSON value (``m=20``, ``K1=[5,5]``), a comma list of numbers
+    (``K1=5,-1``, as the other options take lists) or a plain string."""
     name, sep, value = text.partition("=")
     if not sep or not name.strip():
         raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
@@ -69,7 +80,19 @@ def _param(text: str) -> tuple[str, Any]:
         parsed = json.loads(value)
     except json.JSONDecodeError:
         parsed = value
+        if "," in value:
+            try:
+                parsed = [json.loads(p) for p in value.split(",")]
+            except json.JSONDecodeError:
+                parsed = value
+            if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in parsed):
+                parsed = value  # not a list of numbers: the string, as before
     return name.strip(), parsed
+
+
+def _controller(text: str) -> str:
+    """argparse type: a controller registry name, case-insensitive."""
+    return text.lower()
 
 
 def add_reference_arguments(pp, *, rate_help: str = "control rate, Hz") -> None:
@@ -89,8 +112,20 @@ def add_reference_arguments(pp, *, rate_help: str = "control rate, Hz") -> None:
     pp.add_argument("--robot", default="ur5", help="registry name (rbfnn robots), chain<N>, URDF")
     pp.add_argument("--rate", type=positive_float, default=1000.0, help=rate_help)
     pp.add_argument("--seed", type=int, default=0, help="seed of the Fourier reference")
-    pp.add_argument("--period", type=positive_float, default=None, help="reference period, s")
-    pp.add_argument("--harmonics", type=positive_int, default=None, help="Fourier harmonics")
+    from rbfnn.trajectories.fourier import DEFAULT_HARMONICS, DEFAULT_PERIOD
+
+    pp.add_argument(
+        "--period",
+        type=positive_float,
+        default=None,
+        help=f"Fourier reference period, s (default {DEFAULT_PERIOD:.4g}, 2 pi)",
+    )
+    pp.add_argument(
+        "--harmonics",
+        type=positive_int,
+        default=None,
+        help=f"Fourier reference harmonics (default {DEFAULT_HARMONICS})",
+    )
 
 
 def reference_changes(args: argparse.Namespace) -> dict[str, Any]:
@@ -110,33 +145,71 @@ def reference_changes(args: argparse.Namespace) -> dict[str, Any]:
 
 def add_arguments(pp: argparse.ArgumentParser) -> None:
     """The options of ``rbfnn run``."""
+    from ..controllers import controllers
+    from ..defaults import DEFAULT_M
     from ..experiment import TRAJECTORIES
     from ..simulator import INTEGRATORS
 
     g = pp.add_argument_group("robot, rate and reference")
     add_reference_arguments(g)
-    g.add_argument("--lock", type=name_list, default=None, help="joints to lock, comma-separated")
-    g.add_argument("--trajectory", choices=TRAJECTORIES, default="auto")
+    g.add_argument(
+        "--lock",
+        type=name_list,
+        default=None,
+        help="joints to lock, comma-separated (default: the registered arm's own locks)",
+    )
+    g.add_argument(
+        "--trajectory",
+        choices=TRAJECTORIES,
+        default="auto",
+        help="reference: auto is the paper's on paper_2dof and a Fourier series elsewhere",
+    )
     g.add_argument("--amplitude", type=positive_float, default=1.0, help="max excursion, rad")
     g = pp.add_argument_group("controller")
-    g.add_argument("--controller", default="rbfnn-o", help="pd, pid, mbff, ctc, rbfnn-o, ...")
+    g.add_argument(
+        "--controller",
+        type=_controller,
+        choices=sorted(controllers),
+        default="rbfnn-o",
+        metavar="NAME",
+        help=f"one of {', '.join(sorted(controllers))}",
+    )
     g.add_argument(
         "--param",
         type=_param,
         action="append",
         default=[],
         metavar="NAME=VALUE",
-        help="controller parameter (repeatable), e.g. --param m=20 --param K1=5",
+        help="controller parameter (repeatable), e.g. --param m=20 --param K1=5; a value is "
+        "JSON, or numbers separated by commas for a per-joint list (--param K1=5,2 or "
+        "--param K1=[5,2]), or else a string (--param centers=lattice)",
     )
-    g.add_argument("--m", type=positive_int, default=None, help="RBFNN node count")
+    g.add_argument(
+        "--m",
+        type=positive_int,
+        default=None,
+        help=f"RBFNN node count, for the rbfnn controllers (default {DEFAULT_M})",
+    )
     g = pp.add_argument_group("simulation")
     g.add_argument("--duration", type=positive_float, default=300.0, help="simulated s")
     g.add_argument("--substeps", type=positive_int, default=1, help="plant steps per tick")
-    g.add_argument("--integrator", choices=INTEGRATORS, default="rk4")
+    g.add_argument(
+        "--integrator", choices=INTEGRATORS, default="rk4", help="plant integration scheme"
+    )
     g = pp.add_argument_group("unknown dynamics (plant only) and nominal model")
-    g.add_argument("--friction", type=float_list, default=[0.0], help="viscous friction, N m s/rad")
-    g.add_argument("--coulomb", type=float_list, default=[0.0], help="Coulomb friction, N m")
-    g.add_argument("--payload", type=float, default=0.0, help="mass at the tool, kg")
+    g.add_argument(
+        "--friction",
+        type=nonnegative_float_list,
+        default=[0.0],
+        help="viscous friction, N m s/rad: one value, or one per joint comma-separated",
+    )
+    g.add_argument(
+        "--coulomb",
+        type=nonnegative_float_list,
+        default=[0.0],
+        help="Coulomb friction, N m: one value, or one per joint comma-separated",
+    )
+    g.add_argument("--payload", type=nonnegative_float, default=0.0, help="mass at the tool, kg")
     g.add_argument("--payload-offset", type=float_list, default=[0.0, 0.0, 0.0], help="x,y,z in m")
     g.add_argument(
         "--nominal-scale",
@@ -144,11 +217,27 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         default=1.0,
         help="MBFF/CTC nominal model: link masses and inertias times this",
     )
-    g.add_argument("--nominal-spread", type=float, default=0.0, help="per-link random factor")
+    g.add_argument(
+        "--nominal-spread",
+        type=fraction,
+        default=0.0,
+        help="MBFF/CTC nominal model: each link's mass and inertia also times a random factor "
+        "in [1 - spread, 1 + spread], spread in [0, 1)",
+    )
     g.add_argument("--nominal-seed", type=int, default=0, help="seed of the per-link factors")
     g = pp.add_argument_group("output")
     g.add_argument("--out", default=None, help="output folder (default ./rbfnn-run/ROBOT-CTRL)")
     g.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _takes(factory: Callable[..., Any], name: str) -> bool:
+    """Whether a controller factory has a parameter ``name``."""
+    import inspect
+
+    try:
+        return name in inspect.signature(factory).parameters
+    except (TypeError, ValueError):  # not inspectable: let the controller decide
+        return True
 
 
 def _scalar_or_list(x: list[float]) -> float | list[float]:
@@ -157,12 +246,24 @@ def _scalar_or_list(x: list[float]) -> float | list[float]:
 
 def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
     """The :class:`~rbfnn.experiment.ExperimentConfig` the options describe."""
+    from ..controllers import controllers
     from ..errors import ParameterError
     from ..experiment import ExperimentConfig
 
     params = dict(args.param)
     if args.m is not None:
+        takes_m = [n for n in sorted(controllers) if _takes(controllers[n], "m")]
+        if args.controller not in takes_m:
+            raise ParameterError(
+                f"The '--m' option (RBFNN node count) is used by the controllers "
+                f"{', '.join(takes_m)} only. Got --controller {args.controller} instead."
+            )
         params["m"] = args.m
+    if round(args.duration * args.rate) < 1:
+        raise ParameterError(
+            f"The '--duration' option must be at least one control period (1 / --rate = "
+            f"{1 / args.rate:g} s). Got {args.duration:g} s instead."
+        )
     if len(args.payload_offset) != 3:
         raise ParameterError(
             f"The '--payload-offset' option needs 3 numbers (x, y, z in m). Got "
@@ -215,11 +316,34 @@ class RunOutcome:
     wall: float = 0.0
 
 
+def output_dir(args: argparse.Namespace, exp: Experiment) -> Path:
+    """The output folder of ``--out`` (default ``./rbfnn-run/ROBOT-CTRL``), created and checked
+    writable (:func:`rbfnn.io.prepare_output_dir`) so that a bad one fails before the run."""
+    from ..io import prepare_output_dir
+
+    default_out = Path("rbfnn-run") / f"{exp.robot.name}-{exp.config.controller}"
+    return prepare_output_dir(Path(args.out) if args.out else default_out, "--out")
+
+
+def metrics_window(exp: Experiment, result: Result) -> tuple[float, bool]:
+    """The span the metrics of ``result`` cover (:meth:`Experiment.metrics`), s, and whether
+    it is a full period of the reference (False: the run, or what of it was done, is shorter).
+    """
+    if not len(result):
+        return 0.0, False
+    if float(result.t[-1]) >= exp.window:
+        span = exp.window
+    else:  # shorter than the window: every sample
+        span = len(result) * exp.config.control_dt
+    return span, span >= exp.trajectory.period - 0.5 * exp.config.control_dt
+
+
 def execute(
     args: argparse.Namespace,
     exp: Experiment,
     *,
     callback: Callable[[float, Any, Any], Any] | None = None,
+    out: Path | None = None,
 ) -> RunOutcome:
     """Run the experiment and write ``result.npz``, ``metrics.json`` and ``run.json``.
 
@@ -231,59 +355,94 @@ def execute(
         Built from the options (:func:`config_from_args`).
     callback : callable, optional
         ``callback(t, q, q_des)`` during the simulation (e.g. the live view).
+    out : pathlib.Path, optional
+        The output folder, already checked (:func:`output_dir`); default: checked here, before
+        the run.
 
     A run that diverges is saved too (partial result, metrics of what was simulated), with
     ``status == "diverged"`` in ``run.json``.
+
+    Raises
+    ------
+    rbfnn.simulator.SimulationInterrupted
+        On Ctrl-C, after the ticks done so far are saved the same way (``status ==
+        "interrupted"``); its message says where.
     """
     from ..io import write_json
+    from ..simulator import SimulationInterrupted
 
     config = exp.config
-    default_out = Path("rbfnn-run") / f"{exp.robot.name}-{config.controller}"
-    out = Path(args.out) if args.out else default_out
+    out = output_dir(args, exp) if out is None else out
     label = False if args.quiet else f"{exp.robot.name} {config.controller}"
     t0 = time.perf_counter()
-    result = exp.run(progress=label, callback=callback, on_divergence="return")
+    interrupted = None
+    try:
+        result = exp.run(progress=label, callback=callback, on_divergence="return")
+    except SimulationInterrupted as exc:
+        interrupted, result = exc, exc.result
+        result.meta["experiment"] = config.to_dict()
     wall = time.perf_counter() - t0
-    metrics = exp.metrics_doc(result)
-    files = {
-        "result": result.save(out / "result.npz"),
-        "metrics": write_json(out / "metrics.json", metrics),
-    }
+    files = {"result": result.save(out / "result.npz")}
+    metrics: dict[str, Any] = {}
+    if len(result):  # no metrics of no ticks (Ctrl-C before the first)
+        metrics = exp.metrics_doc(result)
+        files["metrics"] = write_json(out / "metrics.json", metrics)
+    window, full = metrics_window(exp, result)
     files["run"] = write_json(
         out / "run.json",
         {
             "config": config.to_dict(),
             "status": result.status,
             "message": result.message,
-            "window_s": exp.window,
+            "window_s": window,
+            "full_period": full,
             "ticks": len(result.t),
             "wall_s": wall,
             "trajectory": repr(exp.trajectory),
             "controller": exp.controller.params(),
         },
     )
+    if interrupted is not None:
+        raise SimulationInterrupted(
+            f"{interrupted} The {len(result):,} ticks done are saved in "
+            + ", ".join(str(p) for p in files.values())
+            + ".",
+            result,
+        ) from None
     return RunOutcome(exp, result, metrics, out, files, wall)
 
 
 def report(outcome: RunOutcome) -> None:
-    """Print the per-joint metrics of the last period and the files written."""
+    """Print the per-joint metrics of the window used and the files written."""
     exp, res, m = outcome.experiment, outcome.result, outcome.metrics
     c = exp.config
     print(
-        f"{exp.robot.name} ({exp.robot.nv} joints), {c.controller}: {res.t[-1] + c.control_dt:g} s "
-        f"at {c.rate:g} Hz, {len(res.t):,} ticks in {outcome.wall:.1f} s wall."
+        f"{exp.robot.name} ({exp.robot.nv} joints), {c.controller}: "
+        f"{len(res) * c.control_dt:g} s at {c.rate:g} Hz, {len(res.t):,} ticks in "
+        f"{outcome.wall:.1f} s wall."
     )
-    print(f"Metrics over the last {exp.window:.4g} s (one period of {exp.trajectory!r}):")
-    w = max(12, max(len(j) for j in exp.robot.joint_names))
-    print(f"  {'joint':<{w}}  {'MATE (rad)':>11}  {'MAAE (N m)':>11}  {'RMS (rad)':>11}")
-    for i in range(exp.robot.nv):
+    window, full = metrics_window(exp, res)
+    if not m:
+        print("No metrics: no tick was simulated.")
+    else:
+        if full:
+            print(f"Metrics over the last {window:.4g} s (one period of {exp.trajectory!r}):")
+        else:
+            print(
+                f"Metrics over all {window:.4g} s simulated (less than one period of "
+                f"{exp.trajectory!r}):"
+            )
+        w = max(12, max(len(j) for j in exp.robot.joint_names))
+        print(f"  {'joint':<{w}}  {'MATE (rad)':>11}  {'MAAE (N m)':>11}  {'RMS (rad)':>11}")
+        for i in range(exp.robot.nv):
+            print(
+                f"  {exp.robot.velocity_joint(i):<{w}}  {m['MATE'][i]:>11.3e}  "
+                f"{m['MAAE'][i]:>11.3e}  {m['RMS'][i]:>11.3e}"
+            )
         print(
-            f"  {exp.robot.velocity_joint(i):<{w}}  {m['MATE'][i]:>11.3e}  "
-            f"{m['MAAE'][i]:>11.3e}  {m['RMS'][i]:>11.3e}"
+            f"  {'max':<{w}}  {max(m['MATE']):>11.3e}  {max(m['MAAE']):>11.3e}  "
+            f"{max(m['RMS']):>11.3e}"
         )
-    print(
-        f"  {'max':<{w}}  {max(m['MATE']):>11.3e}  {max(m['MAAE']):>11.3e}  {max(m['RMS']):>11.3e}"
-    )
     print("Wrote " + ", ".join(str(p) for p in outcome.files.values()))
 
 
@@ -293,8 +452,9 @@ def run(args: argparse.Namespace) -> int:
     from ..viz import cli as viz_cli
 
     exp = build(config_from_args(args))
+    out = output_dir(args, exp)  # before the run: a bad --out must not cost a simulation
     with viz_cli.Session(args, exp.robot, trajectory=exp.trajectory) as viz:
-        outcome = execute(args, exp, callback=viz.callback)
+        outcome = execute(args, exp, callback=viz.callback, out=out)
         report(outcome)
         if not outcome.result.ok:
             print(f"rbfnn: {outcome.result.message}", file=sys.stderr)

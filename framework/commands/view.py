@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-__all__ = ["register", "run"]
+__all__ = ["register", "run", "run_labels"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -35,7 +35,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="JOINTS",
         type=name_list,
         default=None,
-        help="comma-separated joints to lock at 0 when --robot is a URDF (e.g. fingers)",
+        help="comma-separated joints to lock at 0, in addition to those the run locked (or, "
+        "with --robot, to the arm's own)",
     )
     p.add_argument(
         "--host",
@@ -71,28 +72,56 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+#: File stems that say nothing about the run (``rbfnn run`` writes ``<out>/result.npz``).
+_GENERIC_STEMS = {"result", "results", "res", "run", "out", "output", "data"}
+
+
+def run_labels(files: list[str], results: list) -> list[str]:
+    """Unique labels of the runs ``rbfnn view`` shows side by side.
+
+    Each run is named by its controller (``meta["controller"]``, or its ``meta["row"]`` in
+    ``rbfnn paper``'s runs); without one, by its file's stem, or by its folder when the stem
+    says nothing (``ur5-pd/result.npz``: ``ur5-pd``). Runs that would share a label are named
+    by their file or folder instead, then numbered.
+
+    Parameters
+    ----------
+    files : list of str
+        The result files, as given.
+    results : list of rbfnn.Result
+        What they hold, in the same order.
+
+    Returns
+    -------
+    list of str
+    """
+    from ..viz.replay import result_label
+
+    places = []
+    for f in files:
+        p = Path(f)
+        folder = p.resolve().parent.name
+        places.append(folder if folder and p.stem.lower() in _GENERIC_STEMS else p.stem)
+    labels = [result_label(r) or place for r, place in zip(results, places)]
+    labels = [place if labels.count(label) > 1 else label for label, place in zip(labels, places)]
+    out: list[str] = []
+    for label in labels:
+        name, k = label, 2
+        while name in out:
+            name, k = f"{label}-{k}", k + 1
+        out.append(name)
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
-    from ..errors import ParameterError
     from ..result import Result
-    from ..viz.cli import cli_warnings
+    from ..viz.cli import cli_warnings, replay_note
     from ..viz.replay import as_results, resolve_robot
 
-    results = {}
-    for f in args.results:
-        res = Result.load(f)
-        name = Path(f).stem
-        while name in results:
-            name += "_"
-        results[name] = res
-    runs = as_results(results)
-    robot = args.robot
-    if robot is not None and args.lock:
-        from .. import robots
-
-        robot = robots.load(robot, lock_joints=args.lock)
-    elif args.lock:
-        raise ParameterError("--lock needs --robot (a URDF path or name).")
-    robot = resolve_robot(robot, runs)
+    loaded = [Result.load(f) for f in args.results]
+    runs = as_results(dict(zip(run_labels(args.results, loaded), loaded)))
+    # A run's own locks (meta["locked"]) come back by themselves; --lock adds to them.
+    robot = resolve_robot(args.robot, runs, lock_joints=args.lock, cli=True)
     replay = {
         "window": args.window,
         "speed": args.speed,
@@ -101,12 +130,16 @@ def run(args: argparse.Namespace) -> int:
     }
     with cli_warnings():
         if args.html or args.report:
-            page = None  # replay_page's (page, info, recorder): the report embeds the same one
+            from ..viz.api import replay_page
+
+            # Built once: --html writes it, --report embeds the same replay.
+            page = replay_page(runs, robot, **replay)
+            if page[1].note:  # said when serving too: a file must not hide it either
+                note = replay_note(page[1].note, window="--window", speed="--speed")
+                print(f"Replay: {note}.", flush=True)
             if args.html:
                 from ..io import write_text
-                from ..viz.api import replay_page
 
-                page = replay_page(runs, robot, **replay)
                 print(f"Wrote the replay to {write_text(args.html, page[0])}")
             if args.report:
                 from ..viz.report import write_report

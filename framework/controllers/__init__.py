@@ -6,6 +6,7 @@ keyword parameters, and accepts a class or an instance too.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from functools import partial
 from typing import Any
@@ -26,6 +27,7 @@ __all__ = [
     "RBFNN",
     "controllers",
     "make_controller",
+    "parameter_names",
 ]
 
 #: Controller factories by name (the CLI and sweeps use these).
@@ -39,6 +41,44 @@ controllers: dict[str, Callable[..., Controller]] = {
     "rbfnn-o": partial(RBFNN, centers="kmeans"),
     "rbfnn-l": partial(RBFNN, centers="lattice"),
 }
+
+
+def parameter_names(spec: str | Callable[..., Controller]) -> tuple[str, ...] | None:
+    """The keyword parameters a controller takes, in signature order.
+
+    Parameters
+    ----------
+    spec : str or callable
+        A registry name (case-insensitive) or a factory (class, ``functools.partial``).
+
+    Returns
+    -------
+    tuple of str, or None
+        ``None`` when the factory takes any keyword (``**kwargs``) or has no inspectable
+        signature.
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        Unknown registry name.
+    """
+    if isinstance(spec, str):
+        if spec.lower() not in controllers:
+            raise ParameterError(
+                f"Unknown controller {spec!r}; expected one of {', '.join(sorted(controllers))}."
+            )
+        spec = controllers[spec.lower()]
+    try:
+        sig = inspect.signature(spec)
+    except (TypeError, ValueError):
+        return None
+    if any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values()):
+        return None
+    return tuple(
+        name
+        for name, p in sig.parameters.items()
+        if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+    )
 
 
 def make_controller(spec: str | type | Controller, **params: Any) -> Controller:
@@ -72,6 +112,14 @@ def make_controller(spec: str | type | Controller, **params: Any) -> Controller:
     else:
         raise ParameterError(
             f"A controller must be a name, a Controller class or instance. Got {spec!r} instead."
+        )
+    names = parameter_names(factory)
+    unknown = sorted(set(params) - set(names)) if names is not None else []
+    if unknown:
+        label = spec if isinstance(spec, str) else factory.__name__
+        raise ParameterError(
+            f"Controller {label!r} has no parameter(s) {', '.join(map(repr, unknown))}; its "
+            f"parameters are {', '.join(names)}."
         )
     try:
         return factory(**params)

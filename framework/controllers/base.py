@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import ParameterError
-from ..validation import as_gain, check_positive_scalar
+from ..validation import as_gain, check_positive_scalar, fmt
 from .batched import PDFamilyStep
 
 if TYPE_CHECKING:
@@ -210,6 +210,35 @@ class PDController(Controller):
     def step(self, e, de, q, v, feat):
         e2 = de + self.K1_ * e
         return self.K2_ * e2, self._no_ff
+
+    def params(self) -> dict[str, Any]:
+        """Settings as given, and once set up the gains they resolved to (``K1_``, ``K2_``)."""
+        out = super().params()
+        if hasattr(self, "K2_"):
+            out["K1_"] = self.K1_.tolist()
+            out["K2_"] = self.K2_.tolist()
+        return out
+
+
+def check_model(model: Any, owner: str) -> Any:
+    """Validate a model-based controller's ``model`` parameter: a Robot or None.
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        Anything else (e.g. a name given on the command line); the message says how to get a
+        wrong nominal model instead.
+    """
+    from rbfnn.robots import Robot
+
+    if model is None or isinstance(model, Robot):
+        return model
+    raise ParameterError(
+        f"The 'model' parameter of {owner} must be a Robot (the nominal model, e.g. "
+        f"robot.scaled(1.2)) or None for the robot itself. Got {fmt(model)} instead; in an "
+        "experiment or on the command line, set the nominal model with nominal_scale, "
+        "nominal_spread and nominal_seed (--nominal-scale ...)."
+    )
 
 
 def _is_auto(x: Any) -> bool:

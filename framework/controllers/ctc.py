@@ -8,7 +8,7 @@ import pinocchio as pin
 
 from ..errors import ParameterError
 from ..validation import as_gain
-from .base import Controller, _is_auto
+from .base import Controller, _is_auto, check_model
 
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
@@ -43,7 +43,7 @@ class ComputedTorque(Controller):
                 as_gain(val, name, "ComputedTorque")
         self.kp = kp
         self.kd = kd
-        self.model = model
+        self.model = check_model(model, "ComputedTorque")
 
     def _setup(self, robot, trajectory, dt):
         from ..defaults import default_ctc_gains
@@ -59,6 +59,14 @@ class ComputedTorque(Controller):
                 f"(nq={robot.nq}, nv={robot.nv}). Got nq={nominal.nq}, nv={nominal.nv} instead."
             )
         self._model, self._data = nominal.model, nominal.model.createData()
+
+    def params(self) -> dict[str, Any]:
+        """Settings as given, and once set up the gains they resolved to (``kp_``, ``kd_``)."""
+        out = super().params()
+        if hasattr(self, "kp_"):
+            out["kp_"] = self.kp_.tolist()
+            out["kd_"] = self.kd_.tolist()
+        return out
 
     def features(self, t, q_d, v_d, a_d):
         return a_d

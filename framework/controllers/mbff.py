@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..validation import check_int
-from .base import PDController
+from .base import PDController, check_model
 from .batched import PDFamilyStep
 
 if TYPE_CHECKING:
@@ -49,7 +49,11 @@ class MBFF(PDController):
         quadrature: int = 4,
     ) -> None:
         super().__init__(K1, K2)
-        self.model = model
+        self.model = check_model(model, "MBFF")
+        if not isinstance(average, (bool, np.bool_)):
+            raise ParameterError(
+                f"The 'average' parameter of MBFF must be true or false. Got {average!r} instead."
+            )
         self.average = bool(average)
         self.quadrature = check_int(quadrature, "quadrature", "MBFF")
 

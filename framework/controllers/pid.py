@@ -52,3 +52,9 @@ class PID(PDController):
 
     def state(self) -> dict[str, np.ndarray]:
         return {"integral": self.integral_.copy()}
+
+    def params(self) -> dict[str, Any]:
+        out = super().params()
+        if hasattr(self, "KI_"):
+            out["KI_"] = self.KI_.tolist()
+        return out

@@ -26,12 +26,34 @@ from ..validation import as_gain, check_int, check_positive_scalar, fmt
 from .base import PDController, _is_auto
 from .batched import PDFamilyStep
 
-__all__ = ["RBFNN", "network_input"]
+__all__ = ["RBFNN", "network_input", "KMEANS_MAX_SAMPLES"]
+
+#: Most samples of ``Z_d`` the node placement (K-means, the lattice's ranges) looks at. Above
+#: it the ticks are subsampled evenly (every ``ceil(ticks / KMEANS_MAX_SAMPLES)``-th): one period
+#: at 1 kHz (6283 ticks for a 2 pi s reference) or the paper's 6300 are far below it and are
+#: used whole, while at 100 kHz the K-means no longer takes minutes.
+KMEANS_MAX_SAMPLES = 50_000
 
 
 def network_input(q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray) -> np.ndarray:
     """The network input ``Z_d = [q_d, q'_d, q''_d]``: (..., nv) x 3 -> (..., 3 nv)."""
     return np.concatenate((q_d, v_d, a_d), axis=-1)
+
+
+def _check_levels(levels: Any) -> Any:
+    """RBFNN's ``lattice_levels``: a level count (int >= 1) or explicit finite levels."""
+    if np.ndim(levels) == 0:
+        return check_int(levels, "lattice_levels", "RBFNN")
+    try:
+        arr = np.asarray(levels, dtype=float)
+    except (TypeError, ValueError):
+        arr = np.array([np.nan])
+    if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
+        raise ParameterError(
+            "The 'lattice_levels' parameter of RBFNN must be a number of levels (an integer >= 1) "
+            f"or a 1-D array of finite levels. Got {fmt(levels)} instead."
+        )
+    return levels
 
 
 class RBFNN(PDController):
@@ -42,7 +64,8 @@ class RBFNN(PDController):
     K1, K2 : see :class:`~rbfnn.controllers.base.PDController`.
     centers : {"kmeans", "lattice"} or array_like of shape (m, 3n)
         Node placement. ``"kmeans"``: ``m`` K-means centres over ``Z_d`` sampled at the control
-        rate over ``kmeans_periods`` periods (or the first ``kmeans_samples`` ticks).
+        rate over ``kmeans_periods`` periods (or the first ``kmeans_samples`` ticks), evenly
+        subsampled to at most :data:`KMEANS_MAX_SAMPLES` samples.
         ``"lattice"``: ``lattice_levels`` levels per input. An array is used as given.
     m : int
         Number of K-means nodes (paper: 20); default :data:`rbfnn.defaults.DEFAULT_M`.
@@ -52,6 +75,11 @@ class RBFNN(PDController):
     gamma : float, array_like of shape (nv,), or "auto"
         Learning rate ``Gamma`` (paper: 6). ``"auto"``: proportional to ``K2``, see
         :func:`rbfnn.defaults.default_gamma`.
+    gamma_rate : float, optional
+        With ``gamma="auto"``: the ``rate`` of :func:`rbfnn.defaults.default_gamma`, 1/s, so
+        ``Gamma_i = gamma_rate * K2_i`` (default 2). It scales the default rule on every joint
+        at once, which a scalar ``gamma`` cannot do on arms whose joints' ``K2`` differ a
+        hundredfold (a sweep over learning rates). Not with an explicit ``gamma``.
     w0 : float or "auto"
         Switching threshold ``W0`` of the delta-modification, on each column norm (paper: 10).
         ``"auto"``: above the weights the nominal torques need, see
@@ -67,6 +95,8 @@ class RBFNN(PDController):
         Length of the K-means sample, in periods (used when ``kmeans_samples`` is None).
     kmeans_samples : int, optional
         Number of ticks of ``Z_d`` to cluster instead (paper: the first 6300 at 0.01 s).
+        Above :data:`KMEANS_MAX_SAMPLES`, every ``ceil(kmeans_samples / KMEANS_MAX_SAMPLES)``-th
+        of them.
     weights0 : float
         Initial value of every weight (paper: 0).
 
@@ -92,6 +122,7 @@ class RBFNN(PDController):
         m: int = DEFAULT_M,
         sigma: Any = "auto",
         gamma: Any = "auto",
+        gamma_rate: float | None = None,
         w0: Any = "auto",
         delta0: float = 0.01,
         lattice_levels: Any = 3,
@@ -110,7 +141,13 @@ class RBFNN(PDController):
                     f"shape (m, 3n). Got {centers!r} instead."
                 )
         else:
-            centers = np.asarray(centers, dtype=float)
+            try:
+                centers = np.asarray(centers, dtype=float)
+            except (TypeError, ValueError):
+                raise ParameterError(
+                    "The 'centers' parameter of RBFNN must be 'kmeans', 'lattice' or an array of "
+                    f"numbers of shape (m, 3n). Got {fmt(centers)} instead."
+                ) from None
             if centers.ndim != 2 or not np.all(np.isfinite(centers)):
                 raise ParameterError(
                     f"The 'centers' parameter of RBFNN must be an array of shape (m, 3n). Got "
@@ -124,16 +161,32 @@ class RBFNN(PDController):
         if not _is_auto(gamma):
             as_gain(gamma, "gamma", owner)
         self.gamma = gamma
+        if gamma_rate is not None:
+            gamma_rate = check_positive_scalar(gamma_rate, "gamma_rate", owner)
+            if not _is_auto(gamma):
+                raise ParameterError(
+                    "The 'gamma_rate' parameter of RBFNN scales the default rule of "
+                    f"gamma='auto'; it cannot be combined with gamma = {fmt(gamma)}. Give one."
+                )
+        self.gamma_rate = gamma_rate
         self.w0 = w0 if _is_auto(w0) else check_positive_scalar(w0, "w0", owner)
         self.delta0 = check_positive_scalar(delta0, "delta0", owner, allow_zero=True)
-        self.lattice_levels = lattice_levels
-        self.seed = int(seed)
+        self.lattice_levels = _check_levels(lattice_levels)
+        self.seed = check_int(seed, "seed", owner, minimum=0)
         self.n_init = check_int(n_init, "n_init", owner)
         self.kmeans_periods = check_positive_scalar(kmeans_periods, "kmeans_periods", owner)
         self.kmeans_samples = (
             None if kmeans_samples is None else check_int(kmeans_samples, "kmeans_samples", owner)
         )
-        self.weights0 = float(weights0)
+        try:
+            self.weights0 = float(weights0) if np.ndim(weights0) == 0 else float("nan")
+        except (TypeError, ValueError):
+            self.weights0 = float("nan")
+        if not np.isfinite(self.weights0):
+            raise ParameterError(
+                f"The 'weights0' parameter of RBFNN must be a finite number. Got {fmt(weights0)} "
+                "instead."
+            )
 
     # --------------------------------------------------------------------------- setup
     def _setup(self, robot, trajectory, dt):
@@ -144,10 +197,13 @@ class RBFNN(PDController):
 
         p = 3 * robot.nv
         if isinstance(self.centers, str):
-            if self.kmeans_samples is not None:
-                t = np.arange(self.kmeans_samples) * dt
-            else:
-                t = np.arange(max(2, int(round(self.kmeans_periods * trajectory.period / dt)))) * dt
+            ticks = self.kmeans_samples
+            if ticks is None:
+                ticks = max(2, int(round(self.kmeans_periods * trajectory.period / dt)))
+            # At high control rates a period holds millions of near-duplicate ticks: K-means
+            # sees every stride-th of them, at most KMEANS_MAX_SAMPLES (stride 1 below that).
+            stride = -(-ticks // KMEANS_MAX_SAMPLES)
+            t = np.arange(0, ticks, stride) * dt
             Z = trajectory.zd(t)
             if self.centers == "kmeans":
                 if self.m > len(Z):
@@ -174,7 +230,8 @@ class RBFNN(PDController):
         self.sigma_ = default_sigma(c) if _is_auto(self.sigma) else float(self.sigma)
         self.rbf_ = GaussianRBF(c, self.sigma_)
         if _is_auto(self.gamma):
-            self.gamma_ = default_gamma(self.K2_)
+            rule = {} if self.gamma_rate is None else {"rate": self.gamma_rate}
+            self.gamma_ = default_gamma(self.K2_, **rule)
         else:
             self.gamma_ = as_gain(self.gamma, "gamma", "RBFNN", robot.nv)
         self.w0_ = default_w0(robot, trajectory, self.rbf_.m) if _is_auto(self.w0) else self.w0

@@ -38,7 +38,15 @@ from typing import Any
 from ..commands.args import positive_float
 from .server import DEFAULT_HOST, DEFAULT_PORT, ViewerWarning, tunnel_command
 
-__all__ = ["add_arguments", "Session", "finish", "cli_warnings", "port_type", "window_type"]
+__all__ = [
+    "add_arguments",
+    "Session",
+    "finish",
+    "cli_warnings",
+    "port_type",
+    "replay_note",
+    "window_type",
+]
 
 
 def port_type(text: str) -> int:
@@ -123,6 +131,18 @@ def add_arguments(parser: argparse.ArgumentParser, *, live: bool = True) -> None
         type=positive_float,
         default=1.0,
         help="replay speed, simulated seconds per second (default 1)",
+    )
+
+
+def replay_note(note: str, *, window: str = "--view-window", speed: str = "--view-speed") -> str:
+    """A :class:`~rbfnn.viz.replay.ReplayInfo` note worded with a command's options.
+
+    ``"showing the last 66.6 s of 100 s (choose a span with window=(t0, t1) / --window T0,T1,
+    or a faster speed)"`` names the Python parameter and ``rbfnn view``'s option; a command
+    names its own.
+    """
+    return note.replace("window=(t0, t1) / --window", window).replace(
+        "a faster speed", f"a faster {speed}"
     )
 
 
@@ -255,17 +275,23 @@ class Session:
         if self.live is not None:
             self.live.finish()
         html = getattr(self.args, "html", None)
+        report = getattr(self.args, "report", None)
+        target = None
+        if report is not None:
+            target = Path(report) if report else Path(out or ".") / "report.html"
         page = None  # replay_page's (page, info, recorder): --report embeds the same replay
-        if html:
-            what = f"writing {html}"
+        if html or target is not None:
+            what = f"writing {html}" if html else f"writing the report {target}"
             page = attempt(what, lambda: replay_page(runs, self.robot, **self.replay))
-            p = None if page is None else attempt(what, lambda: write_text(html, page[0]))
+            if page is not None and page[1].note:
+                # Said when serving too (rbfnn.viz.view): a file must not hide it either.
+                self._say(f"Replay: {replay_note(page[1].note)}.")
+        if html and page is not None:
+            p = attempt(f"writing {html}", lambda: write_text(html, page[0]))
             if p is not None:
                 done["html"] = p
                 self._say(f"Wrote the replay to {p}")
-        report = getattr(self.args, "report", None)
-        if report is not None:
-            target = Path(report) if report else Path(out or ".") / "report.html"
+        if target is not None and page is not None:  # a failed replay has warned already
             p = attempt(
                 f"writing the report {target}",
                 lambda: write_report(

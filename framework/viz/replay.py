@@ -9,10 +9,10 @@ scrubs (the ``time`` slider) and changes the speed (``timeScale``); nothing in P
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -22,7 +22,17 @@ from ..result import Result
 from ..validation import check_positive_scalar
 from .scene import ROOT
 
-__all__ = ["ReplayInfo", "build_replay", "as_results", "resolve_robot", "select_frames"]
+if TYPE_CHECKING:
+    from ..robots import Robot
+
+__all__ = [
+    "ReplayInfo",
+    "build_replay",
+    "as_results",
+    "resolve_robot",
+    "result_label",
+    "select_frames",
+]
 
 #: Frames a replay holds at most by default (66 s at 30 frames per second).
 MAX_FRAMES = 2000
@@ -95,20 +105,50 @@ def as_results(results: Any) -> dict[str, Result]:
 
 
 def _default_name(r: Result, i: int) -> str:
-    row = r.meta.get("row")
+    return result_label(r) or f"run{i}"
+
+
+def result_label(r: Result) -> str | None:
+    """What a run is called by what it holds: its ``meta["row"]`` (``rbfnn paper``'s runs), else
+    its controller's name (``meta["controller"]``); None when it says neither."""
+    meta = r.meta or {}
+    row = meta.get("row")
     if row:
         return str(row)
-    ctrl = r.meta.get("controller", {})
-    name = ctrl.get("name") or ctrl.get("controller") if isinstance(ctrl, dict) else None
-    return str(name) if name else f"run{i}"
+    ctrl = meta.get("controller", {})
+    name = (ctrl.get("name") or ctrl.get("controller")) if isinstance(ctrl, dict) else ctrl
+    return str(name) if name else None
 
 
-def resolve_robot(robot: Any, results: Mapping[str, Result]):
+def resolve_robot(
+    robot: Any,
+    results: Mapping[str, Result],
+    *,
+    lock_joints: Sequence[str] | None = None,
+    cli: bool = False,
+) -> Robot:
     """The robot to draw: given, or rebuilt from the first result's metadata.
 
-    ``robot`` may be an :class:`rbfnn.Robot`, a registry name or a URDF path. Without one, the
-    result's ``meta["urdf"]`` (with ``meta["lock_joints"]``) is tried, then
-    ``rbfnn.robots.load(meta["robot"])``.
+    ``robot`` may be an :class:`rbfnn.Robot`, a registry name (``"ur5"``, ``"chain5-s3"``) or a
+    URDF path. Without one, the arm is rebuilt from the run's ``meta``: by its registry name
+    ``meta["robot"]`` when that names the file ``meta["urdf"]`` (or a generated chain, which
+    has no file), else from the URDF ``meta["urdf"]``; either way with the joints of
+    ``meta["locked"]`` held where the run held them.
+
+    Parameters
+    ----------
+    robot : Robot, str, os.PathLike or None
+    results : dict of str to Result
+    lock_joints : sequence of str, optional
+        More joints to lock at 0: with ``robot`` a name or path, or in addition to the run's own
+        locks when the arm is rebuilt from the metadata (unused when ``robot`` is a Robot).
+    cli : bool
+        Word the messages for ``rbfnn view`` (its ``--robot`` and ``--lock`` options) rather
+        than for the Python API.
+
+    Returns
+    -------
+    Robot
 
     Raises
     ------
@@ -118,36 +158,108 @@ def resolve_robot(robot: Any, results: Mapping[str, Result]):
     from .. import robots as robots_mod
     from ..robots import Robot
 
+    if cli:
+        how = "pass it with --robot NAME_OR_URDF (and --lock J1,J2 for the joints the run locked)"
+    else:
+        how = (
+            "pass it as the 'robot' parameter: an rbfnn.Robot (e.g. rbfnn.robots.load(name, "
+            "lock_joints=...)), a registry name or a URDF path"
+        )
     first_name, first = next(iter(results.items()))
+    meta = first.meta or {}
+    extra = list(lock_joints or [])
     if isinstance(robot, Robot):
         rob = robot
     elif robot is not None:
-        rob = robots_mod.load(robot)
+        rob = robots_mod.load(robot, **({"lock_joints": extra} if extra else {}))
     else:
-        meta = first.meta or {}
-        urdf = meta.get("urdf")
-        rob = None
-        if urdf and Path(urdf).is_file():
-            rob = robots_mod.load(urdf, lock_joints=meta.get("lock_joints") or None)
-        elif meta.get("robot"):
-            try:
-                rob = robots_mod.load(meta["robot"])
-            except RbfnnError:
-                rob = None
-        if rob is None:
-            raise ParameterError(
-                f"The result {first_name!r} does not say where its robot's URDF is (robot "
-                f"{meta.get('robot')!r}); pass the robot: a Robot, a registry name or a URDF "
-                "path (rbfnn view --robot NAME_OR_URDF)."
-            )
+        rob = _robot_from_meta(first_name, meta, extra, how)
+    run_locks = _meta_locks(meta)
     for name, r in results.items():
         if r.q.ndim != 2 or r.q.shape[1] != rob.nq or r.q_des.shape != r.q.shape:
+            more = set(run_locks) - set(rob.locked)
+            fewer = set(rob.locked) - set(run_locks) if "locked" in meta else set()
+            if more:
+                fix = (
+                    f"add --lock {','.join(sorted(more))}"
+                    if cli
+                    else f"load it with lock_joints={sorted(more)}"
+                )
+                why = f"The run locked {sorted(more)}, which {rob.name!r} does not: {fix}."
+                how = ""
+            elif fewer:
+                why = f"{rob.name!r} locks {sorted(fewer)}, which the run did not."
+            else:
+                why = "Is it the run's robot?"
             raise ParameterError(
                 f"The result {name!r} has configurations of shape {r.q.shape} (desired "
                 f"{r.q_des.shape}), but the robot {rob.name!r} has nq = {rob.nq}; expected "
-                f"(N, {rob.nq}) for both."
+                f"(N, {rob.nq}) for both. {why}" + (f" {how[0].upper()}{how[1:]}." if how else "")
             )
     return rob
+
+
+def _meta_locks(meta: Mapping[str, Any]) -> dict[str, float]:
+    """The joints a run locked and their values (rad or m), from its metadata."""
+    locked = meta.get("locked")
+    if locked is None:
+        locked = meta.get("lock_joints")  # results written before "locked" was stored
+    if not locked:
+        return {}
+    if isinstance(locked, Mapping):
+        return {str(k): float(v) for k, v in locked.items()}
+    return {str(k): 0.0 for k in locked}
+
+
+def _robot_from_meta(result_name: str, meta: Mapping[str, Any], extra: list[str], how: str):
+    """The arm a run simulated, rebuilt from its ``meta`` (see :func:`resolve_robot`)."""
+    from .. import robots as robots_mod
+
+    name, urdf = meta.get("robot"), meta.get("urdf")
+    locks = _meta_locks(meta)
+    for j in extra:
+        locks.setdefault(j, 0.0)
+    kwargs: dict[str, Any] = {"lock_joints": locks} if locks else {}
+    what = f"robot {name!r}" + (f" (URDF {urdf})" if urdf else "")
+    try:
+        if name and _names_file(str(name), urdf):
+            return robots_mod.load(str(name), **kwargs)
+        if urdf:
+            if not Path(urdf).is_file():
+                raise ParameterError(
+                    f"The result {result_name!r} was simulated on {what}, but that file no "
+                    f"longer exists; {how}."
+                )
+            return robots_mod.load(urdf, name=str(name) if name else None, **kwargs)
+    except ParameterError:
+        raise
+    except RbfnnError as exc:
+        raise ParameterError(
+            f"The result {result_name!r} was simulated on {what}, which could not be loaded "
+            f"again ({exc}); {how}."
+        ) from None
+    raise ParameterError(
+        f"The result {result_name!r} does not say where its robot's URDF is ({what}); {how}."
+    )
+
+
+def _names_file(name: str, urdf: str | None) -> bool:
+    """Whether registry name ``name`` loads the file ``urdf`` (a chain: no file at all)."""
+    from ..robots import registry
+
+    key = name.lower()
+    if registry._CHAIN.fullmatch(key):
+        return urdf is None
+    if urdf is None:  # also a result written before meta["urdf"] was stored
+        return key == "paper_2dof" or key in registry.ROBOTS
+    # By the file's path inside its package, so that a result moved to another machine (or
+    # venv) still finds its arm.
+    tail = Path(urdf).as_posix()
+    if key == "paper_2dof":
+        return tail.endswith("/" + registry.PAPER_URDF.name)
+    if key in registry.ROBOTS:
+        return tail.endswith("/" + registry.ROBOTS[key].file)
+    return False
 
 
 def select_frames(

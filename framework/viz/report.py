@@ -48,8 +48,33 @@ def default_metrics(results: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     return out
 
 
-def metrics_tables(metrics: Mapping[str, Mapping[str, Any]]) -> str:
-    """One HTML table per index (MATE, MAAE, RMS, ...): a row per run, a column per joint."""
+#: Which of a joint's units (position, effort) each metric is in.
+_METRIC_UNIT = {"MATE": 0, "RMS": 0, "MAAE": 1}
+
+
+def _unit_labels(k: str, n: int, units: Sequence[tuple[str, str]] | None) -> tuple[str, list]:
+    """The caption's unit (when all joints share it) and each column's (when they do not)."""
+    if units is None or k not in _METRIC_UNIT or len(units) != n:
+        return "", [""] * n
+    cols = [u[_METRIC_UNIT[k]] for u in units]
+    if len(set(cols)) == 1:
+        return f" ({cols[0]})", [""] * n
+    return "", [f" ({u})" for u in cols]
+
+
+def metrics_tables(
+    metrics: Mapping[str, Mapping[str, Any]], units: Sequence[tuple[str, str]] | None = None
+) -> str:
+    """One HTML table per index (MATE, MAAE, RMS, ...): a row per run, a column per joint.
+
+    Parameters
+    ----------
+    metrics : dict of str to dict
+        ``{run: {"MATE": [...], ...}}``, one entry a joint.
+    units : list of (str, str), optional
+        Each joint's (position, effort) unit (:meth:`rbfnn.Robot.units`): MATE and RMS are in
+        the first, MAAE in the second (rad and N m, or m and N for a prismatic joint).
+    """
     keys: list[str] = []
     for m in metrics.values():
         for k, v in m.items():
@@ -58,7 +83,11 @@ def metrics_tables(metrics: Mapping[str, Mapping[str, Any]]) -> str:
     parts = []
     for k in keys:
         n = max(len(m.get(k, [])) for m in metrics.values())
-        head = "".join(f"<th>{html.escape(k)}<sub>{j + 1}</sub></th>" for j in range(n))
+        cap_unit, col_units = _unit_labels(k, n, units)
+        head = "".join(
+            f"<th>{html.escape(k)}<sub>{j + 1}</sub>{html.escape(col_units[j])}</th>"
+            for j in range(n)
+        )
         rows = []
         for name, m in metrics.items():
             vals = list(m.get(k, []))
@@ -67,7 +96,7 @@ def metrics_tables(metrics: Mapping[str, Mapping[str, Any]]) -> str:
             flag = "" if extra in (None, "success") else f" ({html.escape(str(extra))})"
             rows.append(f"<tr><th>{html.escape(str(name))}{flag}</th>{cells}</tr>")
         parts.append(
-            f'<table class="metrics"><caption>{html.escape(k)}</caption><tr><th>run</th>'
+            f'<table class="metrics"><caption>{html.escape(k + cap_unit)}</caption><tr><th>run</th>'
             f"{head}</tr>{''.join(rows)}</table>"
         )
     windows = {m.get("window") for m in metrics.values() if m.get("window")}
@@ -77,20 +106,32 @@ def metrics_tables(metrics: Mapping[str, Mapping[str, Any]]) -> str:
     return "\n".join(parts) + note
 
 
-def default_figures(results: Mapping[str, Any]) -> list[tuple[str, bytes]]:
+def default_figures(
+    results: Mapping[str, Any], units: Sequence[tuple[str, str]] | None = None
+) -> list[tuple[str, bytes]]:
     """Tracking error and torque against time, one axis per joint, as PNG bytes.
 
     Drawn with :class:`matplotlib.figure.Figure` directly (no pyplot state).
+
+    Parameters
+    ----------
+    results : dict of str to Result
+    units : list of (str, str), optional
+        Each joint's (position, effort) unit (:meth:`rbfnn.Robot.units`); default rad and N m.
     """
     from matplotlib.figure import Figure
 
     figs = []
     runs = list(results.items())
     nv = max(r.nv for _, r in runs)
-    for title, attr in (
-        ("Tracking error |e1| (rad)", "e"),
-        ("Commanded torque (N m)", "tau"),
+    if units is None or len(units) != nv:
+        units = [("rad", "N m")] * nv
+    for title, attr, which in (
+        ("Tracking error |e1|", "e", 0),
+        ("Commanded torque", "tau", 1),
     ):
+        shared = {u[which] for u in units}
+        title = f"{title} ({shared.pop()})" if len(shared) == 1 else title
         fig = Figure(figsize=(8, 1.6 * nv + 0.8), dpi=90, layout="constrained")
         axes = fig.subplots(nv, 1, sharex=True, squeeze=False)[:, 0]
         for name, r in runs:
@@ -100,7 +141,7 @@ def default_figures(results: Mapping[str, Any]) -> list[tuple[str, bytes]]:
                 vals = np.abs(y[::step, j]) if attr == "e" else y[::step, j]
                 axes[j].plot(r.t[::step], vals, lw=0.8, label=name)
         for j, ax in enumerate(axes):
-            ax.set_ylabel(f"joint {j + 1}")
+            ax.set_ylabel(f"joint {j + 1} ({units[j][which]})")
             if attr == "e":
                 ax.set_yscale("log")
             ax.grid(alpha=0.3)
@@ -166,9 +207,10 @@ def report_html(
     runs = as_results(results)
     rob = resolve_robot(robot, runs)
     metrics = dict(metrics) if metrics is not None else default_metrics(runs)
+    units = rob.units()
     items = _figure_items(figures)
     if default_plots or (default_plots is None and not items):
-        items += [(cap, "image/png", png) for cap, png in default_figures(runs)]
+        items += [(cap, "image/png", png) for cap, png in default_figures(runs, units)]
     if settings is None:
         settings = {name: r.meta for name, r in runs.items()}
     title = title or f"rbfnn report: {', '.join(runs)} on {rob.name}"
@@ -178,7 +220,7 @@ def report_html(
     if status:
         msgs = "; ".join(f"{n}: {runs[n].message or s}" for n, s in status.items())
         sections.append(f"<p class='warn'>Runs that did not finish: {html.escape(msgs)}</p>")
-    sections.append("<h2>Metrics</h2>" + metrics_tables(metrics))
+    sections.append("<h2>Metrics</h2>" + metrics_tables(metrics, units))
     if replay:
         if prebuilt is not None:
             page, info = prebuilt[0], prebuilt[1]
@@ -240,8 +282,8 @@ def write_report(
     robot : Robot, str or path, optional
         For the replay; default rebuilt from the results' metadata.
     metrics : dict, optional
-        ``{run: {"MATE": [...], "MAAE": [...], ...}}`` (rad, N m); default each run's metrics
-        over its reference's last period.
+        ``{run: {"MATE": [...], "MAAE": [...], ...}}`` (rad and N m; m and N for prismatic
+        joints); default each run's metrics over its reference's last period.
     figures : paths, dict of caption to path, or list of (caption, PNG bytes), optional
         Embedded as data URIs.
     settings : JSON-able, optional

@@ -1,0 +1,1 @@
+<robot name="x"><link name="base"/><link name="a"><inertial><origin xyz="0.1 0 0"/><mass value="1.5"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link><joint name="j1" type="prismatic"><parent link="base"/><child link="a"/><axis xyz="1 0 0"/><limit lower="-0.2" upper="0.2" effort="10" velocity="0"/></joint></robot>
