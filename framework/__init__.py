@@ -37,7 +37,7 @@ from .metrics import compute_metrics
 from .rbf import GaussianRBF
 from .result import Result
 from .robots import Robot
-from .simulator import Plant, simulate
+from .simulator import Plant, SimulationInterrupted, simulate
 
 __version__ = "0.1.0"
 
@@ -63,5 +63,6 @@ __all__ = [
     "TrajectoryError",
     "ParameterError",
     "SimulationDiverged",
+    "SimulationInterrupted",
     "ViewerError",
 ]

@@ -61,7 +61,7 @@ class ExperimentConfig:
     robot : str
         Registry name (``rbfnn.robots.available()``), ``"chain<N>"``, or a URDF path.
     lock_joints : list of str, optional
-        Joints to lock (replaces a registered arm's own locks).
+        Joints to lock (in addition to a registered arm's own locks).
     controller : str
         Controller registry name (``rbfnn.controllers``), e.g. ``"rbfnn-o"``, ``"pd"``,
         ``"mbff"``.

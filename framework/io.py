@@ -125,26 +125,8 @@ def prepare_output_dir(path: str | os.PathLike, option: str = "--out") -> Path:
 
 
 def prepare_output_file(path: str | os.PathLike, option: str = "--json") -> Path:
-    """Check, before any work, that the file ``path`` can be written (atomically).
-
-    Its folder is created if missing; an existing file is fine (it will be replaced).
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The output file.
-    option : str
-        The option or parameter that named it, for the message (e.g. ``"--json"``).
-
-    Returns
-    -------
-    pathlib.Path
-        ``path``.
-
-    Raises
-    ------
-    rbfnn.errors.ParameterError
-        ``path`` is a folder, or its folder is a file or cannot be created or written to.
+    """:func:`prepare_output_dir` for an output file: its folder is checked and created; an
+    existing file is fine (it will be replaced), an existing folder raises ``ParameterError``.
     """
     dest = Path(path)
     what = "a file path in a folder that can be created and written to"

@@ -573,7 +573,8 @@ def divergence_message(
     who = f"joint '{robot.velocity_joint(joint)}'" if joint is not None else "the state"
     return (
         f"The simulation diverged at t = {n_done * dt:.6g} s: {who} became NaN/Inf or exceeded "
-        f"the velocity bound of {vbound:g} rad/s. The partial result holds the {n_done} ticks "
+        f"the velocity bound of {vbound:g} rad/s (m/s on a prismatic joint). The partial result "
+        f"holds the {n_done} ticks "
         "before."
     )
 

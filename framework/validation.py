@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike
 
 from .errors import ParameterError
 
-__all__ = ["as_gain", "check_positive_scalar", "check_int", "check_choice", "fmt"]
+__all__ = ["finite_array", "as_gain", "check_positive_scalar", "check_int", "check_choice", "fmt"]
 
 
 def fmt(value: object) -> str:
@@ -19,6 +19,56 @@ def fmt(value: object) -> str:
         text = np.array2string(value, separator=", ", threshold=8, precision=6)
         return " ".join(text.split())  # the CLI prints an error as one line
     return repr(value) if isinstance(value, str) else str(value)
+
+
+def finite_array(
+    value: object,
+    name: str,
+    owner: str,
+    *,
+    ndim: int = 1,
+    error: type[Exception] = ParameterError,
+) -> np.ndarray:
+    """A parameter as a finite float array of at most ``ndim`` dimensions.
+
+    Parameters
+    ----------
+    value : object
+        What was given.
+    name, owner : str
+        Parameter and class names, for the message.
+    ndim : int
+        Most dimensions allowed.
+    error : type
+        The error raised (``ParameterError``, or ``TrajectoryError`` for trajectories).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``value`` as floats, as many dimensions as given.
+
+    Raises
+    ------
+    error
+        Not numbers, too many dimensions, or NaN/Inf.
+    """
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise error(
+            f"The '{name}' parameter of {owner} must be a number or an array of numbers. "
+            f"Got {fmt(value)} instead."
+        ) from None
+    if arr.ndim > ndim:
+        kind = "a scalar or a 1-D array" if ndim == 1 else f"an array of at most {ndim} dimensions"
+        raise error(
+            f"The '{name}' parameter of {owner} must be {kind}. Got an array of shape "
+            f"{arr.shape} instead."
+        )
+    if not np.all(np.isfinite(arr)):
+        shown = fmt(value) if np.ndim(value) == 0 else fmt(arr)  # None shows as None, not nan
+        raise error(f"The '{name}' parameter of {owner} must be finite. Got {shown} instead.")
+    return arr
 
 
 def as_gain(
@@ -46,22 +96,7 @@ def as_gain(
     -------
     numpy.ndarray, shape (n,)
     """
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(
-            f"The '{name}' parameter of {owner} must be a number or an array of numbers. "
-            f"Got {fmt(value)} instead."
-        ) from None
-    if arr.ndim > 1:
-        raise ParameterError(
-            f"The '{name}' parameter of {owner} must be a scalar or a 1-D array. "
-            f"Got an array of shape {arr.shape} instead."
-        )
-    if not np.all(np.isfinite(arr)):
-        raise ParameterError(
-            f"The '{name}' parameter of {owner} must be finite. Got {fmt(arr)} instead."
-        )
+    arr = finite_array(value, name, owner)
     bad = arr < 0 if allow_zero else arr <= 0
     if np.any(bad):
         kind = "non-negative" if allow_zero else "positive"

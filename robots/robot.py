@@ -242,7 +242,8 @@ class Robot:
         Returns
         -------
         lower, upper : numpy.ndarray, shape (nv,)
-            rad or m; ``-inf``/``inf`` for continuous joints and joints without limits.
+            rad or m; ``-inf``/``inf`` for continuous joints, joints without limits, and joints
+            whose lower and upper limits are equal (placeholders).
         """
         lo = np.full(self.nv, -np.inf)
         hi = np.full(self.nv, np.inf)
@@ -253,6 +254,10 @@ class Robot:
         # Pinocchio fills missing limits with +-max float.
         lo[lo < -1e20] = -np.inf
         hi[hi > 1e20] = np.inf
+        # lower == upper is a placeholder (URDF requires <limit> on revolute joints): no range
+        # would leave nothing to track, so such a joint counts as unlimited (the loader warns).
+        same = lo == hi
+        lo[same], hi[same] = -np.inf, np.inf
         return lo, hi
 
     def velocity_joint(self, iv: int) -> str:

@@ -225,9 +225,9 @@ def _check_joint(path: Path, el: etree._Element, jtype: str, where: str) -> None
         if lo == hi:
             warnings.warn(
                 f"{path}: {where}: <limit lower={lim.get('lower')!r} "
-                f"upper={lim.get('upper')!r}> gives the {jtype} joint no range of motion; rbfnn "
-                f"keeps it a joint, and references generated within its limits hold it at "
-                f"{lo:g} {unit} (lock it with lock_joints / --lock, or give it a range).",
+                f"upper={lim.get('upper')!r}> gives the {jtype} joint no range of motion, as URDF "
+                "placeholders do; rbfnn treats it as a joint without position limits (lock it "
+                "with lock_joints / --lock if it must not move, or give it a range).",
                 stacklevel=4,
             )
     for attr, units in (
@@ -288,7 +288,8 @@ def _check_inertial(path: Path, link: etree._Element, *, welded: bool = False) -
     a, b, c = np.sort(eig)
     if mass > 0 and not welded and a + b < c * (1 - 1e-6) - 1e-12:
         warnings.warn(
-            f"{path}: {where}: principal moments {[a, b, c]} violate the triangle inequality; "
+            f"{path}: {where}: principal moments {np.round([a, b, c], 9).tolist()} violate the "
+            "triangle inequality; "
             "the link is not a physical rigid body (the dynamics are still computed).",
             stacklevel=4,
         )

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import rbfnn
+import rbfnn.io
+import rbfnn.paper
 import rbfnn.published
 import rbfnn.sweep
 from rbfnn.errors import RbfnnError
@@ -208,6 +210,48 @@ URDF_CASES = [
         "does not exist",
         _urdf("missing.urdf"),
     ),
+    Case(
+        "limits_swapped.urdf",
+        "a revolute joint with lower='2' above upper='-2'",
+        "URDFError",
+        "has lower='2' above upper='-2' \\(rad\\); expected lower <= upper",
+        _urdf("limits_swapped.urdf"),
+    ),
+    Case(
+        "zero_axis.urdf",
+        "a revolute joint with `<axis xyz='0 0 0'>`",
+        "URDFError",
+        "a zero axis",
+        _urdf("zero_axis.urdf"),
+    ),
+    Case(
+        "axis_not_finite.urdf",
+        "a joint axis with a NaN component",
+        "URDFError",
+        "expected three finite numbers",
+        _urdf("axis_not_finite.urdf"),
+    ),
+    Case(
+        "zero_effort.urdf",
+        "a joint with effort='0'",
+        "warning",
+        "treats a zero effort limit as no effort limit",
+        _urdf("zero_effort.urdf"),
+    ),
+    Case(
+        "zero_velocity.urdf",
+        "a prismatic joint with velocity='0'",
+        "warning",
+        "treats a zero velocity limit as no velocity limit",
+        _urdf("zero_velocity.urdf"),
+    ),
+    Case(
+        "no_range.urdf",
+        "a revolute joint with lower == upper",
+        "warning",
+        "no range of motion",
+        _urdf("no_range.urdf"),
+    ),
 ]
 
 OTHER_CASES = [
@@ -287,6 +331,99 @@ OTHER_CASES = [
         "ParameterError",
         "non-empty \\[grid\\]",
         lambda: rbfnn.sweep.spec_from_dict({}),
+    ),
+    Case(
+        "NaN sinusoid amplitude",
+        "Sinusoid(amplitude=[nan, 1])",
+        "TrajectoryError",
+        "'amplitude' parameter of Sinusoid must be finite",
+        lambda: rbfnn.trajectories.Sinusoid(amplitude=[np.nan, 1.0]),
+    ),
+    Case(
+        "model given by name",
+        "MBFF(model='x') (rbfnn run --param model=x)",
+        "ParameterError",
+        "The 'model' parameter of MBFF must be a Robot",
+        lambda: rbfnn.MBFF(model="x"),
+    ),
+    Case(
+        "unknown controller parameter",
+        "make_controller('rbfnn-o', foo=1) (--param foo=1)",
+        "ParameterError",
+        r"has no parameter\(s\) 'foo'; its parameters are",
+        lambda: rbfnn.make_controller("rbfnn-o", foo=1),
+    ),
+    Case(
+        "sweep on an unknown robot",
+        "a sweep file with robot = 'ur6'",
+        "ParameterError",
+        "robot 'ur6'",
+        lambda: rbfnn.sweep.spec_from_dict({"experiment": {"robot": "ur6"}, "grid": {"m": [5]}}),
+    ),
+    Case(
+        "unknown sweep grid key",
+        "a sweep file whose [grid] names 'mm'",
+        "ParameterError",
+        "key 'mm' is neither an experiment setting nor a parameter",
+        lambda: rbfnn.sweep.spec_from_dict(
+            {"experiment": {"robot": "paper_2dof"}, "grid": {"mm": [5]}}
+        ),
+    ),
+    Case(
+        "replay shorter than its window",
+        "rbfnn paper --published --duration 50",
+        "ParameterError",
+        "'duration' parameter of replay must be at least 100 s",
+        lambda: rbfnn.published.replay(np.zeros((20, 6)), duration=50.0),
+    ),
+    Case(
+        "paper run shorter than the table window",
+        "rbfnn paper --duration 5",
+        "warning",
+        "shorter than Table I's 10 s window",
+        lambda: rbfnn.paper.table_window(5.0),
+    ),
+    Case(
+        "centres CSV with NaN",
+        "rbfnn paper --centers with a 'nan'",
+        "ParameterError",
+        r"column 2 \(q_d2\) is nan",
+        lambda: rbfnn.published.load_centers(CORPUS / "centers_nan.csv"),
+    ),
+    Case(
+        "centres path is a directory",
+        "rbfnn paper --centers DIR",
+        "ParameterError",
+        "is a directory; expected a CSV file",
+        lambda: rbfnn.published.load_centers(CORPUS),
+    ),
+    Case(
+        "junk result file",
+        "Result.load of a file that is not a .npz",
+        "ParameterError",
+        r"not a readable rbfnn result file \(not a .npz archive\)",
+        lambda: rbfnn.Result.load(CORPUS / "not_xml.urdf"),
+    ),
+    Case(
+        "--out on a file",
+        "an output folder that is an existing file",
+        "ParameterError",
+        "it is an existing file",
+        lambda: rbfnn.io.prepare_output_dir("README.md", "--out"),
+    ),
+    Case(
+        "--out under a file",
+        "an output folder inside a file",
+        "ParameterError",
+        "'README.md' is a file",
+        lambda: rbfnn.io.prepare_output_dir(Path("README.md") / "sub", "--out"),
+    ),
+    Case(
+        "--json on a folder",
+        "an output file that is an existing folder",
+        "ParameterError",
+        "it is an existing folder",
+        lambda: rbfnn.io.prepare_output_file("docs", "--json"),
     ),
 ]
 

@@ -97,22 +97,6 @@ CORPUS = Path(__file__).parent / "urdf_corpus"
 @pytest.mark.parametrize(
     "file, message",
     [
-        # Was a ValueError from numpy ("high - low < 0") in random_configuration.
-        ("limits_swapped.urdf", r"joint 'j1' <limit>: has lower='2' above upper='-2' \(rad\)"),
-        # Was "moves no mass or inertia", about a 1.5 kg link.
-        ("zero_axis.urdf", r"joint 'j1' <axis>: has <axis xyz='0 0 0'>, a zero axis.*non-zero"),
-        ("axis_not_finite.urdf", r"<axis xyz='0 nan 1'>; expected three finite numbers"),
-    ],
-)
-def test_joint_limits_and_axes_that_cannot_be_simulated(file, message):
-    with pytest.raises(URDFError, match=message) as err:
-        rbfnn.robots.load(CORPUS / file)
-    assert file in str(err.value)
-
-
-@pytest.mark.parametrize(
-    "file, message",
-    [
         ("zero_effort.urdf", r"joint 'j1': <limit effort='0'> \(N m\); .* as no effort limit"),
         ("zero_velocity.urdf", r"<limit velocity='0'> \(m/s\); .* as no velocity limit"),
         ("no_range.urdf", r"lower='0.5' upper='0.5'> gives the revolute joint no range"),
@@ -125,6 +109,8 @@ def test_suspicious_joint_limits_warn(file, message):
     # What the warning says the framework does with them.
     assert np.all(np.isinf(robot.effort_limit)) == (file == "zero_effort.urdf")
     assert np.all(np.isinf(robot.velocity_limit)) == (file == "zero_velocity.urdf")
+    if file == "no_range.urdf":  # a placeholder range counts as none: references can move it
+        assert np.isinf(robot.angle_limits()).all()
 
 
 def test_units_say_m_and_n_for_prismatic_joints(paper_robot):

@@ -37,7 +37,7 @@ def test_non_periodic_trajectory_is_refused():
         FunctionTrajectory(ramp, period=3.0)
     with pytest.raises(TrajectoryError, match="'omega' parameter of Sinusoid"):
         Sinusoid([1.0], omega=-1.0)
-    with pytest.raises(TrajectoryError, match="positive number of seconds"):
+    with pytest.raises(TrajectoryError, match="positive number in seconds"):
         FunctionTrajectory(lambda t: (t, t, t), period=0)
 
 

@@ -13,7 +13,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike
 from rbfnn.errors import TrajectoryError
-from rbfnn.validation import fmt
+from rbfnn.validation import finite_array, fmt
 
 __all__ = ["PeriodicTrajectory", "FunctionTrajectory", "check_periodic"]
 
@@ -96,45 +96,12 @@ class FunctionTrajectory(PeriodicTrajectory):
 
 
 def _check_period(period: object) -> float:
-    try:
-        p = float(period)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        p = float("nan")
-    if not np.isfinite(p) or p <= 0:
-        raise TrajectoryError(
-            f"The 'period' of a periodic trajectory must be a positive number of seconds. "
-            f"Got {period!r} instead."
-        )
-    return p
+    return _positive_scalar(period, "period", "a periodic trajectory", "seconds")
 
 
 def _finite_array(value: object, name: str, owner: str, *, ndim: int) -> np.ndarray:
-    """A trajectory parameter as a finite float array of at most ``ndim`` dimensions.
-
-    Raises
-    ------
-    rbfnn.errors.TrajectoryError
-        Not numbers, too many dimensions, or NaN/Inf; the message names ``name`` and ``owner``.
-    """
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise TrajectoryError(
-            f"The '{name}' parameter of {owner} must be a number or an array of numbers. "
-            f"Got {fmt(value)} instead."
-        ) from None
-    if arr.ndim > ndim:
-        kind = "a scalar or a 1-D array" if ndim == 1 else f"an array of at most {ndim} dimensions"
-        raise TrajectoryError(
-            f"The '{name}' parameter of {owner} must be {kind}. Got an array of shape "
-            f"{arr.shape} instead."
-        )
-    if not np.all(np.isfinite(arr)):
-        shown = fmt(value) if np.ndim(value) == 0 else fmt(arr)  # None shows as None, not nan
-        raise TrajectoryError(
-            f"The '{name}' parameter of {owner} must be finite. Got {shown} instead."
-        )
-    return arr
+    """:func:`rbfnn.validation.finite_array`, raising ``TrajectoryError``."""
+    return finite_array(value, name, owner, ndim=ndim, error=TrajectoryError)
 
 
 def _positive_scalar(value: object, name: str, owner: str, unit: str) -> float:

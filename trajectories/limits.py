@@ -163,22 +163,24 @@ def check_limits(
     finite = np.isfinite(lo) & np.isfinite(hi)
     span = np.where(finite, np.where(finite, hi, 0.0) - np.where(finite, lo, 0.0), 0.0)
     tol = 1e-9
+    units = robot.units()
     for i in range(robot.nv):
         j = robot.velocity_joint(i)
         qmin, qmax = q[:, i].min(), q[:, i].max()
+        u = units[i][0]  # rad, or m on a prismatic joint
         if np.isfinite(lo[i]) and qmin < lo[i] + margin * span[i] - tol:
             raise TrajectoryError(
                 f"The reference leaves the position range of joint '{j}': it reaches "
-                f"{qmin:.4g} rad, below the lower limit {lo[i]:.4g} + margin "
+                f"{qmin:.4g} {u}, below the lower limit {lo[i]:.4g} + margin "
                 f"{margin * span[i]:.3g}."
             )
         if np.isfinite(hi[i]) and qmax > hi[i] - margin * span[i] + tol:
             raise TrajectoryError(
                 f"The reference leaves the position range of joint '{j}': it reaches "
-                f"{qmax:.4g} rad, above the upper limit {hi[i]:.4g} - margin "
+                f"{qmax:.4g} {u}, above the upper limit {hi[i]:.4g} - margin "
                 f"{margin * span[i]:.3g}."
             )
-        for what, x, unit in (("velocity", v, "rad/s"), ("acceleration", a, "rad/s^2")):
+        for what, x, unit in (("velocity", v, f"{u}/s"), ("acceleration", a, f"{u}/s^2")):
             peak, bound = np.abs(x[:, i]).max(), (1 - margin) * lim[what][i]
             if peak > bound * (1 + tol):
                 raise TrajectoryError(

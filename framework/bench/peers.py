@@ -57,15 +57,7 @@ def _pd_setup(robot, seconds: float):
 
 
 def mujoco_run(robot, seconds: float = 2.0) -> tuple[float, np.ndarray]:
-    """MuJoCo's RK4 loop with the Python PD controller.
-
-    Returns
-    -------
-    us : float
-        Microseconds per 1 ms step, controller included.
-    q : ndarray, shape (nv,)
-        The joint positions at the end, rad or m.
-    """
+    """MuJoCo's RK4 loop with the Python PD controller; returns as :func:`peer_run`."""
     import mujoco
 
     n, qd, vd, K1, K2 = _pd_setup(robot, seconds)
@@ -118,13 +110,7 @@ def drake_run(robot, discrete: bool = False, seconds: float = 2.0) -> tuple[floa
 
     ``discrete=False``: the continuous plant under fixed-step RK3; ``True``: Drake's discrete
     plant with ``time_step`` = 1 ms. The time is that of ``Simulator.AdvanceTo`` alone.
-
-    Returns
-    -------
-    us : float
-        Microseconds per 1 ms step, controller included.
-    q : ndarray, shape (nv,)
-        The joint positions at the end, rad or m.
+    Returns as :func:`peer_run`.
     """
     from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
     from pydrake.systems.framework import DiagramBuilder
@@ -148,8 +134,15 @@ def drake_run(robot, discrete: bool = False, seconds: float = 2.0) -> tuple[floa
 
 
 def peer_run(key: str, robot, seconds: float = 2.0) -> tuple[float, np.ndarray]:
-    """The peer loop ``key`` (a key of :data:`PEERS`): microseconds per 1 ms step, and the
-    final joint positions, shape (nv,)."""
+    """Run the peer loop ``key`` (a key of :data:`PEERS`) for ``seconds`` of simulated time.
+
+    Returns
+    -------
+    us : float
+        Microseconds per 1 ms step, controller included.
+    q : ndarray, shape (nv,)
+        The joint positions at the end, rad or m.
+    """
     if key == "mujoco_rk4":
         return mujoco_run(robot, seconds)
     return drake_run(robot, discrete=key == "drake_discrete", seconds=seconds)

@@ -156,7 +156,7 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         "--lock",
         type=name_list,
         default=None,
-        help="joints to lock, comma-separated (default: the registered arm's own locks)",
+        help="joints to lock, comma-separated, in addition to the registered arm's own locks",
     )
     g.add_argument(
         "--trajectory",
@@ -432,17 +432,27 @@ def report(outcome: RunOutcome) -> None:
                 f"Metrics over all {window:.4g} s simulated (less than one period of "
                 f"{exp.trajectory!r}):"
             )
-        w = max(12, max(len(j) for j in exp.robot.joint_names))
-        print(f"  {'joint':<{w}}  {'MATE (rad)':>11}  {'MAAE (N m)':>11}  {'RMS (rad)':>11}")
+        units = exp.robot.units()
+        mixed = len(set(units)) > 1  # prismatic beside revolute: units go on each row
+        w = max(16 if mixed else 12, max(len(j) for j in exp.robot.joint_names))
+        pos, eff = ("", "") if mixed else (f" ({units[0][0]})", f" ({units[0][1]})")
+        print(
+            f"  {'joint':<{w}}  {'MATE' + pos:>11}  {'MAAE' + eff:>11}  {'RMS' + pos:>11}"
+            + ("  units" if mixed else "")
+        )
         for i in range(exp.robot.nv):
             print(
                 f"  {exp.robot.velocity_joint(i):<{w}}  {m['MATE'][i]:>11.3e}  "
                 f"{m['MAAE'][i]:>11.3e}  {m['RMS'][i]:>11.3e}"
+                + (f"  {units[i][0]}, {units[i][1]}" if mixed else "")
             )
-        print(
-            f"  {'max':<{w}}  {max(m['MATE']):>11.3e}  {max(m['MAAE']):>11.3e}  "
-            f"{max(m['RMS']):>11.3e}"
-        )
+        for u in dict.fromkeys(units):  # one max per kind of joint: rad and m do not compare
+            idx = [i for i in range(exp.robot.nv) if units[i] == u]
+            label = f"max ({u[0]}, {u[1]})" if mixed else "max"
+            print(
+                f"  {label:<{w}}  {max(m['MATE'][i] for i in idx):>11.3e}  "
+                f"{max(m['MAAE'][i] for i in idx):>11.3e}  {max(m['RMS'][i] for i in idx):>11.3e}"
+            )
     print("Wrote " + ", ".join(str(p) for p in outcome.files.values()))
 
 

@@ -72,9 +72,10 @@ def _run(args: argparse.Namespace) -> int:
     )
     ok = [r for r in records if r["status"] == "success"]
     best = min(ok, key=lambda r: max(r["metrics"]["MATE"]), default=None)
+    heat = out / "heatmap.png"  # written only when some run has a finite MATE
     print(
-        f"{len(ok)} of {len(records)} runs succeeded; summary in {out / 'summary.csv'}, "
-        f"heatmap in {out / 'heatmap.png'}"
+        f"{len(ok)} of {len(records)} runs succeeded; summary in {out / 'summary.csv'}"
+        + (f", heatmap in {heat}" if heat.is_file() else "")
     )
     if best is not None:
         print(

@@ -42,6 +42,8 @@ class Controller:
     """
 
     name = "controller"
+    #: Set-up attributes (arrays) that params() reports once they exist.
+    _resolved: tuple[str, ...] = ()
 
     def setup(self, robot: Robot, trajectory: PeriodicTrajectory, dt: float) -> Controller:
         """Bind the controller to a robot, a reference and a control period, then reset it.
@@ -156,6 +158,9 @@ class Controller:
                 val = val.tolist()
             if isinstance(val, (int, float, str, bool, list, type(None))):
                 out[k] = val
+        for k in self._resolved:  # once set up, what "auto" and scalars resolved to
+            if hasattr(self, k):
+                out[k] = getattr(self, k).tolist()
         return out
 
     def state(self) -> dict[str, np.ndarray]:
@@ -184,6 +189,7 @@ class PDController(Controller):
     """
 
     name = "pd"
+    _resolved = ("K1_", "K2_")
     Batch = PDFamilyStep
 
     def __init__(self, K1: Any = "auto", K2: Any = "auto") -> None:
@@ -210,14 +216,6 @@ class PDController(Controller):
     def step(self, e, de, q, v, feat):
         e2 = de + self.K1_ * e
         return self.K2_ * e2, self._no_ff
-
-    def params(self) -> dict[str, Any]:
-        """Settings as given, and once set up the gains they resolved to (``K1_``, ``K2_``)."""
-        out = super().params()
-        if hasattr(self, "K2_"):
-            out["K1_"] = self.K1_.tolist()
-            out["K2_"] = self.K2_.tolist()
-        return out
 
 
 def check_model(model: Any, owner: str) -> Any:

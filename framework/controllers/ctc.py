@@ -36,6 +36,7 @@ class ComputedTorque(Controller):
     """
 
     name = "ctc"
+    _resolved = ("kp_", "kd_")
 
     def __init__(self, kp: Any = "auto", kd: Any = "auto", model: Robot | None = None) -> None:
         for name, val in (("kp", kp), ("kd", kd)):
@@ -59,14 +60,6 @@ class ComputedTorque(Controller):
                 f"(nq={robot.nq}, nv={robot.nv}). Got nq={nominal.nq}, nv={nominal.nv} instead."
             )
         self._model, self._data = nominal.model, nominal.model.createData()
-
-    def params(self) -> dict[str, Any]:
-        """Settings as given, and once set up the gains they resolved to (``kp_``, ``kd_``)."""
-        out = super().params()
-        if hasattr(self, "kp_"):
-            out["kp_"] = self.kp_.tolist()
-            out["kd_"] = self.kd_.tolist()
-        return out
 
     def features(self, t, q_d, v_d, a_d):
         return a_d

@@ -30,6 +30,7 @@ class PID(PDController):
     """
 
     name = "pid"
+    _resolved = ("K1_", "K2_", "KI_")
     Batch = PDFamilyStep
 
     def __init__(self, K1: Any = "auto", K2: Any = "auto", KI: Any = 0.05) -> None:
@@ -52,9 +53,3 @@ class PID(PDController):
 
     def state(self) -> dict[str, np.ndarray]:
         return {"integral": self.integral_.copy()}
-
-    def params(self) -> dict[str, Any]:
-        out = super().params()
-        if hasattr(self, "KI_"):
-            out["KI_"] = self.KI_.tolist()
-        return out
