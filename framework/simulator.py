@@ -178,8 +178,9 @@ def simulate(
     on_divergence : {"raise", "return"}
         Raise :class:`~rbfnn.errors.SimulationDiverged` (holding the partial result in
         ``.result``), or return the partial result with ``status == "diverged"``.
-        A KeyboardInterrupt (Ctrl-C) always raises :class:`SimulationInterrupted`, which holds
-        the ticks done so far in ``.result`` (``status == "interrupted"``).
+        A KeyboardInterrupt (Ctrl-C) once the tick loop has started raises
+        :class:`SimulationInterrupted`, which holds the ticks done so far in ``.result``
+        (``status == "interrupted"``); during the controller's setup it stays a plain one.
     torque_limit : bool or array_like of shape (nv,)
         Saturate the applied torque: True at the plant URDF's effort limits, or at the given
         limits (N m). The recorded ``tau_fb``/``tau_ff`` are the controller's commands; how

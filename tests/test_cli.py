@@ -76,10 +76,20 @@ def _commands(a_file: Path, tmp_path: Path) -> list[tuple[list[str], str]]:
         (["bench", "speed", "--json", under + "/x.json"], "--json"),
         (["bench", "paper", "--json", str(tmp_path)], "--json"),
         (["bench", "scaling", "--out", str(a_file)], "--out"),
+        (
+            RUN + ["--duration", "0.05", "--out", str(tmp_path), "--html", under + "/x.html"],
+            "--html",
+        ),
+        (
+            RUN + ["--duration", "0.05", "--out", str(tmp_path), "--report", str(tmp_path)],
+            "--report",
+        ),
+        (["view", "never-loaded.npz", "--html", str(tmp_path)], "--html"),
+        (["view", "never-loaded.npz", "--report", under + "/r.html"], "--report"),
     ]
 
 
-@pytest.mark.parametrize("which", range(10))
+@pytest.mark.parametrize("which", range(14))
 def test_bad_output_path_is_one_line_before_any_work(which, a_file, tmp_path, monkeypatch, capsys):
     for target, name in [
         (Experiment, "run"),
@@ -319,6 +329,8 @@ def test_controller_is_case_insensitive(tmp_path, capsys):
     [
         (["--m", "20"], "The '--m' option (RBFNN node count) is used by the controllers"),
         (["--duration", "0.0001"], "The '--duration' option must be at least one control"),
+        # The lattice sizes itself from lattice_levels: an m would be silently ignored.
+        (["--controller", "rbfnn-l", "--m", "5"], "The '--m' option (RBFNN node count) is used"),
     ],
 )
 def test_options_named_in_errors(extra, says, capsys):

@@ -493,6 +493,28 @@ def test_robot_is_rebuilt_from_meta_with_its_locks(tmp_path):
         resolve_robot(None, {"run": runs["chain3-s3"]}, lock_joints=["joint1"], cli=True)
 
 
+def test_a_users_file_named_like_a_registered_arm_is_rebuilt_from_that_file(tmp_path):
+    """A modified copy of paper_2dof.urdf is named paper_2dof too: the replay must draw it."""
+    from rbfnn.viz.replay import resolve_robot
+
+    mine = tmp_path / "paper_2dof.urdf"
+    text = rbfnn.robots.PAPER_URDF.read_text()
+    assert text.count('xyz="0.35 0 0"') >= 1
+    mine.write_text(text.replace('xyz="0.35 0 0"', 'xyz="0.9 0 0"'))
+    arm = rbfnn.robots.load(mine)
+    assert arm.name == "paper_2dof"
+    res = rbfnn.simulate(arm, "pd", arm_reference(arm, 0.1), 0.02, control_dt=0.01)
+    rob = resolve_robot(None, {"run": res})
+    assert rob.urdf_path == mine.resolve()
+    np.testing.assert_allclose(
+        [p.translation for p in rob.model.jointPlacements],
+        [p.translation for p in arm.model.jointPlacements],
+    )
+    # The file gone (a result moved to another machine): the registry arm by its path's tail.
+    mine.unlink()
+    assert resolve_robot(None, {"run": res}).urdf_path == rbfnn.robots.PAPER_URDF
+
+
 def test_rbfnn_view_rebuilds_a_locked_seeded_chain_and_names_lock_when_missing(tmp_path):
     run = rbfnn_cmd(
         "run", "--robot", "chain3:3", "--lock", "joint2", "--controller", "pd",

@@ -36,10 +36,17 @@ DT = 1e-3  # s, the peers' step and control period
 
 
 def installed_peers() -> list[str]:
-    """The keys of :data:`PEERS` whose package imports."""
-    import importlib.util
+    """The keys of :data:`PEERS` whose package imports (a broken install counts as absent)."""
+    import importlib
 
-    return [k for k, (pkg, _) in PEERS.items() if importlib.util.find_spec(pkg) is not None]
+    found = {}
+    for pkg in dict.fromkeys(p for p, _ in PEERS.values()):
+        try:
+            importlib.import_module(pkg)
+            found[pkg] = True
+        except Exception:  # noqa: BLE001 - any failure to import means: not usable here
+            found[pkg] = False
+    return [k for k, (pkg, _) in PEERS.items() if found[pkg]]
 
 
 def _pd_setup(robot, seconds: float):

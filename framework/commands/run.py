@@ -188,7 +188,8 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         "--m",
         type=positive_int,
         default=None,
-        help=f"RBFNN node count, for the rbfnn controllers (default {DEFAULT_M})",
+        help=f"K-means node count, for rbfnn-o and rbfnn (default {DEFAULT_M}; rbfnn-l sizes its "
+        "lattice by --param lattice_levels=N)",
     )
     g = pp.add_argument_group("simulation")
     g.add_argument("--duration", type=positive_float, default=300.0, help="simulated s")
@@ -231,9 +232,11 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
 
 
 def _takes(factory: Callable[..., Any], name: str) -> bool:
-    """Whether a controller factory has a parameter ``name``."""
+    """Whether a controller factory has a parameter ``name`` that it uses."""
     import inspect
 
+    if name == "m" and getattr(factory, "keywords", {}).get("centers") == "lattice":
+        return False  # a lattice has lattice_levels ** (3 n) nodes, whatever m says
     try:
         return name in inspect.signature(factory).parameters
     except (TypeError, ValueError):  # not inspectable: let the controller decide

@@ -206,6 +206,13 @@ class Session:
         }
         self.live = None
         self.viewer = None
+        # Before the run: a bad --html or --report path must not be found after an hour.
+        from ..io import prepare_output_file
+
+        for option in ("html", "report"):
+            path = getattr(args, option, None)
+            if path:  # "" is --report alone: report.html in the --out folder, checked already
+                prepare_output_file(path, f"--{option}")
         # Viewer warnings as one plain line each, for as long as the session lasts.
         self._stack = ExitStack()
         self._stack.enter_context(cli_warnings())

@@ -222,10 +222,13 @@ def _robot_from_meta(result_name: str, meta: Mapping[str, Any], extra: list[str]
     kwargs: dict[str, Any] = {"lock_joints": locks} if locks else {}
     what = f"robot {name!r}" + (f" (URDF {urdf})" if urdf else "")
     try:
-        if name and _names_file(str(name), urdf):
+        # The file the run simulated, when it is still there: a user's own paper_2dof.urdf
+        # or a copy laid out like the registry's must not come back as the registry's arm.
+        here = urdf is not None and Path(urdf).is_file()
+        if name and _names_file(str(name), urdf, exact=here):
             return robots_mod.load(str(name), **kwargs)
         if urdf:
-            if not Path(urdf).is_file():
+            if not here:
                 raise ParameterError(
                     f"The result {result_name!r} was simulated on {what}, but that file no "
                     f"longer exists; {how}."
@@ -243,8 +246,12 @@ def _robot_from_meta(result_name: str, meta: Mapping[str, Any], extra: list[str]
     )
 
 
-def _names_file(name: str, urdf: str | None) -> bool:
-    """Whether registry name ``name`` loads the file ``urdf`` (a chain: no file at all)."""
+def _names_file(name: str, urdf: str | None, exact: bool = False) -> bool:
+    """Whether registry name ``name`` loads the file ``urdf`` (a chain: no file at all).
+
+    ``exact``: ``urdf`` exists, and must be the registry's own file. Otherwise (a result moved
+    to another machine or venv) the file's path inside its package is compared.
+    """
     from ..robots import registry
 
     key = name.lower()
@@ -252,14 +259,19 @@ def _names_file(name: str, urdf: str | None) -> bool:
         return urdf is None
     if urdf is None:  # also a result written before meta["urdf"] was stored
         return key == "paper_2dof" or key in registry.ROBOTS
-    # By the file's path inside its package, so that a result moved to another machine (or
-    # venv) still finds its arm.
-    tail = Path(urdf).as_posix()
     if key == "paper_2dof":
-        return tail.endswith("/" + registry.PAPER_URDF.name)
-    if key in registry.ROBOTS:
-        return tail.endswith("/" + registry.ROBOTS[key].file)
-    return False
+        own, tail = registry.PAPER_URDF, registry.PAPER_URDF.name
+    elif key in registry.ROBOTS:
+        try:
+            own = registry.ROBOTS[key].path()
+        except RbfnnError:  # example-robot-data is not installed here
+            own = None
+        tail = registry.ROBOTS[key].file
+    else:
+        return False
+    if exact:
+        return own is not None and Path(urdf).resolve() == Path(own).resolve()
+    return Path(urdf).as_posix().endswith("/" + tail)
 
 
 def select_frames(
