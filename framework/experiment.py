@@ -146,6 +146,14 @@ class ExperimentConfig:
                 "The 'params' parameter of ExperimentConfig must be a dict of controller "
                 f"parameters. Got {self.params!r} instead."
             )
+        locks = self.lock_joints
+        if locks is not None and not (
+            isinstance(locks, (list, tuple)) and all(isinstance(j, str) for j in locks)
+        ):
+            raise ParameterError(
+                "The 'lock_joints' parameter of ExperimentConfig must be a list of joint names. "
+                f"Got {locks!r} instead."
+            )
 
     @property
     def control_dt(self) -> float:

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import os
 import time
+import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from math import cos, sin
@@ -211,9 +212,13 @@ def load_centers(path: str | os.PathLike) -> np.ndarray:
     if not p.is_file():
         raise ParameterError(f"{p}: no such centres file; {expected}.")
     try:
-        c = np.loadtxt(p, delimiter=",", comments="#", ndmin=2)
+        with warnings.catch_warnings():  # an empty file: said below, not by NumPy's warning
+            warnings.simplefilter("ignore", UserWarning)
+            c = np.loadtxt(p, delimiter=",", comments="#", ndmin=2)
     except (ValueError, UnicodeDecodeError) as exc:
         raise ParameterError(f"{p}: not a CSV of numbers ({exc}).") from None
+    if c.size == 0:
+        raise ParameterError(f"{p}: holds no centres; {expected}.")
     if c.ndim != 2 or c.shape[1] != 6 or len(c) < 1:
         raise ParameterError(
             f"{p}: expected one centre a row with 6 columns (q_d1, q_d2, dq_d1, dq_d2, ddq_d1, "

@@ -38,7 +38,7 @@ import json
 import os
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -81,6 +81,9 @@ class SweepSpec:
     grid: dict[str, list[Any]]
     heatmap: tuple[str, ...] = ()
     source: str = "<spec>"
+    #: What :meth:`check` last passed (base and grid as JSON), so that it loads the robots
+    #: and warns once however often it is called on an unchanged spec.
+    _checked: str | None = field(default=None, repr=False, compare=False)
 
     def points(self) -> Iterator[dict[str, Any]]:
         """The grid points, in grid order (the last key varies fastest)."""
@@ -102,6 +105,12 @@ class SweepSpec:
         rbfnn.errors.ParameterError
             Naming the sweep file, the key and the valid choices.
         """
+        key = json.dumps([self.base, self.grid], sort_keys=True, default=repr)
+        if key != self._checked:
+            self._check_now()
+            self._checked = key
+
+    def _check_now(self) -> None:
         from .controllers import make_controller, parameter_names
         from .experiment import ExperimentConfig, build_robot
 

@@ -54,7 +54,9 @@ class Robot:
     joint_names : list of str, length n_joints
         Names of the actuated joints, in model order.
     lower, upper : numpy.ndarray, shape (nq,)
-        Position limits (rad or m); ``-inf``/``inf`` where the URDF has none.
+        Position limits (rad or m) as Pinocchio holds them (about +-1.8e308 where the URDF has
+        none). :meth:`angle_limits` gives the limits rbfnn uses, per velocity DOF: ``-inf``/
+        ``inf`` for none and for placeholder ranges (lower == upper).
     velocity_limit, effort_limit : numpy.ndarray, shape (nv,)
         Velocity (rad/s, m/s) and effort (N m, N) limits; ``inf`` where the URDF gives 0 or
         none. :meth:`units` says which unit each joint uses.

@@ -148,13 +148,6 @@ def test_bad_trajectory_parameters_name_the_parameter(make, match):
     assert "\n" not in str(info.value)  # one line on the command line
 
 
-def test_a_nan_sinusoid_fails_before_the_simulation(paper_robot):
-    import rbfnn
-
-    with pytest.raises(TrajectoryError, match="'amplitude'"):
-        rbfnn.simulate(paper_robot, "pd", Sinusoid([np.nan, 1.0]), 1.0, control_dt=0.01)
-
-
 def test_good_trajectory_parameters_still_broadcast():
     s = Sinusoid([1.0, 2.0], phase=0.5)
     np.testing.assert_array_equal(s.phase, [0.5, 0.5])

@@ -61,14 +61,19 @@ class FourierTrajectory(PeriodicTrajectory):
         a = _finite_array(sin_coeffs, "sin_coeffs", owner, ndim=2)
         b = _finite_array(cos_coeffs, "cos_coeffs", owner, ndim=2)
         # One row per harmonic; a single harmonic may be given as a flat (n,) row.
-        if a.shape != b.shape or a.size % self.n or (a.ndim == 2 and a.shape[1] != self.n):
+        rows = [
+            x.reshape(-1, self.n)
+            if x.size % self.n == 0 and (x.ndim < 2 or x.shape[1] == self.n)
+            else None
+            for x in (a, b)
+        ]
+        if rows[0] is None or rows[1] is None or rows[0].shape != rows[1].shape:
             raise TrajectoryError(
                 f"The Fourier coefficients of {owner} must both have shape (H, {self.n}), one "
                 f"column per entry of 'offset'. Got {np.shape(sin_coeffs)} and "
                 f"{np.shape(cos_coeffs)} instead."
             )
-        a = a.reshape(-1, self.n) if a.size else np.zeros((0, self.n))
-        b = b.reshape(-1, self.n) if b.size else np.zeros((0, self.n))
+        a, b = rows
         self.sin_coeffs, self.cos_coeffs = a.copy(), b.copy()
         self.harmonics = a.shape[0]
         self.period = _check_period(period)

@@ -42,12 +42,12 @@ def network_input(q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray) -> np.ndarr
 
 def _check_levels(levels: Any) -> Any:
     """RBFNN's ``lattice_levels``: a level count (int >= 1) or explicit finite levels."""
-    if np.ndim(levels) == 0:
-        return check_int(levels, "lattice_levels", "RBFNN")
     try:
         arr = np.asarray(levels, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError):  # not numbers, or ragged
         arr = np.array([np.nan])
+    if arr.ndim == 0 and np.ndim(levels) == 0:
+        return check_int(levels, "lattice_levels", "RBFNN")
     if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
         raise ParameterError(
             "The 'lattice_levels' parameter of RBFNN must be a number of levels (an integer >= 1) "
