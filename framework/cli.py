@@ -14,7 +14,7 @@ import logging
 import os
 import sys
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 
 from .commands.args import Parser
@@ -72,16 +72,22 @@ def _one_line(text: object) -> str:
     return " ".join(str(text).split())
 
 
-def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    print(f"rbfnn: warning: {_one_line(message)}", file=sys.stderr, flush=True)
+def _warning_printer(debug: bool) -> Callable[..., None]:
+    """A ``warnings.showwarning`` that prints each distinct warning once, as one line.
 
+    Once: a URDF's warnings come again each time the arm is loaded (a sweep loads it per run).
+    """
+    shown: set[str] = set()
 
-def _show_warning_debug(message, category, filename, lineno, file=None, line=None) -> None:
-    print(
-        f"rbfnn: warning: {_one_line(message)} ({category.__name__} at {filename}:{lineno})",
-        file=sys.stderr,
-        flush=True,
-    )
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        text = f"rbfnn: warning: {_one_line(message)}"
+        if debug:
+            text += f" ({category.__name__} at {filename}:{lineno})"
+        if text not in shown:
+            shown.add(text)
+            print(text, file=sys.stderr, flush=True)
+
+    return show
 
 
 class _LogFormatter(logging.Formatter):
@@ -99,7 +105,7 @@ def _cli_warnings() -> Iterator[None]:
     handler.setFormatter(_LogFormatter())
     log = logging.getLogger("rbfnn")
     with warnings.catch_warnings():
-        warnings.showwarning = _show_warning
+        warnings.showwarning = _warning_printer(debug=False)
         log.addHandler(handler)
         try:
             yield
@@ -143,7 +149,7 @@ def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.debug:
-        warnings.showwarning = _show_warning_debug
+        warnings.showwarning = _warning_printer(debug=True)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

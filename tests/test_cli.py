@@ -253,6 +253,23 @@ def test_warnings_are_one_line_each(capsys):
     assert len(lines) == 2
 
 
+def test_a_warning_given_again_is_printed_once(monkeypatch, capsys):
+    """A sweep loads its arm once per run: the URDF's warnings must not come once per run."""
+
+    def table():
+        for _ in range(3):
+            warnings.warn("the same warning", UserWarning, stacklevel=1)
+        warnings.warn("another one", UserWarning, stacklevel=1)
+        return [{"name": "x", "nq": 1, "nv": 1, "locked": 0, "file": "x.urdf"}]
+
+    monkeypatch.setattr(robots_cmd, "robot_table", table)
+    assert main(["robots"]) == 0
+    assert capsys.readouterr().err.splitlines() == [
+        "rbfnn: warning: the same warning",
+        "rbfnn: warning: another one",
+    ]
+
+
 def test_warnings_and_log_records_are_one_line(monkeypatch, capsys):
     def table():
         warnings.warn("two\n  lines", UserWarning, stacklevel=1)
