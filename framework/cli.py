@@ -87,6 +87,7 @@ def _warning_printer(debug: bool) -> Callable[..., None]:
             shown.add(text)
             print(text, file=sys.stderr, flush=True)
 
+    show.rbfnn_cli = True  # type: ignore[attr-defined]  # viz.cli.cli_warnings keeps it
     return show
 
 

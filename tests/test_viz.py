@@ -408,6 +408,24 @@ def test_cli_session_paper_arm_live_html_report_and_view(paper, tmp_path, capsys
     assert "Wrote the report to" in out
 
 
+def test_cli_session_serving_note_names_the_commands_options(paper, capsys):
+    """A replay that cannot show the whole run says so in --view-window / --view-speed."""
+    robot, traj, _ = paper
+    args = parse(["--view", "--port", "0", "--view-speed", "0.01"])  # 4 s would take 400 s
+    with viz_cli.Session(args, robot, live=False) as s:
+        res = rbfnn.simulate(robot, "pid", traj, 4.0, control_dt=0.01)
+        done = s.finish({"PID": res}, wait=False)
+        assert done["errors"] == []
+        url = done["viewer"].url
+    out = capsys.readouterr().out
+    assert "Meshcat replay of PID (" in out and url in out
+    assert (
+        "--view-window T0,T1" in out
+        and "--view-speed" in out
+        and "--window" not in out.replace("--view-window", "")
+    )
+
+
 def test_cli_session_ur5_report_only(ur5, tmp_path):
     robot, traj, _ = ur5
     args = parse(["--report", str(tmp_path / "ur5.html")])

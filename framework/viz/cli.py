@@ -154,10 +154,12 @@ def _cli_warning(message, category, filename, lineno, file=None, line=None) -> N
 def cli_warnings() -> Iterator[None]:
     """Show every viewer warning as one ``rbfnn: warning: ...`` line on stderr, while inside.
 
-    The previous warning settings come back on exit.
+    Under :func:`rbfnn.cli.main`, whose printer already does that (once per message), that
+    printer stays. The previous warning settings come back on exit.
     """
     with warnings.catch_warnings():
-        warnings.showwarning = _cli_warning
+        if not getattr(warnings.showwarning, "rbfnn_cli", False):
+            warnings.showwarning = _cli_warning
         warnings.simplefilter("always", ViewerWarning)
         yield
 
@@ -328,11 +330,18 @@ class Session:
                     host=self.host,
                     port=self.port,
                     server=server,
-                    quiet=self.quiet,
+                    quiet=True,  # said below, in this command's own option names
                     **self.replay,
                 ),
             )
             if self.viewer is not None:
+                info = self.viewer.info
+                self._say(
+                    f"Meshcat replay of {', '.join(info.names)} ({info.t0:g}-{info.t1:g} s): "
+                    f"{self.viewer.url}"
+                )
+                if info.note:
+                    self._say(f"  ({replay_note(info.note)})")
                 if wait:
                     self._say("Serving the replay; press Ctrl-C to stop.")
                     try:
