@@ -194,21 +194,35 @@ def paper_figures(run: PaperRun, out: Path) -> list[Path]:
     return paths
 
 
-def run_figures(res: Result, out: Path, name: str = "run") -> list[Path]:
-    """Tracking error, torques, and (if learned) weights of one run, as PNGs in ``out``."""
+def run_figures(
+    res: Result,
+    out: Path,
+    name: str = "run",
+    units: list[tuple[str, str]] | None = None,
+) -> list[Path]:
+    """Tracking error, torques, and (if learned) weights of one run, as PNGs in ``out``.
+
+    ``units``: each joint's ``(position, effort)`` units (:meth:`rbfnn.Robot.units`); default
+    rad and N m. On an arm with prismatic joints the legend gives each joint's unit.
+    """
     plt = _plt()
     out = Path(out)
     paths = []
     n = res.nv
+    units = units or [("rad", "N m")] * n
+    mixed = len(set(units)) > 1
     fig, axes = plt.subplots(2, 1, figsize=(9.0, 6.4), sharex=True)
     for j in range(n):
-        axes[0].plot(res.t, np.abs(res.e[:, j]), lw=0.8, label=f"joint {j + 1}")
+        label = f"joint {j + 1}" + (f" ({units[j][0]}, {units[j][1]})" if mixed else "")
+        axes[0].plot(res.t, np.abs(res.e[:, j]), lw=0.8, label=label)
         axes[1].plot(res.t, res.tau[:, j], lw=0.8)
+    pos = ", ".join(dict.fromkeys(u[0] for u in units))
+    eff = ", ".join(dict.fromkeys(u[1] for u in units))
     axes[0].set_yscale("log")
-    axes[0].set_ylabel("|e1| (rad)")
+    axes[0].set_ylabel(f"|e1| ({pos})")
     axes[0].set_title(f"{name}: tracking error")
     axes[0].legend(fontsize=7, ncol=min(n, 6))
-    axes[1].set_ylabel("tau (N m)")
+    axes[1].set_ylabel(f"tau ({eff})")
     axes[1].set_xlabel("t (s)")
     for a in axes:
         a.grid(alpha=0.3)

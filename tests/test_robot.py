@@ -120,3 +120,24 @@ def test_units_say_m_and_n_for_prismatic_joints(paper_robot):
     assert slider.units() == [("m", "N")] and slider.prismatic.tolist() == [True]
     assert paper_robot.units() == [("rad", "N m")] * 2
     assert not paper_robot.prismatic.any()
+
+
+def test_run_figures_label_each_joint_with_its_units(paper_robot, tmp_path, monkeypatch):
+    import rbfnn.plots as plots
+
+    labels = []
+
+    def keep(fig, path, dpi=120):
+        labels.append([ax.get_ylabel() for ax in fig.axes])
+        legend = fig.axes[0].get_legend()
+        labels.append([t.get_text() for t in legend.get_texts()] if legend else [])
+        return Path(path)
+
+    monkeypatch.setattr(plots, "save_figure", keep)
+    traj = rbfnn.trajectories.paper_trajectory()
+    res = rbfnn.simulate(paper_robot, "pd", traj, 0.05, control_dt=0.01)
+    plots.run_figures(res, tmp_path, "pd", units=[("rad", "N m"), ("m", "N")])
+    assert labels[0] == ["|e1| (rad, m)", "tau (N m, N)"]
+    assert labels[1] == ["joint 1 (rad, N m)", "joint 2 (m, N)"]
+    plots.run_figures(res, tmp_path, "pd", units=paper_robot.units())
+    assert labels[2] == ["|e1| (rad)", "tau (N m)"] and labels[3] == ["joint 1", "joint 2"]

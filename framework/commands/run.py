@@ -473,7 +473,11 @@ def run(args: argparse.Namespace) -> int:
             print(f"rbfnn: {outcome.result.message}", file=sys.stderr)
         if args.report is not None or args.html or args.view:
             name = exp.config.controller
-            figures = run_figures(outcome.result, outcome.out, name) if len(outcome.result) else []
+            figures = (
+                run_figures(outcome.result, outcome.out, name, units=exp.robot.units())
+                if len(outcome.result)
+                else []
+            )
             viz.finish(
                 {name: outcome.result},
                 metrics={name: outcome.metrics},
