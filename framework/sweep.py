@@ -37,6 +37,7 @@ import itertools
 import json
 import os
 import time
+import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -91,8 +92,11 @@ class SweepSpec:
         for values in itertools.product(*(self.grid[k] for k in keys)):
             yield dict(zip(keys, values))
 
-    def check(self) -> None:
+    def check(self, robots_here: bool = True) -> None:
         """Check what every grid point shares, before any run.
+
+        ``robots_here=False`` (the runs go to a Dask cluster): a URDF path that does not exist
+        on this machine is left for the workers to load, with a warning.
 
         The robots load (each value of ``robot`` with each of ``lock_joints``), every value
         of a grid key that is an experiment setting is valid on the base, and every other key,
@@ -105,12 +109,12 @@ class SweepSpec:
         rbfnn.errors.ParameterError
             Naming the sweep file, the key and the valid choices.
         """
-        key = json.dumps([self.base, self.grid], sort_keys=True, default=repr)
+        key = json.dumps([self.base, self.grid, robots_here], sort_keys=True, default=repr)
         if key != self._checked:
-            self._check_now()
+            self._check_now(robots_here)
             self._checked = key
 
-    def _check_now(self) -> None:
+    def _check_now(self, robots_here: bool) -> None:
         from .controllers import make_controller, parameter_names
         from .experiment import ExperimentConfig, build_robot
 
@@ -128,6 +132,13 @@ class SweepSpec:
         for robot, locks in itertools.product(
             self.grid.get("robot", [base.robot]), self.grid.get("lock_joints", [base.lock_joints])
         ):
+            if not robots_here and _is_path(robot) and not Path(robot).exists():
+                warnings.warn(
+                    f"{src}: robot {robot!r} is not a file on this machine; it is not checked "
+                    "here, and each run loads it on its worker.",
+                    stacklevel=2,
+                )
+                continue
             try:
                 build_robot(base.replace(robot=robot, lock_joints=locks))
             except RbfnnError as exc:
@@ -184,8 +195,14 @@ def _settings() -> frozenset[str]:
     return frozenset(f.name for f in fields(ExperimentConfig)) - {"params"}
 
 
-def load_spec(path: str | os.PathLike) -> SweepSpec:
-    """Read and check a sweep TOML file.
+def _is_path(robot: object) -> bool:
+    """Whether a ``robot`` setting names a URDF file rather than a registry name or chain."""
+    text = str(robot)
+    return text.lower().endswith(".urdf") or "/" in text or os.sep in text
+
+
+def load_spec(path: str | os.PathLike, robots_here: bool = True) -> SweepSpec:
+    """Read and check a sweep TOML file (``robots_here``: see :meth:`SweepSpec.check`).
 
     Raises
     ------
@@ -204,10 +221,12 @@ def load_spec(path: str | os.PathLike) -> SweepSpec:
         doc = tomllib.loads(p.read_text())
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ParameterError(f"{p}: not valid TOML ({exc}).") from None
-    return spec_from_dict(doc, source=str(p))
+    return spec_from_dict(doc, source=str(p), robots_here=robots_here)
 
 
-def spec_from_dict(doc: dict[str, Any], source: str = "<spec>") -> SweepSpec:
+def spec_from_dict(
+    doc: dict[str, Any], source: str = "<spec>", robots_here: bool = True
+) -> SweepSpec:
     """A :class:`SweepSpec` from the parsed TOML document (see :func:`load_spec`), checked with
     :meth:`SweepSpec.check`."""
     unknown = sorted(set(doc) - {"experiment", "grid", "output"})
@@ -234,7 +253,7 @@ def spec_from_dict(doc: dict[str, Any], source: str = "<spec>") -> SweepSpec:
             f"{source}: [output] heatmap must name one or two grid keys. Got {list(heatmap)}."
         )
     spec = SweepSpec(base=base, grid=grid, heatmap=heatmap, source=source)
-    spec.check()  # what every point shares (names, values, the robot), once, before any run
+    spec.check(robots_here)  # what every point shares (names, values, the robot), before any run
     return spec
 
 
@@ -434,7 +453,8 @@ def run_sweep(
     from .parallel import default_jobs
 
     size = check_int(batch, "batch", "run_sweep")
-    spec.check()  # errors every point would share end the sweep here, not once per point
+    # Errors every point would share end the sweep here, not once per point.
+    spec.check(robots_here=scheduler is None)
     workers = jobs or default_jobs()
     outp = Path(out)
     runs = outp / "runs"

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rbfnn
 from rbfnn.errors import ParameterError
 from rbfnn.sweep import load_spec, run_sweep, spec_from_dict
 
@@ -291,3 +292,23 @@ def test_no_heatmap_file_when_no_run_has_a_finite_mate(tmp_path):
     assert all(r["status"] == "error" for r in recs)
     assert any(m.startswith("no heatmap:") for m in msgs)
     assert not (out / "heatmap.png").exists()
+
+
+def test_a_urdf_path_only_the_workers_have_is_left_to_them(tmp_path, cluster):
+    """On a cluster the URDF may live on the workers' disks: the check leaves it to them."""
+    urdf = tmp_path / "on_the_workers" / "arm.urdf"
+    doc = {
+        "experiment": {"robot": str(urdf), "controller": "pd", "duration": 0.2},
+        "grid": {"K2": [1.0, 2.0]},
+    }
+    with pytest.raises(ParameterError, match="does not exist"):
+        spec_from_dict(doc)  # locally, a missing file is an error before any run
+    with pytest.warns(UserWarning, match="each run loads it on its worker"):
+        spec = spec_from_dict(doc, robots_here=False)
+    urdf.parent.mkdir()  # the workers' disk (here the same machine's, after the check)
+    urdf.write_text(rbfnn.robots.PAPER_URDF.read_text())
+    recs = run_sweep(
+        spec, tmp_path / "out", scheduler=cluster.scheduler_address, progress=False,
+        log=lambda s: None,
+    )  # fmt: skip
+    assert [r["status"] for r in recs] == ["success", "success"]

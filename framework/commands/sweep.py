@@ -58,7 +58,7 @@ def _run(args: argparse.Namespace) -> int:
     from ..io import prepare_output_dir
     from ..sweep import load_spec, run_sweep
 
-    spec = load_spec(args.spec)
+    spec = load_spec(args.spec, robots_here=args.scheduler is None)
     out = Path(args.out) if args.out else Path(args.spec).with_suffix("")
     prepare_output_dir(out, "--out")  # before the runs
     records = run_sweep(
