@@ -570,12 +570,16 @@ def _run_dask(tasks, scheduler: str, retries: int, finished) -> None:
 
 
 def summary_rows(spec: SweepSpec, records: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """One row per run: grid values, status, and max/per-joint MATE, MAAE and RMS."""
+    """One row per run: grid values, status, and max/per-joint MATE, MAAE and RMS.
+
+    Only a run that succeeded has metrics here: a diverged run's, taken over the few ticks
+    before it blew up, would rank it among the best (its own record keeps them).
+    """
     rows = []
     for rec in records:
         row: dict[str, Any] = {"id": rec["id"], **{k: rec["point"][k] for k in spec.grid}}
         row["status"] = rec["status"]
-        m = rec.get("metrics") or {}
+        m = (rec.get("metrics") or {}) if rec["status"] == "success" else {}
         for key in ("MATE", "MAAE", "RMS"):
             vals = m.get(key)
             row[f"{key.lower()}_max"] = max(vals) if vals else float("nan")
@@ -635,15 +639,23 @@ def heatmap(spec: SweepSpec, records: list[dict[str, Any]], path: Path) -> Path:
     for i, combo in enumerate(combos[:n]):
         fixed = dict(zip(rest, combo))
         grid = np.full((len(ys), len(xs)), np.nan)
+        failed: dict[tuple[int, int], str] = {}  # cells of runs that did not succeed
         for r in rows:
             if all(r[k] == v for k, v in fixed.items()):
                 x = xs.index(r[ax_keys[0]])
                 y = ys.index(r[ax_keys[1]]) if ax_keys[1] else 0
                 grid[y, x] = r["mate_max"]
+                if r["status"] != "success":
+                    failed[y, x] = r["status"]
         ax = axes[i // cols, i % cols]
         im = ax.imshow(grid, norm=norm, cmap="viridis", origin="lower", aspect="auto")
         ax.set_xticks(range(len(xs)), [str(x) for x in xs])
-        ax.set_yticks(range(len(ys)), [str(y) for y in ys])
+        if ax_keys[1]:
+            ax.set_yticks(range(len(ys)), [str(y) for y in ys])
+        else:
+            ax.set_yticks([])
+        for (y, x), status in failed.items():
+            ax.text(x, y, status, ha="center", va="center", fontsize=7, color="0.3")
         ax.set_xlabel(ax_keys[0])
         if ax_keys[1] and i % cols == 0:
             ax.set_ylabel(ax_keys[1])

@@ -312,3 +312,22 @@ def test_a_urdf_path_only_the_workers_have_is_left_to_them(tmp_path, cluster):
         log=lambda s: None,
     )  # fmt: skip
     assert [r["status"] for r in recs] == ["success", "success"]
+
+
+def test_a_diverged_run_is_never_ranked_by_its_partial_metrics(tmp_path):
+    """Its few ticks before blowing up have a tiny MATE: summary and heatmap must not use it."""
+    from rbfnn.sweep import heatmap, summary_rows
+
+    spec = spec_from_dict(
+        {"experiment": {"robot": "paper_2dof", "controller": "pd"}, "grid": {"K1": [5.0, 1e9]}}
+    )
+    metrics = {"MATE": [1e-5, 1e-5], "MAAE": [1.0, 1.0], "RMS": [1e-5, 1e-5]}
+    records = [
+        {"id": "a", "point": {"K1": 5.0}, "status": "success",
+         "metrics": {"MATE": [0.07, 0.05], "MAAE": [7.0, 1.0], "RMS": [0.06, 0.04]}},
+        {"id": "b", "point": {"K1": 1e9}, "status": "diverged", "metrics": metrics},
+    ]  # fmt: skip
+    rows = summary_rows(spec, records)
+    assert rows[0]["mate_max"] == 0.07 and np.isnan(rows[1]["mate_max"])
+    assert "mate_1" not in rows[1]
+    assert heatmap(spec, records, tmp_path / "h.png").stat().st_size > 0

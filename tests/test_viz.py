@@ -570,6 +570,10 @@ def test_rbfnn_view_labels_runs_by_controller_or_folder(paper, tmp_path):
     bare = res.truncated(len(res))
     bare.meta = {}
     assert run_labels(["ur5-ctc/result.npz", "mine.npz"], [bare, bare]) == ["ur5-ctc", "mine"]
+    # rbfnn run's results name the controller asked for: rbfnn-o, not the class's "rbfnn".
+    asked = res.truncated(len(res))
+    asked.meta = {**res.meta, "experiment": {"controller": "rbfnn-o"}}
+    assert run_labels(["r/result.npz"], [asked]) == ["rbfnn-o"]
 
 
 def test_html_and_report_say_when_only_the_end_of_a_run_is_shown(paper, tmp_path, capsys):

@@ -110,11 +110,15 @@ def _default_name(r: Result, i: int) -> str:
 
 def result_label(r: Result) -> str | None:
     """What a run is called by what it holds: its ``meta["row"]`` (``rbfnn paper``'s runs), else
-    its controller's name (``meta["controller"]``); None when it says neither."""
+    the controller it was asked for (``meta["experiment"]["controller"]``, e.g. ``rbfnn-o``),
+    else its controller's name (``meta["controller"]``); None when it says neither."""
     meta = r.meta or {}
     row = meta.get("row")
     if row:
         return str(row)
+    exp = meta.get("experiment")
+    if isinstance(exp, dict) and exp.get("controller"):
+        return str(exp["controller"])
     ctrl = meta.get("controller", {})
     name = (ctrl.get("name") or ctrl.get("controller")) if isinstance(ctrl, dict) else ctrl
     return str(name) if name else None
