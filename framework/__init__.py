@@ -29,6 +29,7 @@ from .errors import (
     ParameterError,
     RbfnnError,
     SimulationDiverged,
+    SimulationInterrupted,
     TrajectoryError,
     URDFError,
     ViewerError,
@@ -37,7 +38,7 @@ from .metrics import compute_metrics
 from .rbf import GaussianRBF
 from .result import Result
 from .robots import Robot
-from .simulator import Plant, SimulationInterrupted, simulate
+from .simulator import Plant, simulate
 
 __version__ = "0.1.0"
 

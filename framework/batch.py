@@ -225,8 +225,7 @@ def simulate_batch(
                     else:
                         V = V + h * fd(Q, V, tau, 0)
                         Q = Q + h * V if vector_space else add(Q, h * V)
-            if vector_space:
-                rec.errors(base, stop)
+            rec.errors(base, stop)
             for b in np.flatnonzero((done == n_ticks) & rec.bad_runs(base, stop, vbound, Q, V)):
                 bad = rec.first_bad(base, stop, vbound, Q[b], V[b], b=b)
                 if bad is not None:

@@ -20,7 +20,7 @@ from contextlib import contextmanager
 from .commands.args import Parser
 from .errors import RbfnnError
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "build_parser", "warning_printer"]
 
 #: Exit code when stdout is closed early: 128 + SIGPIPE, as a shell reports a process that
 #: SIGPIPE ended.
@@ -72,7 +72,7 @@ def _one_line(text: object) -> str:
     return " ".join(str(text).split())
 
 
-def _warning_printer(debug: bool) -> Callable[..., None]:
+def warning_printer(debug: bool = False) -> Callable[..., None]:
     """A ``warnings.showwarning`` that prints each distinct warning once, as one line.
 
     Once: a URDF's warnings come again each time the arm is loaded (a sweep loads it per run).
@@ -106,7 +106,7 @@ def _cli_warnings() -> Iterator[None]:
     handler.setFormatter(_LogFormatter())
     log = logging.getLogger("rbfnn")
     with warnings.catch_warnings():
-        warnings.showwarning = _warning_printer(debug=False)
+        warnings.showwarning = warning_printer(debug=False)
         log.addHandler(handler)
         try:
             yield
@@ -150,7 +150,7 @@ def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.debug:
-        warnings.showwarning = _warning_printer(debug=True)
+        warnings.showwarning = warning_printer(debug=True)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

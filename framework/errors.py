@@ -15,6 +15,7 @@ __all__ = [
     "TrajectoryError",
     "ParameterError",
     "SimulationDiverged",
+    "SimulationInterrupted",
     "ViewerError",
 ]
 
@@ -55,7 +56,15 @@ class ParameterError(RbfnnError, ValueError):
     """
 
 
-class SimulationDiverged(RbfnnError, RuntimeError):
+class _HoldsResult:
+    """An exception that carries the partial :class:`rbfnn.Result` of the run it stopped."""
+
+    def __init__(self, message: str, result: Any = None) -> None:
+        self.result = result
+        super().__init__(message)
+
+
+class SimulationDiverged(_HoldsResult, RbfnnError, RuntimeError):
     """A simulation produced NaN/Inf or left its state bound.
 
     Parameters
@@ -66,9 +75,20 @@ class SimulationDiverged(RbfnnError, RuntimeError):
         The partial result up to the last finite sample, with ``status == "diverged"``.
     """
 
-    def __init__(self, message: str, result: Any = None) -> None:
-        self.result = result
-        super().__init__(message)
+
+class SimulationInterrupted(_HoldsResult, KeyboardInterrupt):
+    """Ctrl-C (KeyboardInterrupt) during :func:`rbfnn.simulate`, holding the ticks done so far.
+
+    It is still a KeyboardInterrupt (code that stops on Ctrl-C stops on it), not an
+    :class:`RbfnnError`.
+
+    Parameters
+    ----------
+    message : str
+        Names the simulated time at which the run was interrupted.
+    result : rbfnn.Result
+        The ticks done before the interrupt, with ``status == "interrupted"``.
+    """
 
 
 class ViewerError(RbfnnError, RuntimeError):

@@ -25,7 +25,7 @@ import numpy as np
 from rbfnn.trajectories.fourier import DEFAULT_HARMONICS, DEFAULT_PERIOD
 
 from .controllers import Controller, controllers, make_controller
-from .errors import ParameterError
+from .errors import ParameterError, SimulationInterrupted
 from .simulator import Plant, simulate
 from .validation import check_choice, check_int, check_positive_scalar
 
@@ -231,23 +231,28 @@ class Experiment:
         Returns
         -------
         Result
-            Its ``meta["experiment"]`` holds :meth:`ExperimentConfig.to_dict`.
+            Its ``meta["experiment"]`` holds :meth:`ExperimentConfig.to_dict`, as does the
+            partial result of a :class:`~rbfnn.errors.SimulationInterrupted` it raises.
         """
         c = self.config
-        res = simulate(
-            self.robot,
-            self.controller,
-            self.trajectory,
-            c.duration,
-            control_dt=c.control_dt,
-            substeps=c.substeps,
-            integrator=c.integrator,
-            plant=self.plant,
-            progress=progress,
-            callback=callback,
-            callback_every=callback_every,
-            on_divergence=on_divergence,
-        )
+        try:
+            res = simulate(
+                self.robot,
+                self.controller,
+                self.trajectory,
+                c.duration,
+                control_dt=c.control_dt,
+                substeps=c.substeps,
+                integrator=c.integrator,
+                plant=self.plant,
+                progress=progress,
+                callback=callback,
+                callback_every=callback_every,
+                on_divergence=on_divergence,
+            )
+        except SimulationInterrupted as exc:  # the ticks it keeps say what they ran, too
+            exc.result.meta["experiment"] = c.to_dict()
+            raise
         res.meta["experiment"] = c.to_dict()
         return res
 

@@ -24,6 +24,7 @@ __all__ = [
     "write_text",
     "prepare_output_dir",
     "prepare_output_file",
+    "prepare_output_options",
 ]
 
 
@@ -137,3 +138,12 @@ def prepare_output_file(path: str | os.PathLike, option: str = "--json") -> Path
         )
     _writable_dir(dest.parent, option, dest, what)
     return dest
+
+
+def prepare_output_options(args: Any, *names: str) -> None:
+    """:func:`prepare_output_file` for each option ``--NAME`` that ``args`` (parsed options)
+    sets to a path; unset and empty ones (``--report`` alone) are left out."""
+    for name in names:
+        path = getattr(args, name, None)
+        if path:
+            prepare_output_file(path, f"--{name}")

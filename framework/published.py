@@ -196,6 +196,10 @@ def signed_max(x: np.ndarray, last: int) -> np.ndarray:
     return x[-last:].max(axis=0)
 
 
+#: The columns of a centres CSV, one centre a row.
+CENTRE_COLUMNS = ("q_d1", "q_d2", "dq_d1", "dq_d2", "ddq_d1", "ddq_d2")
+
+
 def load_centers(path: str | os.PathLike) -> np.ndarray:
     """RBFNN-O centres from a CSV: one centre a row (6 columns), ``#`` comments allowed.
 
@@ -219,15 +223,15 @@ def load_centers(path: str | os.PathLike) -> np.ndarray:
         raise ParameterError(f"{p}: not a CSV of numbers ({exc}).") from None
     if c.size == 0:
         raise ParameterError(f"{p}: holds no centres; {expected}.")
-    if c.ndim != 2 or c.shape[1] != 6 or len(c) < 1:
+    if c.shape[1] != 6:  # loadtxt(ndmin=2) gives 2-D, and c is not empty
         raise ParameterError(
-            f"{p}: expected one centre a row with 6 columns (q_d1, q_d2, dq_d1, dq_d2, ddq_d1, "
-            f"ddq_d2). Got an array of shape {c.shape} instead."
+            f"{p}: expected one centre a row with 6 columns ({', '.join(CENTRE_COLUMNS)}). Got "
+            f"an array of shape {c.shape} instead."
         )
     bad = np.argwhere(~np.isfinite(c))
     if len(bad):
         i, j = bad[0]
-        col = ("q_d1", "q_d2", "dq_d1", "dq_d2", "ddq_d1", "ddq_d2")[j]
+        col = CENTRE_COLUMNS[j]
         raise ParameterError(
             f"{p}: centre {i + 1} (data row {i + 1}, comments not counted), column {j + 1} "
             f"({col}) is {c[i, j]}; expected finite numbers."

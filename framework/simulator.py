@@ -23,7 +23,7 @@ import pinocchio as pin
 
 from .controllers import Controller, make_controller
 from .controllers.base import check_step_output
-from .errors import ParameterError, SimulationDiverged
+from .errors import ParameterError, SimulationDiverged, SimulationInterrupted
 from .parallel import one_blas_thread
 from .result import Result
 from .validation import check_choice, check_int, check_positive_scalar
@@ -38,25 +38,6 @@ INTEGRATORS = ("rk4", "euler")
 
 #: Bytes the precomputed features of one chunk of ticks may take.
 FEATURE_BUDGET = 256 * 2**20
-
-
-class SimulationInterrupted(KeyboardInterrupt):
-    """Ctrl-C (KeyboardInterrupt) during :func:`simulate`, holding the ticks done so far.
-
-    It is still a KeyboardInterrupt (code that stops on Ctrl-C stops on it), not an
-    :class:`~rbfnn.errors.RbfnnError`.
-
-    Parameters
-    ----------
-    message : str
-        Names the simulated time at which the run was interrupted.
-    result : rbfnn.Result
-        The ticks done before the interrupt, with ``status == "interrupted"``.
-    """
-
-    def __init__(self, message: str, result: Any = None) -> None:
-        self.result = result
-        super().__init__(message)
 
 
 def chunk_for(ctrls: Controller | list[Controller], chunk: int) -> int:
@@ -243,6 +224,10 @@ def simulate(
     status, message, n_done = "success", "", n_ticks
     cb_every = max(1, int(callback_every))
     every_state = snap.every
+
+    def states() -> list[dict[str, np.ndarray]]:  # what a snapshot takes (made once)
+        return [ctrl.state()]
+
     precompute = 0.0
     wall0 = time.perf_counter()
     base = k = 0
@@ -257,16 +242,15 @@ def simulate(
             tp = time.perf_counter()
             t, qd_ang, vd_c, ad_c, qd_c = rec.reference(robot, trajectory, base, stop, dt)
             F = ctrl.features(t, qd_ang, vd_c, ad_c)
+            rows = [None] * (stop - base) if F is None else F  # each tick's features
             precompute += time.perf_counter() - tp
             for k in range(base, stop):
                 j = k - base
                 e = diff(model, q, qd_c[j])
                 if k:
-                    fb, ff = step(e, vd_c[j] - v, q, v, None if F is None else F[j])
+                    fb, ff = step(e, vd_c[j] - v, q, v, rows[j])
                 else:  # the first tick checks what the controller returns
-                    fb, ff = check_step_output(
-                        ctrl, step(e, vd_c[j] - v, q, v, None if F is None else F[j]), nv
-                    )
+                    fb, ff = check_step_output(ctrl, step(e, vd_c[j] - v, q, v, rows[j]), nv)
                 tau = fb + ff
                 if lim is not None:
                     tau = np.minimum(np.maximum(tau, nlim), lim)
@@ -277,7 +261,7 @@ def simulate(
                 FB[k] = fb
                 FF[k] = ff
                 if k % every_state == 0:
-                    snap.take(k, lambda: [ctrl.state()])
+                    snap.take(k, states)
                 if callback is not None and k % cb_every == 0:
                     callback = _call_safely(callback, k * dt, q, qd_c[j])
                 for _ in range(substeps):
@@ -300,9 +284,7 @@ def simulate(
                     else:
                         v = v + h * aba(model, data, q, v, tau if fric is None else tau + fric(v))
                         q = integ(model, q, h * v)
-            if vector_space:
-                rec.errors(base, stop)
-            bad = rec.first_bad(base, stop, vbound, q, v)
+            bad = rec.close_chunk(base, stop, vbound, q, v)
             if bad is not None:
                 n_done, joint = bad
                 status, message = "diverged", divergence_message(robot, n_done, dt, joint, vbound)
@@ -319,9 +301,7 @@ def simulate(
         status, message = "interrupted", interrupt_message
         if n_done > base:  # the part of the chunk done gets the chunk's own checks
             with np.errstate(all="ignore"):
-                if vector_space:
-                    rec.errors(base, n_done)
-                bad = rec.first_bad(base, n_done, vbound, Q[n_done - 1], V[n_done - 1])
+                bad = rec.close_chunk(base, n_done, vbound, Q[n_done - 1], V[n_done - 1])
             if bad is not None:
                 n_done, joint = bad
                 status, message = "diverged", divergence_message(robot, n_done, dt, joint, vbound)
@@ -412,6 +392,7 @@ class Recorder:
         self.Q, self.QD = np.empty(pre + (nq,)), np.empty(ref + (nq,))
         self.V, self.E, self.FB, self.FF = (np.empty(pre + (nv,)) for _ in range(4))
         self.VD, self.AD = np.empty(ref + (nv,)), np.empty(ref + (nv,))
+        self.vector_space = nq == nv
 
     def reference(self, robot, trajectory, base, stop, dt):
         """Evaluate and record the reference for ticks ``[base, stop)``."""
@@ -434,9 +415,15 @@ class Recorder:
 
         There ``pin.difference`` is a subtraction, so one over the chunk gives, bit for bit,
         the errors the loop took for the controller, without storing them tick by tick. On a
-        manifold the loop stores its own.
+        manifold the loop stores its own, and this does nothing.
         """
-        np.subtract(self.QD[lo:hi], self.Q[lo:hi], out=self.E[lo:hi])
+        if self.vector_space:
+            np.subtract(self.QD[lo:hi], self.Q[lo:hi], out=self.E[lo:hi])
+
+    def close_chunk(self, lo: int, hi: int, vbound: float, q: np.ndarray, v: np.ndarray):
+        """A single run's chunk ``[lo, hi)`` done: its errors, then :meth:`first_bad`."""
+        self.errors(lo, hi)
+        return self.first_bad(lo, hi, vbound, q, v)
 
     def bad_runs(self, lo: int, hi: int, vbound: float, Q: np.ndarray, V: np.ndarray) -> np.ndarray:
         """Which runs of a batch have a bad tick in ``[lo, hi]`` (as :meth:`first_bad` checks;
@@ -537,13 +524,12 @@ class Snapshots:
         self.dt = dt
         self.n_ticks = n_ticks
         self.kept: list[tuple[int, list]] = []  # (tick, each run's state or None if not kept)
-        self._calls = 0
         self._strides: list[int] | None = None  # one per run, from the first snapshot's size
 
     def take(self, k: int, get: Callable[[], list[dict[str, np.ndarray]]]) -> None:
-        """The snapshot of tick ``k``: ``get()`` returns the runs' states."""
-        c = self._calls
-        self._calls += 1
+        """The snapshot of tick ``k`` (a multiple of :attr:`every`): ``get()`` returns the runs'
+        states."""
+        c = k // self.every  # this snapshot's number
         if self._strides is None:
             states = get()
             calls = max(1, self.n_ticks // self.every)

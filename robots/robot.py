@@ -212,8 +212,7 @@ class Robot:
         m and efforts in N."""
         out = np.zeros(self.nv, dtype=bool)
         for j in self.model.joints[1:]:
-            short = j.shortname()
-            if short in ("JointModelPX", "JointModelPY", "JointModelPZ") or "Prismatic" in short:
+            if is_prismatic(j):
                 out[j.idx_v : j.idx_v + j.nv] = True
         return out
 
@@ -431,6 +430,12 @@ class Robot:
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, joints={self.joint_names})"
+
+
+def is_prismatic(joint: pin.JointModel) -> bool:
+    """Whether a Pinocchio joint model slides (``JointModelPX`` ... or the unaligned one)."""
+    short = joint.shortname()
+    return short in ("JointModelPX", "JointModelPY", "JointModelPZ") or "Prismatic" in short
 
 
 def _check_mass_scale(mass_scale: float, owner: str) -> None:

@@ -89,7 +89,10 @@ def _commands(a_file: Path, tmp_path: Path) -> list[tuple[list[str], str]]:
     ]
 
 
-@pytest.mark.parametrize("which", range(14))
+N_OUTPUT_CASES = 14
+
+
+@pytest.mark.parametrize("which", range(N_OUTPUT_CASES))
 def test_bad_output_path_is_one_line_before_any_work(which, a_file, tmp_path, monkeypatch, capsys):
     for target, name in [
         (Experiment, "run"),
@@ -100,7 +103,9 @@ def test_bad_output_path_is_one_line_before_any_work(which, a_file, tmp_path, mo
         (rbfnn.bench.scaling, "run_scaling"),
     ]:
         monkeypatch.setattr(target, name, never)
-    argv, option = _commands(a_file, tmp_path)[which]
+    cases = _commands(a_file, tmp_path)
+    assert len(cases) == N_OUTPUT_CASES  # every case is run
+    argv, option = cases[which]
     assert main(argv) == 2
     line = one_line(capsys)
     assert line.startswith(f"rbfnn: error: The '{option}' option must be "), line

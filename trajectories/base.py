@@ -104,12 +104,17 @@ def _finite_array(value: object, name: str, owner: str, *, ndim: int) -> np.ndar
     return finite_array(value, name, owner, ndim=ndim, error=TrajectoryError)
 
 
+def _number(x: object) -> float:
+    """``x`` as a float, NaN when it is not one number (so that range checks reject it)."""
+    try:
+        return float(x) if np.ndim(x) == 0 else float("nan")  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return float("nan")
+
+
 def _positive_scalar(value: object, name: str, owner: str, unit: str) -> float:
     """A positive finite scalar trajectory parameter (``unit`` is for the message)."""
-    try:
-        x = float(value) if np.ndim(value) == 0 else float("nan")  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        x = float("nan")
+    x = _number(value)
     if not np.isfinite(x) or x <= 0:
         raise TrajectoryError(
             f"The '{name}' parameter of {owner} must be a positive number in {unit}. "

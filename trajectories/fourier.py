@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike
 from rbfnn.errors import ParameterError, TrajectoryError
 from rbfnn.validation import check_int
 
-from .base import PeriodicTrajectory, _check_period, _finite_array, check_periodic
+from .base import PeriodicTrajectory, _check_period, _finite_array, _number, check_periodic
 from .limits import check_limits, joint_limits, reference_torques
 
 if TYPE_CHECKING:
@@ -181,7 +181,7 @@ class FourierTrajectory(PeriodicTrajectory):
                 "The 'margin' parameter of FourierTrajectory.random must be in [0, 0.5). Got "
                 f"{margin!r} instead."
             )
-        if not _number(max_amplitude) > 0 or not np.isfinite(_number(max_amplitude)):
+        if not 0 < _number(max_amplitude) < np.inf:
             raise ParameterError(
                 "The 'max_amplitude' parameter of FourierTrajectory.random must be positive. Got "
                 f"{max_amplitude!r} instead."
@@ -236,14 +236,6 @@ class FourierTrajectory(PeriodicTrajectory):
             traj = _within_effort(robot, traj, 1.0 - margin)
         check_limits(traj, robot, margin=margin, acceleration_limit=acceleration_limit)
         return traj
-
-
-def _number(x: object) -> float:
-    """``x`` as a float, NaN when it is not one number (so that range checks reject it)."""
-    try:
-        return float(x) if np.ndim(x) == 0 else float("nan")  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        return float("nan")
 
 
 def _torque_share(robot: Robot, traj: FourierTrajectory, samples: int) -> tuple[float, int]:

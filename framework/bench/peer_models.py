@@ -16,8 +16,10 @@ __all__ = ["mjcf_from_model", "urdf_from_model"]
 
 def _axis(joint) -> tuple[str, np.ndarray]:
     """``("hinge" | "slide", unit axis)`` of a Pinocchio joint model."""
+    from rbfnn.robots.robot import is_prismatic
+
     short = joint.shortname()
-    kind = "slide" if "Prismatic" in short else "hinge"
+    kind = "slide" if is_prismatic(joint) else "hinge"
     for letter, vec in (("X", (1, 0, 0)), ("Y", (0, 1, 0)), ("Z", (0, 0, 1))):
         if short.endswith(letter) and "Unaligned" not in short and "Unbounded" not in short:
             return kind, np.array(vec, dtype=float)

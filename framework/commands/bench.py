@@ -97,10 +97,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _speed(args: argparse.Namespace) -> int:
     from ..bench.speed import format_speed, measure_speed
-    from ..io import prepare_output_file, write_json
+    from ..io import prepare_output_options, write_json
 
-    if args.json:
-        prepare_output_file(args.json, "--json")  # before the measurements
+    prepare_output_options(args, "json")  # before the measurements
     fig = measure_speed(
         rounds=args.rounds, seconds=args.seconds, batch=args.batch, paper=not args.no_paper
     )
@@ -131,11 +130,10 @@ def _scaling(args: argparse.Namespace) -> int:
 
 
 def _paper(args: argparse.Namespace) -> int:
-    from ..io import prepare_output_file, write_json
+    from ..io import prepare_output_options, write_json
     from ..paper import run_paper
 
-    if args.json:
-        prepare_output_file(args.json, "--json")  # before the runs
+    prepare_output_options(args, "json")  # before the runs
     run = run_paper(duration=args.duration, jobs=args.jobs, progress=False)
     tm = run.timing
     print(f"K-means (20 clusters, 100 restarts, 6300 samples): {tm['kmeans_s']:.2f} s")

@@ -75,10 +75,9 @@ def node_table(
 
 def run(args: argparse.Namespace) -> int:
     from ..experiment import ExperimentConfig, build_robot, build_trajectory
-    from ..io import prepare_output_file, write_json
+    from ..io import prepare_output_options, write_json
 
-    if args.json:
-        prepare_output_file(args.json, "--json")  # before the work
+    prepare_output_options(args, "json")  # before the work
     config = ExperimentConfig(**reference_changes(args))
     robot = build_robot(config)
     traj = build_trajectory(config, robot)

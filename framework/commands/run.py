@@ -367,12 +367,12 @@ def execute(
 
     Raises
     ------
-    rbfnn.simulator.SimulationInterrupted
+    rbfnn.SimulationInterrupted
         On Ctrl-C, after the ticks done so far are saved the same way (``status ==
         "interrupted"``); its message says where.
     """
+    from ..errors import SimulationInterrupted
     from ..io import write_json
-    from ..simulator import SimulationInterrupted
 
     config = exp.config
     out = output_dir(args, exp) if out is None else out
@@ -383,7 +383,6 @@ def execute(
         result = exp.run(progress=label, callback=callback, on_divergence="return")
     except SimulationInterrupted as exc:
         interrupted, result = exc, exc.result
-        result.meta["experiment"] = config.to_dict()
     wall = time.perf_counter() - t0
     files = {"result": result.save(out / "result.npz")}
     metrics: dict[str, Any] = {}

@@ -114,14 +114,12 @@ def run_labels(files: list[str], results: list) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..io import prepare_output_file
+    from ..io import prepare_output_options
     from ..result import Result
     from ..viz.cli import cli_warnings, replay_note
     from ..viz.replay import as_results, resolve_robot
 
-    for option in ("html", "report"):  # before the replay is built, which takes a while
-        if getattr(args, option, None):
-            prepare_output_file(getattr(args, option), f"--{option}")
+    prepare_output_options(args, "html", "report")  # before the replay is built (slow)
     loaded = [Result.load(f) for f in args.results]
     runs = as_results(dict(zip(run_labels(args.results, loaded), loaded)))
     # A run's own locks (meta["locked"]) come back by themselves; --lock adds to them.

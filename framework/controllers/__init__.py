@@ -43,6 +43,16 @@ controllers: dict[str, Callable[..., Controller]] = {
 }
 
 
+def _registered(name: str) -> Callable[..., Controller]:
+    """The factory registered as ``name`` (case-insensitive)."""
+    try:
+        return controllers[name.lower()]
+    except KeyError:
+        raise ParameterError(
+            f"Unknown controller {name!r}; expected one of {', '.join(sorted(controllers))}."
+        ) from None
+
+
 def parameter_names(spec: str | Callable[..., Controller]) -> tuple[str, ...] | None:
     """The keyword parameters a controller takes, in signature order.
 
@@ -63,11 +73,7 @@ def parameter_names(spec: str | Callable[..., Controller]) -> tuple[str, ...] | 
         Unknown registry name.
     """
     if isinstance(spec, str):
-        if spec.lower() not in controllers:
-            raise ParameterError(
-                f"Unknown controller {spec!r}; expected one of {', '.join(sorted(controllers))}."
-            )
-        spec = controllers[spec.lower()]
+        spec = _registered(spec)
     try:
         sig = inspect.signature(spec)
     except (TypeError, ValueError):
@@ -101,12 +107,7 @@ def make_controller(spec: str | type | Controller, **params: Any) -> Controller:
             raise ParameterError("make_controller got an instance and parameters; pass one.")
         return spec
     if isinstance(spec, str):
-        key = spec.lower()
-        if key not in controllers:
-            raise ParameterError(
-                f"Unknown controller {spec!r}; expected one of {', '.join(sorted(controllers))}."
-            )
-        factory = controllers[key]
+        factory = _registered(spec)
     elif isinstance(spec, type) and issubclass(spec, Controller):
         factory = spec
     else:

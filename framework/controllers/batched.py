@@ -124,6 +124,11 @@ class PDFamilyStep(BatchStep):
         self.nets = [
             _NetGroup([cs[b] for b in ix], ix, self.B) for ix in by_m.values() if len(ix) > 1
         ]
+        # Without networks nothing adds into ff in place: one read-only zero serves every tick,
+        # as PDController._no_ff does for one run.
+        self._no_ff = None if (self.nets or self.single) else np.zeros((self.B, self.nv))
+        if self._no_ff is not None:
+            self._no_ff.flags.writeable = False
 
     def features(self, t, refs):
         if self.pre:
@@ -139,7 +144,10 @@ class PDFamilyStep(BatchStep):
     def __call__(self, j, E, DE, Q, V):
         e2 = DE + self.K1 * E
         fb = self.K2 * e2
-        ff = self.PRE[j] if self.pre else np.zeros_like(e2)
+        if self.pre:
+            ff = self.PRE[j]
+        else:
+            ff = np.zeros_like(e2) if self._no_ff is None else self._no_ff
         if self.pid:
             ff = ff + self.KI * self.I
             self.I += self.dtI * e2

@@ -30,7 +30,7 @@ class PID(PDController):
     """
 
     name = "pid"
-    _resolved = ("K1_", "K2_", "KI_")
+    _resolved = (*PDController._resolved, "KI_")
     Batch = PDFamilyStep
 
     def __init__(self, K1: Any = "auto", K2: Any = "auto", KI: Any = 0.05) -> None:

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 import warnings
 from collections.abc import Iterator, Mapping
 from contextlib import ExitStack, contextmanager
@@ -146,10 +145,6 @@ def replay_note(note: str, *, window: str = "--view-window", speed: str = "--vie
     )
 
 
-def _cli_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    print(f"rbfnn: warning: {message}", file=sys.stderr, flush=True)
-
-
 @contextmanager
 def cli_warnings() -> Iterator[None]:
     """Show every viewer warning as one ``rbfnn: warning: ...`` line on stderr, while inside.
@@ -157,9 +152,11 @@ def cli_warnings() -> Iterator[None]:
     Under :func:`rbfnn.cli.main`, whose printer already does that (once per message), that
     printer stays. The previous warning settings come back on exit.
     """
+    from ..cli import warning_printer
+
     with warnings.catch_warnings():
         if not getattr(warnings.showwarning, "rbfnn_cli", False):
-            warnings.showwarning = _cli_warning
+            warnings.showwarning = warning_printer(debug=False)
         warnings.simplefilter("always", ViewerWarning)
         yield
 
@@ -209,12 +206,10 @@ class Session:
         self.live = None
         self.viewer = None
         # Before the run: a bad --html or --report path must not be found after an hour.
-        from ..io import prepare_output_file
+        # (--report alone means report.html in the --out folder, which is checked already.)
+        from ..io import prepare_output_options
 
-        for option in ("html", "report"):
-            path = getattr(args, option, None)
-            if path:  # "" is --report alone: report.html in the --out folder, checked already
-                prepare_output_file(path, f"--{option}")
+        prepare_output_options(args, "html", "report")
         # Viewer warnings as one plain line each, for as long as the session lasts.
         self._stack = ExitStack()
         self._stack.enter_context(cli_warnings())
