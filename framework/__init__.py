@@ -15,14 +15,15 @@ baselines, on any fixed-base arm Pinocchio can load.
 from __future__ import annotations
 
 from . import robots, trajectories
+from .batch import simulate_batch
 from .controllers import (
+    CONTROLLERS,
     MBFF,
     PID,
     RBFNN,
     ComputedTorque,
     Controller,
     PDController,
-    controllers,
     make_controller,
 )
 from .errors import (
@@ -48,6 +49,7 @@ __all__ = [
     "Robot",
     "Plant",
     "simulate",
+    "simulate_batch",
     "Result",
     "GaussianRBF",
     "Controller",
@@ -56,7 +58,7 @@ __all__ = [
     "MBFF",
     "ComputedTorque",
     "RBFNN",
-    "controllers",
+    "CONTROLLERS",
     "make_controller",
     "compute_metrics",
     "RbfnnError",

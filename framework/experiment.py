@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from rbfnn.trajectories.fourier import DEFAULT_HARMONICS, DEFAULT_PERIOD
 
-from .controllers import Controller, controllers, make_controller
+from .controllers import CONTROLLERS, Controller, make_controller
 from .errors import ParameterError, SimulationInterrupted
 from .simulator import Plant, simulate
 from .validation import check_choice, check_int, check_positive_scalar
@@ -63,7 +63,7 @@ class ExperimentConfig:
     lock_joints : list of str, optional
         Joints to lock (in addition to a registered arm's own locks).
     controller : str
-        Controller registry name (``rbfnn.controllers``), e.g. ``"rbfnn-o"``, ``"pd"``,
+        Controller registry name (``rbfnn.CONTROLLERS``), e.g. ``"rbfnn-o"``, ``"pd"``,
         ``"mbff"``.
     params : dict
         Controller parameters (``{"m": 20, "K1": 5.0}``); the rest take their defaults.
@@ -136,10 +136,10 @@ class ExperimentConfig:
         check_positive_scalar(self.amplitude, "amplitude", owner)
         check_positive_scalar(self.payload, "payload", owner, allow_zero=True)
         check_positive_scalar(self.nominal_scale, "nominal_scale", owner)
-        if self.controller.lower() not in controllers:
+        if self.controller.lower() not in CONTROLLERS:
             raise ParameterError(
                 f"The 'controller' parameter of ExperimentConfig must be one of "
-                f"{', '.join(sorted(controllers))}. Got {self.controller!r} instead."
+                f"{', '.join(sorted(CONTROLLERS))}. Got {self.controller!r} instead."
             )
         if not isinstance(self.params, dict):
             raise ParameterError(
@@ -330,7 +330,7 @@ def build_controller(config: ExperimentConfig, nominal: Robot) -> Controller:
     """The controller of ``config``; model-based ones get ``nominal`` as their model."""
     name = config.controller.lower()
     params = dict(config.params)
-    factory = controllers[name]
+    factory = CONTROLLERS[name]
     try:
         takes_model = "model" in inspect.signature(factory).parameters
     except (TypeError, ValueError):  # a factory without an inspectable signature

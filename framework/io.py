@@ -25,7 +25,19 @@ __all__ = [
     "prepare_output_dir",
     "prepare_output_file",
     "prepare_output_options",
+    "format_bytes",
 ]
+
+
+def format_bytes(n: float) -> str:
+    """A byte count for a message, in binary units: ``"112 MiB"``, ``"42.6 PiB"``."""
+    n = float(n)
+    for unit, size in (("PiB", 2**50), ("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    if n >= 1024:
+        return f"{n / 1024:.3g} KiB"
+    return f"{n:.0f} B"
 
 
 @contextmanager

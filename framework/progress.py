@@ -7,9 +7,10 @@ a line every ten seconds instead of flooding it.
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from typing import Any
 
-__all__ = ["bar"]
+__all__ = ["bar", "progress_sink"]
 
 
 def bar(total: float | None, label: str, unit: str = "s") -> Any:
@@ -38,3 +39,38 @@ def bar(total: float | None, label: str, unit: str = "s") -> Any:
         bar_format=fmt,
         mininterval=0.1 if tty else 10.0,
     )
+
+
+def progress_sink(progress: bool | str | Callable[[float], Any], total: float, label: str) -> Any:
+    """A progress sink over simulated seconds: a tqdm bar, a user callable, or None.
+
+    Parameters
+    ----------
+    progress : bool, str or callable
+        True (a bar labelled ``label``), a string (a bar with that label), or a callable that
+        receives the simulated seconds completed since its last call.
+    total : float
+        Simulated seconds of the whole run.
+    label : str
+
+    Returns
+    -------
+    object or None
+        Something with ``update(seconds)`` and ``close()``, or None for no progress.
+    """
+    if not progress:
+        return None
+    if callable(progress):
+        return _CallableProgress(progress)
+    return bar(total, progress if isinstance(progress, str) else label)
+
+
+class _CallableProgress:
+    def __init__(self, fn: Callable[[float], Any]) -> None:
+        self.fn = fn
+
+    def update(self, seconds: float) -> None:
+        self.fn(seconds)
+
+    def close(self) -> None:
+        pass

@@ -168,12 +168,12 @@ def test_batch_equals_sequential(paper_robot, paper_traj):
 
 
 def test_snapshots_keep_within_their_budget_in_batches_too(paper_robot, paper_traj, monkeypatch):
-    import rbfnn.simulator as sim
+    import rbfnn.engine.recording as recording
 
     budget = 6400  # bytes of snapshots a run may keep
-    monkeypatch.setattr(sim, "SNAPSHOT_BUDGET", budget)
+    monkeypatch.setattr(recording, "SNAPSHOT_BUDGET", budget)
 
-    def make():  # weights of 128 and 384 bytes, an integral of 16: three strides
+    def make():  # weights of 128 and 384 bytes (+ 16 of switch counts), an integral of 16
         return [
             rbfnn.RBFNN(K1, K2, centers="kmeans", m=8, n_init=1),
             rbfnn.RBFNN(K1, K2, centers="kmeans", m=24, n_init=1),
@@ -182,20 +182,23 @@ def test_snapshots_keep_within_their_budget_in_batches_too(paper_robot, paper_tr
 
     kw = dict(control_dt=0.01, record_state_every=0.01)  # 600 snapshot ticks
     batch = simulate_batch(paper_robot, make(), paper_traj, 6.0, **kw)
-    for ctrl, res, n_kept in zip(make(), batch, (50, 17, 300)):
+    for ctrl, res, n_kept in zip(make(), batch, (43, 16, 300)):
         seq = rbfnn.simulate(paper_robot, ctrl, paper_traj, 6.0, **kw)
-        (name,) = set(seq.extras) - {"t_state"}
-        assert len(seq.extras["t_state"]) == n_kept  # every 12th, 36th, 2nd snapshot
-        assert seq.extras[name].nbytes <= budget + seq.extras[name][0].nbytes  # one over at most
+        names = sorted(set(seq.extras) - {"t_state"})
+        assert len(seq.extras["t_state"]) == n_kept  # every 14th, 38th, 2nd snapshot
+        kept = sum(seq.extras[name].nbytes for name in names)
+        assert kept <= budget + sum(seq.extras[name][0].nbytes for name in names)  # one over
         np.testing.assert_array_equal(res.extras["t_state"], seq.extras["t_state"])
-        np.testing.assert_allclose(res.extras[name], seq.extras[name], rtol=0, atol=1e-12)
+        assert set(res.extras) == set(seq.extras)
+        for name in names:
+            np.testing.assert_allclose(res.extras[name], seq.extras[name], rtol=0, atol=1e-12)
 
 
 def test_a_batch_holds_only_the_snapshots_its_runs_keep(monkeypatch):
-    import rbfnn.simulator as sim
+    import rbfnn.engine.recording as recording
 
-    monkeypatch.setattr(sim, "SNAPSHOT_BUDGET", 6400)
-    snaps = sim.Snapshots(600, 0.01, 0.01)
+    monkeypatch.setattr(recording, "SNAPSHOT_BUDGET", 6400)
+    snaps = recording.Snapshots(600, 0.01, 0.01)
     small, large = {"integral": np.zeros(2)}, {"weights": np.zeros((24, 20))}  # 16 B, 3840 B
     gets = []
 
@@ -241,14 +244,14 @@ def test_runs_hold_blas_to_one_thread_from_the_main_thread_only(paper_robot, pap
 
 
 def test_chunks_fit_the_feature_budget():
-    from rbfnn.simulator import FEATURE_BUDGET, chunk_for
+    from rbfnn.engine.kernels import FEATURE_BUDGET, chunk_for
 
     arm, ref = rbfnn.robots.load("paper_2dof"), rbfnn.trajectories.paper_trajectory()
     nets = [rbfnn.RBFNN(centers="kmeans", m=20, n_init=1).setup(arm, ref, 0.01) for _ in range(3)]
     assert chunk_for(nets, 4096) == 4096  # 3 x 20 doubles a tick: far within the budget
     big = rbfnn.RBFNN(centers="lattice", lattice_levels=3).setup(arm, ref, 0.01)
-    assert chunk_for(big, 10**9) == FEATURE_BUDGET // (729 * 8)
-    assert chunk_for(rbfnn.PID(), 4096) == 4096  # no features, no limit
+    assert chunk_for([big], 10**9) == FEATURE_BUDGET // (729 * 8)
+    assert chunk_for([rbfnn.PID()], 4096) == 4096  # no features, no limit
 
 
 def test_simulator_parameter_errors(paper_robot, paper_traj):

@@ -145,7 +145,7 @@ def reference_changes(args: argparse.Namespace) -> dict[str, Any]:
 
 def add_arguments(pp: argparse.ArgumentParser) -> None:
     """The options of ``rbfnn run``."""
-    from ..controllers import controllers
+    from ..controllers import CONTROLLERS
     from ..defaults import DEFAULT_M
     from ..experiment import TRAJECTORIES
     from ..simulator import INTEGRATORS
@@ -169,10 +169,10 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--controller",
         type=_controller,
-        choices=sorted(controllers),
+        choices=sorted(CONTROLLERS),
         default="rbfnn-o",
         metavar="NAME",
-        help=f"one of {', '.join(sorted(controllers))}",
+        help=f"one of {', '.join(sorted(CONTROLLERS))}",
     )
     g.add_argument(
         "--param",
@@ -249,13 +249,13 @@ def _scalar_or_list(x: list[float]) -> float | list[float]:
 
 def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
     """The :class:`~rbfnn.experiment.ExperimentConfig` the options describe."""
-    from ..controllers import controllers
+    from ..controllers import CONTROLLERS
     from ..errors import ParameterError
     from ..experiment import ExperimentConfig
 
     params = dict(args.param)
     if args.m is not None:
-        takes_m = [n for n in sorted(controllers) if _takes(controllers[n], "m")]
+        takes_m = [n for n in sorted(CONTROLLERS) if _takes(CONTROLLERS[n], "m")]
         if args.controller not in takes_m:
             raise ParameterError(
                 f"The '--m' option (RBFNN node count) is used by the controllers "

@@ -1,7 +1,9 @@
 """Controllers and their registry by name.
 
-``controllers["rbfnn-o"]`` is a factory; :func:`make_controller` builds one from a name and
-keyword parameters, and accepts a class or an instance too.
+``CONTROLLERS["rbfnn-o"]`` is a factory; :func:`make_controller` builds one from a name and
+keyword parameters, and accepts a class or an instance too. A new controller subclasses
+:class:`Controller` (or :class:`PDController`), and is registered by adding its factory to
+:data:`CONTROLLERS`; see ``docs/architecture.md``.
 """
 
 from __future__ import annotations
@@ -12,8 +14,9 @@ from functools import partial
 from typing import Any
 
 from ..errors import ParameterError
-from .base import Controller, PDController
+from .base import Controller, NetworkTerms, PDController, PDTerms, check_step_output
 from .ctc import ComputedTorque
+from .law import SwitchingDelta
 from .mbff import MBFF
 from .pid import PID
 from .rbfnn import RBFNN
@@ -21,17 +24,21 @@ from .rbfnn import RBFNN
 __all__ = [
     "Controller",
     "PDController",
+    "PDTerms",
+    "NetworkTerms",
+    "SwitchingDelta",
     "PID",
     "MBFF",
     "ComputedTorque",
     "RBFNN",
-    "controllers",
+    "CONTROLLERS",
     "make_controller",
     "parameter_names",
+    "check_step_output",
 ]
 
 #: Controller factories by name (the CLI and sweeps use these).
-controllers: dict[str, Callable[..., Controller]] = {
+CONTROLLERS: dict[str, Callable[..., Controller]] = {
     "pd": PDController,
     "pid": PID,
     "mbff": MBFF,
@@ -46,10 +53,10 @@ controllers: dict[str, Callable[..., Controller]] = {
 def _registered(name: str) -> Callable[..., Controller]:
     """The factory registered as ``name`` (case-insensitive)."""
     try:
-        return controllers[name.lower()]
+        return CONTROLLERS[name.lower()]
     except KeyError:
         raise ParameterError(
-            f"Unknown controller {name!r}; expected one of {', '.join(sorted(controllers))}."
+            f"Unknown controller {name!r}; expected one of {', '.join(sorted(CONTROLLERS))}."
         ) from None
 
 

@@ -12,19 +12,80 @@ clears it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import ParameterError
 from ..validation import as_gain, check_positive_scalar, fmt
-from .batched import PDFamilyStep
 
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
     from rbfnn.trajectories import PeriodicTrajectory
 
-__all__ = ["Controller", "PDController"]
+    from ..rbf import GaussianRBF
+    from .law import SwitchingDelta
+
+__all__ = ["Controller", "PDController", "PDTerms", "NetworkTerms"]
+
+
+@dataclass(frozen=True)
+class NetworkTerms:
+    """The network part of a PD-family controller: ``tau_ff += W^T S`` with a learning law.
+
+    Attributes
+    ----------
+    law : SwitchingDelta
+        The learning law and its constants.
+    m : int
+        Number of hidden nodes.
+    rbf : GaussianRBF or None
+        The Gaussian layer when the controller's features are ``rbf(Z_d)``, so that a batch may
+        evaluate several runs' layers in one product; None when the features are the
+        controller's own.
+    learn : callable
+        ``learn(e2, S) -> W^T S``: the output and one step of ``law`` on the controller's own
+        weights, for a network that a batch steps alone.
+    """
+
+    law: SwitchingDelta
+    m: int
+    rbf: GaussianRBF | None
+    learn: Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class PDTerms:
+    """What a PD-family controller computes, declared so that a batch can step it vectorised.
+
+    The controller's :meth:`Controller.step` is ``tau_fb = K2 e2`` with ``e2 = e1' + K1 e1``,
+    and ``tau_ff`` the sum of the parts it has:
+
+    - ``feedforward``: its features row, a torque (nv,) computed ahead (MBFF);
+    - ``KI``: ``KI * I`` with ``I = sum_{j<k} e2_j dt``, its state ``"integral"`` (PID);
+    - ``network``: ``W^T S`` from its state ``"weights"`` (m, nv) and its features ``S``
+      (m,), with ``network.law`` updating the weights and the state ``"switched"`` (RBFNN).
+
+    A batch then reads the starting state with :meth:`Controller.state` and writes the end
+    state back with :meth:`Controller.set_state`.
+
+    Attributes
+    ----------
+    K1, K2 : numpy.ndarray, shape (nv,)
+        1/s and N m s/rad.
+    feedforward : bool
+    KI : numpy.ndarray, shape (nv,), or None
+        N m/rad per s.
+    network : NetworkTerms or None
+    """
+
+    K1: np.ndarray
+    K2: np.ndarray
+    feedforward: bool = False
+    KI: np.ndarray | None = None
+    network: NetworkTerms | None = None
 
 
 class Controller:
@@ -164,8 +225,35 @@ class Controller:
         return out
 
     def state(self) -> dict[str, np.ndarray]:
-        """What the controller has learned, as arrays (saved with results)."""
+        """What the controller has learned, as arrays (snapshots are saved with results)."""
         return {}
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        """Restore learned state as :meth:`state` gives it (any subset of its keys).
+
+        Raises
+        ------
+        rbfnn.errors.ParameterError
+            A key the controller does not have.
+        """
+        if state:
+            raise ParameterError(
+                f"{type(self).__name__} has no learned state; got {', '.join(map(repr, state))}."
+            )
+
+    def pd_terms(self) -> PDTerms | None:
+        """How a batch may step this controller with the vectorised PD-family kernel.
+
+        None (the default) means the batch calls :meth:`step` once per run. A class that
+        returns terms must define :meth:`step` in the same class body, so that a subclass with
+        its own :meth:`step` is never stepped by terms that do not describe it.
+        """
+        return None
+
+    @property
+    def feature_bytes(self) -> int:
+        """Bytes of one tick's row of :meth:`features` (0 when it has none or is small)."""
+        return 0
 
     def __repr__(self) -> str:
         shown = {k: v for k, v in self.params().items() if k != "controller"}
@@ -190,7 +278,6 @@ class PDController(Controller):
 
     name = "pd"
     _resolved = ("K1_", "K2_")
-    Batch = PDFamilyStep
 
     def __init__(self, K1: Any = "auto", K2: Any = "auto") -> None:
         owner = type(self).__name__
@@ -217,6 +304,9 @@ class PDController(Controller):
         e2 = de + self.K1_ * e
         return self.K2_ * e2, self._no_ff
 
+    def pd_terms(self) -> PDTerms:
+        return PDTerms(self.K1_, self.K2_)
+
 
 def check_model(model: Any, owner: str) -> Any:
     """Validate a model-based controller's ``model`` parameter: a Robot or None.
@@ -237,6 +327,31 @@ def check_model(model: Any, owner: str) -> Any:
         "experiment or on the command line, set the nominal model with nominal_scale, "
         "nominal_spread and nominal_seed (--nominal-scale ...)."
     )
+
+
+def state_array(owner: str, name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """A learned-state array given to ``set_state``, checked for its shape and finiteness.
+
+    Returns
+    -------
+    numpy.ndarray
+        A float copy of ``value`` with shape ``shape``.
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        Another shape, or a non-finite value.
+    """
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        arr = np.array([np.nan])
+    if arr.shape != shape or not np.all(np.isfinite(arr)):
+        raise ParameterError(
+            f"The {name!r} state of {owner} must be a finite array of shape {shape}. Got "
+            f"{fmt(value) if arr.ndim == 0 else 'shape ' + str(arr.shape)} instead."
+        )
+    return arr
 
 
 def _is_auto(x: Any) -> bool:

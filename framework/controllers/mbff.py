@@ -11,8 +11,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..validation import check_int
-from .base import PDController, check_model
-from .batched import PDFamilyStep
+from .base import PDController, PDTerms, check_model
 
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
@@ -38,7 +37,6 @@ class MBFF(PDController):
     """
 
     name = "mbff"
-    Batch = PDFamilyStep
 
     def __init__(
         self,
@@ -85,3 +83,6 @@ class MBFF(PDController):
 
     def step(self, e, de, q, v, feat):
         return self.K2_ * (de + self.K1_ * e), feat
+
+    def pd_terms(self) -> PDTerms:
+        return PDTerms(self.K1_, self.K2_, feedforward=True)

@@ -6,9 +6,9 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..validation import as_gain
-from .base import PDController
-from .batched import PDFamilyStep
+from .base import PDController, PDTerms, state_array
 
 __all__ = ["PID"]
 
@@ -31,7 +31,6 @@ class PID(PDController):
 
     name = "pid"
     _resolved = (*PDController._resolved, "KI_")
-    Batch = PDFamilyStep
 
     def __init__(self, K1: Any = "auto", K2: Any = "auto", KI: Any = 0.05) -> None:
         super().__init__(K1, K2)
@@ -51,5 +50,17 @@ class PID(PDController):
         self.integral_ += self.dt_ * e2
         return self.K2_ * e2, ff
 
+    def pd_terms(self) -> PDTerms:
+        return PDTerms(self.K1_, self.K2_, KI=self.KI_)
+
     def state(self) -> dict[str, np.ndarray]:
         return {"integral": self.integral_.copy()}
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        extra = set(state) - {"integral"}
+        if extra:
+            raise ParameterError(
+                f"PID's learned state is 'integral'; got {', '.join(map(repr, sorted(extra)))}."
+            )
+        if "integral" in state:
+            self.integral_ = state_array("PID", "integral", state["integral"], (self.robot_.nv,))

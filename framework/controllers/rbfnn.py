@@ -12,19 +12,17 @@ them on a lattice. Both are this one class with different ``centers``.
 
 from __future__ import annotations
 
-from math import sqrt
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.linalg.blas import dger as _dger
 
 from ..defaults import DEFAULT_M
 from ..errors import ParameterError
 from ..rbf import GaussianRBF
 from ..validation import as_gain, check_int, check_positive_scalar, fmt
-from .base import PDController, _is_auto
-from .batched import PDFamilyStep
+from .base import NetworkTerms, PDController, PDTerms, _is_auto, state_array
+from .law import SwitchingDelta
 
 __all__ = ["RBFNN", "network_input", "KMEANS_MAX_SAMPLES"]
 
@@ -106,12 +104,15 @@ class RBFNN(PDController):
     sigma_ : float
     gamma_ : numpy.ndarray, shape (nv,)
     w0_ : float
+    law_ : SwitchingDelta
+        The learning law with its constants (``Gamma dt``, the leakage step, ``W0``).
     weights_ : numpy.ndarray, shape (m, nv)
         The adapted ``W`` (column ``i`` drives joint ``i``).
+    switched_ : numpy.ndarray of int, shape (nv,)
+        Ticks each joint's column spent with the delta-modification on.
     """
 
     name = "rbfnn"
-    Batch = PDFamilyStep
 
     def __init__(
         self,
@@ -235,10 +236,7 @@ class RBFNN(PDController):
         else:
             self.gamma_ = as_gain(self.gamma, "gamma", "RBFNN", robot.nv)
         self.w0_ = default_w0(robot, trajectory, self.rbf_.m) if _is_auto(self.w0) else self.w0
-        self._gdt = self.gamma_ * dt
-        self._leak = self._gdt * self.delta0  # per-joint leakage step once a column reaches W0
-        self._w0sq = self.w0_**2
-        self._w0_check = self.w0_ * (1.0 - 1e-9)  # margin for rounding in the bound
+        self.law_ = SwitchingDelta(self.gamma_, self.delta0, self.w0_, dt)
 
     @property
     def feature_bytes(self) -> int:
@@ -249,10 +247,7 @@ class RBFNN(PDController):
         # Fortran order lets BLAS dger update W in place.
         self.weights_ = np.full((self.rbf_.m, self.robot_.nv), self.weights0, order="F")
         self.switched_ = np.zeros(self.robot_.nv, dtype=np.int64)
-        self._bound = self._max_norm()
-
-    def _max_norm(self) -> float:
-        return float(np.sqrt(np.einsum("ij,ij->j", self.weights_, self.weights_).max()))
+        self._bound = self.law_.max_norm(self.weights_)
 
     # --------------------------------------------------------------------------- per tick
     def features(self, t, q_d, v_d, a_d):
@@ -287,25 +282,7 @@ class RBFNN(PDController):
         numpy.ndarray, shape (nv,)
             The feedforward torque from the weights before this step's update, N m.
         """
-        W = self.weights_
-        # ndarray.dot, not @: on vectors this small the matmul ufunc's dispatch costs twice
-        # the product.
-        ff = S.dot(W)
-        ge2 = self._gdt * e2
-        # Switching delta-modification, decided on exact column norms. A cheap upper bound on
-        # the largest norm skips the exact check while no column can have reached W0: by the
-        # triangle inequality ||W_i + g e2_i S|| <= ||W_i|| + ||g e2|| ||S||.
-        if self._bound >= self._w0_check:
-            norms2 = np.einsum("ij,ij->j", W, W)
-            on = norms2 >= self._w0sq
-            if on.any():
-                self.switched_ += on
-                W -= (self._leak * on) * W
-            _dger(1.0, S, ge2, a=W, overwrite_a=True)
-            self._bound = self._max_norm()
-        else:
-            _dger(1.0, S, ge2, a=W, overwrite_a=True)
-            self._bound += sqrt(ge2.dot(ge2) * S.dot(S))
+        ff, self._bound = self.law_.step(self.weights_, S, e2, self._bound, self.switched_)
         return ff
 
     def set_weights(self, W: ArrayLike) -> None:
@@ -316,14 +293,34 @@ class RBFNN(PDController):
                 f"RBFNN weights must have shape {self.weights_.shape}. Got {W.shape} instead."
             )
         self.weights_ = np.asfortranarray(W.copy())
-        self._bound = self._max_norm()
+        self._bound = self.law_.max_norm(self.weights_)
 
     def output(self, Z: ArrayLike) -> np.ndarray:
         """The network's feedforward ``W^T S(Z)`` for inputs ``Z`` (K, 3n) -> (K, nv), N m."""
         return self.rbf_(Z) @ self.weights_
 
     def state(self) -> dict[str, np.ndarray]:
-        return {"weights": self.weights_.copy()}
+        return {"weights": self.weights_.copy(), "switched": self.switched_.copy()}
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        """Restore ``"weights"`` (m, nv) and ``"switched"`` (nv,) (either or both)."""
+        extra = set(state) - {"weights", "switched"}
+        if extra:
+            raise ParameterError(
+                "RBFNN's learned state is 'weights' and 'switched'; got "
+                f"{', '.join(map(repr, sorted(extra)))}."
+            )
+        if "weights" in state:
+            self.set_weights(state_array("RBFNN", "weights", state["weights"], self.weights_.shape))
+        if "switched" in state:
+            sw = state_array("RBFNN", "switched", state["switched"], self.switched_.shape)
+            self.switched_ = sw.astype(np.int64)
+
+    def pd_terms(self) -> PDTerms:
+        # Features that are RBFNN's own may be evaluated for several runs in one product.
+        own = type(self).features is RBFNN.features
+        net = NetworkTerms(self.law_, self.rbf_.m, self.rbf_ if own else None, self.learn)
+        return PDTerms(self.K1_, self.K2_, network=net)
 
     def params(self) -> dict[str, Any]:
         out = super().params()

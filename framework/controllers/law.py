@@ -1,0 +1,145 @@
+"""The RBFNN learning law: ``W_i' = Gamma_i (S(Z_d) e2_i - delta W_i)`` at the control rate.
+
+The switching delta-modification (paper, eq. (18)-(19)) sets ``delta = 0`` while the column
+norm ``||W_i|| < W0`` and ``delta = delta0`` once it reaches ``W0``. The law is integrated by
+forward Euler at the control period: the torque of tick ``k`` uses the weights from before that
+tick's update.
+
+One :class:`SwitchingDelta` serves one run (weights ``(nv, m)``) or a group of R runs stepped
+together in a batch (weights ``(R, nv, m)``, made by :meth:`SwitchingDelta.stack`); the rule and
+its constants are the same, only the array products differ.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from math import sqrt
+
+import numpy as np
+from scipy.linalg.blas import dger as _dger
+
+__all__ = ["SwitchingDelta"]
+
+#: Relative margin under ``W0`` at which the cheap norm bound triggers the exact check, so that
+#: rounding in the bound can never skip a column that reached ``W0``.
+BOUND_MARGIN = 1e-9
+
+
+class SwitchingDelta:
+    """The learning law of one network, or of R networks with the same node count.
+
+    Parameters
+    ----------
+    gamma : numpy.ndarray, shape (nv,)
+        Learning rate ``Gamma`` per joint, N m/rad.
+    delta0 : float
+        Leakage of a column whose norm reached ``W0``.
+    w0 : float
+        Switching threshold ``W0`` on each column norm, N m.
+    dt : float
+        Control period, s.
+
+    Attributes
+    ----------
+    rate : numpy.ndarray, shape (nv,) or (R, nv)
+        ``Gamma dt``: the step of ``W_i`` per unit of ``S e2_i``.
+    leak : numpy.ndarray, shape (nv,) or (R, nv)
+        ``Gamma dt delta0``: the share of a switched column removed per tick.
+    w0, w0sq, w0_check : float or numpy.ndarray
+        ``W0``, ``W0^2`` and ``W0 (1 - BOUND_MARGIN)`` (shapes (), (R, 1) and (R,) when stacked).
+    stacked : bool
+        Whether this is the law of R runs.
+
+    Notes
+    -----
+    The exact column norms cost an ``(nv, m)`` pass per tick, so :meth:`step` keeps an upper
+    bound on the largest norm, grown by the triangle inequality ``||W_i + g e2_i S|| <= ||W_i||
+    + ||g e2|| ||S||``, and takes the exact norms only while the bound may have reached ``W0``.
+    The bound decides how often the norms are computed, never the weights.
+    """
+
+    def __init__(self, gamma: np.ndarray, delta0: float, w0: float, dt: float) -> None:
+        self.rate = np.asarray(gamma, dtype=float) * dt
+        self.leak = self.rate * delta0
+        self.stacked = False
+        self.w0 = float(w0)
+        self.w0sq = self.w0**2
+        self.w0_check = self.w0 * (1.0 - BOUND_MARGIN)
+
+    @classmethod
+    def stack(cls, laws: Sequence[SwitchingDelta]) -> SwitchingDelta:
+        """The law of R runs from their own laws (each of one run)."""
+        out = cls.__new__(cls)
+        out.rate = np.array([law.rate for law in laws])
+        out.leak = np.array([law.leak for law in laws])
+        out.stacked = True
+        out.w0 = np.array([law.w0 for law in laws], dtype=float)
+        out.w0sq = (out.w0**2).reshape(-1, 1)
+        out.w0_check = np.array([law.w0_check for law in laws], dtype=float)
+        return out
+
+    def max_norm(self, W: np.ndarray) -> float | np.ndarray:
+        """Largest column norm ``max_i ||W_i||``: a float, or (R,) when stacked."""
+        if self.stacked:
+            return np.sqrt(np.einsum("rnm,rnm->rn", W, W).max(axis=1))
+        return float(np.sqrt(np.einsum("ij,ij->j", W, W).max()))
+
+    def step(
+        self,
+        W: np.ndarray,
+        S: np.ndarray,
+        e2: np.ndarray,
+        bound: float | np.ndarray,
+        switched: np.ndarray,
+        s_norm: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, float | np.ndarray]:
+        """The network's output ``W^T S``, then one step of the law on ``W`` in place.
+
+        Parameters
+        ----------
+        W : numpy.ndarray, shape (m, nv) or (R, nv, m)
+            Weights: one run's in Fortran order (column ``i`` drives joint ``i``, updated in
+            place by BLAS ``dger``), or R runs' C-contiguous, row ``i`` of each for joint ``i``.
+        S : numpy.ndarray, shape (m,) or (R, m)
+            ``S(Z_d)`` of this tick.
+        e2 : numpy.ndarray, shape (nv,) or (R, nv)
+            Composite error ``e1' + K1 e1``.
+        bound : float or numpy.ndarray, shape (R,)
+            Upper bound on the largest column norm before this step.
+        switched : numpy.ndarray of int, shape (nv,) or (R, nv)
+            Ticks each column spent switched on; incremented in place.
+        s_norm : numpy.ndarray, shape (R,), optional
+            ``||S||`` per run when stacked (precomputed with the features).
+
+        Returns
+        -------
+        ff : numpy.ndarray, shape (nv,) or (R, nv)
+            Feedforward torque from the weights before the update, N m.
+        bound : float or numpy.ndarray, shape (R,)
+            The bound after the update.
+        """
+        ge2 = self.rate * e2
+        if self.stacked:
+            ff = np.matmul(W, S[:, :, None])[:, :, 0]
+            check = bound >= self.w0_check
+            exact = check.any()
+            if exact:
+                on = (np.einsum("rnm,rnm->rn", W, W) >= self.w0sq) & check[:, None]
+                if on.any():
+                    switched += on
+                    W -= (self.leak * on)[:, :, None] * W
+            W += ge2[:, :, None] * S[:, None, :]
+            bound = bound + np.sqrt(np.einsum("rn,rn->r", ge2, ge2)) * s_norm
+            if exact:
+                bound = np.where(check, self.max_norm(W), bound)
+            return ff, bound
+        ff = S.dot(W)  # ndarray.dot: on vectors this small the matmul ufunc costs twice as much
+        if bound >= self.w0_check:
+            on = np.einsum("ij,ij->j", W, W) >= self.w0sq
+            if on.any():
+                switched += on
+                W -= (self.leak * on) * W
+            _dger(1.0, S, ge2, a=W, overwrite_a=True)
+            return ff, self.max_norm(W)
+        _dger(1.0, S, ge2, a=W, overwrite_a=True)
+        return ff, bound + sqrt(ge2.dot(ge2) * S.dot(S))

@@ -1,0 +1,29 @@
+"""The simulation engine: one loop for one run and for a lockstep batch of runs.
+
+- :mod:`.checks`: the one argument check (:func:`check_run`), before any work;
+- :mod:`.plant`: the simulated arm (:class:`Plant`) and its step, ``pin.aba`` for one run or
+  ``pin.abaInParallel`` for a batch;
+- :mod:`.integrators`: RK4 and semi-implicit Euler by name (:data:`INTEGRATORS`);
+- :mod:`.kernels`: the controllers' side, one controller or a batch's;
+- :mod:`.recording`: the records, snapshots, divergence checks and results;
+- :mod:`.loop`: the loop (:func:`execute`).
+
+:func:`rbfnn.simulate` and :func:`rbfnn.batch.simulate_batch` are its two entries.
+"""
+
+from __future__ import annotations
+
+from .checks import RunSetup, check_run
+from .integrators import INTEGRATORS
+from .loop import execute
+from .plant import Plant, friction_torque, torque_limits
+
+__all__ = [
+    "RunSetup",
+    "check_run",
+    "execute",
+    "INTEGRATORS",
+    "Plant",
+    "friction_torque",
+    "torque_limits",
+]

@@ -1,0 +1,243 @@
+"""The one argument check of a simulation, for one run and for a batch alike.
+
+:func:`check_run` validates everything before any work (a controller's setup may run K-means
+for seconds), with one set of messages that name the entry point (``simulate`` or
+``simulate_batch``) and the parameter, and gathers the result into a :class:`RunSetup`.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..controllers import Controller, make_controller
+from ..errors import ParameterError
+from ..io import format_bytes
+from ..validation import check_choice, check_int, check_positive_scalar
+from .integrators import INTEGRATORS
+from .plant import Plant, torque_limits
+from .recording import record_bytes
+
+if TYPE_CHECKING:
+    from rbfnn.robots import Robot
+    from rbfnn.trajectories import PeriodicTrajectory
+
+__all__ = ["RunSetup", "check_run", "available_memory", "initial_state"]
+
+#: Share of the available memory a run's records may take.
+MEMORY_SHARE = 0.8
+
+DIVERGENCE = ("raise", "return")
+
+
+@dataclass
+class RunSetup:
+    """The checked arguments of one run (B = 1) or of a lockstep batch of B runs."""
+
+    owner: str
+    robot: Robot
+    ctrls: list[Controller]
+    trajectories: list[PeriodicTrajectory]
+    plants: list[Plant]
+    batched: bool
+    n_ticks: int
+    dt: float
+    substeps: int
+    integrator: str
+    q0: list[Any]
+    v0: list[Any]
+    vbound: float
+    on_divergence: str
+    torque_limit: Any
+    record_state_every: float | None
+    callback: Callable[..., Any] | None
+    callback_every: int
+    progress: Any
+    setup: bool
+    chunk: int
+    threads: int
+
+    @property
+    def B(self) -> int:
+        return len(self.ctrls)
+
+    @property
+    def shared_ref(self) -> bool:
+        """Whether every run tracks the same reference object."""
+        return all(tr is self.trajectories[0] for tr in self.trajectories)
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to new allocations (Linux ``MemAvailable``), or None."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def check_run(
+    owner: str,
+    robot: Robot,
+    controllers: Sequence[Controller | str],
+    trajectory: PeriodicTrajectory | Sequence[PeriodicTrajectory],
+    duration: float,
+    *,
+    batched: bool,
+    control_dt: float,
+    substeps: int,
+    integrator: str,
+    q0: Any,
+    v0: Any,
+    plants: Sequence[Plant] | None,
+    velocity_bound: float,
+    on_divergence: str,
+    torque_limit: Any,
+    record_state_every: float | None,
+    callback: Callable[..., Any] | None,
+    callback_every: int,
+    progress: Any,
+    setup: bool,
+    chunk: int,
+    threads: int = 1,
+) -> RunSetup:
+    """Validate a run's arguments (see :func:`rbfnn.simulate`); nothing is set up yet.
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        A bad parameter, or records that would not fit in the available memory.
+    """
+    check_positive_scalar(duration, "duration", owner)
+    dt = check_positive_scalar(control_dt, "control_dt", owner)
+    substeps = check_int(substeps, "substeps", owner)
+    threads = check_int(threads, "threads", owner)
+    callback_every = check_int(callback_every, "callback_every", owner)
+    chunk = check_int(chunk, "chunk", owner)
+    check_choice(integrator, "integrator", owner, tuple(INTEGRATORS))
+    check_choice(on_divergence, "on_divergence", owner, DIVERGENCE)
+    vbound = check_positive_scalar(velocity_bound, "velocity_bound", owner)
+    if record_state_every is not None:
+        check_positive_scalar(record_state_every, "record_state_every", owner)
+    if callback is not None and not callable(callback):
+        raise ParameterError(
+            f"The 'callback' parameter of {owner} must be callable. Got {callback!r} instead."
+        )
+    n_ticks = int(round(duration / dt))
+    if n_ticks < 1:
+        raise ParameterError(
+            f"The 'duration' parameter of {owner} ({duration} s) is shorter than one control "
+            f"period ({dt} s)."
+        )
+    ctrls = [make_controller(c) for c in controllers]
+    B = len(ctrls)
+    if B == 0:
+        raise ParameterError(f"The 'controllers' parameter of {owner} needs at least one.")
+    if len({id(c) for c in ctrls}) != B:
+        raise ParameterError(
+            f"The 'controllers' parameter of {owner} needs a distinct controller instance per run."
+        )
+    trajs = list(trajectory) if isinstance(trajectory, Sequence) else [trajectory] * B
+    if len(trajs) != B:
+        raise ParameterError(
+            f"The 'trajectory' parameter of {owner} has {len(trajs)} references for {B} "
+            "controllers; expected one or one per controller."
+        )
+    plants = list(plants) if plants is not None else [Plant(robot)] * B
+    if len(plants) != B:
+        raise ParameterError(
+            f"The 'plant' parameter of {owner} has {len(plants)} plants for {B} controllers; "
+            "expected one per controller."
+        )
+    for p in plants:
+        if not isinstance(p, Plant):
+            raise ParameterError(f"The 'plant' parameter of {owner} must be a Plant. Got {p!r}.")
+        if (p.robot.nq, p.robot.nv) != (robot.nq, robot.nv):
+            raise ParameterError(
+                f"The plant of {owner} has nq={p.robot.nq}, nv={p.robot.nv} but the robot has "
+                f"nq={robot.nq}, nv={robot.nv}; expected the same arm."
+            )
+    shared = all(tr is trajs[0] for tr in trajs)
+    need = record_bytes(n_ticks, robot.nq, robot.nv, B, shared_ref=shared and batched)
+    have = available_memory()
+    if have is not None and need > MEMORY_SHARE * have:
+        fits = MEMORY_SHARE * have / need * n_ticks * dt
+        raise ParameterError(
+            f"The run of {owner} would record {format_bytes(need)} in memory ({n_ticks} ticks of "
+            f"{B} run(s), nv = {robot.nv}) but {format_bytes(have)} are available; a "
+            f"'duration' of at most {fits:.4g} s fits (--duration on the command line)."
+        )
+    q0s = _initial(q0, robot.nq, "q0", owner, B, batched)
+    v0s = _initial(v0, robot.nv, "v0", owner, B, batched)
+    # Limits are checked now (and resolved per plant at the start of the loop).
+    for p in plants:
+        torque_limits(p.robot, torque_limit, owner)
+    return RunSetup(
+        owner=owner,
+        robot=robot,
+        ctrls=ctrls,
+        trajectories=trajs,
+        plants=plants,
+        batched=batched,
+        n_ticks=n_ticks,
+        dt=dt,
+        substeps=substeps,
+        integrator=integrator,
+        q0=q0s,
+        v0=v0s,
+        vbound=vbound,
+        on_divergence=on_divergence,
+        torque_limit=torque_limit,
+        record_state_every=record_state_every,
+        callback=callback,
+        callback_every=callback_every,
+        progress=progress,
+        setup=setup,
+        chunk=chunk,
+        threads=threads,
+    )
+
+
+def _initial(x: Any, n: int, name: str, owner: str, B: int, batched: bool) -> list[Any]:
+    """The initial states of the B runs: arrays (n,), or None for the reference at t = 0."""
+    if x is None:
+        return [None] * B
+    arr = np.array(x, dtype=float) if _numeric(x) else np.array([np.nan])
+    shapes = f"({n},)" + (f" or ({B}, {n})" if batched else "")
+    if arr.shape not in ((n,), (B, n)) or (arr.ndim == 2 and not batched):
+        arr = None
+    if arr is None or not np.all(np.isfinite(arr)):
+        shape = np.shape(x) if _numeric(x) else type(x).__name__
+        raise ParameterError(
+            f"The '{name}' parameter of {owner} must be a finite array of shape {shapes}. Got "
+            f"{'shape ' + str(shape) if _numeric(x) else shape} instead."
+        )
+    return [row.copy() for row in np.broadcast_to(arr, (B, n))]
+
+
+def _numeric(x: Any) -> bool:
+    try:
+        np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
+def initial_state(
+    robot: Robot, trajectory: PeriodicTrajectory, q0: Any, v0: Any
+) -> tuple[np.ndarray, np.ndarray]:
+    """The given initial state (checked arrays), or the reference at ``t = 0``: (nq,), (nv,)."""
+    qd0, vd0, _ = trajectory.evaluate(np.zeros(1))
+    q = robot.configuration(qd0[0]).copy() if q0 is None else q0
+    v = vd0[0].copy() if v0 is None else v0
+    return q, v

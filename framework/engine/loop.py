@@ -1,0 +1,203 @@
+"""The simulation loop: a sampled controller on a continuous plant, for one run or a batch.
+
+The controller runs every ``control_dt`` and its torque is held (zero-order hold) while the
+plant, Pinocchio's ABA, is integrated over ``substeps`` steps of the hold interval. What depends
+on the reference alone (desired states, the controllers' features) is computed ahead in
+vectorised chunks, so the per-tick loop holds only small array operations and the plant's
+dynamics calls.
+
+One loop serves both forms. What differs is the plant's step (:class:`~.plant.PlantStep`:
+``pin.aba`` or ``pin.abaInParallel``) and the controller's kernel (:mod:`.kernels`: one run's
+controller or a batch's); the arrays are (n,) for one run and (B, n) for a batch. Checks,
+integrators, recording, snapshots, callbacks, progress, Ctrl-C and divergence are written once.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from contextlib import suppress
+from typing import Any
+
+import numpy as np
+
+from ..errors import SimulationDiverged, SimulationInterrupted
+from ..parallel import one_blas_thread
+from ..progress import progress_sink
+from ..result import Result
+from .checks import RunSetup, initial_state
+from .integrators import INTEGRATORS
+from .kernels import OneRun, batch_kernel, chunk_for
+from .plant import PlantStep, torque_limits
+from .recording import Recorder, Snapshots, divergence_message, saturation_log
+
+__all__ = ["execute", "run_meta"]
+
+
+@one_blas_thread
+def execute(run: RunSetup) -> list[Result]:
+    """Run a checked setup to its end; one :class:`Result` per run, in order.
+
+    Raises
+    ------
+    SimulationInterrupted
+        Ctrl-C once the tick loop has started; ``.result`` holds the ticks done so far (one
+        Result for a single run, the list for a batch).
+    SimulationDiverged
+        A run diverged and ``run.on_divergence == "raise"``; ``.result`` as above.
+    """
+    robot, B, batched, dt, n_ticks = run.robot, run.B, run.batched, run.dt, run.n_ticks
+    nq, nv = robot.nq, robot.nv
+    if run.setup:
+        for c, tr in zip(run.ctrls, run.trajectories):
+            c.setup(robot, tr, dt)
+    lims = [torque_limits(p.robot, run.torque_limit, run.owner) for p in run.plants]
+    lim = None if lims[0] is None else (np.array(lims) if batched else lims[0])
+    nlim = None if lim is None else -lim
+    starts = [
+        initial_state(robot, tr, q0, v0) for tr, q0, v0 in zip(run.trajectories, run.q0, run.v0)
+    ]
+    if batched:
+        q = np.array([s[0] for s in starts])
+        v = np.array([s[1] for s in starts])
+    else:
+        q, v = starts[0]
+
+    rec = Recorder(n_ticks, nq, nv, batch=B if batched else None, shared_ref=run.shared_ref)
+    Q, V, E, FB, FF = rec.Q, rec.V, rec.E, rec.FB, rec.FF
+    vector_space = nq == nv
+    snap = Snapshots(n_ticks, dt, run.record_state_every)
+    every_state = snap.every
+    plant = PlantStep(run.plants, batched, run.threads)
+    accel, add, error, model = plant.accel, plant.add, plant.error, robot.model
+    kernel = batch_kernel(run.ctrls) if batched else OneRun(run.ctrls[0])
+    step, check, states = kernel.step, kernel.check, kernel.states
+    integrate = INTEGRATORS[run.integrator]
+    substeps = run.substeps
+    # Step sizes as arrays: array * array is cheaper than float * array in NumPy.
+    h1 = np.full(v.shape, dt / substeps)
+    h = (h1, 0.5 * h1, h1 / 6.0)
+    callback, cb_every = run.callback, run.callback_every
+    bar = progress_sink(run.progress, n_ticks * dt, run.owner)
+    live = np.ones(B, dtype=bool)
+    done = np.full(B, n_ticks)  # each run's first bad tick, or n_ticks
+    bad_joint: list[int | None] = [None] * B
+
+    precompute = 0.0
+    wall0 = time.perf_counter()
+    base = k = 0
+    interrupted = True  # until the loop ends without a KeyboardInterrupt
+
+    # Ctrl-C is caught around the loop, not per tick: a try block per tick would cost time.
+    with np.errstate(all="ignore"), suppress(KeyboardInterrupt):
+        # divergence is detected per chunk below, not by warnings
+        chunk = chunk_for(run.ctrls, run.chunk)
+        for base in range(0, n_ticks, chunk):
+            stop = min(n_ticks, base + chunk)
+            tp = time.perf_counter()
+            t, refs, QD, VD = rec.reference(robot, run.trajectories, base, stop, dt)
+            rows = kernel.features(t, refs)
+            precompute += time.perf_counter() - tp
+            for k in range(base, stop):
+                j = k - base
+                e = error(model, q, QD[j])
+                if k:
+                    fb, ff = step(e, VD[j] - v, q, v, rows[j])
+                else:  # the first tick checks what the controller returns
+                    fb, ff = check(step(e, VD[j] - v, q, v, rows[j]))
+                tau = fb + ff
+                if lim is not None:
+                    tau = np.minimum(np.maximum(tau, nlim), lim)
+                Q[k] = q
+                V[k] = v
+                if not vector_space:
+                    E[k] = e
+                FB[k] = fb
+                FF[k] = ff
+                if k % every_state == 0:
+                    snap.take(k, states)
+                if callback is not None and k % cb_every == 0:
+                    callback = _call_safely(callback, k * dt, q, np.broadcast_to(QD[j], q.shape))
+                for _ in range(substeps):
+                    q, v = integrate(q, v, tau, h, accel, add)
+            for b, tick, joint in rec.close_chunk(base, stop, run.vbound, q, v, live):
+                done[b], bad_joint[b], live[b] = tick, joint, False
+            if bar is not None:
+                bar.update((stop - base) * dt)
+            if not live.any():
+                break
+        interrupted = False
+    n_ran = n_ticks
+    if interrupted:
+        # Ticks before k are complete (k < base: chunk ``base`` had not started).
+        n_ran = max(k, base)
+        if n_ran > base:  # the part of the chunk done gets the chunk's own checks
+            with np.errstate(all="ignore"):
+                last = (Q[n_ran - 1], V[n_ran - 1])
+                for b, tick, joint in rec.close_chunk(base, n_ran, run.vbound, *last, live):
+                    done[b], bad_joint[b], live[b] = tick, joint, False
+    if bar is not None:
+        bar.close()
+    kernel.finish()
+    wall = time.perf_counter() - wall0
+    interrupt_message = (
+        f"The simulation was interrupted at t = {n_ran * dt:.6g} s of {n_ticks * dt:.6g} s."
+    )
+    results = []
+    for b in range(B):
+        n_done = int(min(done[b], n_ran))
+        if done[b] < n_ticks:
+            status = "diverged"
+            message = divergence_message(robot, n_done, dt, bad_joint[b], run.vbound)
+        elif interrupted:
+            status, message = "interrupted", interrupt_message
+        else:
+            status, message = "success", ""
+        meta = run_meta(run, b, wall)
+        meta["precompute_s"] = precompute
+        if batched:
+            meta["batch"] = {"size": B, "index": b}
+        if lim is not None:
+            fb_b, ff_b = (FB[:n_done, b], FF[:n_done, b]) if batched else (FB[:n_done], FF[:n_done])
+            meta["saturation"] = saturation_log(fb_b + ff_b, lims[b], dt, robot)
+        extras = snap.extras(n_done, b)
+        results.append(rec.result(n_done, status, message, meta, extras, b=b if batched else None))
+    held: Any = results if batched else results[0]
+    if interrupted:
+        raise SimulationInterrupted(interrupt_message, held)
+    diverged = [r for r in results if r.status == "diverged"]
+    if diverged and run.on_divergence == "raise":
+        raise SimulationDiverged(diverged[0].message, held)
+    return results
+
+
+def run_meta(run: RunSetup, b: int, wall: float) -> dict[str, Any]:
+    """JSON-able settings of run ``b``, stored in ``Result.meta``."""
+    robot, ctrl, trajectory, plant = run.robot, run.ctrls[b], run.trajectories[b], run.plants[b]
+    return {
+        "robot": robot.name,
+        # Enough to load the same arm again (``rbfnn view`` rebuilds it from these).
+        "urdf": None if robot.urdf_path is None else str(robot.urdf_path),
+        "locked": {k: float(v) for k, v in robot.locked.items()},
+        "joint_names": robot.joint_names,
+        "nq": robot.nq,
+        "nv": robot.nv,
+        "controller": ctrl.params(),
+        "control_dt": run.dt,
+        "substeps": run.substeps,
+        "integrator": run.integrator,
+        "duration": run.n_ticks * run.dt,
+        "period": trajectory.period,
+        "trajectory": repr(trajectory),
+        "plant": plant.params(),
+        "wall_s": wall,
+    }
+
+
+def _call_safely(callback, t, q, q_des):
+    try:
+        callback(t, q, q_des)
+        return callback
+    except Exception as exc:  # a viewer must never end a run
+        warnings.warn(f"The simulation callback failed and was disabled: {exc}", stacklevel=3)
+        return None
