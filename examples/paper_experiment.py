@@ -10,8 +10,9 @@ import argparse
 
 import numpy as np
 import rbfnn
+from rbfnn.nodes import kmeans_centers, sample_zd
 from rbfnn.paper import PUBLISHED
-from rbfnn.trajectories import kmeans_centers, paper_trajectory
+from rbfnn.trajectories import paper_trajectory
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--duration", type=float, default=200.0, help="simulated seconds")
@@ -23,7 +24,7 @@ dt = 0.01  # the paper's control period
 K1, K2 = [10.0, 6.0], [3.0, 1.8]  # the paper's gains
 
 # RBFNN-O: 20 nodes where K-means puts them along Z_d = [q_d, q_d', q_d''] (6-D).
-Z = traj.zd(np.arange(6300) * dt)
+_, Z = sample_zd(traj, dt, ticks=6300)  # the first 6300 control ticks
 centers = kmeans_centers(Z, 20, seed=0, n_init=100)
 net = {"sigma": 1.1, "gamma": 6.0, "w0": 10.0}
 

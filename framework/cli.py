@@ -14,13 +14,14 @@ import logging
 import os
 import sys
 import warnings
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 
 from .commands.args import Parser
+from .commands.messages import one_line, warning_printer
 from .errors import RbfnnError
 
-__all__ = ["main", "build_parser", "warning_printer"]
+__all__ = ["main", "build_parser"]
 
 #: Exit code when stdout is closed early: 128 + SIGPIPE, as a shell reports a process that
 #: SIGPIPE ended.
@@ -68,32 +69,9 @@ def _add_debug(parser: argparse.ArgumentParser) -> None:
                 _add_debug(sp)
 
 
-def _one_line(text: object) -> str:
-    return " ".join(str(text).split())
-
-
-def warning_printer(debug: bool = False) -> Callable[..., None]:
-    """A ``warnings.showwarning`` that prints each distinct warning once, as one line.
-
-    Once: a URDF's warnings come again each time the arm is loaded (a sweep loads it per run).
-    """
-    shown: set[str] = set()
-
-    def show(message, category, filename, lineno, file=None, line=None) -> None:
-        text = f"rbfnn: warning: {_one_line(message)}"
-        if debug:
-            text += f" ({category.__name__} at {filename}:{lineno})"
-        if text not in shown:
-            shown.add(text)
-            print(text, file=sys.stderr, flush=True)
-
-    show.rbfnn_cli = True  # type: ignore[attr-defined]  # viz.cli.cli_warnings keeps it
-    return show
-
-
 class _LogFormatter(logging.Formatter):
     def format(self, record: logging.LogRecord) -> str:
-        return f"rbfnn: {record.levelname.lower()}: {_one_line(record.getMessage())}"
+        return f"rbfnn: {record.levelname.lower()}: {one_line(record.getMessage())}"
 
 
 @contextmanager
@@ -159,7 +137,7 @@ def _main(argv: Sequence[str] | None) -> int:
     except RbfnnError as exc:
         if args.debug:
             raise
-        print(f"rbfnn: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"rbfnn: error: {one_line(exc)}", file=sys.stderr)
         return 2
 
 

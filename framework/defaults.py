@@ -27,6 +27,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from rbfnn.trajectories.limits import reference_torques, sample_period
 
+from .nodes import default_sigma
+
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
     from rbfnn.trajectories import PeriodicTrajectory
@@ -199,35 +201,6 @@ def default_w0(
     """
     scale = float(np.abs(reference_torques(robot, trajectory, samples)).max())
     return factor * np.sqrt(m) * max(scale, 1e-3)
-
-
-def default_sigma(centers: np.ndarray, factor: float = 1.0) -> float:
-    """Default RBF width from the node spacing.
-
-    ``sigma = factor * median_j min_{k != j} ||mu_j - mu_k||``: the median distance from a node
-    to its nearest neighbour, so that consecutive nodes along the path overlap (at the midpoint
-    between two neighbours each Gaussian is ``exp(-1/4) ~ 0.78``) and ``|S(Z_d)|^2`` stays
-    near 1.2 along the trajectory whatever the dimension. Wider Gaussians approximate better
-    but lower the PE level steeply (Lemma 2); this is the balance that converges within a few
-    hundred periods. For the paper's reference and 20 K-means nodes it gives 0.54 (the paper
-    used 1.1). A single node gets ``sigma = 1``.
-
-    Parameters
-    ----------
-    centers : numpy.ndarray, shape (m, p)
-    factor : float
-
-    Returns
-    -------
-    float
-    """
-    c = np.asarray(centers, dtype=float)
-    if len(c) < 2:
-        return 1.0
-    from rbfnn.trajectories.nodes import nearest_distances
-
-    spacing = float(np.median(nearest_distances(c, c, 2)[:, 1]))
-    return factor * spacing if spacing > 0 else 1.0
 
 
 def default_ctc_gains(dt: float, omega: float = 10.0) -> tuple[float, float]:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
@@ -89,13 +90,13 @@ def paper_centers(trajectory=None, *, seed: int = 0, n_init: int | None = None) 
     -------
     numpy.ndarray, shape (20, 6)
     """
-    from rbfnn.trajectories import kmeans_centers, paper_trajectory
+    from rbfnn.trajectories import paper_trajectory
+
+    from .nodes import kmeans_centers, sample_zd
 
     traj = trajectory or paper_trajectory()
-    t = np.arange(PAPER["kmeans_samples"]) * PAPER["control_dt"]
-    return kmeans_centers(
-        traj.zd(t), PAPER["m"], seed=seed, n_init=n_init or PAPER["kmeans_restarts"]
-    )
+    _, Z = sample_zd(traj, PAPER["control_dt"], ticks=PAPER["kmeans_samples"])
+    return kmeans_centers(Z, PAPER["m"], seed=seed, n_init=n_init or PAPER["kmeans_restarts"])
 
 
 def paper_controller(name: str, centers: np.ndarray | None = None):
@@ -323,7 +324,9 @@ def format_table(
     return "\n".join(lines)
 
 
-def write_outputs(run: PaperRun, out: Path, *, figures: bool = True) -> dict[str, Any]:
+def write_outputs(
+    run: PaperRun, out: Path, *, figures: Callable[[PaperRun, Path], list[Path]] | None = None
+) -> dict[str, Any]:
     """Write ``results.json``, ``table.md``, the figures and the runs into ``out``.
 
     Parameters
@@ -331,8 +334,9 @@ def write_outputs(run: PaperRun, out: Path, *, figures: bool = True) -> dict[str
     run : PaperRun
     out : path
         Output folder (created); the runs go to ``out/runs/<row>.npz``.
-    figures : bool
-        Also draw the PNG figures.
+    figures : callable, optional
+        ``figures(run, out)`` draws the PNG figures and returns their paths (``rbfnn paper``
+        passes :func:`rbfnn.plots.paper_figures`); None draws none.
 
     Returns
     -------
@@ -356,11 +360,9 @@ def write_outputs(run: PaperRun, out: Path, *, figures: bool = True) -> dict[str
     for name, res in run.results.items():
         res.save(out / "runs" / f"{name}.npz")
     doc["timing"]["save_s"] = time.perf_counter() - t0
-    if figures:
-        from .plots import paper_figures
-
+    if figures is not None:
         t0 = time.perf_counter()
-        doc["figures"] = [p.name for p in paper_figures(run, out)]
+        doc["figures"] = [p.name for p in figures(run, out)]
         doc["timing"]["plot_s"] = time.perf_counter() - t0
     write_json(out / "results.json", doc)
     table = format_table({"published": PUBLISHED, "measured": run.metrics}, tuple(run.metrics))

@@ -107,7 +107,7 @@ def test_drake_peer_integrates_the_same_dynamics():
 )
 def test_each_peer_loop_closes_the_same_loop_as_rbfnn(key, tol):
     from rbfnn.bench.peers import PEERS, peer_run
-    from rbfnn.bench.speed import reference_for
+    from rbfnn.bench.reference import reference_for
 
     pytest.importorskip(PEERS[key][0])
     r = rbfnn.robots.load("ur5")

@@ -158,7 +158,7 @@ def test_gamma_rate_scales_the_default_rule(paper_robot, paper_traj):
 def test_kmeans_sees_at_most_kmeans_max_samples(paper_robot, paper_traj, monkeypatch):
     import sys
 
-    from rbfnn.trajectories import kmeans_centers
+    from rbfnn.nodes import kmeans_centers
 
     mod = sys.modules[rbfnn.RBFNN.__module__]
 
@@ -168,7 +168,7 @@ def test_kmeans_sees_at_most_kmeans_max_samples(paper_robot, paper_traj, monkeyp
         seen.append(np.array(Z))
         return kmeans_centers(Z, m, **kw)
 
-    monkeypatch.setattr("rbfnn.trajectories.kmeans_centers", spy)
+    monkeypatch.setattr(mod, "kmeans_centers", spy)
     # Below the cap: every tick of the period, as before the cap existed.
     rbfnn.RBFNN(m=5, n_init=1).setup(paper_robot, paper_traj, 0.01)
     assert len(seen[-1]) == 628

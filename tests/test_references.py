@@ -8,20 +8,22 @@ import rbfnn
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from rbfnn.errors import ParameterError, TrajectoryError
+from rbfnn.nodes import (
+    comparable_lattice,
+    fill_distance,
+    kmeans_centers,
+    node_report,
+    pe_level,
+    sample_zd,
+    separation_distance,
+)
 from rbfnn.trajectories import (
     DEFAULT_ACCELERATION_LIMIT,
     FourierTrajectory,
     PeriodicSpline,
     check_limits,
-    comparable_lattice,
-    fill_distance,
-    kmeans_centers,
     limit_usage,
-    node_report,
     paper_trajectory,
-    pe_level,
-    sample_zd,
-    separation_distance,
 )
 
 
@@ -164,7 +166,7 @@ def test_comparable_lattice_is_the_smallest_even_one():
 
 def test_kmeans_nodes_are_more_exciting_than_a_lattice_on_the_paper_arm():
     tr = paper_trajectory()
-    _, Z = sample_zd(tr, dt=0.01)
+    _, Z = sample_zd(tr, 0.01)
     for m in (10, 20):
         km = node_report(tr, kmeans_centers(Z, m, n_init=2), kind="kmeans", samples=1024)
         L, levels = comparable_lattice(Z, m)

@@ -124,6 +124,7 @@ def test_units_say_m_and_n_for_prismatic_joints(paper_robot):
 
 def test_run_figures_label_each_joint_with_its_units(paper_robot, tmp_path, monkeypatch):
     import rbfnn.plots as plots
+    import rbfnn.plots.runs as runs
 
     labels = []
 
@@ -133,7 +134,7 @@ def test_run_figures_label_each_joint_with_its_units(paper_robot, tmp_path, monk
         labels.append([t.get_text() for t in legend.get_texts()] if legend else [])
         return Path(path)
 
-    monkeypatch.setattr(plots, "save_figure", keep)
+    monkeypatch.setattr(runs, "save_figure", keep)
     traj = rbfnn.trajectories.paper_trajectory()
     res = rbfnn.simulate(paper_robot, "pd", traj, 0.05, control_dt=0.01)
     plots.run_figures(res, tmp_path, "pd", units=[("rad", "N m"), ("m", "N")])

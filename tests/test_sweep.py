@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import rbfnn
 from rbfnn.errors import ParameterError
+from rbfnn.plots import sweep_heatmap
 from rbfnn.sweep import load_spec, run_sweep, spec_from_dict
 
 SPEC = """
@@ -44,7 +45,7 @@ def write_spec(tmp_path: Path, duration: float = 4.0, gammas: str = "[6.0]") -> 
 def test_local_sweep_writes_runs_summary_and_heatmap(tmp_path):
     spec = load_spec(write_spec(tmp_path))
     out = tmp_path / "out"
-    recs = run_sweep(spec, out, jobs=2, progress=False, log=lambda s: None)
+    recs = run_sweep(spec, out, jobs=2, progress=False, log=lambda s: None, heatmap=sweep_heatmap)
     assert len(recs) == 4 and all(r["status"] == "success" for r in recs)
     assert len(list((out / "runs").glob("*.json"))) == 4
     lines = (out / "summary.csv").read_text().splitlines()
@@ -288,7 +289,7 @@ def test_no_heatmap_file_when_no_run_has_a_finite_mate(tmp_path):
     out.mkdir()
     (out / "heatmap.png").write_bytes(b"an earlier sweep's")
     msgs = []
-    recs = run_sweep(spec, out, jobs=1, progress=False, log=msgs.append)
+    recs = run_sweep(spec, out, jobs=1, progress=False, log=msgs.append, heatmap=sweep_heatmap)
     assert all(r["status"] == "error" for r in recs)
     assert any(m.startswith("no heatmap:") for m in msgs)
     assert not (out / "heatmap.png").exists()
@@ -316,7 +317,7 @@ def test_a_urdf_path_only_the_workers_have_is_left_to_them(tmp_path, cluster):
 
 def test_a_diverged_run_is_never_ranked_by_its_partial_metrics(tmp_path):
     """Its few ticks before blowing up have a tiny MATE: summary and heatmap must not use it."""
-    from rbfnn.sweep import heatmap, summary_rows
+    from rbfnn.sweep import summary_rows
 
     spec = spec_from_dict(
         {"experiment": {"robot": "paper_2dof", "controller": "pd"}, "grid": {"K1": [5.0, 1e9]}}
@@ -330,4 +331,4 @@ def test_a_diverged_run_is_never_ranked_by_its_partial_metrics(tmp_path):
     rows = summary_rows(spec, records)
     assert rows[0]["mate_max"] == 0.07 and np.isnan(rows[1]["mate_max"])
     assert "mate_1" not in rows[1]
-    assert heatmap(spec, records, tmp_path / "h.png").stat().st_size > 0
+    assert sweep_heatmap(spec, records, tmp_path / "h.png").stat().st_size > 0

@@ -5,15 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from rbfnn.errors import ParameterError, TrajectoryError
+from rbfnn.nodes import kmeans_centers, lattice_centers, sample_zd
 from rbfnn.trajectories import (
     FourierTrajectory,
     FunctionTrajectory,
     PeriodicSpline,
     Sinusoid,
-    kmeans_centers,
-    lattice_centers,
     paper_trajectory,
-    sample_zd,
 )
 
 
@@ -43,16 +41,23 @@ def test_non_periodic_trajectory_is_refused():
 
 def test_sampling_grid():
     tr = paper_trajectory()
-    t, Z = sample_zd(tr, dt=0.01, n_samples=6300)
+    t, Z = sample_zd(tr, 0.01, ticks=6300)
     assert Z.shape == (6300, 6)
     np.testing.assert_allclose(t[:3], [0, 0.01, 0.02])
-    t, Z = sample_zd(tr, n_samples=100)
-    assert t[-1] < tr.period
+    np.testing.assert_array_equal(Z, tr.zd(np.arange(6300) * 0.01))
+    t, Z = sample_zd(tr, 0.01)  # one period of control ticks
+    assert len(t) == 628 and t[-1] < tr.period
+    t, Z = sample_zd(tr, 0.01, ticks=6300, max_samples=1000)  # every 7th tick
+    np.testing.assert_array_equal(t, np.arange(0, 6300, 7) * 0.01)
+    with pytest.raises(ParameterError, match="'dt' parameter of sample_zd"):
+        sample_zd(tr, 0.0)
+    with pytest.raises(ParameterError, match="'ticks' parameter of sample_zd"):
+        sample_zd(tr, 0.01, ticks=0)
 
 
 def test_kmeans_centres_lie_on_the_trajectory():
     tr = paper_trajectory()
-    _, Z = sample_zd(tr, dt=0.01, periods=1.0)
+    _, Z = sample_zd(tr, 0.01, periods=1.0)
     C = kmeans_centers(Z, 20, seed=0, n_init=4)
     dense = tr.zd(np.linspace(0, tr.period, 20000))
     dist = np.sqrt(((C[:, None, :] - dense[None]) ** 2).sum(-1)).min(axis=1)

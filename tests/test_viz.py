@@ -26,8 +26,8 @@ from rbfnn.errors import ParameterError, ViewerError
 from rbfnn.trajectories import paper_trajectory
 
 viz = pytest.importorskip("rbfnn.viz")
+from rbfnn.commands import viewer  # noqa: E402
 from rbfnn.viz import api as viz_api  # noqa: E402
-from rbfnn.viz import cli as viz_cli  # noqa: E402
 from rbfnn.viz.replay import select_frames  # noqa: E402
 from rbfnn.viz.server import ViewerWarning, is_loopback  # noqa: E402
 
@@ -72,7 +72,7 @@ def decode_page(page: str) -> list[dict]:
 # ---------------------------------------------------------------------- import and server
 def test_import_rbfnn_loads_no_viewer():
     code = (
-        "import sys, rbfnn, rbfnn.viz, rbfnn.viz.cli, rbfnn.cli; rbfnn.cli.build_parser(); "
+        "import sys, rbfnn, rbfnn.viz, rbfnn.commands.viewer, rbfnn.cli; rbfnn.cli.build_parser(); "
         "print([m for m in ('meshcat', 'zmq', 'tornado', 'matplotlib') if m in sys.modules])"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
@@ -376,7 +376,7 @@ def test_report_rejects_a_figure_it_cannot_embed(paper, tmp_path):
 # ---------------------------------------------------------------------- command-line surface
 def parse(argv):
     p = argparse.ArgumentParser()
-    viz_cli.add_arguments(p)
+    viewer.add_arguments(p)
     return p.parse_args(argv)
 
 
@@ -392,7 +392,7 @@ def test_cli_options_parse():
 def test_cli_session_paper_arm_live_html_report_and_view(paper, tmp_path, capsys):
     robot, traj, _ = paper
     args = parse(["--view", "--port", "0", "--html", str(tmp_path / "r.html"), "--report"])
-    with viz_cli.Session(args, robot, trajectory=traj) as s:
+    with viewer.Session(args, robot, trajectory=traj) as s:
         assert s.callback is not None
         res = rbfnn.simulate(robot, "pid", traj, 4.0, control_dt=0.01, callback=s.callback)
         done = s.finish({"PID": res}, out=tmp_path, settings={"duration": 4.0}, wait=False)
@@ -412,7 +412,7 @@ def test_cli_session_serving_note_names_the_commands_options(paper, capsys):
     """A replay that cannot show the whole run says so in --view-window / --view-speed."""
     robot, traj, _ = paper
     args = parse(["--view", "--port", "0", "--view-speed", "0.01"])  # 4 s would take 400 s
-    with viz_cli.Session(args, robot, live=False) as s:
+    with viewer.Session(args, robot, live=False) as s:
         res = rbfnn.simulate(robot, "pid", traj, 4.0, control_dt=0.01)
         done = s.finish({"PID": res}, wait=False)
         assert done["errors"] == []
@@ -429,7 +429,7 @@ def test_cli_session_serving_note_names_the_commands_options(paper, capsys):
 def test_cli_session_ur5_report_only(ur5, tmp_path):
     robot, traj, _ = ur5
     args = parse(["--report", str(tmp_path / "ur5.html")])
-    with viz_cli.Session(args, robot, trajectory=traj, quiet=True) as s:
+    with viewer.Session(args, robot, trajectory=traj, quiet=True) as s:
         assert s.callback is None  # no --view: nothing started
         res = rbfnn.simulate(robot, "pid", traj, 0.5, control_dt=0.002, callback=s.callback)
         done = s.finish(res)
@@ -439,7 +439,7 @@ def test_cli_session_ur5_report_only(ur5, tmp_path):
 def test_cli_session_viewer_failure_is_a_warning_not_an_error(paper, tmp_path, capsys):
     robot, traj, ref = paper
     args = parse(["--view", "--host", FOREIGN, "--port", "0"])
-    with viz_cli.Session(args, robot, quiet=True) as s:
+    with viewer.Session(args, robot, quiet=True) as s:
         assert s.callback is None
         res = rbfnn.simulate(robot, "pid", traj, 10.0, control_dt=0.01, callback=s.callback)
         done = s.finish(res, wait=False)
@@ -453,7 +453,7 @@ def test_cli_session_viewer_failure_is_a_warning_not_an_error(paper, tmp_path, c
 def test_cli_finish_for_paper(paper, tmp_path):
     robot, traj, res = paper
     args = parse(["--html", str(tmp_path / "p.html")])
-    done = viz_cli.finish(args, robot, {"PID": res}, out=tmp_path)
+    done = viewer.finish(args, robot, {"PID": res}, out=tmp_path)
     assert done["html"].is_file() and "report" not in done
 
 
@@ -583,7 +583,7 @@ def test_html_and_report_say_when_only_the_end_of_a_run_is_shown(paper, tmp_path
     assert "Replay: showing the last 6.66333 s of 9.99 s" in out.stdout
     assert "--window T0,T1, or a faster --speed" in out.stdout
     args = parse(["--report", str(tmp_path / "r.html"), "--view-speed", "0.1"])
-    viz_cli.finish(args, paper[0], {"PID": paper[2]}, out=tmp_path)
+    viewer.finish(args, paper[0], {"PID": paper[2]}, out=tmp_path)
     said = capsys.readouterr().out
     assert "Replay: showing the last 6.66333 s" in said and "--view-window T0,T1" in said
 

@@ -52,7 +52,7 @@ def installed_peers() -> list[str]:
 def _pd_setup(robot, seconds: float):
     from rbfnn.defaults import default_gains
 
-    from .speed import reference_for
+    from .reference import reference_for
 
     if robot.nq != robot.nv:
         raise ValueError("the peers handle revolute/prismatic arms only (nq == nv)")

@@ -29,6 +29,7 @@ import pinocchio as pin
 
 from ..controllers import Controller
 from .peers import PEERS, installed_peers, peer_run
+from .reference import reference_for
 
 __all__ = [
     "ZeroTorque",
@@ -38,31 +39,12 @@ __all__ = [
     "controller_latency",
     "batch_controllers",
     "batch_throughput",
-    "reference_for",
     "format_speed",
 ]
 
 
 #: Controller calls timed per round of ``rbfnn bench speed``.
 LATENCY_CALLS = 20000
-
-
-def reference_for(robot, seed: int = 0):
-    """A periodic reference inside the arm's limits (a 1 rad/s sinusoid about mid-range)."""
-    from rbfnn.trajectories import Sinusoid
-
-    lo, hi = robot.angle_limits()
-    bounded = np.isfinite(lo) & np.isfinite(hi)  # continuous joints have no limits
-    lo, hi = np.where(bounded, lo, 0.0), np.where(bounded, hi, 0.0)
-    mid = (lo + hi) / 2
-    half = np.where(bounded, (hi - lo) / 2, np.pi)
-    rng = np.random.default_rng(seed)
-    return Sinusoid(
-        amplitude=np.minimum(0.3, 0.5 * half),
-        omega=1.0,
-        phase=rng.uniform(0, 2 * np.pi, robot.nv),
-        offset=mid,
-    )
 
 
 def aba_us(robot, calls: int = 20000, seed: int = 0) -> float:

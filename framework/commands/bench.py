@@ -111,8 +111,9 @@ def _speed(args: argparse.Namespace) -> int:
 
 
 def _scaling(args: argparse.Namespace) -> int:
-    from ..bench.scaling import fit_exponent, run_scaling, scaling_markdown, scaling_plots, to_csv
+    from ..bench.scaling import fit_exponent, run_scaling, scaling_markdown, to_csv
     from ..io import prepare_output_dir, write_text
+    from ..plots import scaling_figures
 
     out = prepare_output_dir(args.out, "--out")  # before the runs
     budget = args.budget_gib * 2**30
@@ -122,7 +123,7 @@ def _scaling(args: argparse.Namespace) -> int:
     write_text(out / "scaling.csv", to_csv(rows))
     md = scaling_markdown(rows)
     write_text(out / "scaling.md", md)
-    plots = scaling_plots(rows, out, budget)
+    plots = scaling_figures(rows, out, budget)
     print(md)
     print(f"fitted growth of the RBFNN-O step: n^{fit_exponent(rows):.2f}")
     print(f"wrote scaling.csv, scaling.md and {len(plots)} plots into {out}/")

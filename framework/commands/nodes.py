@@ -58,11 +58,9 @@ def node_table(
     robot, trajectory, ms, *, dt, sigma=None, n_init=10, kmeans_seed=0, samples=4096
 ) -> list[dict]:
     """K-means and comparable-lattice reports for each ``m`` (dicts of :class:`NodeReport`)."""
-    import numpy as np
-    from rbfnn.trajectories import comparable_lattice, kmeans_centers, node_report
+    from ..nodes import comparable_lattice, kmeans_centers, node_report, sample_zd
 
-    t = np.arange(max(2, int(round(trajectory.period / dt)))) * dt
-    Z = trajectory.zd(t)
+    _, Z = sample_zd(trajectory, dt)
     rows = []
     for m in ms:
         C = kmeans_centers(Z, m, seed=kmeans_seed, n_init=n_init)

@@ -58,15 +58,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     pp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     pp.add_argument("--quiet", action="store_true", help="no progress bar")
-    from ..viz import cli as viz_cli
+    from . import viewer
 
-    viz_cli.add_arguments(pp, live=False)
+    viewer.add_arguments(pp, live=False)
     pp.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from ..io import prepare_output_dir
     from ..paper import run_paper, write_outputs
+    from ..plots import paper_figures
     from ..published import load_centers
 
     t0 = time.perf_counter()
@@ -78,14 +79,14 @@ def run(args: argparse.Namespace) -> int:
     result = run_paper(
         duration=args.duration, jobs=args.jobs, progress=not args.quiet, centers=centers
     )
-    doc = write_outputs(result, out, figures=not args.no_figures)
+    doc = write_outputs(result, out, figures=None if args.no_figures else paper_figures)
     _print_correct(result, out, doc, t0)
     if args.view or args.html or args.report is not None:
         from rbfnn.robots import paper_arm
 
-        from ..viz import cli as viz_cli
+        from . import viewer
 
-        viz_cli.finish(
+        viewer.finish(
             args,
             paper_arm(),
             result.results,

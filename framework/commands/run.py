@@ -64,9 +64,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "dynamics), and the model-based controllers' nominal model can be perturbed.",
     )
     add_arguments(pp)
-    from ..viz import cli as viz_cli
+    from . import viewer
 
-    viz_cli.add_arguments(pp)
+    viewer.add_arguments(pp)
     pp.set_defaults(func=run)
 
 
@@ -461,11 +461,11 @@ def report(outcome: RunOutcome) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..experiment import build
     from ..plots import run_figures
-    from ..viz import cli as viz_cli
+    from . import viewer
 
     exp = build(config_from_args(args))
     out = output_dir(args, exp)  # before the run: a bad --out must not cost a simulation
-    with viz_cli.Session(args, exp.robot, trajectory=exp.trajectory) as viz:
+    with viewer.Session(args, exp.robot, trajectory=exp.trajectory) as viz:
         outcome = execute(args, exp, callback=viz.callback, out=out)
         report(outcome)
         if not outcome.result.ok:

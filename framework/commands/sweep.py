@@ -56,6 +56,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     from ..io import prepare_output_dir
+    from ..plots import sweep_heatmap
     from ..sweep import load_spec, run_sweep
 
     spec = load_spec(args.spec, robots_here=args.scheduler is None)
@@ -69,6 +70,7 @@ def _run(args: argparse.Namespace) -> int:
         retries=args.retries,
         batch=args.batch,
         progress=not args.quiet,
+        heatmap=sweep_heatmap,
     )
     ok = [r for r in records if r["status"] == "success"]
     best = min(ok, key=lambda r: max(r["metrics"]["MATE"]), default=None)

@@ -9,9 +9,9 @@ __all__ = ["register", "run", "run_labels"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from ..viz.cli import port_type, window_type
     from ..viz.server import DEFAULT_HOST, DEFAULT_PORT, tunnel_command
     from .args import name_list, positive_float
+    from .viewer import port_type, window_type
 
     p = sub.add_parser(
         "view",
@@ -116,8 +116,8 @@ def run_labels(files: list[str], results: list) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     from ..io import prepare_output_options
     from ..result import Result
-    from ..viz.cli import cli_warnings, replay_note
     from ..viz.replay import as_results, resolve_robot
+    from .viewer import cli_warnings, replay_note
 
     prepare_output_options(args, "html", "report")  # before the replay is built (slow)
     loaded = [Result.load(f) for f in args.results]

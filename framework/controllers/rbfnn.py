@@ -19,23 +19,21 @@ from numpy.typing import ArrayLike
 
 from ..defaults import DEFAULT_M
 from ..errors import ParameterError
+from ..nodes import (
+    KMEANS_MAX_SAMPLES,
+    default_sigma,
+    kmeans_centers,
+    lattice_centers,
+    lattice_levels_for,
+    network_input,
+    sample_zd,
+)
 from ..rbf import GaussianRBF
 from ..validation import as_gain, check_int, check_positive_scalar, fmt
 from .base import NetworkTerms, PDController, PDTerms, _is_auto, state_array
 from .law import SwitchingDelta
 
-__all__ = ["RBFNN", "network_input", "KMEANS_MAX_SAMPLES"]
-
-#: Most samples of ``Z_d`` the node placement (K-means, the lattice's ranges) looks at. Above
-#: it the ticks are subsampled evenly (every ``ceil(ticks / KMEANS_MAX_SAMPLES)``-th): one period
-#: at 1 kHz (6283 ticks for a 2 pi s reference) or the paper's 6300 are far below it and are
-#: used whole, while at 100 kHz the K-means no longer takes minutes.
-KMEANS_MAX_SAMPLES = 50_000
-
-
-def network_input(q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray) -> np.ndarray:
-    """The network input ``Z_d = [q_d, q'_d, q''_d]``: (..., nv) x 3 -> (..., 3 nv)."""
-    return np.concatenate((q_d, v_d, a_d), axis=-1)
+__all__ = ["RBFNN"]
 
 
 def _check_levels(levels: Any) -> Any:
@@ -192,20 +190,19 @@ class RBFNN(PDController):
     # --------------------------------------------------------------------------- setup
     def _setup(self, robot, trajectory, dt):
         super()._setup(robot, trajectory, dt)
-        from rbfnn.trajectories import kmeans_centers, lattice_centers, lattice_levels_for
-
-        from ..defaults import default_gamma, default_sigma, default_w0
+        from ..defaults import default_gamma, default_w0
 
         p = 3 * robot.nv
         if isinstance(self.centers, str):
-            ticks = self.kmeans_samples
-            if ticks is None:
-                ticks = max(2, int(round(self.kmeans_periods * trajectory.period / dt)))
             # At high control rates a period holds millions of near-duplicate ticks: K-means
             # sees every stride-th of them, at most KMEANS_MAX_SAMPLES (stride 1 below that).
-            stride = -(-ticks // KMEANS_MAX_SAMPLES)
-            t = np.arange(0, ticks, stride) * dt
-            Z = trajectory.zd(t)
+            _, Z = sample_zd(
+                trajectory,
+                dt,
+                ticks=self.kmeans_samples,
+                periods=self.kmeans_periods,
+                max_samples=KMEANS_MAX_SAMPLES,
+            )
             if self.centers == "kmeans":
                 if self.m > len(Z):
                     raise ParameterError(

@@ -25,6 +25,7 @@ import numpy as np
 
 from ..controllers import Controller, PDTerms, check_step_output
 from ..controllers.law import SwitchingDelta
+from ..nodes import network_input
 from ..rbf import StackedRBF
 
 if TYPE_CHECKING:
@@ -278,7 +279,7 @@ class _NetGroup:
         if self.plain and all(refs[b] is first for b in self.runs):
             if self.stacked is None:
                 self.stacked = StackedRBF(self.layers)
-            self.stacked(np.concatenate(first, axis=-1), out=S)
+            self.stacked(network_input(*first), out=S)
         else:
             for r, (c, b) in enumerate(zip(self.ctrls, self.runs)):
                 S[:, r] = c.features(t, *refs[b])

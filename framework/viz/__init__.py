@@ -7,8 +7,8 @@
   translucent ghost of the desired configuration and the tool trail while it simulates, at a
   capped frame rate.
 - :func:`write_report` writes one self-contained HTML file: metrics, figures, settings, replay.
-- :mod:`rbfnn.viz.cli` is what the ``--view/--host/--port/--html/--report`` options of the
-  commands call.
+- :mod:`rbfnn.commands.viewer` is what the ``--view/--host/--port/--html/--report`` options
+  of the commands call.
 
 Nothing here is imported by ``import rbfnn``, and importing :mod:`rbfnn.viz` imports neither
 meshcat nor a server: they load on first use.

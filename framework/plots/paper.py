@@ -1,7 +1,4 @@
-"""Figures, with matplotlib's non-interactive Agg backend, saved atomically as PNG.
-
-Imported lazily: ``import rbfnn`` does not import matplotlib.
-"""
+"""The paper's figures (Figs. 1 and 3-7) for a :class:`~rbfnn.paper.PaperRun`."""
 
 from __future__ import annotations
 
@@ -11,61 +8,30 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .io import atomic_write
+from .figure import COLORS, pyplot, save_figure, span
 
 if TYPE_CHECKING:
-    from .paper import PaperRun
-    from .result import Result
+    from ..paper import PaperRun
+    from ..result import Result
 
-__all__ = ["save_figure", "tracking_figure", "paper_figures", "run_figures"]
-
-COLORS = {
-    "PID": "tab:red",
-    "MBFF": "tab:green",
-    "RBFNN-L": "tab:orange",
-    "RBFNN-O": "tab:blue",
-    "CTC": "tab:purple",
-    "MBFF-avg": "tab:olive",
-}
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def save_figure(fig, path: str | Path, dpi: int = 120) -> Path:
-    """Save a figure as PNG atomically and close it."""
-    plt = _plt()
-    p = Path(path)
-    atomic_write(p, lambda fh: fig.savefig(fh, format="png", dpi=dpi, bbox_inches="tight"))
-    plt.close(fig)
-    return p
-
-
-def _span(res: Result, t0: float, t1: float) -> np.ndarray:
-    return (res.t >= t0 - 1e-9) & (res.t <= t1 + 1e-9)
+__all__ = ["tracking_figure", "paper_figures"]
 
 
 def tracking_figure(
     results: dict[str, Result], joint: int, windows: Sequence[tuple[float, float]], title: str
 ):
     """Desired vs measured position (top) and tracking error (bottom) of one joint."""
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(
         2, len(windows), figsize=(6.0 * len(windows), 6.2), squeeze=False, sharex="col"
     )
     for c, (t0, t1) in enumerate(windows):
         ax_q, ax_e = axes[0, c], axes[1, c]
         first = next(iter(results.values()))
-        m = _span(first, t0, t1)
+        m = span(first, t0, t1)
         ax_q.plot(first.t[m], first.q_des[m, joint], "k--", lw=1.2, label="desired")
         for name, res in results.items():
-            m = _span(res, t0, t1)
+            m = span(res, t0, t1)
             ax_q.plot(res.t[m], res.q[m, joint], color=COLORS.get(name), lw=1.0, label=name)
             ax_e.plot(res.t[m], res.e[m, joint], color=COLORS.get(name), lw=1.0, label=name)
         ax_e.set_yscale("symlog", linthresh=1e-6)
@@ -91,9 +57,9 @@ def _windows(results: dict[str, Result]) -> list[tuple[float, float]]:
 
 def paper_figures(run: PaperRun, out: Path) -> list[Path]:
     """The paper's Figs. 1 and 3-7 for a :class:`~rbfnn.paper.PaperRun`, as PNGs in ``out``."""
-    from .paper import PAPER_ROWS, paper_setup
+    from ..paper import PAPER_ROWS, paper_setup
 
-    plt = _plt()
+    plt = pyplot()
     out = Path(out)
     paths: list[Path] = []
     four = {k: v for k, v in run.results.items() if k in PAPER_ROWS and len(v)}
@@ -134,7 +100,7 @@ def paper_figures(run: PaperRun, out: Path) -> list[Path]:
         for j in range(2):
             ax = axes[j, col]
             for name, res in four.items():
-                m = _span(res, t0, t1)
+                m = span(res, t0, t1)
                 ax.plot(res.t[m], res.tau[m, j], color=COLORS.get(name), lw=1.0, label=name)
             ax.set_ylabel(f"tau{j + 1} (N m)")
             ax.grid(alpha=0.3)
@@ -148,7 +114,7 @@ def paper_figures(run: PaperRun, out: Path) -> list[Path]:
     if "RBFNN-O" in run.results and len(run.results["RBFNN-O"]):
         res = run.results["RBFNN-O"]
         t0, t1 = win[-1]
-        m = _span(res, t0, t1)
+        m = span(res, t0, t1)
         model_ff = robot.rnea_batch(res.q_des[m], res.v_des[m], res.a_des[m])
         fig, axes = plt.subplots(2, 2, figsize=(12.0, 6.0), sharex=True)
         for j in range(2):
@@ -191,50 +157,4 @@ def paper_figures(run: PaperRun, out: Path) -> list[Path]:
             axes[j].grid(alpha=0.3)
         fig.tight_layout()
         paths.append(save_figure(fig, out / "fig7_weights.png"))
-    return paths
-
-
-def run_figures(
-    res: Result,
-    out: Path,
-    name: str = "run",
-    units: list[tuple[str, str]] | None = None,
-) -> list[Path]:
-    """Tracking error, torques, and (if learned) weights of one run, as PNGs in ``out``.
-
-    ``units``: each joint's ``(position, effort)`` units (:meth:`rbfnn.Robot.units`); default
-    rad and N m. On an arm with prismatic joints the legend gives each joint's unit.
-    """
-    plt = _plt()
-    out = Path(out)
-    paths = []
-    n = res.nv
-    units = units or [("rad", "N m")] * n
-    mixed = len(set(units)) > 1
-    fig, axes = plt.subplots(2, 1, figsize=(9.0, 6.4), sharex=True)
-    for j in range(n):
-        label = f"joint {j + 1}" + (f" ({units[j][0]}, {units[j][1]})" if mixed else "")
-        axes[0].plot(res.t, np.abs(res.e[:, j]), lw=0.8, label=label)
-        axes[1].plot(res.t, res.tau[:, j], lw=0.8)
-    pos = ", ".join(dict.fromkeys(u[0] for u in units))
-    eff = ", ".join(dict.fromkeys(u[1] for u in units))
-    axes[0].set_yscale("log")
-    axes[0].set_ylabel(f"|e1| ({pos})")
-    axes[0].set_title(f"{name}: tracking error")
-    axes[0].legend(fontsize=7, ncol=min(n, 6))
-    axes[1].set_ylabel(f"tau ({eff})")
-    axes[1].set_xlabel("t (s)")
-    for a in axes:
-        a.grid(alpha=0.3)
-    fig.tight_layout()
-    paths.append(save_figure(fig, out / "tracking.png"))
-    if "weights" in res.extras:
-        W = res.extras["weights"]
-        fig, ax = plt.subplots(figsize=(9.0, 4.0))
-        ax.plot(res.extras["t_state"], np.sqrt((W**2).sum(axis=1)), lw=1.0)
-        ax.set_title(f"{name}: column norms ||W_i|| of the weights")
-        ax.set_xlabel("t (s)")
-        ax.grid(alpha=0.3)
-        fig.tight_layout()
-        paths.append(save_figure(fig, out / "weights.png"))
     return paths

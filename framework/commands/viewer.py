@@ -2,22 +2,22 @@
 
 Two calls wire ``--view``, ``--host``, ``--port``, ``--html``, ``--report`` into a command::
 
-    from rbfnn.viz import cli as viz_cli
+    from rbfnn.commands import viewer
 
     def register(sub):
         p = sub.add_parser("run", ...)
         ...
-        viz_cli.add_arguments(p)                     # the options, in their own group
+        viewer.add_arguments(p)                     # the options, in their own group
 
     def run(args):
         robot, traj = ...
-        with viz_cli.Session(args, robot, trajectory=traj) as viz:   # starts nothing unless --view
+        with viewer.Session(args, robot, trajectory=traj) as viz:   # starts nothing unless --view
             res = rbfnn.simulate(robot, ctrl, traj, T, callback=viz.callback)
             res.save(...)                            # save first: the viewer never loses a run
             viz.finish({"RBFNN-O": res}, metrics=..., figures=[...], settings=..., out=out_dir)
 
 ``rbfnn paper``, which runs in worker processes and has no live view, calls
-``viz_cli.finish(args, robot, run.results, metrics=..., figures=..., settings=..., out=out)``.
+``viewer.finish(args, robot, run.results, metrics=..., figures=..., settings=..., out=out)``.
 
 Nothing here imports meshcat until an option asks for it. Every viewer problem (a server that
 cannot start or stops answering, a report that cannot be written) is one
@@ -34,8 +34,8 @@ from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Any
 
-from ..commands.args import positive_float
-from .server import DEFAULT_HOST, DEFAULT_PORT, ViewerWarning, tunnel_command
+from ..viz.server import DEFAULT_HOST, DEFAULT_PORT, ViewerWarning, tunnel_command
+from .args import positive_float
 
 __all__ = [
     "add_arguments",
@@ -152,7 +152,7 @@ def cli_warnings() -> Iterator[None]:
     Under :func:`rbfnn.cli.main`, whose printer already does that (once per message), that
     printer stays. The previous warning settings come back on exit.
     """
-    from ..cli import warning_printer
+    from .messages import warning_printer
 
     with warnings.catch_warnings():
         if not getattr(warnings.showwarning, "rbfnn_cli", False):
@@ -214,7 +214,7 @@ class Session:
         self._stack = ExitStack()
         self._stack.enter_context(cli_warnings())
         if self.view and live:
-            from .live import LiveView
+            from ..viz.live import LiveView
 
             self.live = LiveView(
                 robot, host=self.host, port=self.port, trajectory=trajectory, quiet=quiet
@@ -269,9 +269,9 @@ class Session:
                 return None
 
         from ..io import write_text
-        from .api import replay_page, view
-        from .replay import as_results
-        from .report import write_report
+        from ..viz.api import replay_page, view
+        from ..viz.replay import as_results
+        from ..viz.report import write_report
 
         runs = attempt("the viewer", lambda: as_results(results))
         if runs is None:
