@@ -1,4 +1,10 @@
-"""The result of one simulation: time-major arrays plus settings, saved as ``.npz`` + JSON."""
+"""The result of one simulation: time-major arrays plus settings, saved as ``.npz`` + JSON.
+
+A result in memory holds every control tick in float64. Saved, it is compact by default
+(:data:`COMPACT`): every tick of the first and last stretch, where the figures, the metrics
+window and the viewer's default replay look, and between them enough ticks for the viewer, all
+in float32. ``save(full=True)`` keeps every tick in float64.
+"""
 
 from __future__ import annotations
 
@@ -14,9 +20,54 @@ from .errors import ParameterError
 from .io import atomic_write
 from .metrics import compute_metrics
 
-__all__ = ["Result"]
+__all__ = ["Result", "COMPACT", "stored_ticks", "saved_bytes"]
 
 _ARRAYS = ("t", "q", "v", "q_des", "v_des", "a_des", "e", "tau_fb", "tau_ff")
+
+#: How a compact result is stored. ``keep_s``: seconds kept at every tick at each end, at least
+#: (``keep_periods`` periods of the reference when that is longer): the figures show the first
+#: and last 20 s, and the metrics cover the last period. ``rate_hz``: samples per second kept
+#: between them, the viewer's frame rate (it interpolates between samples). ``dtype``: the
+#: arrays' type; float32 holds 7 significant digits, which the positions (rad, m), errors and
+#: torques keep relative to their own size.
+COMPACT = {"keep_s": 20.0, "keep_periods": 2.0, "rate_hz": 30.0, "dtype": "float32"}
+
+
+def stored_ticks(n: int, dt: float, period: float | None = None) -> np.ndarray:
+    """The ticks a compact result keeps out of ``n`` ticks of ``dt`` s (see :data:`COMPACT`).
+
+    Parameters
+    ----------
+    n : int
+        Ticks of the run.
+    dt : float
+        Control period, s.
+    period : float, optional
+        The reference's period, s.
+
+    Returns
+    -------
+    numpy.ndarray of int, shape (K,)
+        Increasing tick indices: every tick within the kept spans at both ends, every
+        ``stride``-th tick between them.
+    """
+    keep = COMPACT["keep_s"]
+    if period:
+        keep = max(keep, COMPACT["keep_periods"] * float(period))
+    k_keep = int(np.ceil(keep / dt))
+    stride = max(1, int(1.0 / (COMPACT["rate_hz"] * dt)))
+    if n <= 2 * k_keep or stride == 1:
+        return np.arange(n)
+    middle = np.arange(k_keep, n - k_keep, stride)
+    return np.concatenate((np.arange(k_keep), middle, np.arange(n - k_keep, n)))
+
+
+def saved_bytes(
+    n: int, dt: float, nq: int, nv: int, *, period: float | None = None, full: bool = False
+) -> int:
+    """Bytes :meth:`Result.save` writes for the arrays of a run of ``n`` ticks (extras aside)."""
+    rows = n if full else len(stored_ticks(n, dt, period))
+    return rows * (8 + (2 * nq + 6 * nv) * (8 if full else 4))
 
 
 @dataclass
@@ -42,8 +93,11 @@ class Result:
     message : str
     meta : dict
         JSON-able settings: robot, controller parameters, control_dt, substeps, integrator, ...
+        A result loaded from a compact file has ``meta["storage"]``: which ticks the file kept
+        (``t`` is then not evenly spaced; see :meth:`save`).
     extras : dict of str to numpy.ndarray
-        E.g. ``"weights"`` (S, m, nv) snapshots at ``"t_state"`` (S,).
+        E.g. ``"weights"`` (S, m, nv) and ``"switched"`` (S, nv) snapshots at ``"t_state"``
+        (S,).
     """
 
     t: np.ndarray
@@ -104,7 +158,9 @@ class Result:
         )
 
     # ------------------------------------------------------------------ save / load
-    def save(self, path: str | os.PathLike, *, compress: bool = False) -> Path:
+    def save(
+        self, path: str | os.PathLike, *, full: bool = False, compress: bool = False
+    ) -> Path:
         """Write the result atomically as one ``.npz`` (arrays) with its metadata as JSON.
 
         Nothing is pickled: the metadata is a JSON string stored as a byte array.
@@ -113,6 +169,11 @@ class Result:
         ----------
         path : str or os.PathLike
             Destination; ``.npz`` is appended when missing.
+        full : bool
+            Keep every tick in float64. By default the file is compact (:data:`COMPACT`): every
+            tick at both ends of the run, the viewer's rate between them, float32. A 300 s run
+            of a 6-joint arm at 1 kHz then takes 11 MB instead of 115 MB. The header's
+            ``"storage"`` says which ticks were kept.
         compress : bool
             Deflate the arrays (smaller, several times slower to write).
 
@@ -124,14 +185,32 @@ class Result:
         p = Path(path)
         if p.suffix != ".npz":
             p = p.with_suffix(p.suffix + ".npz") if p.suffix else p.with_suffix(".npz")
+        storage: dict[str, Any] = {"mode": "full", "dtype": "float64"}
+        rows: Any = slice(None)
+        dtype = np.float64
+        dt = self.meta.get("control_dt")
+        compact = self.meta.get("storage", {}).get("mode") == "compact"
+        if not full and dt and len(self.t):
+            # A result loaded from a compact file keeps the ticks it has.
+            n = len(self.t)
+            keep = np.arange(n) if compact else stored_ticks(n, float(dt), self.meta.get("period"))
+            rows, dtype = keep, np.dtype(COMPACT["dtype"])
+            ticks = self.meta["storage"]["ticks"] if compact else n
+            storage = {"mode": "compact", "ticks": ticks, "kept": len(keep), **COMPACT}
         header = {
             "status": self.status,
             "message": self.message,
-            "meta": self.meta,
+            "meta": {k: v for k, v in self.meta.items() if k != "storage"},
+            "storage": storage,
             "format": "rbfnn-result/1",
         }
-        payload = {k: np.ascontiguousarray(getattr(self, k)) for k in _ARRAYS}
+        payload = {"t": np.ascontiguousarray(self.t[rows])}
+        for k in _ARRAYS[1:]:
+            payload[k] = np.ascontiguousarray(getattr(self, k)[rows], dtype=dtype)
         for k, arr in self.extras.items():
+            arr = np.asarray(arr)
+            if arr.dtype.kind == "f" and k != "t_state":
+                arr = arr.astype(dtype, copy=False)
             payload["extra__" + k] = np.ascontiguousarray(arr)
         payload["header_json"] = np.frombuffer(
             json.dumps(header, allow_nan=True).encode("utf-8"), dtype=np.uint8
@@ -179,19 +258,25 @@ class Result:
                         f"{p}: not a readable rbfnn result file (its header has no rbfnn-result "
                         f"format); {expected}."
                     )
-                arrays = {k: z[k] for k in _ARRAYS}
-                extras = {k[len("extra__") :]: z[k] for k in z.files if k.startswith("extra__")}
+                # A compact file's float32 arrays come back as float64, as a run's are.
+                arrays = {k: _float64(z[k]) for k in _ARRAYS}
+                extras = {
+                    k[len("extra__") :]: _float64(z[k]) for k in z.files if k.startswith("extra__")
+                }
         except ParameterError:
             raise
         except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
             raise ParameterError(
                 f"{p}: not a readable rbfnn result ({type(exc).__name__}: {exc}); {expected}."
             ) from None
+        meta = header.get("meta", {})
+        if header.get("storage", {}).get("mode") == "compact":
+            meta = {**meta, "storage": header["storage"]}
         return cls(
             **arrays,
             status=header.get("status", "success"),
             message=header.get("message", ""),
-            meta=header.get("meta", {}),
+            meta=meta,
             extras=extras,
         )
 
@@ -201,3 +286,7 @@ class Result:
             f"Result(status={self.status!r}, samples={len(self.t)}, t_end={dur:g} s, "
             f"nv={self.nv}, controller={self.meta.get('controller', {}).get('controller')!r})"
         )
+
+
+def _float64(arr: np.ndarray) -> np.ndarray:
+    return arr.astype(np.float64) if arr.dtype == np.float32 else arr

@@ -257,7 +257,7 @@ def test_unknown_names_and_missing_joints():
 
 
 def test_user_locks_add_to_the_entry_locks():
-    """Locking panda_joint7 used to replace the entry's locks and free the two fingers."""
+    """Locking panda_joint7 adds to the entry's locks: the two fingers stay locked."""
     fingers = {"panda_finger_joint1", "panda_finger_joint2"}
     arm = load("panda", lock_joints=["panda_joint7"])
     assert arm.nv == 6 and set(arm.locked) == fingers | {"panda_joint7"}

@@ -169,7 +169,7 @@ def test_kmeans_sees_at_most_kmeans_max_samples(paper_robot, paper_traj, monkeyp
         return kmeans_centers(Z, m, **kw)
 
     monkeypatch.setattr(mod, "kmeans_centers", spy)
-    # Below the cap: every tick of the period, as before the cap existed.
+    # Below the cap: every tick of the period.
     rbfnn.RBFNN(m=5, n_init=1).setup(paper_robot, paper_traj, 0.01)
     assert len(seen[-1]) == 628
     np.testing.assert_array_equal(seen[-1], paper_traj.zd(np.arange(628) * 0.01))

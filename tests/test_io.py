@@ -26,7 +26,7 @@ while True:
     write_json(path_json, {"version": k, "data": [v] * 200_000})
     a = np.full((n, 2), v)
     Result(t=np.arange(n) * 1e-3, q=a, v=a, q_des=a, v_des=a, a_des=a, e=a, tau_fb=a,
-           tau_ff=a, meta={"version": k}).save(path_npz)
+           tau_ff=a, meta={"version": k}).save(path_npz, full=True)
     print(k, flush=True)
 """
 
@@ -83,3 +83,43 @@ def test_prepare_output_file_checks_its_folder(tmp_path):
     assert prepare_output_file(f) == f  # an existing file is replaced later, atomically
     with pytest.raises(ParameterError, match=r"The '--json' option .* is a file\)"):
         prepare_output_file(f / "x.json", "--json")
+
+
+def test_a_compact_result_keeps_both_ends_at_every_tick_and_the_viewer_rate_between(tmp_path):
+    arm, ref = rbfnn.robots.load("paper_2dof"), rbfnn.trajectories.paper_trajectory()
+    res = rbfnn.simulate(arm, "rbfnn-o", ref, 60.0, control_dt=0.01)  # 6000 ticks
+    full = rbfnn.Result.load(res.save(tmp_path / "full.npz", full=True))
+    small = rbfnn.Result.load(res.save(tmp_path / "small.npz"))
+    # 20 s (longer than two 2 pi s periods) at each end; between, every 3rd tick (>= 30 Hz).
+    ticks = np.r_[0:2000, 2000:4000:3, 4000:6000]
+    np.testing.assert_array_equal(small.t, res.t[ticks])
+    assert small.meta["storage"]["ticks"] == 6000 and small.meta["storage"]["kept"] == 4667
+    for k in ("q", "v", "q_des", "v_des", "a_des", "e", "tau_fb", "tau_ff"):
+        arr = getattr(res, k)[ticks]
+        assert getattr(small, k).dtype == np.float64  # loaded as a run's arrays are
+        np.testing.assert_array_equal(getattr(small, k), arr.astype(np.float32))
+        np.testing.assert_array_equal(getattr(full, k), getattr(res, k))
+    # The metrics of the last period (every tick kept) agree to float32's precision.
+    for key in ("MATE", "MAAE", "RMS"):
+        np.testing.assert_allclose(small.metrics(ref.period)[key], res.metrics(ref.period)[key],
+                                   rtol=1e-6)  # fmt: skip
+    assert (tmp_path / "small.npz").stat().st_size < 0.5 * (tmp_path / "full.npz").stat().st_size
+    # Saved again, a compact result keeps what it has.
+    again = rbfnn.Result.load(small.save(tmp_path / "again.npz"))
+    np.testing.assert_array_equal(again.t, small.t)
+    np.testing.assert_array_equal(again.e, small.e)
+    assert again.meta["storage"]["ticks"] == 6000
+
+
+def test_saved_bytes_predicts_the_file(tmp_path):
+    from rbfnn.result import saved_bytes
+
+    from rbfnn.bench.reference import reference_for
+
+    arm = rbfnn.robots.load("ur5")
+    ref = reference_for(arm)
+    res = rbfnn.simulate(arm, "pd", ref, 50.0)
+    for full in (False, True):
+        size = res.save(tmp_path / f"r{full}.npz", full=full).stat().st_size
+        guess = saved_bytes(len(res), 1e-3, arm.nq, arm.nv, period=ref.period, full=full)
+        assert guess <= size <= guess * 1.01 + 20_000  # the header and the zip directory

@@ -99,7 +99,8 @@ def scaling_row(
     ``trajectory`` defaults to ``rbfnn run``'s reference for the arm (pass it to share one
     between the schemes of an arm).
     """
-    from rbfnn import RBFNN, simulate
+    from ..controllers import RBFNN
+    from ..simulator import simulate
 
     n = robot.nv
     nodes = scheme_nodes(scheme, n)

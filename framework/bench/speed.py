@@ -83,7 +83,8 @@ def step_us(
     traj=None,
 ) -> float:
     """Simulation loop time per closed-loop control tick (one plant step), microseconds."""
-    from rbfnn import make_controller, simulate
+    from ..controllers import make_controller
+    from ..simulator import simulate
 
     ctrl = make_controller(controller)
     res = simulate(
@@ -118,7 +119,8 @@ def controller_latency(
     numpy.ndarray, shape (calls,)
         Microseconds per call.
     """
-    from rbfnn import RBFNN, simulate
+    from ..controllers import RBFNN
+    from ..simulator import simulate
 
     traj = traj or reference_for(robot)
     ctrl = RBFNN(centers="kmeans", m=m)
@@ -141,7 +143,7 @@ def controller_latency(
 def batch_controllers(B: int) -> list[Controller]:
     """The B RBFNN-O runs of the batch figure: K-means seeds and widths differ, so each run has
     its own centres; run 0 is also the sequential run the batch is compared with."""
-    from rbfnn import RBFNN
+    from ..controllers import RBFNN
 
     return [
         RBFNN(centers="kmeans", m=20, seed=b, n_init=1, sigma=0.8 + 0.4 * b / B) for b in range(B)

@@ -86,7 +86,7 @@ def _param(text: str) -> tuple[str, Any]:
             except json.JSONDecodeError:
                 parsed = value
             if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in parsed):
-                parsed = value  # not a list of numbers: the string, as before
+                parsed = value  # not a list of numbers: the string itself
     return name.strip(), parsed
 
 

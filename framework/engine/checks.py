@@ -179,7 +179,7 @@ def check_run(
         )
     q0s = _initial(q0, robot.nq, "q0", owner, B, batched)
     v0s = _initial(v0, robot.nv, "v0", owner, B, batched)
-    # Limits are checked now (and resolved per plant at the start of the loop).
+    # The limits are checked here, and resolved per plant when the run starts.
     for p in plants:
         torque_limits(p.robot, torque_limit, owner)
     return RunSetup(
