@@ -26,6 +26,7 @@ __all__ = [
     "prepare_output_file",
     "prepare_output_options",
     "format_bytes",
+    "check_free_space",
 ]
 
 
@@ -135,6 +136,35 @@ def prepare_output_dir(path: str | os.PathLike, option: str = "--out") -> Path:
     dest = Path(path)
     _writable_dir(dest, option, dest, "a folder that can be created and written to")
     return dest
+
+
+def check_free_space(folder: str | os.PathLike, need: int, option: str, hint: str) -> None:
+    """Refuse, before any work, an output that the disk under ``folder`` cannot hold.
+
+    Parameters
+    ----------
+    folder : path
+        An existing output folder.
+    need : int
+        Bytes the output will take.
+    option : str
+        The option that named the folder, for the message.
+    hint : str
+        What makes the output fit (e.g. "a shorter --duration").
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        ``need`` exceeds the free space.
+    """
+    import shutil
+
+    free = shutil.disk_usage(folder).free
+    if need > free:
+        raise ParameterError(
+            f"The '{option}' folder {str(folder)!r} has {format_bytes(free)} free but the output "
+            f"needs {format_bytes(need)}; {hint}."
+        )
 
 
 def prepare_output_file(path: str | os.PathLike, option: str = "--json") -> Path:

@@ -51,11 +51,7 @@ def stored_ticks(n: int, dt: float, period: float | None = None) -> np.ndarray:
         Increasing tick indices: every tick within the kept spans at both ends, every
         ``stride``-th tick between them.
     """
-    keep = COMPACT["keep_s"]
-    if period:
-        keep = max(keep, COMPACT["keep_periods"] * float(period))
-    k_keep = int(np.ceil(keep / dt))
-    stride = max(1, int(1.0 / (COMPACT["rate_hz"] * dt)))
+    k_keep, stride = _compact_plan(n, dt, period)
     if n <= 2 * k_keep or stride == 1:
         return np.arange(n)
     middle = np.arange(k_keep, n - k_keep, stride)
@@ -66,8 +62,23 @@ def saved_bytes(
     n: int, dt: float, nq: int, nv: int, *, period: float | None = None, full: bool = False
 ) -> int:
     """Bytes :meth:`Result.save` writes for the arrays of a run of ``n`` ticks (extras aside)."""
-    rows = n if full else len(stored_ticks(n, dt, period))
+    rows = n if full else _kept_count(n, dt, period)
     return rows * (8 + (2 * nq + 6 * nv) * (8 if full else 4))
+
+
+def _compact_plan(n: int, dt: float, period: float | None) -> tuple[int, int]:
+    """Ticks kept at each end and the stride between them (see :data:`COMPACT`)."""
+    keep = COMPACT["keep_s"]
+    if period:
+        keep = max(keep, COMPACT["keep_periods"] * float(period))
+    return int(np.ceil(keep / dt)), max(1, int(1.0 / (COMPACT["rate_hz"] * dt)))
+
+
+def _kept_count(n: int, dt: float, period: float | None) -> int:
+    k_keep, stride = _compact_plan(n, dt, period)
+    if n <= 2 * k_keep or stride == 1:
+        return n
+    return 2 * k_keep + -(-(n - 2 * k_keep) // stride)
 
 
 @dataclass
@@ -158,9 +169,7 @@ class Result:
         )
 
     # ------------------------------------------------------------------ save / load
-    def save(
-        self, path: str | os.PathLike, *, full: bool = False, compress: bool = False
-    ) -> Path:
+    def save(self, path: str | os.PathLike, *, full: bool = False, compress: bool = False) -> Path:
         """Write the result atomically as one ``.npz`` (arrays) with its metadata as JSON.
 
         Nothing is pickled: the metadata is a JSON string stored as a byte array.

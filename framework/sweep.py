@@ -83,6 +83,8 @@ class SweepSpec:
     #: What :meth:`check` last passed (base and grid as JSON), so that it loads the robots
     #: and warns once however often it is called on an unchanged spec.
     _checked: str | None = field(default=None, repr=False, compare=False)
+    #: (nq, nv) of each robot :meth:`check` loaded, by robot and locks (as JSON).
+    _arms: dict[str, tuple[int, int]] = field(default_factory=dict, repr=False, compare=False)
 
     def points(self) -> Iterator[dict[str, Any]]:
         """The grid points, in grid order (the last key varies fastest)."""
@@ -138,9 +140,10 @@ class SweepSpec:
                 )
                 continue
             try:
-                build_robot(base.replace(robot=robot, lock_joints=locks))
+                arm = build_robot(base.replace(robot=robot, lock_joints=locks))
             except RbfnnError as exc:
                 raise ParameterError(f"{src}: robot {robot!r}: {exc}") from None
+            self._arms[json.dumps([robot, locks])] = (arm.nq, arm.nv)
         fixed = dict(base.params)
         keys = [k for k in self.grid if k not in settings]
         for name in self.grid.get("controller", [base.controller]):
@@ -167,6 +170,35 @@ class SweepSpec:
                         make_controller(name, **{**fixed, k: v})
                     except RbfnnError as exc:
                         raise ParameterError(f"{src}: [grid] {k} = {v!r}: {exc}") from None
+
+    def check_memory(self, concurrent: int) -> None:
+        """Refuse a sweep whose ``concurrent`` runs at a time would not fit in memory.
+
+        Uses the arms :meth:`check` loaded (an arm only the workers have is left to them).
+
+        Raises
+        ------
+        rbfnn.errors.ParameterError
+            The largest point's records, times ``concurrent``, exceed the available memory.
+        """
+        from .engine.checks import check_memory
+        from .experiment import ExperimentConfig
+
+        worst = None
+        for point in self.points():
+            c = ExperimentConfig.from_dict(self.config(point))
+            dims = self._arms.get(json.dumps([c.robot, c.lock_joints]))
+            if dims is None:
+                continue
+            ticks = int(round(c.duration / c.control_dt))
+            size = ticks * (2 * dims[0] + 6 * dims[1])
+            if worst is None or size > worst[0]:
+                worst = (size, ticks, c.control_dt, *dims)
+        if worst is not None:
+            _, ticks, dt, nq, nv = worst
+            where = "duration in [experiment] or [grid]"
+            owner = f"{self.source}, {concurrent} at a time"
+            check_memory(owner, ticks, dt, nq, nv, concurrent, where=where)
 
     def config(self, point: dict[str, Any]) -> dict[str, Any]:
         """The full :class:`ExperimentConfig` dict of one grid point.
@@ -461,6 +493,8 @@ def run_sweep(
     # Errors every point would share end the sweep here, not once per point.
     spec.check(robots_here=scheduler is None)
     workers = jobs or default_jobs()
+    if not scheduler:  # a cluster's workers have their own memory
+        spec.check_memory(min(workers, len(list(spec.points()))) * size)
     outp = Path(out)
     runs = outp / "runs"
     runs.mkdir(parents=True, exist_ok=True)

@@ -45,7 +45,9 @@ def modules() -> dict[str, tuple[Path, bool]]:
     out = {}
     for folder, pkg in FOLDERS.items():
         for f in (ROOT / folder).rglob("*.py"):
-            parts = [p for p in f.relative_to(ROOT / folder).with_suffix("").parts if p != "__init__"]
+            parts = [
+                p for p in f.relative_to(ROOT / folder).with_suffix("").parts if p != "__init__"
+            ]
             out[".".join([pkg, *parts])] = (f, f.name == "__init__.py")
     return out
 

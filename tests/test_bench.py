@@ -80,7 +80,7 @@ def test_mujoco_peer_integrates_the_same_dynamics():
         q, v, tau = _random_state(r)
         d.qpos[:], d.qvel[:], d.ctrl[:] = q, v, tau
         mujoco.mj_forward(m, d)
-        np.testing.assert_allclose(d.qacc, r.aba(q, v, tau), atol=1e-8)
+        np.testing.assert_allclose(d.qacc, r.aba(q, v, tau), rtol=0, atol=1e-8)
 
 
 def test_drake_peer_integrates_the_same_dynamics():
@@ -96,7 +96,7 @@ def test_drake_peer_integrates_the_same_dynamics():
         plant.SetVelocities(ctx, v)
         plant.get_applied_generalized_force_input_port().FixValue(ctx, tau)
         qdd = plant.EvalTimeDerivatives(ctx).CopyToVector()[r.nv :]
-        np.testing.assert_allclose(qdd, r.aba(q, v, tau), atol=1e-8)
+        np.testing.assert_allclose(qdd, r.aba(q, v, tau), rtol=0, atol=1e-8)
 
 
 @pytest.mark.parametrize(
@@ -115,7 +115,7 @@ def test_each_peer_loop_closes_the_same_loop_as_rbfnn(key, tol):
     res = rbfnn.simulate(r, "pd", reference_for(r), duration=0.501, control_dt=1e-3)
     us, q = peer_run(key, r, seconds=0.5)
     assert us > 0
-    np.testing.assert_allclose(q, res.q[500], atol=tol)
+    np.testing.assert_allclose(q, res.q[500], rtol=0, atol=tol)
     assert np.abs(q - res.q[0]).max() > 5 * max(tol, 2e-3)  # the arm moved well past tol
 
 

@@ -112,9 +112,8 @@ def test_a_compact_result_keeps_both_ends_at_every_tick_and_the_viewer_rate_betw
 
 
 def test_saved_bytes_predicts_the_file(tmp_path):
-    from rbfnn.result import saved_bytes
-
     from rbfnn.bench.reference import reference_for
+    from rbfnn.result import saved_bytes
 
     arm = rbfnn.robots.load("ur5")
     ref = reference_for(arm)

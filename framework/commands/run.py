@@ -228,6 +228,12 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
     g.add_argument("--nominal-seed", type=int, default=0, help="seed of the per-link factors")
     g = pp.add_argument_group("output")
     g.add_argument("--out", default=None, help="output folder (default ./rbfnn-run/ROBOT-CTRL)")
+    g.add_argument(
+        "--full",
+        action="store_true",
+        help="keep every tick of result.npz in float64 (default: compact, every tick of the "
+        "first and last 20 s or two periods, 30 per second between them, float32)",
+    )
     g.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -321,11 +327,23 @@ class RunOutcome:
 
 def output_dir(args: argparse.Namespace, exp: Experiment) -> Path:
     """The output folder of ``--out`` (default ``./rbfnn-run/ROBOT-CTRL``), created and checked
-    writable (:func:`rbfnn.io.prepare_output_dir`) so that a bad one fails before the run."""
-    from ..io import prepare_output_dir
+    writable (:func:`rbfnn.io.prepare_output_dir`) so that a bad one fails before the run, as
+    does a run whose records would not fit in memory or whose result would not fit on disk."""
+    from ..engine.checks import check_memory
+    from ..io import check_free_space, prepare_output_dir
+    from ..result import saved_bytes
 
     default_out = Path("rbfnn-run") / f"{exp.robot.name}-{exp.config.controller}"
-    return prepare_output_dir(Path(args.out) if args.out else default_out, "--out")
+    out = prepare_output_dir(Path(args.out) if args.out else default_out, "--out")
+    c, robot = exp.config, exp.robot
+    ticks = int(round(c.duration / c.control_dt))
+    full = getattr(args, "full", False)
+    check_memory("rbfnn run", ticks, c.control_dt, robot.nq, robot.nv)
+    period = exp.trajectory.period
+    need = saved_bytes(ticks, c.control_dt, robot.nq, robot.nv, period=period, full=full)
+    hint = "a shorter --duration" + (", or leave out --full" if full else "")
+    check_free_space(out, need, "--out", hint)
+    return out
 
 
 def metrics_window(exp: Experiment, result: Result) -> tuple[float, bool]:
@@ -353,7 +371,7 @@ def execute(
     Parameters
     ----------
     args : argparse.Namespace
-        The options (``--out``, ``--quiet``).
+        The options (``--out``, ``--full``, ``--quiet``).
     exp : Experiment
         Built from the options (:func:`config_from_args`).
     callback : callable, optional
@@ -384,7 +402,7 @@ def execute(
     except SimulationInterrupted as exc:
         interrupted, result = exc, exc.result
     wall = time.perf_counter() - t0
-    files = {"result": result.save(out / "result.npz")}
+    files = {"result": result.save(out / "result.npz", full=getattr(args, "full", False))}
     metrics: dict[str, Any] = {}
     if len(result):  # no metrics of no ticks (Ctrl-C before the first)
         metrics = exp.metrics_doc(result)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-__all__ = ["register", "run", "run_labels"]
+__all__ = ["register", "run", "run_labels", "result_files"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -23,7 +23,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         f"--report the page is served until Ctrl-C, on {DEFAULT_HOST} by default; from another "
         f"machine use an SSH tunnel ({tunnel_command(login='USER@HOST')}) rather than --host.",
     )
-    p.add_argument("results", nargs="+", metavar="RESULT", help="saved result files (.npz)")
+    p.add_argument(
+        "results",
+        nargs="+",
+        metavar="RESULT",
+        help="saved results: .npz files, a run folder (rbfnn run --out: its result.npz) or a "
+        "folder of runs (rbfnn paper --out: its runs/*.npz)",
+    )
     p.add_argument(
         "--robot",
         metavar="NAME_OR_URDF",
@@ -113,6 +119,36 @@ def run_labels(files: list[str], results: list) -> list[str]:
     return out
 
 
+def result_files(paths: list[str]) -> list[str]:
+    """The result files that ``rbfnn view``'s arguments name, in order.
+
+    A file is itself; a folder is its ``result.npz`` (what ``rbfnn run --out`` writes), or else
+    its ``runs/*.npz`` by name (what ``rbfnn paper --out`` and the benchmarks write).
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        A folder with neither.
+    """
+    from ..errors import ParameterError
+
+    out: list[str] = []
+    for given in paths:
+        p = Path(given)
+        if not p.is_dir():
+            out.append(given)  # Result.load says what is wrong with a bad file
+        elif (p / "result.npz").is_file():
+            out.append(str(p / "result.npz"))
+        elif sorted((p / "runs").glob("*.npz")):
+            out += [str(f) for f in sorted((p / "runs").glob("*.npz"))]
+        else:
+            raise ParameterError(
+                f"{p}: a folder with no result.npz and no runs/*.npz; expected a folder written "
+                "by rbfnn run or rbfnn paper (--out), or .npz result files."
+            )
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
     from ..io import prepare_output_options
     from ..result import Result
@@ -120,8 +156,9 @@ def run(args: argparse.Namespace) -> int:
     from .viewer import cli_warnings, replay_note
 
     prepare_output_options(args, "html", "report")  # before the replay is built (slow)
-    loaded = [Result.load(f) for f in args.results]
-    runs = as_results(dict(zip(run_labels(args.results, loaded), loaded)))
+    files = result_files(args.results)
+    loaded = [Result.load(f) for f in files]
+    runs = as_results(dict(zip(run_labels(files, loaded), loaded)))
     # A run's own locks (meta["locked"]) come back by themselves; --lock adds to them.
     robot = resolve_robot(args.robot, runs, lock_joints=args.lock, cli=True)
     replay = {

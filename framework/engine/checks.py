@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     from rbfnn.robots import Robot
     from rbfnn.trajectories import PeriodicTrajectory
 
-__all__ = ["RunSetup", "check_run", "available_memory", "initial_state"]
+__all__ = ["RunSetup", "check_run", "check_memory", "available_memory", "initial_state"]
 
 #: Share of the available memory a run's records may take.
 MEMORY_SHARE = 0.8
@@ -84,6 +84,38 @@ def available_memory() -> int | None:
         return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (AttributeError, ValueError, OSError):
         return None
+
+
+def check_memory(
+    owner: str,
+    n_ticks: int,
+    dt: float,
+    nq: int,
+    nv: int,
+    batch: int = 1,
+    shared_ref: bool = False,
+    where: str = "--duration on the command line",
+) -> None:
+    """Refuse a run (or batch) whose records would not fit in the available memory.
+
+    ``where`` says where the duration is set, for the message.
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        The records need more than :data:`MEMORY_SHARE` of the available memory; the message
+        gives both sizes and the longest duration that fits.
+    """
+    need = record_bytes(n_ticks, nq, nv, batch, shared_ref=shared_ref)
+    have = available_memory()
+    if have is not None and need > MEMORY_SHARE * have:
+        fits = MEMORY_SHARE * have / need * n_ticks * dt
+        what = "run" if batch == 1 else f"batch of {batch} runs"
+        raise ParameterError(
+            f"The {what} ({owner}) would record {format_bytes(need)} in memory ({n_ticks:,} "
+            f"ticks, nv = {nv}) but {format_bytes(have)} are available; a 'duration' of at "
+            f"most {fits:.4g} s fits ({where})."
+        )
 
 
 def check_run(
@@ -168,15 +200,7 @@ def check_run(
                 f"nq={robot.nq}, nv={robot.nv}; expected the same arm."
             )
     shared = all(tr is trajs[0] for tr in trajs)
-    need = record_bytes(n_ticks, robot.nq, robot.nv, B, shared_ref=shared and batched)
-    have = available_memory()
-    if have is not None and need > MEMORY_SHARE * have:
-        fits = MEMORY_SHARE * have / need * n_ticks * dt
-        raise ParameterError(
-            f"The run of {owner} would record {format_bytes(need)} in memory ({n_ticks} ticks of "
-            f"{B} run(s), nv = {robot.nv}) but {format_bytes(have)} are available; a "
-            f"'duration' of at most {fits:.4g} s fits (--duration on the command line)."
-        )
+    check_memory(owner, n_ticks, dt, robot.nq, robot.nv, B, shared_ref=shared and batched)
     q0s = _initial(q0, robot.nq, "q0", owner, B, batched)
     v0s = _initial(v0, robot.nv, "v0", owner, B, batched)
     # The limits are checked here, and resolved per plant when the run starts.
