@@ -29,6 +29,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+
 import rbfnn
 from rbfnn.commands.args import name_list
 from rbfnn.experiment import ExperimentConfig, build, build_robot, build_trajectory

@@ -15,6 +15,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+
 from rbfnn.paper import PAPER_ROWS, PUBLISHED, paper_centers, run_paper
 from rbfnn.published import DIFFERENCES, load_centers, replay
 
@@ -65,6 +66,7 @@ if args.figure:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     from rbfnn.plots import COLORS, save_figure
 
     labels = [

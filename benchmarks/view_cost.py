@@ -39,6 +39,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import numpy as np  # noqa: E402
+
 import rbfnn  # noqa: E402
 from rbfnn.trajectories import Sinusoid, paper_trajectory  # noqa: E402
 from rbfnn.viz import MeshcatServer, ViewerWarning, live_view  # noqa: E402

@@ -9,6 +9,7 @@ K1, K2 and sigma come from the framework's defaults (see rbfnn.defaults).
 import argparse
 
 import numpy as np
+
 import rbfnn
 from rbfnn.trajectories import Sinusoid
 

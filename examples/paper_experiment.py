@@ -9,6 +9,7 @@ over the last 10 s. ``rbfnn paper`` does the same with figures and saved results
 import argparse
 
 import numpy as np
+
 import rbfnn
 from rbfnn.nodes import kmeans_centers, sample_zd
 from rbfnn.paper import PUBLISHED

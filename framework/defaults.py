@@ -25,6 +25,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+
 from rbfnn.trajectories.limits import reference_torques, sample_period
 
 from .nodes import default_sigma

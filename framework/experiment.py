@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
 from rbfnn.trajectories.fourier import DEFAULT_HARMONICS, DEFAULT_PERIOD
 
 from .controllers import CONTROLLERS, Controller, make_controller

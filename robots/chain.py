@@ -44,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+
 from rbfnn.errors import ParameterError
 from rbfnn.validation import check_choice, check_int
 

@@ -11,6 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin
+
 from rbfnn.errors import ParameterError
 
 from .robot import Robot

@@ -8,6 +8,7 @@ random factor per link, as a nominal model that differs from the plant.
 from __future__ import annotations
 
 import numpy as np
+
 from rbfnn.errors import ParameterError
 
 from .robot import Robot, _check_mass_scale, _with_scaled_inertias

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
 from rbfnn.errors import URDFError
 
 from .robot import Robot

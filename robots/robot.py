@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+
 from rbfnn.errors import ParameterError, URDFError
 
 from .urdf_check import read_urdf

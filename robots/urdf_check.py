@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 from lxml import etree
+
 from rbfnn.errors import URDFError
 
 __all__ = ["read_urdf", "CheckedURDF", "resolve_mesh", "replace_missing_meshes"]

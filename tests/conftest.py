@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 import rbfnn
 from rbfnn.trajectories import paper_trajectory
 

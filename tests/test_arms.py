@@ -8,6 +8,7 @@ import warnings
 import numpy as np
 import pinocchio as pin
 import pytest
+
 import rbfnn
 from rbfnn.errors import ParameterError, URDFError
 from rbfnn.robots import ROBOTS, load, perturbed, robot_data_dir, tool_frame, with_payload

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+
 import rbfnn
 from rbfnn.bench.speed import aba_us, step_us
 from rbfnn.cli import main

@@ -7,8 +7,9 @@ import warnings
 import numpy as np
 import pinocchio as pin
 import pytest
-import rbfnn
 import yourdfpy
+
+import rbfnn
 from rbfnn.bench.speed import ZeroTorque  # commands nothing: the plant moves freely
 from rbfnn.errors import ParameterError
 from rbfnn.robots import chain, chain_spec, chain_urdf

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 import rbfnn
 import rbfnn.bench.scaling
 import rbfnn.bench.speed

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 import rbfnn
 from rbfnn.errors import ParameterError
 from rbfnn.trajectories import Sinusoid

@@ -18,9 +18,10 @@ import textwrap
 
 import numpy as np
 import pytest
+from scipy.integrate import quad
+
 import rbfnn
 from rbfnn.batch import simulate_batch
-from scipy.integrate import quad
 
 K1, K2 = [10.0, 6.0], [3.0, 1.8]
 

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+
 import rbfnn
 from rbfnn.cli import main
 from rbfnn.defaults import (

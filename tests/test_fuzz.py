@@ -14,10 +14,11 @@ import os
 import warnings
 
 import numpy as np
-import rbfnn
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from lxml import etree
+
+import rbfnn
 from rbfnn.errors import RbfnnError
 from rbfnn.robots import PAPER_URDF
 from rbfnn.trajectories import Sinusoid

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+
 from rbfnn.cli import main
 from rbfnn.paper import PAPER_ROWS, PUBLISHED, format_table, paper_controller
 

@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 from conftest import shared_paper_file
+
 from rbfnn.cli import main
 from rbfnn.errors import ParameterError
 from rbfnn.paper import PUBLISHED

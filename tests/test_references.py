@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import rbfnn
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+import rbfnn
 from rbfnn.errors import ParameterError, TrajectoryError
 from rbfnn.nodes import (
     comparable_lattice,

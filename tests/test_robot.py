@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 import rbfnn
 from rbfnn.errors import URDFError
 

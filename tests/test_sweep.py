@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 import rbfnn
 from rbfnn.errors import ParameterError
 from rbfnn.plots import sweep_heatmap

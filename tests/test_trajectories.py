@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from rbfnn.errors import ParameterError, TrajectoryError
 from rbfnn.nodes import kmeans_centers, lattice_centers, sample_zd
 from rbfnn.trajectories import (

@@ -19,9 +19,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-import rbfnn
 import umsgpack
 from browser import arm_reference, load_ur5
+
+import rbfnn
 from rbfnn.errors import ParameterError, ViewerError
 from rbfnn.trajectories import paper_trajectory
 
@@ -650,6 +651,7 @@ def test_replay_of_a_result_with_non_finite_rows_stays_finite(paper):
 def test_fast_transform_packing_equals_meshcats(path):
     from meshcat.commands import SetTransform
     from meshcat.path import Path as MPath
+
     from rbfnn.viz.windows import TransformPacker, pack
 
     T = np.random.default_rng(1).normal(size=(4, 4))

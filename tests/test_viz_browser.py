@@ -18,8 +18,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import rbfnn
 from browser import Chromium, arm_pixels, arm_reference, load_panda, load_ur5, require_chromium
+
+import rbfnn
 from rbfnn.trajectories import paper_trajectory
 
 viz = pytest.importorskip("rbfnn.viz")

@@ -12,6 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike
+
 from rbfnn.errors import TrajectoryError
 from rbfnn.validation import finite_array, fmt
 

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
+
 from rbfnn.errors import ParameterError, TrajectoryError
 from rbfnn.validation import check_int
 

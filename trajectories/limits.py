@@ -6,6 +6,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
+
 from rbfnn.errors import ParameterError, TrajectoryError
 
 from .base import PeriodicTrajectory

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike
+
 from rbfnn.errors import TrajectoryError
 
 from .base import PeriodicTrajectory, _check_period, _finite_array, check_periodic

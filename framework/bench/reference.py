@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+
 from rbfnn.trajectories import Sinusoid
 
 __all__ = ["reference_for"]

@@ -11,7 +11,11 @@ whatever n is. This benchmark measures it on generated n-joint chains
   by default) is ``feasible``, and is also run: ``kmeans_s`` (placing the
   nodes), ``step_us`` (the closed-loop tick, 1 kHz by default), ``controller_us`` (the
   controller's step alone) and ``mate_max`` (the largest joint's MATE over the last period,
-  after a fixed number of periods).
+  after a fixed number of periods);
+- a scheme of more than :data:`PROBE_NODES` nodes is first timed on :data:`PROBE_TICKS` ticks.
+  When the full run would take longer than ``time_budget`` seconds (the 531,441-node lattice
+  at n = 4 would take about 8 minutes), the row keeps that timing, ``ticks`` says how many
+  were run, and it has no MATE: it was not run to convergence.
 
 Every row also gives its reference's ``amplitude`` (the largest half-range of a joint over one
 period, rad): the random reference keeps the torque it needs within the effort limits, so long
@@ -28,6 +32,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
+
 from rbfnn.trajectories.limits import sample_period
 
 __all__ = [
@@ -55,7 +60,13 @@ COLUMNS = (
     "feasible",
     "robot",
     "amplitude",
+    "ticks",
 )
+
+#: Schemes with more nodes than this are timed on a short run first.
+PROBE_NODES = 10_000
+#: Ticks of that short run.
+PROBE_TICKS = 1000
 
 
 def _scheme_param(scheme: str) -> int:
@@ -93,11 +104,13 @@ def scaling_row(
     budget: float,
     max_nodes: int = 2_000_000,
     trajectory=None,
+    time_budget: float = 60.0,
 ) -> dict[str, Any]:
     """Measure one (arm, scheme) row (see the module notes).
 
     ``trajectory`` defaults to ``rbfnn run``'s reference for the arm (pass it to share one
-    between the schemes of an arm).
+    between the schemes of an arm). ``time_budget``: seconds of simulation a large scheme may
+    take before it is only timed on a short run.
     """
     from ..controllers import RBFNN
     from ..simulator import simulate
@@ -116,6 +129,7 @@ def scaling_row(
         "mate_max": float("nan"),
         "feasible": bool(mem <= budget and nodes <= max_nodes),
         "robot": robot.name,
+        "ticks": 0,
     }
     traj = trajectory or _reference(robot)
     q = sample_period(traj, 1024)[0]
@@ -130,11 +144,26 @@ def scaling_row(
     t0 = time.perf_counter()
     ctrl.setup(robot, traj, dt)
     row["kmeans_s"] = time.perf_counter() - t0
-    res = simulate(
-        robot, ctrl, traj, periods * traj.period, control_dt=dt, setup=False, on_divergence="return"
+    duration = periods * traj.period
+    full = True
+    if nodes > PROBE_NODES:
+        probe = simulate(
+            robot, ctrl, traj, PROBE_TICKS * dt, control_dt=dt, setup=False, on_divergence="return"
+        )
+        estimate = probe.meta["wall_s"] / max(1, len(probe)) * duration / dt
+        full = estimate <= time_budget
+        if full:
+            ctrl.reset()
+    res = (
+        probe
+        if not full
+        else simulate(
+            robot, ctrl, traj, duration, control_dt=dt, setup=False, on_divergence="return"
+        )
     )
+    row["ticks"] = len(res)
     row["step_us"] = res.meta["wall_s"] / max(1, len(res)) * 1e6
-    if res.status == "success":
+    if full and res.status == "success":
         row["mate_max"] = float(max(res.metrics(traj.period)["MATE"]))
     row["controller_us"] = _controller_us(ctrl, traj, robot, dt, float(res.t[-1]))
     return row
@@ -164,10 +193,13 @@ def run_scaling(
     periods: float = 10.0,
     rate: float = 1000.0,
     budget: float = 8 * 2**30,
+    time_budget: float = 60.0,
     log: Callable[[str], Any] = print,
 ) -> list[dict[str, Any]]:
-    """All rows: generated chains of each n in ``dofs``, then the real ``arms``."""
+    """All rows: generated chains of each n in ``dofs``, then the real ``arms``
+    (``time_budget``: see :func:`scaling_row`)."""
     import sklearn.cluster  # noqa: F401  (imported once here, not inside the first timing)
+
     from rbfnn.robots import chain, load
 
     rows = []
@@ -179,13 +211,20 @@ def run_scaling(
         for scheme in schemes:
             t0 = time.perf_counter()
             row = scaling_row(
-                robot, scheme, periods=periods, rate=rate, budget=budget, trajectory=traj
+                robot,
+                scheme,
+                periods=periods,
+                rate=rate,
+                budget=budget,
+                trajectory=traj,
+                time_budget=time_budget,
             )
             rows.append(row)
             log(
                 f"{name:>8s} n={row['n']:<3d} {scheme:9s} nodes={_nodes_text(row['nodes']):>12s} "
                 + (
                     f"step {row['step_us']:8.1f} us  MATE {row['mate_max']:.2e} rad"
+                    + ("" if np.isfinite(row["mate_max"]) else f" (timed on {row['ticks']} ticks)")
                     if row["feasible"]
                     else "infeasible (memory budget)"
                     if row["memory_bytes"] > budget
@@ -238,7 +277,11 @@ def scaling_markdown(rows: list[dict[str, Any]]) -> str:
             f"{_bytes(r['memory_bytes'])} | "
             + (
                 f"{r['kmeans_s']:.2f} | {r['step_us']:.1f} | {r['controller_us']:.1f} | "
-                f"{r['mate_max']:.2e}"
+                + (
+                    f"{r['mate_max']:.2e}"
+                    if np.isfinite(r["mate_max"])
+                    else f"- (timed on {r['ticks']:,} ticks)"
+                )
                 if fin
                 else "- | - | - | -"
             )

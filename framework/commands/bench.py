@@ -42,7 +42,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "with m = 20 and m = 50 against the lattice with 3 levels per input. The lattice is "
         "run while its centres and weights fit the memory budget and it has at most 2,000,000 "
         "nodes; past either, its node count and memory are still reported, with feasible = "
-        "false. Writes DIR/scaling.csv, "
+        "false. A scheme of more than 10,000 nodes whose run would take longer than "
+        "--time-budget is timed on 1000 ticks and has no MATE. Writes DIR/scaling.csv, "
         "DIR/scaling.md and log-scale PNG plots.",
     )
     sc.add_argument(
@@ -69,6 +70,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=positive_float,
         default=8.0,
         help="memory budget for a scheme's centres and weights (default 8 GiB)",
+    )
+    sc.add_argument(
+        "--time-budget",
+        type=positive_float,
+        default=60.0,
+        help="seconds of simulation a large scheme's row may take before it is only timed on "
+        "a short run (default 60)",
     )
     sc.add_argument("--out", default="rbfnn-scaling", help="output folder")
     sc.set_defaults(func=_scaling)
@@ -118,7 +126,12 @@ def _scaling(args: argparse.Namespace) -> int:
     out = prepare_output_dir(args.out, "--out")  # before the runs
     budget = args.budget_gib * 2**30
     rows = run_scaling(
-        args.dofs, arms=args.arms, periods=args.periods, rate=args.rate, budget=budget
+        args.dofs,
+        arms=args.arms,
+        periods=args.periods,
+        rate=args.rate,
+        budget=budget,
+        time_budget=args.time_budget,
     )
     write_text(out / "scaling.csv", to_csv(rows))
     md = scaling_markdown(rows)

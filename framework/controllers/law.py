@@ -49,6 +49,16 @@ class SwitchingDelta:
         ``W0``, ``W0^2`` and ``W0 (1 - BOUND_MARGIN)`` (shapes (), (R, 1) and (R,) when stacked).
     stacked : bool
         Whether this is the law of R runs.
+    step : callable
+        ``step(W, S, e2, bound, switched, s_norm=None) -> (ff, bound)``: the network's output
+        ``W^T S`` (N m, shape (nv,) or (R, nv)) from the weights before the update, then one
+        step of the law on ``W`` in place. ``W`` is one run's (m, nv) weights in Fortran order
+        (column ``i`` drives joint ``i``; BLAS ``dger`` updates it in place) or R runs' (R, nv,
+        m), C-contiguous; ``S`` (m,) or (R, m) is this tick's ``S(Z_d)``; ``e2`` (nv,) or (R,
+        nv) the composite error ``e1' + K1 e1``; ``bound`` an upper bound on the largest
+        column norm before the step (a float, or (R,)), returned updated; ``switched`` (int,
+        like ``e2``) counts the ticks each column spent switched on, in place; ``s_norm`` (R,)
+        is ``||S||`` per run, precomputed with a batch's features.
 
     Notes
     -----
@@ -65,6 +75,7 @@ class SwitchingDelta:
         self.w0 = float(w0)
         self.w0sq = self.w0**2
         self.w0_check = self.w0 * (1.0 - BOUND_MARGIN)
+        self.step = self._step_one
 
     @classmethod
     def stack(cls, laws: Sequence[SwitchingDelta]) -> SwitchingDelta:
@@ -76,6 +87,7 @@ class SwitchingDelta:
         out.w0 = np.array([law.w0 for law in laws], dtype=float)
         out.w0sq = (out.w0**2).reshape(-1, 1)
         out.w0_check = np.array([law.w0_check for law in laws], dtype=float)
+        out.step = out._step_stacked
         return out
 
     def max_norm(self, W: np.ndarray) -> float | np.ndarray:
@@ -84,55 +96,26 @@ class SwitchingDelta:
             return np.sqrt(np.einsum("rnm,rnm->rn", W, W).max(axis=1))
         return float(np.sqrt(np.einsum("ij,ij->j", W, W).max()))
 
-    def step(
-        self,
-        W: np.ndarray,
-        S: np.ndarray,
-        e2: np.ndarray,
-        bound: float | np.ndarray,
-        switched: np.ndarray,
-        s_norm: np.ndarray | None = None,
-    ) -> tuple[np.ndarray, float | np.ndarray]:
-        """The network's output ``W^T S``, then one step of the law on ``W`` in place.
-
-        Parameters
-        ----------
-        W : numpy.ndarray, shape (m, nv) or (R, nv, m)
-            Weights: one run's in Fortran order (column ``i`` drives joint ``i``, updated in
-            place by BLAS ``dger``), or R runs' C-contiguous, row ``i`` of each for joint ``i``.
-        S : numpy.ndarray, shape (m,) or (R, m)
-            ``S(Z_d)`` of this tick.
-        e2 : numpy.ndarray, shape (nv,) or (R, nv)
-            Composite error ``e1' + K1 e1``.
-        bound : float or numpy.ndarray, shape (R,)
-            Upper bound on the largest column norm before this step.
-        switched : numpy.ndarray of int, shape (nv,) or (R, nv)
-            Ticks each column spent switched on; incremented in place.
-        s_norm : numpy.ndarray, shape (R,), optional
-            ``||S||`` per run when stacked (precomputed with the features).
-
-        Returns
-        -------
-        ff : numpy.ndarray, shape (nv,) or (R, nv)
-            Feedforward torque from the weights before the update, N m.
-        bound : float or numpy.ndarray, shape (R,)
-            The bound after the update.
-        """
+    def _step_stacked(self, W, S, e2, bound, switched, s_norm=None):
+        # R runs: batched products on (R, nv, m).
         ge2 = self.rate * e2
-        if self.stacked:
-            ff = np.matmul(W, S[:, :, None])[:, :, 0]
-            check = bound >= self.w0_check
-            exact = check.any()
-            if exact:
-                on = (np.einsum("rnm,rnm->rn", W, W) >= self.w0sq) & check[:, None]
-                if on.any():
-                    switched += on
-                    W -= (self.leak * on)[:, :, None] * W
-            W += ge2[:, :, None] * S[:, None, :]
-            bound = bound + np.sqrt(np.einsum("rn,rn->r", ge2, ge2)) * s_norm
-            if exact:
-                bound = np.where(check, self.max_norm(W), bound)
-            return ff, bound
+        ff = np.matmul(W, S[:, :, None])[:, :, 0]
+        check = bound >= self.w0_check
+        exact = check.any()
+        if exact:
+            on = (np.einsum("rnm,rnm->rn", W, W) >= self.w0sq) & check[:, None]
+            if on.any():
+                switched += on
+                W -= (self.leak * on)[:, :, None] * W
+        W += ge2[:, :, None] * S[:, None, :]
+        bound = bound + np.sqrt(np.einsum("rn,rn->r", ge2, ge2)) * s_norm
+        if exact:
+            bound = np.where(check, self.max_norm(W), bound)
+        return ff, bound
+
+    def _step_one(self, W, S, e2, bound, switched, s_norm=None):
+        # One run: BLAS gemv, and dger updating W (Fortran order) in place.
+        ge2 = self.rate * e2
         ff = S.dot(W)  # ndarray.dot: on vectors this small the matmul ufunc costs twice as much
         if bound >= self.w0_check:
             on = np.einsum("ij,ij->j", W, W) >= self.w0sq

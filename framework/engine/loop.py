@@ -72,11 +72,9 @@ def execute(run: RunSetup) -> list[Result]:
     accel, add, error, model = plant.accel, plant.add, plant.error, robot.model
     kernel = batch_kernel(run.ctrls) if batched else OneRun(run.ctrls[0])
     step, check, states = kernel.step, kernel.check, kernel.states
-    integrate = INTEGRATORS[run.integrator]
     substeps = run.substeps
-    # Step sizes as arrays: array * array is cheaper than float * array in NumPy.
-    h1 = np.full(v.shape, dt / substeps)
-    h = (h1, 0.5 * h1, h1 / 6.0)
+    # The step size as an array: array * array is cheaper than float * array in NumPy.
+    integrate = INTEGRATORS[run.integrator](accel, add, np.full(v.shape, dt / substeps))
     callback, cb_every = run.callback, run.callback_every
     bar = progress_sink(run.progress, n_ticks * dt, run.owner)
     live = np.ones(B, dtype=bool)
@@ -119,7 +117,7 @@ def execute(run: RunSetup) -> list[Result]:
                 if callback is not None and k % cb_every == 0:
                     callback = _call_safely(callback, k * dt, q, np.broadcast_to(QD[j], q.shape))
                 for _ in range(substeps):
-                    q, v = integrate(q, v, tau, h, accel, add)
+                    q, v = integrate(q, v, tau)
             for b, tick, joint in rec.close_chunk(base, stop, run.vbound, q, v, live):
                 done[b], bad_joint[b], live[b] = tick, joint, False
             if bar is not None:

@@ -419,6 +419,7 @@ def build_replay(
         ArmGeometry,
         check_names,
         frame_camera,
+        grid_offsets,
         label_object,
         label_transform,
         view_direction,
@@ -458,8 +459,9 @@ def build_replay(
     hi_all = np.max([b[1] for b in boxes], axis=0)
     direction, side = view_direction(lo_all, hi_all)
     width = max(float(np.abs((hi_all - lo_all) @ side)), 0.1)
-    offsets = [(i - (len(runs) - 1) / 2) * 1.25 * width * side for i in range(len(runs))]
     label_size = 0.35 * width
+    labelled = label_size if len(runs) > 1 else 0.0
+    offsets = grid_offsets(len(runs), lo_all, hi_all, side, labelled)
     lo = np.min([b[0] + o for b, o in zip(boxes, offsets)], axis=0)
     hi = np.max([b[1] + o for b, o in zip(boxes, offsets)], axis=0)
     if len(runs) > 1:

@@ -35,6 +35,7 @@ __all__ = [
     "ArmGeometry",
     "Camera",
     "frame_camera",
+    "grid_offsets",
     "ROOT",
     "GHOST_COLOR",
     "TRAIL_COLOR",
@@ -318,6 +319,47 @@ def view_direction(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarr
     d = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
     side = np.array([-math.sin(az), math.cos(az), 0.0])
     return d, side
+
+
+def grid_offsets(
+    n: int, lo: np.ndarray, hi: np.ndarray, side: np.ndarray, label: float = 0.0
+) -> list[np.ndarray]:
+    """Where to put ``n`` copies of the box ``[lo, hi]`` (m) so that a camera shows them large.
+
+    The copies stand in a grid that faces the camera: columns along ``side`` (the view's
+    horizontal axis), rows one above the other. The number of columns is the one that lets a
+    :data:`ASPECT` view show the copies largest: six arms as wide as they are tall make two
+    rows of three, not a strip of six.
+
+    Parameters
+    ----------
+    n : int
+    lo, hi : numpy.ndarray, shape (3,)
+        The box of one copy, m.
+    side : numpy.ndarray, shape (3,)
+        The view's horizontal axis (unit).
+    label : float
+        Height of a label above each copy, m.
+
+    Returns
+    -------
+    list of numpy.ndarray, shape (3,)
+        One offset per copy, row by row; the grid is centred on the origin.
+    """
+    width = 1.25 * max(float(np.abs((hi - lo) @ side)), 0.1)
+    height = 1.15 * (max(float(hi[2] - lo[2]), 0.1) + 1.2 * label)
+    best = (-1.0, 1, n)
+    for cols in range(1, n + 1):
+        rows = -(-n // cols)
+        scale = min(ASPECT / (cols * width), 1.0 / (rows * height))
+        if scale > best[0] * (1 + 1e-9):
+            best = (scale, cols, rows)
+    _, cols, rows = best
+    up = np.array([0.0, 0.0, 1.0])
+    return [
+        (i % cols - (cols - 1) / 2) * width * side + ((rows - 1) / 2 - i // cols) * height * up
+        for i in range(n)
+    ]
 
 
 def frame_camera(
