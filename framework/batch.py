@@ -17,6 +17,7 @@ import numpy as np
 
 from .controllers import Controller
 from .engine import Plant, check_run, execute
+from .engine.checks import OPTIONS
 from .result import Result
 
 if TYPE_CHECKING:
@@ -94,6 +95,7 @@ def simulate_batch(
     rbfnn.errors.ParameterError
         As :func:`rbfnn.simulate`, before any work is done.
     """
+    options = {k: v for k, v in locals().items() if k in OPTIONS}
     run = check_run(
         "simulate_batch",
         robot,
@@ -101,21 +103,7 @@ def simulate_batch(
         trajectory,
         duration,
         batched=True,
-        control_dt=control_dt,
-        substeps=substeps,
-        integrator=integrator,
-        q0=q0,
-        v0=v0,
         plants=plants,
-        velocity_bound=velocity_bound,
-        on_divergence=on_divergence,
-        torque_limit=torque_limit,
-        record_state_every=record_state_every,
-        callback=callback,
-        callback_every=callback_every,
-        progress=progress,
-        setup=setup,
-        chunk=chunk,
-        threads=threads,
+        **options,
     )
     return execute(run)

@@ -33,7 +33,13 @@ __all__ = [
 def format_bytes(n: float) -> str:
     """A byte count for a message, in binary units: ``"112 MiB"``, ``"42.6 PiB"``."""
     n = float(n)
-    for unit, size in (("PiB", 2**50), ("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20)):
+    for unit, size in (
+        ("EiB", 2**60),
+        ("PiB", 2**50),
+        ("TiB", 2**40),
+        ("GiB", 2**30),
+        ("MiB", 2**20),
+    ):
         if n >= size:
             return f"{n / size:.3g} {unit}"
     if n >= 1024:

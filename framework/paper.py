@@ -325,7 +325,11 @@ def format_table(
 
 
 def write_outputs(
-    run: PaperRun, out: Path, *, figures: Callable[[PaperRun, Path], list[Path]] | None = None
+    run: PaperRun,
+    out: Path,
+    *,
+    figures: Callable[[PaperRun, Path], list[Path]] | None = None,
+    full: bool = False,
 ) -> dict[str, Any]:
     """Write ``results.json``, ``table.md``, the figures and the runs into ``out``.
 
@@ -337,6 +341,9 @@ def write_outputs(
     figures : callable, optional
         ``figures(run, out)`` draws the PNG figures and returns their paths (``rbfnn paper``
         passes :func:`rbfnn.plots.paper_figures`); None draws none.
+    full : bool
+        Save every tick of the runs in float64 (default compact, see
+        :meth:`rbfnn.Result.save`).
 
     Returns
     -------
@@ -358,7 +365,7 @@ def write_outputs(
     }
     t0 = time.perf_counter()
     for name, res in run.results.items():
-        res.save(out / "runs" / f"{name}.npz")
+        res.save(out / "runs" / f"{name}.npz", full=full)
     doc["timing"]["save_s"] = time.perf_counter() - t0
     if figures is not None:
         t0 = time.perf_counter()

@@ -15,6 +15,7 @@ import numpy as np
 
 from .controllers import Controller
 from .engine import INTEGRATORS, Plant, check_run, execute
+from .engine.checks import OPTIONS
 from .errors import SimulationDiverged, SimulationInterrupted
 from .result import Result
 
@@ -113,6 +114,7 @@ def simulate(
     Called from the main thread, the run holds BLAS to one thread (see
     :func:`rbfnn.parallel.one_blas_thread`): spinning BLAS threads would slow its loop.
     """
+    options = {k: v for k, v in locals().items() if k in OPTIONS}
     run = check_run(
         "simulate",
         robot,
@@ -120,20 +122,8 @@ def simulate(
         [trajectory],
         duration,
         batched=False,
-        control_dt=control_dt,
-        substeps=substeps,
-        integrator=integrator,
-        q0=q0,
-        v0=v0,
         plants=None if plant is None else [plant],
-        velocity_bound=velocity_bound,
-        on_divergence=on_divergence,
-        torque_limit=torque_limit,
-        record_state_every=record_state_every,
-        callback=callback,
-        callback_every=callback_every,
-        progress=progress,
-        setup=setup,
-        chunk=chunk,
+        threads=1,
+        **options,
     )
     return execute(run)[0]

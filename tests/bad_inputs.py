@@ -7,6 +7,7 @@ from what the framework does: a test regenerates it and compares.
 
 from __future__ import annotations
 
+import re
 import sys
 import warnings
 from collections.abc import Callable
@@ -35,6 +36,9 @@ class Case:
     outcome: str
     match: str
     run: Callable[[], object]
+    #: (pattern, replacement) for the part of the message that depends on the machine (its
+    #: free memory), so that the generated page is the same on every machine.
+    mask: tuple[str, str] | None = None
 
 
 def _urdf(file: str) -> Callable[[], object]:
@@ -48,6 +52,12 @@ def _paper():
 def _simulate(ctrl, duration=1.0, **kw):
     robot, traj = _paper()
     return rbfnn.simulate(robot, ctrl, traj, duration, control_dt=0.01, **kw)
+
+
+def _view_files(paths):
+    from rbfnn.commands.view import result_files
+
+    return result_files(paths)
 
 
 def _ramp(t):
@@ -399,6 +409,30 @@ OTHER_CASES = [
         lambda: rbfnn.published.load_centers(CORPUS),
     ),
     Case(
+        "duration of 1e15 s",
+        "a run whose records would not fit in memory",
+        "ParameterError",
+        r"would record 11\.1 EiB in memory \(100,000,000,000,000,000 ticks, nv = 2\) but .* are "
+        r"available; a 'duration' of at most .* s fits",
+        lambda: _simulate("pd", duration=1e15),
+        (r"but [\d.]+ \w+ are available; a 'duration' of at most \S+ s",
+         "but MEMORY are available; a 'duration' of at most D s"),
+    ),
+    Case(
+        "chain100000",
+        "a generated chain of 100,000 joints",
+        "ParameterError",
+        "must be at most 256 joints",
+        lambda: rbfnn.robots.load("chain100000"),
+    ),
+    Case(
+        "rbfnn view docs/",
+        "a folder to view that holds no results",
+        "ParameterError",
+        r"docs: a folder with no result.npz and no runs/\*.npz",
+        lambda: _view_files(["docs"]),
+    ),
+    Case(
         "junk result file",
         "Result.load of a file that is not a .npz",
         "ParameterError",
@@ -459,6 +493,8 @@ def table() -> str:
     ]
     for case in CASES:
         kind, msg = run_case(case)
+        if case.mask is not None:
+            msg = re.sub(*case.mask, msg)
         msg = msg.replace("|", "\\|").replace("\n", " ")
         lines.append(f"| `{case.name}` | {case.what} | {kind} | {msg} |")
     return "\n".join(lines) + "\n"

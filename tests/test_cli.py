@@ -400,3 +400,51 @@ def test_version(capsys):
         main(["--version"])
     assert info.value.code == 0
     assert capsys.readouterr().out.strip() == f"rbfnn {version('rbfnn')}"
+
+
+# ----------------------------------------------------------------- runs that cannot fit
+@pytest.mark.parametrize(
+    "argv, says",
+    [
+        (["run", "--robot", "ur5", "--duration", "1e12"], r"would record 341 PiB in memory"),
+        (["run", "--robot", "chain100000"], "must be at most 256 joints"),
+    ],
+)
+def test_runs_that_cannot_fit_fail_at_once_in_one_line(argv, says, tmp_path, capsys, monkeypatch):
+    import re
+
+    monkeypatch.setattr(Experiment, "run", never)  # refused before any simulation
+    assert main([*argv, "--out", str(tmp_path / "out")]) == 2
+    line = one_line(capsys)
+    assert line.startswith("rbfnn: error: ") and re.search(says, line), line
+
+
+def test_an_output_the_disk_cannot_hold_is_refused_before_the_run(tmp_path, capsys, monkeypatch):
+    import shutil
+
+    free = shutil.disk_usage(tmp_path)._replace(free=10_000)
+    monkeypatch.setattr(shutil, "disk_usage", lambda path: free)
+    monkeypatch.setattr(Experiment, "run", never)
+    assert main(RUN + ["--duration", "5", "--out", str(tmp_path)]) == 2
+    assert "has 9.77 KiB free but the output needs" in one_line(capsys)
+
+
+def test_rbfnn_view_takes_a_run_folder_a_paper_folder_and_files(tmp_path, capsys):
+    run = tmp_path / "run"
+    assert main(RUN + ["--duration", "0.2", "--out", str(run)]) == 0
+    paper = tmp_path / "paper"
+    for name in ("PID", "MBFF"):
+        res = rbfnn.Result.load(run / "result.npz")
+        res.save(paper / "runs" / f"{name}.npz")
+    capsys.readouterr()
+    for given, runs in (([run], 1), ([paper], 2), ([run / "result.npz", paper], 3)):
+        html = tmp_path / f"replay{runs}.html"
+        assert main(["view", *map(str, given), "--html", str(html)]) == 0, capsys.readouterr().err
+        assert html.stat().st_size > 10_000
+    from rbfnn.commands.view import result_files
+
+    files = result_files([str(run), str(paper)])
+    assert files == [str(run / "result.npz"), str(paper / "runs" / "MBFF.npz"),
+                     str(paper / "runs" / "PID.npz")]  # fmt: skip
+    assert main(["view", str(tmp_path), "--html", str(tmp_path / "x.html")]) == 2
+    assert "a folder with no result.npz and no runs/*.npz" in one_line(capsys)

@@ -137,9 +137,9 @@ def test_a_real_sigint_to_rbfnn_run_keeps_the_ticks_done(tmp_path):
         run = Experiment.run
 
         def announced(self, **kw):
-            # The loop has started once the first callback runs: say so on stderr.
+            # Say on stderr when the loop has done its first 0.1 s.
             def ready(t, q, q_des, said=[]):
-                if not said:
+                if t >= 0.1 and not said:
                     print("loop started", file=sys.stderr, flush=True)
                     said.append(1)
             kw["callback"] = kw.get("callback") or ready
@@ -155,7 +155,7 @@ def test_a_real_sigint_to_rbfnn_run_keeps_the_ticks_done(tmp_path):
     assert done.returncode == 130, done.stderr
     assert "rbfnn: interrupted: The simulation was interrupted at t = " in done.stderr
     doc = json.loads((out / "run.json").read_text())
-    assert doc["status"] == "interrupted" and 0 < doc["ticks"] < 600_000
+    assert doc["status"] == "interrupted" and 100 <= doc["ticks"] < 600_000
     res = rbfnn.Result.load(out / "result.npz")
     assert res.status == "interrupted" and res.meta["storage"]["ticks"] == doc["ticks"]
 
@@ -229,5 +229,5 @@ def test_one_set_of_messages_for_both_entries(paper_robot, paper_traj):
             call(duration=1.0, integrator="rk45")
         with pytest.raises(rbfnn.ParameterError, match=f"'on_divergence' parameter of {owner}"):
             call(duration=1.0, on_divergence="ignore")
-        with pytest.raises(rbfnn.ParameterError, match=r"would record .* PiB in memory"):
+        with pytest.raises(rbfnn.ParameterError, match=r"would record .* [PE]iB in memory"):
             call(duration=1e15)

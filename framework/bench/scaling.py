@@ -170,7 +170,14 @@ def scaling_row(
 
 
 def _controller_us(ctrl, traj, robot, dt: float, t_end: float, calls: int = 2000) -> float:
-    """Median time of the controller's per-tick step alone, on real features and errors."""
+    """Median time of the controller's per-tick step alone, on real features and errors.
+
+    At most as many calls as :data:`~rbfnn.engine.kernels.FEATURE_BUDGET` holds features for
+    (a 531,441-node lattice's 2000 rows would take 8.5 GB), and at least 20.
+    """
+    from ..engine.kernels import FEATURE_BUDGET
+
+    calls = max(20, min(calls, FEATURE_BUDGET // max(1, ctrl.feature_bytes)))
     t = t_end + np.arange(calls) * dt
     qd, vd, ad = traj.evaluate(t)
     F = ctrl.features(t, qd, vd, ad)

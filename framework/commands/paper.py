@@ -57,6 +57,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "6300 samples)",
     )
     pp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    pp.add_argument(
+        "--full",
+        action="store_true",
+        help="keep every tick of runs/*.npz in float64 (default: compact, every tick of the "
+        "first and last 20 s, 33 per second between them, float32)",
+    )
     pp.add_argument("--quiet", action="store_true", help="no progress bar")
     from . import viewer
 
@@ -79,7 +85,8 @@ def run(args: argparse.Namespace) -> int:
     result = run_paper(
         duration=args.duration, jobs=args.jobs, progress=not args.quiet, centers=centers
     )
-    doc = write_outputs(result, out, figures=None if args.no_figures else paper_figures)
+    figures = None if args.no_figures else paper_figures
+    doc = write_outputs(result, out, figures=figures, full=args.full)
     _print_correct(result, out, doc, t0)
     if args.view or args.html or args.report is not None:
         from rbfnn.robots import paper_arm

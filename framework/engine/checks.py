@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     from rbfnn.robots import Robot
     from rbfnn.trajectories import PeriodicTrajectory
 
-__all__ = ["RunSetup", "check_run", "check_memory", "available_memory", "initial_state"]
+__all__ = ["OPTIONS", "RunSetup", "check_run", "check_memory", "available_memory", "initial_state"]
 
 #: Share of the available memory a run's records may take.
 MEMORY_SHARE = 0.8
@@ -34,9 +34,34 @@ MEMORY_SHARE = 0.8
 DIVERGENCE = ("raise", "return")
 
 
+#: The keyword options of :func:`rbfnn.simulate` and :func:`rbfnn.batch.simulate_batch` that
+#: :func:`check_run` takes as they are given (the entries' signatures hold their defaults).
+OPTIONS = (
+    "control_dt",
+    "substeps",
+    "integrator",
+    "q0",
+    "v0",
+    "velocity_bound",
+    "on_divergence",
+    "torque_limit",
+    "record_state_every",
+    "callback",
+    "callback_every",
+    "progress",
+    "setup",
+    "chunk",
+    "threads",
+)
+
+
 @dataclass
 class RunSetup:
-    """The checked arguments of one run (B = 1) or of a lockstep batch of B runs."""
+    """The checked arguments of one run (B = 1) or of a lockstep batch of B runs.
+
+    The fields after ``n_ticks`` are the :data:`OPTIONS`, checked (``q0``, ``v0``: one array
+    or None per run).
+    """
 
     owner: str
     robot: Robot
@@ -45,12 +70,12 @@ class RunSetup:
     plants: list[Plant]
     batched: bool
     n_ticks: int
-    dt: float
+    control_dt: float
     substeps: int
     integrator: str
     q0: list[Any]
     v0: list[Any]
-    vbound: float
+    velocity_bound: float
     on_divergence: str
     torque_limit: Any
     record_state_every: float | None
@@ -126,44 +151,34 @@ def check_run(
     duration: float,
     *,
     batched: bool,
-    control_dt: float,
-    substeps: int,
-    integrator: str,
-    q0: Any,
-    v0: Any,
     plants: Sequence[Plant] | None,
-    velocity_bound: float,
-    on_divergence: str,
-    torque_limit: Any,
-    record_state_every: float | None,
-    callback: Callable[..., Any] | None,
-    callback_every: int,
-    progress: Any,
-    setup: bool,
-    chunk: int,
-    threads: int = 1,
+    **options: Any,
 ) -> RunSetup:
     """Validate a run's arguments (see :func:`rbfnn.simulate`); nothing is set up yet.
+
+    ``options`` are the :data:`OPTIONS`, every one of them, as the entry received them.
 
     Raises
     ------
     rbfnn.errors.ParameterError
         A bad parameter, or records that would not fit in the available memory.
     """
+    o = dict(options)
+    missing = set(OPTIONS) - set(o)
+    if missing or len(o) != len(OPTIONS):
+        raise TypeError(f"check_run needs exactly the options {OPTIONS}; got {sorted(o)}")
     check_positive_scalar(duration, "duration", owner)
-    dt = check_positive_scalar(control_dt, "control_dt", owner)
-    substeps = check_int(substeps, "substeps", owner)
-    threads = check_int(threads, "threads", owner)
-    callback_every = check_int(callback_every, "callback_every", owner)
-    chunk = check_int(chunk, "chunk", owner)
-    check_choice(integrator, "integrator", owner, tuple(INTEGRATORS))
-    check_choice(on_divergence, "on_divergence", owner, DIVERGENCE)
-    vbound = check_positive_scalar(velocity_bound, "velocity_bound", owner)
-    if record_state_every is not None:
-        check_positive_scalar(record_state_every, "record_state_every", owner)
-    if callback is not None and not callable(callback):
+    dt = o["control_dt"] = check_positive_scalar(o["control_dt"], "control_dt", owner)
+    for name in ("substeps", "threads", "callback_every", "chunk"):
+        o[name] = check_int(o[name], name, owner)
+    check_choice(o["integrator"], "integrator", owner, tuple(INTEGRATORS))
+    check_choice(o["on_divergence"], "on_divergence", owner, DIVERGENCE)
+    o["velocity_bound"] = check_positive_scalar(o["velocity_bound"], "velocity_bound", owner)
+    if o["record_state_every"] is not None:
+        check_positive_scalar(o["record_state_every"], "record_state_every", owner)
+    if o["callback"] is not None and not callable(o["callback"]):
         raise ParameterError(
-            f"The 'callback' parameter of {owner} must be callable. Got {callback!r} instead."
+            f"The 'callback' parameter of {owner} must be callable. Got {o['callback']!r} instead."
         )
     n_ticks = int(round(duration / dt))
     if n_ticks < 1:
@@ -201,35 +216,12 @@ def check_run(
             )
     shared = all(tr is trajs[0] for tr in trajs)
     check_memory(owner, n_ticks, dt, robot.nq, robot.nv, B, shared_ref=shared and batched)
-    q0s = _initial(q0, robot.nq, "q0", owner, B, batched)
-    v0s = _initial(v0, robot.nv, "v0", owner, B, batched)
+    o["q0"] = _initial(o["q0"], robot.nq, "q0", owner, B, batched)
+    o["v0"] = _initial(o["v0"], robot.nv, "v0", owner, B, batched)
     # The limits are checked here, and resolved per plant when the run starts.
     for p in plants:
-        torque_limits(p.robot, torque_limit, owner)
-    return RunSetup(
-        owner=owner,
-        robot=robot,
-        ctrls=ctrls,
-        trajectories=trajs,
-        plants=plants,
-        batched=batched,
-        n_ticks=n_ticks,
-        dt=dt,
-        substeps=substeps,
-        integrator=integrator,
-        q0=q0s,
-        v0=v0s,
-        vbound=vbound,
-        on_divergence=on_divergence,
-        torque_limit=torque_limit,
-        record_state_every=record_state_every,
-        callback=callback,
-        callback_every=callback_every,
-        progress=progress,
-        setup=setup,
-        chunk=chunk,
-        threads=threads,
-    )
+        torque_limits(p.robot, o["torque_limit"], owner)
+    return RunSetup(owner, robot, ctrls, trajs, plants, batched, n_ticks, **o)
 
 
 def _initial(x: Any, n: int, name: str, owner: str, B: int, batched: bool) -> list[Any]:

@@ -46,7 +46,7 @@ def execute(run: RunSetup) -> list[Result]:
     SimulationDiverged
         A run diverged and ``run.on_divergence == "raise"``; ``.result`` as above.
     """
-    robot, B, batched, dt, n_ticks = run.robot, run.B, run.batched, run.dt, run.n_ticks
+    robot, B, batched, dt, n_ticks = run.robot, run.B, run.batched, run.control_dt, run.n_ticks
     nq, nv = robot.nq, robot.nv
     if run.setup:
         for c, tr in zip(run.ctrls, run.trajectories):
@@ -118,7 +118,7 @@ def execute(run: RunSetup) -> list[Result]:
                     callback = _call_safely(callback, k * dt, q, np.broadcast_to(QD[j], q.shape))
                 for _ in range(substeps):
                     q, v = integrate(q, v, tau)
-            for b, tick, joint in rec.close_chunk(base, stop, run.vbound, q, v, live):
+            for b, tick, joint in rec.close_chunk(base, stop, run.velocity_bound, q, v, live):
                 done[b], bad_joint[b], live[b] = tick, joint, False
             if bar is not None:
                 bar.update((stop - base) * dt)
@@ -132,7 +132,7 @@ def execute(run: RunSetup) -> list[Result]:
         if n_ran > base:  # the part of the chunk done gets the chunk's own checks
             with np.errstate(all="ignore"):
                 last = (Q[n_ran - 1], V[n_ran - 1])
-                for b, tick, joint in rec.close_chunk(base, n_ran, run.vbound, *last, live):
+                for b, tick, joint in rec.close_chunk(base, n_ran, run.velocity_bound, *last, live):
                     done[b], bad_joint[b], live[b] = tick, joint, False
     if bar is not None:
         bar.close()
@@ -146,7 +146,7 @@ def execute(run: RunSetup) -> list[Result]:
         n_done = int(min(done[b], n_ran))
         if done[b] < n_ticks:
             status = "diverged"
-            message = divergence_message(robot, n_done, dt, bad_joint[b], run.vbound)
+            message = divergence_message(robot, n_done, dt, bad_joint[b], run.velocity_bound)
         elif interrupted:
             status, message = "interrupted", interrupt_message
         else:
@@ -181,10 +181,10 @@ def run_meta(run: RunSetup, b: int, wall: float) -> dict[str, Any]:
         "nq": robot.nq,
         "nv": robot.nv,
         "controller": ctrl.params(),
-        "control_dt": run.dt,
+        "control_dt": run.control_dt,
         "substeps": run.substeps,
         "integrator": run.integrator,
-        "duration": run.n_ticks * run.dt,
+        "duration": run.n_ticks * run.control_dt,
         "period": trajectory.period,
         "trajectory": repr(trajectory),
         "plant": plant.params(),
