@@ -415,8 +415,10 @@ OTHER_CASES = [
         r"would record 11\.1 EiB in memory \(100,000,000,000,000,000 ticks, nv = 2\) but .* are "
         r"available; a 'duration' of at most .* s fits",
         lambda: _simulate("pd", duration=1e15),
-        (r"but [\d.]+ \w+ are available; a 'duration' of at most \S+ s",
-         "but MEMORY are available; a 'duration' of at most D s"),
+        (
+            r"but [\d.]+ \w+ are available; a 'duration' of at most \S+ s",
+            "but MEMORY are available; a 'duration' of at most D s",
+        ),
     ),
     Case(
         "chain100000",

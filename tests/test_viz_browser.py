@@ -18,7 +18,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from browser import Chromium, arm_pixels, arm_reference, load_panda, load_ur5, require_chromium
+from browser import (
+    Chromium,
+    arm_pixels,
+    arm_reference,
+    diff_mask,
+    load_panda,
+    load_ur5,
+    require_chromium,
+)
 
 import rbfnn
 from rbfnn.trajectories import paper_trajectory
@@ -221,3 +229,29 @@ def test_live_view_in_the_browser_survives_the_browser_leaving(paper, shots):
             c2.wait_for("!!viewer.scene.getObjectByName('live')")
         view.close()
         assert srv.alive
+
+
+def test_six_runs_stand_in_a_grid_the_camera_frames(browser, paper, tmp_path, shots):
+    """rbfnn paper's six rows side by side: the arms fill the view, not a strip of it."""
+    robot, traj, res = paper
+    names = ["PID", "MBFF", "RBFNN-L", "RBFNN-O", "CTC", "MBFF-avg"]
+    page, info, rec = viz_api.replay_page({n: res for n in names}, robot)
+    (tmp_path / "six.html").write_text(page)
+    import meshcat
+
+    meshcat.Visualizer(window=rec)["rbfnn"].delete()
+    (tmp_path / "empty.html").write_text(rec.html(caption=""))
+    c = browser
+    c.goto((tmp_path / "six.html").as_uri())
+    c.wait_for("window.rbfnnReady")
+    hold(c)
+    img = c.screenshot(shots("six"))
+    c.goto((tmp_path / "empty.html").as_uri())
+    c.wait_for("window.rbfnnReady")
+    c.settle(3)
+    empty = c.screenshot(shots("empty"))
+    mask = diff_mask(img[:-40], empty[:-40])
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    height, width = (rows[-1] - rows[0]) / mask.shape[0], (cols[-1] - cols[0]) / mask.shape[1]
+    # In one row of six, the arms took a strip 0.16 of the view's height (measured).
+    assert height > 0.5 and width > 0.3, (height, width)

@@ -327,9 +327,9 @@ def grid_offsets(
     """Where to put ``n`` copies of the box ``[lo, hi]`` (m) so that a camera shows them large.
 
     The copies stand in a grid that faces the camera: columns along ``side`` (the view's
-    horizontal axis), rows one above the other. The number of columns is the one that lets a
-    :data:`ASPECT` view show the copies largest: six arms as wide as they are tall make two
-    rows of three, not a strip of six.
+    horizontal axis), rows one above the other, the last on the floor. The number of columns is
+    the one that lets a :data:`ASPECT` view show the copies largest: six arms as wide as they
+    are tall make two rows of three, not a strip of six.
 
     Parameters
     ----------
@@ -344,7 +344,7 @@ def grid_offsets(
     Returns
     -------
     list of numpy.ndarray, shape (3,)
-        One offset per copy, row by row; the grid is centred on the origin.
+        One offset per copy, row by row; the columns are centred on the origin.
     """
     width = 1.25 * max(float(np.abs((hi - lo) @ side)), 0.1)
     height = 1.15 * (max(float(hi[2] - lo[2]), 0.1) + 1.2 * label)
@@ -357,7 +357,7 @@ def grid_offsets(
     _, cols, rows = best
     up = np.array([0.0, 0.0, 1.0])
     return [
-        (i % cols - (cols - 1) / 2) * width * side + ((rows - 1) / 2 - i // cols) * height * up
+        (i % cols - (cols - 1) / 2) * width * side + (rows - 1 - i // cols) * height * up
         for i in range(n)
     ]
 
