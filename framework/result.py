@@ -2,14 +2,16 @@
 
 A result in memory holds every control tick in float64. Saved, it is compact by default
 (:data:`COMPACT`): every tick of the first and last stretch, where the figures, the metrics
-window and the viewer's default replay look, and between them enough ticks for the viewer, all
-in float32. ``save(full=True)`` keeps every tick in float64.
+window and the viewer's default replay look, and between them enough ticks for the viewer (it
+shows the kept sample nearest each frame), all in float32. ``save(full=True)`` keeps every
+tick in float64.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -155,7 +157,23 @@ class Result:
         dict
             ``{"MATE": [...], "MAAE": [...], "RMS": [...]}`` (rad, N m, rad), one entry a joint.
         """
+        if self.compact and len(self.t):
+            spans = self.meta["storage"].get("every_tick")
+            t0, t1 = _window_span(self.t, window)
+            if spans and t1 > spans[0][1] and t0 < spans[1][0]:
+                warnings.warn(
+                    f"The metrics over {t0:g}-{t1:g} s of this compact result use the ticks it "
+                    f"kept: every tick over {spans[0][0]:g}-{spans[0][1]:g} s and "
+                    f"{spans[1][0]:g}-{spans[1][1]:g} s, about {COMPACT['rate_hz']:g} a second "
+                    "between; save with full=True for every tick.",
+                    stacklevel=2,
+                )
         return compute_metrics(self.t, self.e, self.tau_fb, window)
+
+    @property
+    def compact(self) -> bool:
+        """Whether this result was loaded from a compact file (see :meth:`save`)."""
+        return self.meta.get("storage", {}).get("mode") == "compact"
 
     def truncated(self, n: int) -> Result:
         """The first ``n`` samples (a copy of the arrays' views)."""
@@ -180,9 +198,11 @@ class Result:
             Destination; ``.npz`` is appended when missing.
         full : bool
             Keep every tick in float64. By default the file is compact (:data:`COMPACT`): every
-            tick at both ends of the run, the viewer's rate between them, float32. A 300 s run
-            of a 6-joint arm at 1 kHz then takes 11 MB instead of 115 MB. The header's
-            ``"storage"`` says which ticks were kept.
+            tick at both ends of the run, the viewer's rate between them, float32. A 300 s UR5
+            run at 1 kHz then takes 10.6 MB instead of 120 MB (measured, learned-state snapshots
+            included). The header's ``"storage"`` says which ticks were kept. A result loaded
+            from a compact file keeps the ticks it has (in float64 with ``full``), and stays
+            marked compact.
         compress : bool
             Deflate the arrays (smaller, several times slower to write).
 
@@ -196,16 +216,19 @@ class Result:
             p = p.with_suffix(p.suffix + ".npz") if p.suffix else p.with_suffix(".npz")
         storage: dict[str, Any] = {"mode": "full", "dtype": "float64"}
         rows: Any = slice(None)
-        dtype = np.float64
+        dtype = np.dtype(np.float64)
         dt = self.meta.get("control_dt")
-        compact = self.meta.get("storage", {}).get("mode") == "compact"
-        if not full and dt and len(self.t):
-            # A result loaded from a compact file keeps the ticks it has.
+        if self.compact:  # what a compact file kept is all there is
+            dtype = np.dtype(np.float64 if full else COMPACT["dtype"])
+            storage = {**self.meta["storage"], "dtype": dtype.name}
+        elif not full and dt and len(self.t):
             n = len(self.t)
-            keep = np.arange(n) if compact else stored_ticks(n, float(dt), self.meta.get("period"))
-            rows, dtype = keep, np.dtype(COMPACT["dtype"])
-            ticks = self.meta["storage"]["ticks"] if compact else n
-            storage = {"mode": "compact", "ticks": ticks, "kept": len(keep), **COMPACT}
+            period = self.meta.get("period")
+            rows, dtype = stored_ticks(n, float(dt), period), np.dtype(COMPACT["dtype"])
+            k_keep, _ = _compact_plan(n, float(dt), period)
+            storage = {"mode": "compact", "ticks": n, "kept": len(rows), **COMPACT}
+            if len(rows) < n:  # the spans kept at every tick, s
+                storage["every_tick"] = [[0.0, k_keep * dt], [(n - k_keep) * dt, n * dt]]
         header = {
             "status": self.status,
             "message": self.message,
@@ -295,6 +318,15 @@ class Result:
             f"Result(status={self.status!r}, samples={len(self.t)}, t_end={dur:g} s, "
             f"nv={self.nv}, controller={self.meta.get('controller', {}).get('controller')!r})"
         )
+
+
+def _window_span(t: np.ndarray, window: Any) -> tuple[float, float]:
+    """The span ``(t0, t1)`` that a metrics ``window`` covers on times ``t``, s."""
+    if window is None:
+        return float(t[0]), float(t[-1])
+    if np.ndim(window) == 0:
+        return float(t[-1]) - float(window), float(t[-1])
+    return float(window[0]), float(window[1])
 
 
 def _float64(arr: np.ndarray) -> np.ndarray:

@@ -171,8 +171,9 @@ class SweepSpec:
                     except RbfnnError as exc:
                         raise ParameterError(f"{src}: [grid] {k} = {v!r}: {exc}") from None
 
-    def check_memory(self, concurrent: int) -> None:
-        """Refuse a sweep whose ``concurrent`` runs at a time would not fit in memory.
+    def check_memory(self, concurrent: int, batched: bool = False) -> None:
+        """Refuse a sweep whose ``concurrent`` runs at a time (in lockstep batches when
+        ``batched``) would not fit in memory.
 
         Uses the arms :meth:`check` loaded (an arm only the workers have is left to them).
 
@@ -198,7 +199,7 @@ class SweepSpec:
             _, ticks, dt, nq, nv = worst
             where = "duration in [experiment] or [grid]"
             owner = f"{self.source}, {concurrent} at a time"
-            check_memory(owner, ticks, dt, nq, nv, concurrent, where=where)
+            check_memory(owner, ticks, dt, nq, nv, concurrent, where=where, batched=batched)
 
     def config(self, point: dict[str, Any]) -> dict[str, Any]:
         """The full :class:`ExperimentConfig` dict of one grid point.
@@ -494,7 +495,7 @@ def run_sweep(
     spec.check(robots_here=scheduler is None)
     workers = jobs or default_jobs()
     if not scheduler:  # a cluster's workers have their own memory
-        spec.check_memory(min(workers, len(list(spec.points()))) * size)
+        spec.check_memory(min(workers, len(list(spec.points()))) * size, batched=size > 1)
     outp = Path(out)
     runs = outp / "runs"
     runs.mkdir(parents=True, exist_ok=True)

@@ -231,3 +231,38 @@ def test_one_set_of_messages_for_both_entries(paper_robot, paper_traj):
             call(duration=1.0, on_divergence="ignore")
         with pytest.raises(rbfnn.ParameterError, match=r"would record .* [PE]iB in memory"):
             call(duration=1e15)
+
+
+def test_runs_that_diverge_in_the_vectorised_kernel_stop_alone(paper_robot, paper_traj):
+    """A PID and a network that blow up leave NaN state; the batch still returns every run."""
+    wild = dict(K1=[1e4, 1e4], K2=[1e4, 1e4])
+    ctrls = [
+        rbfnn.PID(K1, K2),
+        rbfnn.PID(**wild),
+        switching_net(),
+        rbfnn.RBFNN(centers="kmeans", m=8, n_init=2, **wild),
+        rbfnn.MBFF(K1, K2),
+    ]
+    out = simulate_batch(paper_robot, ctrls, paper_traj, 3.0, control_dt=0.01)
+    assert [r.status for r in out] == ["success", "diverged", "success", "diverged", "success"]
+    assert len(out[1]) < 300 and len(out[3]) < 300 and len(out[0]) == 300
+    for ctrl, res in zip([rbfnn.PID(K1, K2), switching_net()], [out[0], out[2]]):
+        seq = rbfnn.simulate(paper_robot, ctrl, paper_traj, 3.0, control_dt=0.01)
+        np.testing.assert_allclose(res.tau_ff, seq.tau_ff, rtol=0, atol=1e-12)
+
+
+def test_an_interrupt_after_a_chunk_s_last_tick_keeps_the_chunk(paper_robot, paper_traj):
+    """Ctrl-C between chunks (here, in the progress update after the first) loses no tick."""
+
+    class Stop:
+        def __init__(self):
+            self.calls = 0
+
+        def __call__(self, seconds):
+            self.calls += 1
+            raise KeyboardInterrupt
+
+    with pytest.raises(rbfnn.SimulationInterrupted) as info:
+        rbfnn.simulate(paper_robot, "pd", paper_traj, 5.0, control_dt=0.01, chunk=100,
+                       progress=Stop())  # fmt: skip
+    assert len(info.value.result) == 100 and info.value.result.status == "interrupted"

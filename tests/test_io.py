@@ -123,3 +123,22 @@ def test_saved_bytes_predicts_the_file(tmp_path):
         size = res.save(tmp_path / f"r{full}.npz", full=full).stat().st_size
         guess = saved_bytes(len(res), 1e-3, arm.nq, arm.nv, period=ref.period, full=full)
         assert guess <= size <= guess * 1.01 + 20_000  # the header and the zip directory
+
+
+def test_a_compact_result_stays_compact_and_says_where_its_metrics_are_thinned(tmp_path):
+    arm, ref = rbfnn.robots.load("paper_2dof"), rbfnn.trajectories.paper_trajectory()
+    res = rbfnn.simulate(arm, "pd", ref, 60.0, control_dt=0.01)
+    small = rbfnn.Result.load(res.save(tmp_path / "small.npz"))
+    assert small.meta["storage"]["every_tick"] == [[0.0, 20.0], [40.0, 60.0]]
+    wide = rbfnn.Result.load(small.save(tmp_path / "wide.npz", full=True))
+    assert wide.compact and wide.meta["storage"]["dtype"] == "float64"
+    np.testing.assert_array_equal(wide.t, small.t)
+    again = rbfnn.Result.load(wide.save(tmp_path / "again.npz"))
+    np.testing.assert_array_equal(again.t, small.t)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        small.metrics(ref.period)  # the last period: every tick is there
+    with pytest.warns(UserWarning, match=r"use the ticks it kept: every tick over 0-20 s"):
+        small.metrics()

@@ -232,7 +232,7 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         "--full",
         action="store_true",
         help="keep every tick of result.npz in float64 (default: compact, every tick of the "
-        "first and last 20 s or two periods, 30 per second between them, float32)",
+        "first and last 20 s or two periods, at least 30 per second between them, float32)",
     )
     g.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -338,7 +338,9 @@ def output_dir(args: argparse.Namespace, exp: Experiment) -> Path:
     c, robot = exp.config, exp.robot
     ticks = int(round(c.duration / c.control_dt))
     full = getattr(args, "full", False)
-    check_memory("rbfnn run", ticks, c.control_dt, robot.nq, robot.nv)
+    check_memory(
+        "rbfnn run", ticks, c.control_dt, robot.nq, robot.nv, where="--duration on the command line"
+    )
     period = exp.trajectory.period
     need = saved_bytes(ticks, c.control_dt, robot.nq, robot.nv, period=period, full=full)
     hint = "a shorter --duration" + (", or leave out --full" if full else "")

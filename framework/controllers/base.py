@@ -330,7 +330,10 @@ def check_model(model: Any, owner: str) -> Any:
 
 
 def state_array(owner: str, name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
-    """A learned-state array given to ``set_state``, checked for its shape and finiteness.
+    """A learned-state array given to ``set_state``, checked for its shape.
+
+    Its values are taken as they are: a run that diverged leaves non-finite state, and a batch
+    writes that back as the sequential run would have left it.
 
     Returns
     -------
@@ -340,16 +343,18 @@ def state_array(owner: str, name: str, value: Any, shape: tuple[int, ...]) -> np
     Raises
     ------
     rbfnn.errors.ParameterError
-        Another shape, or a non-finite value.
+        Not numbers, or another shape.
     """
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError):
-        arr = np.array([np.nan])
-    if arr.shape != shape or not np.all(np.isfinite(arr)):
         raise ParameterError(
-            f"The {name!r} state of {owner} must be a finite array of shape {shape}. Got "
-            f"{fmt(value) if arr.ndim == 0 else 'shape ' + str(arr.shape)} instead."
+            f"The {name!r} state of {owner} must be an array of numbers of shape {shape}. Got "
+            f"{fmt(value)} instead."
+        ) from None
+    if arr.shape != shape:
+        raise ParameterError(
+            f"The {name!r} state of {owner} must have shape {shape}. Got shape {arr.shape} instead."
         )
     return arr
 

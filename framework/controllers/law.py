@@ -46,7 +46,8 @@ class SwitchingDelta:
     leak : numpy.ndarray, shape (nv,) or (R, nv)
         ``Gamma dt delta0``: the share of a switched column removed per tick.
     w0, w0sq, w0_check : float or numpy.ndarray
-        ``W0``, ``W0^2`` and ``W0 (1 - BOUND_MARGIN)`` (shapes (), (R, 1) and (R,) when stacked).
+        ``W0``, ``W0^2`` and ``W0 (1 - BOUND_MARGIN)``: floats for one run; arrays of shapes
+        (R,), (R, 1) and (R,) when stacked.
     stacked : bool
         Whether this is the law of R runs.
     step : callable

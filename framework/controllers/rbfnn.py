@@ -253,9 +253,7 @@ class RBFNN(PDController):
 
     def step(self, e, de, q, v, feat):
         e2 = de + self.K1_ * e
-        # The law called here, not through learn(): one Python frame less per tick.
-        ff, self._bound = self.law_.step(self.weights_, feat, e2, self._bound, self.switched_)
-        return self.K2_ * e2, ff
+        return self.K2_ * e2, self.learn(e2, feat)
 
     def __call__(self, t, q, v, q_d, v_d, a_d):
         # The real-time path: one Gaussian layer evaluation, no chunk machinery.

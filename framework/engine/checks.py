@@ -119,10 +119,12 @@ def check_memory(
     nv: int,
     batch: int = 1,
     shared_ref: bool = False,
-    where: str = "--duration on the command line",
+    where: str | None = None,
+    batched: bool = False,
 ) -> None:
     """Refuse a run (or batch) whose records would not fit in the available memory.
 
+    ``batch`` runs, stepped together when ``batched`` (see :func:`.recording.record_bytes`);
     ``where`` says where the duration is set, for the message.
 
     Raises
@@ -131,7 +133,7 @@ def check_memory(
         The records need more than :data:`MEMORY_SHARE` of the available memory; the message
         gives both sizes and the longest duration that fits.
     """
-    need = record_bytes(n_ticks, nq, nv, batch, shared_ref=shared_ref)
+    need = record_bytes(n_ticks, nq, nv, batch, shared_ref=shared_ref, batched=batched)
     have = available_memory()
     if have is not None and need > MEMORY_SHARE * have:
         fits = MEMORY_SHARE * have / need * n_ticks * dt
@@ -139,7 +141,7 @@ def check_memory(
         raise ParameterError(
             f"The {what} ({owner}) would record {format_bytes(need)} in memory ({n_ticks:,} "
             f"ticks, nv = {nv}) but {format_bytes(have)} are available; a 'duration' of at "
-            f"most {fits:.4g} s fits ({where})."
+            f"most {fits:.4g} s fits" + (f" ({where})." if where else ".")
         )
 
 
@@ -215,7 +217,9 @@ def check_run(
                 f"nq={robot.nq}, nv={robot.nv}; expected the same arm."
             )
     shared = all(tr is trajs[0] for tr in trajs)
-    check_memory(owner, n_ticks, dt, robot.nq, robot.nv, B, shared_ref=shared and batched)
+    check_memory(
+        owner, n_ticks, dt, robot.nq, robot.nv, B, shared_ref=shared and batched, batched=batched
+    )
     o["q0"] = _initial(o["q0"], robot.nq, "q0", owner, B, batched)
     o["v0"] = _initial(o["v0"], robot.nv, "v0", owner, B, batched)
     # The limits are checked here, and resolved per plant when the run starts.

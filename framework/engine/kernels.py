@@ -144,14 +144,15 @@ class Looped(Kernel):
 def joins_family(ctrl: Controller) -> PDTerms | None:
     """The controller's :class:`~rbfnn.controllers.PDTerms`, or None if it must be looped.
 
-    Terms describe the :meth:`~rbfnn.controllers.Controller.step` of the class that declares
-    them; a subclass that brings its own ``step`` (and not its own ``pd_terms``) is looped.
+    Terms describe the ``step`` (and a network's ``learn``) of the class that declares them; a
+    subclass that brings its own ``step`` or ``learn`` (and not its own ``pd_terms``) is looped.
     """
-    cls = type(ctrl)
-    owner_terms = next(k for k in cls.__mro__ if "pd_terms" in k.__dict__)
-    owner_step = next(k for k in cls.__mro__ if "step" in k.__dict__)
-    if owner_terms is not owner_step:
-        return None
+    mro = type(ctrl).__mro__
+    owner_terms = next(k for k in mro if "pd_terms" in k.__dict__)
+    for method in ("step", "learn"):
+        owner = next((k for k in mro if method in k.__dict__), None)
+        if owner is not None and owner is not owner_terms:
+            return None
     return ctrl.pd_terms()
 
 

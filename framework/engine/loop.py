@@ -83,7 +83,8 @@ def execute(run: RunSetup) -> list[Result]:
 
     precompute = 0.0
     wall0 = time.perf_counter()
-    base = k = 0
+    base = k = stop = 0
+    chunk_ran = False
     interrupted = True  # until the loop ends without a KeyboardInterrupt
 
     # Ctrl-C is caught around the loop, not per tick: a try block per tick would cost time.
@@ -91,6 +92,7 @@ def execute(run: RunSetup) -> list[Result]:
         # divergence is detected per chunk below, not by warnings
         chunk = chunk_for(run.ctrls, run.chunk)
         for base in range(0, n_ticks, chunk):
+            chunk_ran = False  # first, so that an interrupt in the precompute counts no tick
             stop = min(n_ticks, base + chunk)
             tp = time.perf_counter()
             t, refs, QD, VD = rec.reference(robot, run.trajectories, base, stop, dt)
@@ -118,6 +120,7 @@ def execute(run: RunSetup) -> list[Result]:
                     callback = _call_safely(callback, k * dt, q, np.broadcast_to(QD[j], q.shape))
                 for _ in range(substeps):
                     q, v = integrate(q, v, tau)
+            chunk_ran = True
             for b, tick, joint in rec.close_chunk(base, stop, run.velocity_bound, q, v, live):
                 done[b], bad_joint[b], live[b] = tick, joint, False
             if bar is not None:
@@ -127,8 +130,9 @@ def execute(run: RunSetup) -> list[Result]:
         interrupted = False
     n_ran = n_ticks
     if interrupted:
-        # Ticks before k are complete (k < base: chunk ``base`` had not started).
-        n_ran = max(k, base)
+        # Ticks before k are complete (k < base: chunk ``base`` had not started), or the whole
+        # chunk when the interrupt came after its last tick.
+        n_ran = stop if chunk_ran else max(k, base)
         if n_ran > base:  # the part of the chunk done gets the chunk's own checks
             with np.errstate(all="ignore"):
                 last = (Q[n_ran - 1], V[n_ran - 1])

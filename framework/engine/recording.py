@@ -28,12 +28,17 @@ __all__ = [
 ]
 
 
-def record_bytes(n_ticks: int, nq: int, nv: int, batch: int = 1, shared_ref: bool = False) -> int:
-    """Bytes the :class:`Recorder` of a run (or of a batch of ``batch`` runs) allocates."""
+def record_bytes(
+    n_ticks: int, nq: int, nv: int, batch: int = 1, shared_ref: bool = False, batched: bool = False
+) -> int:
+    """Bytes a run's records take at their peak: the :class:`Recorder`'s arrays, and for a
+    batch (``batched``, ``batch`` runs) each run's own copy of its columns besides them, as
+    :meth:`Recorder.result` makes them (one run's result is a view of the records)."""
     ref = 1 if shared_ref else batch
     per_run = 8 * (nq + 4 * nv)  # q, v, e, tau_fb, tau_ff
     per_ref = 8 * (nq + 2 * nv)  # q_des, v_des, a_des
-    return int(n_ticks) * (batch * per_run + ref * per_ref)
+    records = int(n_ticks) * (batch * per_run + ref * per_ref)
+    return records + (int(n_ticks) * batch * (per_run + per_ref) if batched else 0)
 
 
 class Recorder:

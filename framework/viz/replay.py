@@ -207,7 +207,7 @@ def _meta_locks(meta: Mapping[str, Any]) -> dict[str, float]:
     """The joints a run locked and their values (rad or m), from its metadata."""
     locked = meta.get("locked")
     if locked is None:
-        locked = meta.get("lock_joints")  # results written before "locked" was stored
+        locked = meta.get("lock_joints")  # results whose meta has no "locked" key
     if not locked:
         return {}
     if isinstance(locked, Mapping):
@@ -261,7 +261,7 @@ def _names_file(name: str, urdf: str | None, exact: bool = False) -> bool:
     key = name.lower()
     if registry._CHAIN.fullmatch(key):
         return urdf is None
-    if urdf is None:  # also a result written before meta["urdf"] was stored
+    if urdf is None:  # also a result whose meta has no "urdf"
         return key == "paper_2dof" or key in registry.ROBOTS
     if key == "paper_2dof":
         own, tail = registry.PAPER_URDF, registry.PAPER_URDF.name
@@ -458,7 +458,7 @@ def build_replay(
     lo_all = np.min([b[0] for b in boxes], axis=0)
     hi_all = np.max([b[1] for b in boxes], axis=0)
     direction, side = view_direction(lo_all, hi_all)
-    width = max(float(np.abs((hi_all - lo_all) @ side)), 0.1)
+    width = max(float(np.abs(hi_all - lo_all) @ np.abs(side)), 0.1)
     label_size = 0.35 * width
     labelled = label_size if len(runs) > 1 else 0.0
     offsets = grid_offsets(len(runs), lo_all, hi_all, side, labelled)

@@ -346,7 +346,7 @@ def grid_offsets(
     list of numpy.ndarray, shape (3,)
         One offset per copy, row by row; the columns are centred on the origin.
     """
-    width = 1.25 * max(float(np.abs((hi - lo) @ side)), 0.1)
+    width = 1.25 * max(float(np.abs(hi - lo) @ np.abs(side)), 0.1)
     height = 1.15 * (max(float(hi[2] - lo[2]), 0.1) + 1.2 * label)
     best = (-1.0, 1, n)
     for cols in range(1, n + 1):
