@@ -7,6 +7,7 @@ published, replayed and correct-physics numbers side by side.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -70,6 +71,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     pp.set_defaults(func=run)
 
 
+def _check_room(out, duration: float, full: bool) -> None:
+    """Refuse, before the runs, a paper run whose records or runs/ would not fit."""
+    from ..engine.checks import check_memory
+    from ..io import check_free_space
+    from ..paper import EXTRA_ROWS, PAPER, PAPER_ROWS
+    from ..result import saved_bytes
+
+    dt, rows = PAPER["control_dt"], len(PAPER_ROWS) + len(EXTRA_ROWS)
+    ticks = int(round(duration / dt))
+    where = "--duration on the command line"
+    check_memory("rbfnn paper", ticks, dt, 2, 2, len(PAPER_ROWS), batched=True, where=where)
+    need = rows * saved_bytes(ticks, dt, 2, 2, period=2 * math.pi, full=full)
+    hint = "a shorter --duration" + (", or leave out --full" if full else "")
+    check_free_space(out, need, "--out", hint)
+
+
 def run(args: argparse.Namespace) -> int:
     from ..io import prepare_output_dir
     from ..paper import run_paper, write_outputs
@@ -82,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
     out = prepare_output_dir(args.out or default_out, "--out")  # before the runs
     if args.published:
         return _published(args, centers, t0, out)
+    _check_room(out, args.duration, args.full)
     result = run_paper(
         duration=args.duration, jobs=args.jobs, progress=not args.quiet, centers=centers
     )

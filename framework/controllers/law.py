@@ -51,15 +51,17 @@ class SwitchingDelta:
     stacked : bool
         Whether this is the law of R runs.
     step : callable
-        ``step(W, S, e2, bound, switched, s_norm=None) -> (ff, bound)``: the network's output
-        ``W^T S`` (N m, shape (nv,) or (R, nv)) from the weights before the update, then one
-        step of the law on ``W`` in place. ``W`` is one run's (m, nv) weights in Fortran order
-        (column ``i`` drives joint ``i``; BLAS ``dger`` updates it in place) or R runs' (R, nv,
-        m), C-contiguous; ``S`` (m,) or (R, m) is this tick's ``S(Z_d)``; ``e2`` (nv,) or (R,
-        nv) the composite error ``e1' + K1 e1``; ``bound`` an upper bound on the largest
-        column norm before the step (a float, or (R,)), returned updated; ``switched`` (int,
-        like ``e2``) counts the ticks each column spent switched on, in place; ``s_norm`` (R,)
-        is ``||S||`` per run, precomputed with a batch's features.
+        ``step(W, S, e2, switched, s_norm=None) -> ff``: the network's output ``W^T S`` (N m,
+        shape (nv,) or (R, nv)) from the weights before the update, then one step of the law
+        on ``W`` in place. ``W`` is one run's (m, nv) weights in Fortran order (column ``i``
+        drives joint ``i``; BLAS ``dger`` updates it in place) or R runs' (R, nv, m),
+        C-contiguous; ``S`` (m,) or (R, m) is this tick's ``S(Z_d)``; ``e2`` (nv,) or (R, nv)
+        the composite error ``e1' + K1 e1``; ``switched`` (int, like ``e2``) counts the ticks
+        each column spent switched on, in place; ``s_norm`` (R,) is ``||S||`` per run,
+        precomputed with a batch's features.
+    bound : float or numpy.ndarray, shape (R,)
+        An upper bound on the largest column norm of the weights the law steps (see Notes);
+        :meth:`reset` starts it from given weights.
 
     Notes
     -----
@@ -76,6 +78,7 @@ class SwitchingDelta:
         self.w0 = float(w0)
         self.w0sq = self.w0**2
         self.w0_check = self.w0 * (1.0 - BOUND_MARGIN)
+        self.bound = np.inf  # until reset() sees the weights
         self.step = self._step_one
 
     @classmethod
@@ -88,8 +91,13 @@ class SwitchingDelta:
         out.w0 = np.array([law.w0 for law in laws], dtype=float)
         out.w0sq = (out.w0**2).reshape(-1, 1)
         out.w0_check = np.array([law.w0_check for law in laws], dtype=float)
+        out.bound = np.full(len(laws), np.inf)
         out.step = out._step_stacked
         return out
+
+    def reset(self, W: np.ndarray) -> None:
+        """Start the norm bound from the weights ``W`` (after they were set or replaced)."""
+        self.bound = self.max_norm(W)
 
     def max_norm(self, W: np.ndarray) -> float | np.ndarray:
         """Largest column norm ``max_i ||W_i||``: a float, or (R,) when stacked."""
@@ -97,10 +105,11 @@ class SwitchingDelta:
             return np.sqrt(np.einsum("rnm,rnm->rn", W, W).max(axis=1))
         return float(np.sqrt(np.einsum("ij,ij->j", W, W).max()))
 
-    def _step_stacked(self, W, S, e2, bound, switched, s_norm=None):
+    def _step_stacked(self, W, S, e2, switched, s_norm=None):
         # R runs: batched products on (R, nv, m).
         ge2 = self.rate * e2
         ff = np.matmul(W, S[:, :, None])[:, :, 0]
+        bound = self.bound
         check = bound >= self.w0_check
         exact = check.any()
         if exact:
@@ -112,18 +121,21 @@ class SwitchingDelta:
         bound = bound + np.sqrt(np.einsum("rn,rn->r", ge2, ge2)) * s_norm
         if exact:
             bound = np.where(check, self.max_norm(W), bound)
-        return ff, bound
+        self.bound = bound
+        return ff
 
-    def _step_one(self, W, S, e2, bound, switched, s_norm=None):
+    def _step_one(self, W, S, e2, switched, s_norm=None):
         # One run: BLAS gemv, and dger updating W (Fortran order) in place.
         ge2 = self.rate * e2
         ff = S.dot(W)  # ndarray.dot: on vectors this small the matmul ufunc costs twice as much
-        if bound >= self.w0_check:
+        if self.bound >= self.w0_check:
             on = np.einsum("ij,ij->j", W, W) >= self.w0sq
             if on.any():
                 switched += on
                 W -= (self.leak * on) * W
             _dger(1.0, S, ge2, a=W, overwrite_a=True)
-            return ff, self.max_norm(W)
-        _dger(1.0, S, ge2, a=W, overwrite_a=True)
-        return ff, bound + sqrt(ge2.dot(ge2) * S.dot(S))
+            self.bound = self.max_norm(W)
+        else:
+            _dger(1.0, S, ge2, a=W, overwrite_a=True)
+            self.bound += sqrt(ge2.dot(ge2) * S.dot(S))
+        return ff

@@ -244,7 +244,7 @@ class RBFNN(PDController):
         # Fortran order lets BLAS dger update W in place.
         self.weights_ = np.full((self.rbf_.m, self.robot_.nv), self.weights0, order="F")
         self.switched_ = np.zeros(self.robot_.nv, dtype=np.int64)
-        self._bound = self.law_.max_norm(self.weights_)
+        self.law_.reset(self.weights_)
 
     # --------------------------------------------------------------------------- per tick
     def features(self, t, q_d, v_d, a_d):
@@ -279,8 +279,7 @@ class RBFNN(PDController):
         numpy.ndarray, shape (nv,)
             The feedforward torque from the weights before this step's update, N m.
         """
-        ff, self._bound = self.law_.step(self.weights_, S, e2, self._bound, self.switched_)
-        return ff
+        return self.law_.step(self.weights_, S, e2, self.switched_)
 
     def set_weights(self, W: ArrayLike) -> None:
         """Replace the weights (m, nv), e.g. to warm-start from a previous run."""
@@ -290,7 +289,7 @@ class RBFNN(PDController):
                 f"RBFNN weights must have shape {self.weights_.shape}. Got {W.shape} instead."
             )
         self.weights_ = np.asfortranarray(W.copy())
-        self._bound = self.law_.max_norm(self.weights_)
+        self.law_.reset(self.weights_)
 
     def output(self, Z: ArrayLike) -> np.ndarray:
         """The network's feedforward ``W^T S(Z)`` for inputs ``Z`` (K, 3n) -> (K, nv), N m."""

@@ -13,7 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["INTEGRATORS", "rk4", "euler"]
+__all__ = ["INTEGRATORS", "rk4", "euler", "hold_step"]
 
 Accel = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 Add = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -62,3 +62,22 @@ INTEGRATORS: dict[str, Callable[[Accel, Add, np.ndarray], Step]] = {
     "rk4": rk4,
     "euler": euler,
 }
+
+
+def hold_step(name: str, accel: Accel, add: Add, dt: float, substeps: int, shape) -> Step:
+    """The plant over one hold interval ``dt``: ``substeps`` steps of ``INTEGRATORS[name]``.
+
+    ``shape`` is the velocity's, (nv,) or (B, nv). With one substep this is the integrator's
+    own step, called once per tick with no loop around it.
+    """
+    step = INTEGRATORS[name](accel, add, np.full(shape, dt / substeps))
+    if substeps == 1:
+        return step
+    steps = range(substeps)
+
+    def hold(q, v, tau, step=step, steps=steps):
+        for _ in steps:
+            q, v = step(q, v, tau)
+        return q, v
+
+    return hold

@@ -263,7 +263,7 @@ class _NetGroup:
         self.W = np.ascontiguousarray(np.stack([st["weights"].T for st in states]))
         self.switched = np.array([st["switched"] for st in states])
         self.law = SwitchingDelta.stack([tm.network.law for tm in terms])
-        self.bound = self.law.max_norm(self.W)
+        self.law.reset(self.W)
         # Runs that track one reference get their features in one BLAS product (seeds,
         # widths), when their features are their Gaussian layers'; made at the first such chunk.
         self.layers = [tm.network.rbf for tm in terms]
@@ -289,9 +289,7 @@ class _NetGroup:
 
     def step(self, j, e2_all, ff_all):
         e2 = e2_all if self.all else e2_all[self.idx]
-        ffn, self.bound = self.law.step(
-            self.W, self.S[j], e2, self.bound, self.switched, self.Snorm[j]
-        )
+        ffn = self.law.step(self.W, self.S[j], e2, self.switched, self.Snorm[j])
         if self.all:
             ff_all += ffn
         else:

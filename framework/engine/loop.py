@@ -26,7 +26,7 @@ from ..parallel import one_blas_thread
 from ..progress import progress_sink
 from ..result import Result
 from .checks import RunSetup, initial_state
-from .integrators import INTEGRATORS
+from .integrators import hold_step
 from .kernels import OneRun, batch_kernel, chunk_for
 from .plant import PlantStep, torque_limits
 from .recording import Recorder, Snapshots, divergence_message, saturation_log
@@ -72,9 +72,7 @@ def execute(run: RunSetup) -> list[Result]:
     accel, add, error, model = plant.accel, plant.add, plant.error, robot.model
     kernel = batch_kernel(run.ctrls) if batched else OneRun(run.ctrls[0])
     step, check, states = kernel.step, kernel.check, kernel.states
-    substeps = run.substeps
-    # The step size as an array: array * array is cheaper than float * array in NumPy.
-    integrate = INTEGRATORS[run.integrator](accel, add, np.full(v.shape, dt / substeps))
+    advance = hold_step(run.integrator, accel, add, dt, run.substeps, v.shape)
     callback, cb_every = run.callback, run.callback_every
     bar = progress_sink(run.progress, n_ticks * dt, run.owner)
     live = np.ones(B, dtype=bool)
@@ -118,8 +116,7 @@ def execute(run: RunSetup) -> list[Result]:
                     snap.take(k, states)
                 if callback is not None and k % cb_every == 0:
                     callback = _call_safely(callback, k * dt, q, np.broadcast_to(QD[j], q.shape))
-                for _ in range(substeps):
-                    q, v = integrate(q, v, tau)
+                q, v = advance(q, v, tau)  # the plant over the hold interval
             chunk_ran = True
             for b, tick, joint in rec.close_chunk(base, stop, run.velocity_bound, q, v, live):
                 done[b], bad_joint[b], live[b] = tick, joint, False
