@@ -18,12 +18,14 @@ from . import robots, trajectories
 from .batch import simulate_batch
 from .controllers import (
     CONTROLLERS,
+    ILC,
     MBFF,
     PID,
     RBFNN,
     ComputedTorque,
     Controller,
     PDController,
+    SlotineLi,
     make_controller,
 )
 from .errors import (
@@ -58,6 +60,8 @@ __all__ = [
     "MBFF",
     "ComputedTorque",
     "RBFNN",
+    "SlotineLi",
+    "ILC",
     "CONTROLLERS",
     "make_controller",
     "compute_metrics",

@@ -42,6 +42,9 @@ __all__ = [
     "default_w0",
     "default_sigma",
     "default_ctc_gains",
+    "default_adaptation",
+    "adaptation_excitation",
+    "feedback_rate",
 ]
 
 #: Default number of K-means nodes, whatever the number of joints: the desired trajectory is a
@@ -151,6 +154,20 @@ def default_gains(
     return K1, K2
 
 
+def feedback_rate(
+    robot: Robot, trajectory: PeriodicTrajectory, K2: np.ndarray, *, samples: int = 64
+) -> float:
+    """The slowest decay rate of the feedback ``K2 e2`` along the trajectory, 1/s.
+
+    ``min_i K2_i / max_t M_ii(q_d(t))``: the joint whose error the feedback removes most slowly,
+    where its inertia is largest. With :func:`default_gains` it is ``bandwidth`` (50 1/s) on
+    every joint that the sampled-loop cap leaves alone.
+    """
+    Ms = _inertias(robot, trajectory, samples)
+    peak = np.max([np.diag(M) for M in Ms], axis=0)
+    return float(np.min(np.asarray(K2, dtype=float) / peak))
+
+
 def default_gamma(K2: np.ndarray, rate: float = 2.0) -> np.ndarray:
     """Default learning rate ``Gamma_i = rate * K2_i`` (N m/rad).
 
@@ -211,3 +228,54 @@ def default_ctc_gains(dt: float, omega: float = 10.0) -> tuple[float, float]:
     """
     w = min(omega, 0.1 / dt)
     return w * w, 2.0 * w
+
+
+def adaptation_excitation(ctrl, trajectory: PeriodicTrajectory, *, samples: int = 64) -> np.ndarray:
+    """``A = mean_t Y^T K_D^-1 Y`` (P, P): how the reference excites a Slotine-Li controller's
+    parameters, with ``Y`` its regressor at the desired state over one period.
+
+    Parameters
+    ----------
+    ctrl : SlotineLi
+        Set up up to its gains (its ``regressor`` and ``K2_`` are used).
+    trajectory : PeriodicTrajectory
+    samples : int
+        Points per period.
+    """
+    q, v, a = sample_period(trajectory, samples)
+    configs = ctrl.robot_.configuration(q)
+    inv_k = 1.0 / np.asarray(ctrl.K2_, dtype=float)
+    A = 0.0
+    for qc, vk, ak in zip(configs, v, a):
+        Y = ctrl.regressor(qc, vk, vk, ak)
+        A = A + Y.T @ (Y * inv_k[:, None])
+    return A / len(configs)
+
+
+def default_adaptation(A: np.ndarray, rate: float = 2.0) -> np.ndarray:
+    """Default Slotine-Li adaptation gains ``Gamma`` (P,) from the excitation ``A``.
+
+    Near the reference ``s ~ -K_D^-1 Y theta_err``, so the law ``theta' = -Gamma Y^T s`` moves
+    the parameter error as ``theta_err' = -Gamma A theta_err`` with ``A`` from
+    :func:`adaptation_excitation`. ``Gamma = (rate / lambda) D`` with ``D = diag(A)^-1`` (each
+    parameter scaled by its own excitation, floored at a thousandth of the most excited one's,
+    so that a barely excited parameter's gain stays bounded) and ``lambda`` the largest
+    eigenvalue of ``D^1/2 A D^1/2``: the fastest parameter mode then converges at ``rate``
+    (1/s), a decade and more below the feedback's default 50 1/s, as RBFNN's learning corner
+    is (:func:`default_gamma`).
+
+    Parameters
+    ----------
+    A : numpy.ndarray, shape (P, P)
+    rate : float
+        1/s.
+
+    Returns
+    -------
+    numpy.ndarray, shape (P,)
+    """
+    d = np.diag(A).copy()
+    D = 1.0 / np.maximum(d, 1e-3 * d.max())
+    r = np.sqrt(D)
+    lam = float(np.linalg.eigvalsh(A * r[:, None] * r[None, :])[-1])
+    return (rate / lam) * D

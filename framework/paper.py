@@ -1,9 +1,11 @@
 """The paper's Section VI experiment on the 2-DOF arm, with correct physics.
 
 Four controllers (PID, MBFF, RBFNN-L, RBFNN-O) track ``q_d = [sin t, cos t]`` for 2000 s at a
-0.01 s control period, with every setting from the paper; two extra rows that the paper does not
-have (computed torque, and an MBFF whose feedforward is averaged over the hold interval) are run
-beside them. Table I is the MAAE/MATE over 1990-2000 s.
+0.01 s control period, with every setting from the paper. Four extra rows that the paper does
+not have are run beside them, with the paper's K1 and K2: computed torque, an MBFF whose
+feedforward is averaged over the hold interval, and the two classic learning controllers,
+Slotine-Li adaptive control and iterative learning control. Table I is the MAAE/MATE over
+1990-2000 s.
 """
 
 from __future__ import annotations
@@ -63,7 +65,7 @@ PUBLISHED: dict[str, dict[str, list[float]]] = {
 
 PAPER_ROWS = ("PID", "MBFF", "RBFNN-L", "RBFNN-O")
 #: Rows the paper does not have, run with the same gains and reference.
-EXTRA_ROWS = ("CTC", "MBFF-avg")
+EXTRA_ROWS = ("CTC", "MBFF-avg", "Slotine-Li", "ILC")
 
 
 def paper_setup():
@@ -104,7 +106,7 @@ def paper_controller(name: str, centers: np.ndarray | None = None):
 
     Parameters
     ----------
-    name : {"PID", "MBFF", "RBFNN-L", "RBFNN-O", "CTC", "MBFF-avg"}
+    name : {"PID", "MBFF", "RBFNN-L", "RBFNN-O", "CTC", "MBFF-avg", "Slotine-Li", "ILC"}
     centers : numpy.ndarray, shape (20, 6), optional
         RBFNN-O's centres (default: :func:`paper_centers`).
     """
@@ -119,6 +121,10 @@ def paper_controller(name: str, centers: np.ndarray | None = None):
         return make_controller("mbff-avg", **gains)
     if name == "CTC":
         return make_controller("ctc")
+    if name == "Slotine-Li":
+        return make_controller("slotine-li", **gains)
+    if name == "ILC":
+        return make_controller("ilc", **gains)
     if name == "RBFNN-L":
         return make_controller(
             "rbfnn", centers="lattice", lattice_levels=P["lattice_levels"], **gains, **net
@@ -258,7 +264,9 @@ def run_paper(
     window = table_window(duration)
     metrics = {}
     for name, res in results.items():
-        metrics[name] = res.metrics(window) if len(res) else {}
+        # A row that diverged before the window has no metrics (its status says why).
+        reached = len(res) and float(res.t[-1]) >= window[0]
+        metrics[name] = res.metrics(window) if reached else {}
         metrics[name]["status"] = res.status
     timing = {
         "kmeans_s": kmeans_s,

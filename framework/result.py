@@ -29,10 +29,10 @@ _ARRAYS = ("t", "q", "v", "q_des", "v_des", "a_des", "e", "tau_fb", "tau_ff")
 #: How a compact result is stored. ``keep_s``: seconds kept at every tick at each end, at least
 #: (``keep_periods`` periods of the reference when that is longer): the figures show the first
 #: and last 20 s, and the metrics cover the last period. ``rate_hz``: samples per second kept
-#: between them, the viewer's frame rate (it interpolates between samples). ``dtype``: the
-#: arrays' type; float32 holds 7 significant digits, which the positions (rad, m), errors and
-#: torques keep relative to their own size.
-COMPACT = {"keep_s": 20.0, "keep_periods": 2.0, "rate_hz": 30.0, "dtype": "float32"}
+#: at least between them, near the viewer's 30 frames a second (it shows the kept sample
+#: nearest each frame). ``dtype``: the arrays' type; float32 holds 7 significant digits, which
+#: the positions (rad, m), errors and torques keep relative to their own size.
+COMPACT = {"keep_s": 20.0, "keep_periods": 2.0, "rate_hz": 25.0, "dtype": "float32"}
 
 
 def stored_ticks(n: int, dt: float, period: float | None = None) -> np.ndarray:

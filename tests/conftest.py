@@ -35,3 +35,13 @@ def shared_paper_file(name: str) -> Path:
     if not p.is_file():
         pytest.skip(f"{p} not present (the paper's data stay outside the project)")
     return p
+
+
+def assert_same_run(a: rbfnn.Result, b: rbfnn.Result, atol: float = 1e-12) -> None:
+    """Two runs of the same experiment (e.g. a batch's and the sequential one) agree: their
+    states, errors, torques and learned-state snapshots, to ``atol``."""
+    for k in ("q", "v", "e", "tau_fb", "tau_ff"):
+        np.testing.assert_allclose(getattr(a, k), getattr(b, k), rtol=0, atol=atol, err_msg=k)
+    assert a.extras.keys() == b.extras.keys()
+    for k, arr in b.extras.items():
+        np.testing.assert_allclose(a.extras[k], arr, rtol=0, atol=atol, err_msg=k)

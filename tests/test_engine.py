@@ -18,6 +18,7 @@ import textwrap
 
 import numpy as np
 import pytest
+from conftest import assert_same_run
 from scipy.integrate import quad
 
 import rbfnn
@@ -75,10 +76,7 @@ def test_a_batch_of_switching_networks_with_one_node_count_is_the_sequential_run
     batch = simulate_batch(paper_robot, make(), paper_traj, 6.0, control_dt=0.01, chunk=100)
     for ctrl, res in zip(make(), batch):
         seq = rbfnn.simulate(paper_robot, ctrl, paper_traj, 6.0, control_dt=0.01)
-        for k in ("q", "v", "e", "tau_fb", "tau_ff"):
-            np.testing.assert_allclose(getattr(res, k), getattr(seq, k), rtol=0, atol=1e-12)
-        for k, arr in seq.extras.items():
-            np.testing.assert_allclose(res.extras[k], arr, rtol=0, atol=1e-12)
+        assert_same_run(res, seq)
         if isinstance(ctrl, rbfnn.RBFNN):
             assert seq.extras["switched"][-1].min() > 0  # the leakage acted in each run
             ff, _, _ = replay_law(seq, ctrl, 0.01)

@@ -91,10 +91,10 @@ def test_a_compact_result_keeps_both_ends_at_every_tick_and_the_viewer_rate_betw
     res = rbfnn.simulate(arm, "rbfnn-o", ref, 60.0, control_dt=0.01)  # 6000 ticks
     full = rbfnn.Result.load(res.save(tmp_path / "full.npz", full=True))
     small = rbfnn.Result.load(res.save(tmp_path / "small.npz"))
-    # 20 s (longer than two 2 pi s periods) at each end; between, every 3rd tick (>= 30 Hz).
-    ticks = np.r_[0:2000, 2000:4000:3, 4000:6000]
+    # 20 s (longer than two 2 pi s periods) at each end; between, every 4th tick (25 Hz).
+    ticks = np.r_[0:2000, 2000:4000:4, 4000:6000]
     np.testing.assert_array_equal(small.t, res.t[ticks])
-    assert small.meta["storage"]["ticks"] == 6000 and small.meta["storage"]["kept"] == 4667
+    assert small.meta["storage"]["ticks"] == 6000 and small.meta["storage"]["kept"] == 4500
     for k in ("q", "v", "q_des", "v_des", "a_des", "e", "tau_fb", "tau_ff"):
         arr = getattr(res, k)[ticks]
         assert getattr(small, k).dtype == np.float64  # loaded as a run's arrays are

@@ -20,7 +20,7 @@ def test_paper_command_writes_results_and_figures(tmp_path, capsys):
         m = doc["controllers"][row]
         assert len(m["MATE"]) == len(m["MAAE"]) == 2
         assert all(np.isfinite(m["MATE"]))
-    assert doc["not_in_paper"] == ["CTC", "MBFF-avg"]
+    assert doc["not_in_paper"] == ["CTC", "MBFF-avg", "Slotine-Li", "ILC"]
     for fig in (
         "fig1_nodes.png",
         "fig3_tracking_link1.png",
@@ -62,3 +62,20 @@ def test_a_run_shorter_than_the_table_window_is_indexed_whole_with_a_warning():
         run = run_paper(duration=5.0, rows=("PID",), centers=np.zeros((20, 6)), progress=False)
     assert run.settings["window"] == [0.0, 5.0]
     assert run.metrics["PID"]["MATE"] == run.results["PID"].metrics((0.0, 5.0))["MATE"]
+
+
+def test_a_row_that_diverges_leaves_the_others_and_says_so(tmp_path, capsys, monkeypatch):
+    import rbfnn.paper as paper
+
+    def unstable_ctc(name, centers=None):
+        if name == "CTC":
+            return paper.make_controller("pd", K1=[1e4, 1e4], K2=[1e4, 1e4])
+        return paper_controller(name, centers)
+
+    monkeypatch.setattr(paper, "paper_controller", unstable_ctc)
+    out = tmp_path / "paper"
+    assert main(["paper", "--duration", "15", "--out", str(out), "--quiet", "--no-figures"]) == 0
+    doc = json.loads((out / "results.json").read_text())
+    assert doc["controllers"]["CTC"] == {"status": "diverged"}
+    assert all(np.isfinite(doc["controllers"][r]["MATE"]).all() for r in PAPER_ROWS)
+    assert "| CTC (not in paper) | - |" in capsys.readouterr().out

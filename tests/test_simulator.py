@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import assert_same_run
 
 import rbfnn
 from rbfnn.batch import simulate_batch
@@ -160,12 +161,7 @@ def test_batch_equals_sequential(paper_robot, paper_traj):
         seq = rbfnn.simulate(
             paper_robot, ctrl, paper_traj, 6.0, control_dt=0.01, q0=np.zeros(2), v0=np.zeros(2)
         )
-        for k in ("q", "v", "e", "tau_fb", "tau_ff"):
-            np.testing.assert_allclose(getattr(res, k), getattr(seq, k), rtol=0, atol=1e-12)
-        # The learned-state snapshots too (weights, PID integral), taken at the same ticks.
-        assert res.extras.keys() == seq.extras.keys()
-        for k, arr in seq.extras.items():
-            np.testing.assert_allclose(res.extras[k], arr, rtol=0, atol=1e-12)
+        assert_same_run(res, seq)
 
 
 def test_snapshots_keep_within_their_budget_in_batches_too(paper_robot, paper_traj, monkeypatch):

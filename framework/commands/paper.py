@@ -62,7 +62,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--full",
         action="store_true",
         help="keep every tick of runs/*.npz in float64 (default: compact, every tick of the "
-        "first and last 20 s, at least 30 per second between them, float32)",
+        "first and last 20 s, at least 25 per second between them, float32)",
     )
     pp.add_argument("--quiet", action="store_true", help="no progress bar")
     from . import viewer

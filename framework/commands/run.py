@@ -232,7 +232,7 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         "--full",
         action="store_true",
         help="keep every tick of result.npz in float64 (default: compact, every tick of the "
-        "first and last 20 s or two periods, at least 30 per second between them, float32)",
+        "first and last 20 s or two periods, at least 25 per second between them, float32)",
     )
     g.add_argument("--quiet", action="store_true", help="no progress bar")
 

@@ -16,10 +16,12 @@ from typing import Any
 from ..errors import ParameterError
 from .base import Controller, NetworkTerms, PDController, PDTerms, check_step_output
 from .ctc import ComputedTorque
+from .ilc import ILC
 from .law import SwitchingDelta
 from .mbff import MBFF
 from .pid import PID
 from .rbfnn import RBFNN
+from .slotine_li import SlotineLi
 
 __all__ = [
     "Controller",
@@ -31,6 +33,8 @@ __all__ = [
     "MBFF",
     "ComputedTorque",
     "RBFNN",
+    "SlotineLi",
+    "ILC",
     "CONTROLLERS",
     "make_controller",
     "parameter_names",
@@ -47,6 +51,8 @@ CONTROLLERS: dict[str, Callable[..., Controller]] = {
     "rbfnn": RBFNN,
     "rbfnn-o": partial(RBFNN, centers="kmeans"),
     "rbfnn-l": partial(RBFNN, centers="lattice"),
+    "slotine-li": SlotineLi,
+    "ilc": ILC,
 }
 
 

@@ -225,8 +225,13 @@ class Controller:
         return out
 
     def state(self) -> dict[str, np.ndarray]:
-        """What the controller has learned, as arrays (snapshots are saved with results)."""
+        """What the controller has learned, as arrays (:meth:`set_state` takes them back)."""
         return {}
+
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """What a run records of the learned state every so often, into ``Result.extras``:
+        :meth:`state`, unless that is too large to record many times."""
+        return self.state()
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
         """Restore learned state as :meth:`state` gives it (any subset of its keys).
@@ -327,6 +332,31 @@ def check_model(model: Any, owner: str) -> Any:
         "experiment or on the command line, set the nominal model with nominal_scale, "
         "nominal_spread and nominal_seed (--nominal-scale ...)."
     )
+
+
+def check_state_keys(owner: str, state: dict[str, Any], names: tuple[str, ...]) -> None:
+    """Refuse a ``set_state`` key that is not one of the controller's state ``names``."""
+    extra = sorted(set(state) - set(names))
+    if extra:
+        raise ParameterError(
+            f"{owner}'s learned state is {', '.join(map(repr, names))}; got "
+            f"{', '.join(map(repr, extra))}."
+        )
+
+
+def check_learning_rate(gamma: Any, gamma_rate: Any, owner: str) -> tuple[Any, float | None]:
+    """A learning rate ``gamma`` (``"auto"`` or positive gains) and the ``gamma_rate`` that
+    scales its default rule (only with ``"auto"``), validated."""
+    if not _is_auto(gamma):
+        as_gain(gamma, "gamma", owner)
+    if gamma_rate is not None:
+        gamma_rate = check_positive_scalar(gamma_rate, "gamma_rate", owner)
+        if not _is_auto(gamma):
+            raise ParameterError(
+                f"The 'gamma_rate' parameter of {owner} scales the default rule of "
+                f"gamma='auto'; it cannot be combined with gamma = {fmt(gamma)}. Give one."
+            )
+    return gamma, gamma_rate
 
 
 def state_array(owner: str, name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:

@@ -6,9 +6,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ParameterError
 from ..validation import as_gain
-from .base import PDController, PDTerms, state_array
+from .base import PDController, PDTerms, check_state_keys, state_array
 
 __all__ = ["PID"]
 
@@ -57,10 +56,6 @@ class PID(PDController):
         return {"integral": self.integral_.copy()}
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
-        extra = set(state) - {"integral"}
-        if extra:
-            raise ParameterError(
-                f"PID's learned state is 'integral'; got {', '.join(map(repr, sorted(extra)))}."
-            )
+        check_state_keys("PID", state, ("integral",))
         if "integral" in state:
             self.integral_ = state_array("PID", "integral", state["integral"], (self.robot_.nv,))

@@ -30,7 +30,15 @@ from ..nodes import (
 )
 from ..rbf import GaussianRBF
 from ..validation import as_gain, check_int, check_positive_scalar, fmt
-from .base import NetworkTerms, PDController, PDTerms, _is_auto, state_array
+from .base import (
+    NetworkTerms,
+    PDController,
+    PDTerms,
+    _is_auto,
+    check_learning_rate,
+    check_state_keys,
+    state_array,
+)
 from .law import SwitchingDelta
 
 __all__ = ["RBFNN"]
@@ -157,17 +165,7 @@ class RBFNN(PDController):
         if not _is_auto(sigma):
             check_positive_scalar(sigma, "sigma", owner)
         self.sigma = sigma
-        if not _is_auto(gamma):
-            as_gain(gamma, "gamma", owner)
-        self.gamma = gamma
-        if gamma_rate is not None:
-            gamma_rate = check_positive_scalar(gamma_rate, "gamma_rate", owner)
-            if not _is_auto(gamma):
-                raise ParameterError(
-                    "The 'gamma_rate' parameter of RBFNN scales the default rule of "
-                    f"gamma='auto'; it cannot be combined with gamma = {fmt(gamma)}. Give one."
-                )
-        self.gamma_rate = gamma_rate
+        self.gamma, self.gamma_rate = check_learning_rate(gamma, gamma_rate, owner)
         self.w0 = w0 if _is_auto(w0) else check_positive_scalar(w0, "w0", owner)
         self.delta0 = check_positive_scalar(delta0, "delta0", owner, allow_zero=True)
         self.lattice_levels = _check_levels(lattice_levels)
@@ -300,12 +298,7 @@ class RBFNN(PDController):
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
         """Restore ``"weights"`` (m, nv) and ``"switched"`` (nv,) (either or both)."""
-        extra = set(state) - {"weights", "switched"}
-        if extra:
-            raise ParameterError(
-                "RBFNN's learned state is 'weights' and 'switched'; got "
-                f"{', '.join(map(repr, sorted(extra)))}."
-            )
+        check_state_keys("RBFNN", state, ("weights", "switched"))
         if "weights" in state:
             self.set_weights(state_array("RBFNN", "weights", state["weights"], self.weights_.shape))
         if "switched" in state:

@@ -92,8 +92,8 @@ class Kernel:
         """Write the learned state back into the controllers."""
 
     def states(self) -> list[dict[str, np.ndarray]]:
-        """Snapshots of every run's learned state, in run order (as :meth:`Controller.state`)."""
-        return [c.state() for c in self.ctrls]
+        """Snapshots of every run's learned state, in run order (:meth:`Controller.snapshot`)."""
+        return [c.snapshot() for c in self.ctrls]
 
 
 class OneRun(Kernel):
@@ -242,7 +242,7 @@ class PDFamily(Kernel):
             for b in self.pid:
                 out[b] = {"integral": integral[b]}
         for b in self.single:
-            out[b] = self.ctrls[b].state()
+            out[b] = self.ctrls[b].snapshot()
         for g in self.nets:
             weights = g.W.transpose(0, 2, 1).copy()  # (R, m, nv): each run's (m, nv) weights
             switched = g.switched.copy()

@@ -21,6 +21,8 @@ COLORS = {
     "RBFNN-O": "tab:blue",
     "CTC": "tab:purple",
     "MBFF-avg": "tab:olive",
+    "Slotine-Li": "tab:brown",
+    "ILC": "tab:pink",
 }
 
 
