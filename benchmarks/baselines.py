@@ -278,15 +278,17 @@ def main(argv: list[str] | None = None) -> int:
 
 def report(text: str, doc: str | None, runs: list[dict], wall: float, duration: float,
            jobs: int) -> int:  # fmt: skip
-    """Write the page's tables (``doc``), print them and what did not finish."""
+    """Write the page's tables (``doc``), print them and what did not finish; exit code 1 if a
+    run failed with an error (a run that diverged is a result)."""
     if doc:
         rewrite_doc(Path(doc), text)
     print(text)
     print(f"{len(runs)} runs of {duration:g} s on {jobs} worker(s) in {wall:.0f} s.")
-    failed = [f"{r['arm']}/{r['plant']}/{r['row']}" for r in runs if r["status"] != "success"]
-    if failed:
-        print(f"runs that did not finish: {failed}", file=sys.stderr)
-    return 0
+    for r in runs:  # every run that did not finish, with its message
+        if r["status"] != "success":
+            where = f"{r['arm']} / {r['plant']} / {r['row']}"
+            print(f"{where}: {r['status']} {r.get('message', '')}", file=sys.stderr)
+    return int(any(r["status"] == "error" for r in runs))
 
 
 if __name__ == "__main__":

@@ -195,8 +195,13 @@ def test_ilc_takes_more_calls_in_a_period_than_it_has_ticks(paper_robot, paper_t
     zero = np.zeros(2)
     for row in feats:
         ctrl.step(zero, np.ones(2), zero, zero, row)
-    ctrl.step(zero, zero, zero, zero, ctrl.features(np.array([paper_traj.period]),
-                                                    *paper_traj.evaluate([paper_traj.period]))[0])
+    ctrl.step(
+        zero,
+        zero,
+        zero,
+        zero,
+        ctrl.features(np.array([paper_traj.period]), *paper_traj.evaluate([paper_traj.period]))[0],
+    )
     assert ctrl.periods_ == 1 and np.isfinite(ctrl.table_).all() and ctrl.table_.any()
 
 
