@@ -199,7 +199,7 @@ class Result:
         full : bool
             Keep every tick in float64. By default the file is compact (:data:`COMPACT`): every
             tick at both ends of the run, the viewer's rate between them, float32. A 300 s UR5
-            run at 1 kHz then takes 10.6 MB instead of 120 MB (measured, learned-state snapshots
+            run at 1 kHz then takes 10.3 MB instead of 120 MB (measured, learned-state snapshots
             included). The header's ``"storage"`` says which ticks were kept. A result loaded
             from a compact file keeps the ticks it has (in float64 with ``full``), and stays
             marked compact.
