@@ -3,8 +3,9 @@
 ``rbfnn run --robot ur5 --controller rbfnn-o --duration 300 --out DIR`` builds the experiment
 from the options (:mod:`rbfnn.experiment`), runs it with a progress bar, prints the per-joint
 metrics of the last period and writes ``DIR/result.npz`` (:class:`rbfnn.Result`),
-``DIR/metrics.json`` (``{"robot", "controller", "nv", "MATE", "MAAE", "RMS"}``) and
-``DIR/run.json`` (the configuration, status and timing).
+``DIR/metrics.json`` (``{"robot", "controller", "nv", "MATE", "MAAE", "RMS"}``),
+``DIR/run.json`` (the configuration, status and timing) and, for an RBFNN, ``DIR/weights.npz``
+(what it learned, :class:`rbfnn.Knowledge`; ``--weights`` starts another run from it).
 
 The work is split so that more outputs are a few lines each: :func:`add_arguments` (options),
 :func:`config_from_args`, :func:`execute` (run, save; returns a :class:`RunOutcome` with the
@@ -191,6 +192,14 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         help=f"K-means node count, for rbfnn-o and rbfnn (default {DEFAULT_M}; rbfnn-l sizes its "
         "lattice by --param lattice_levels=N)",
     )
+    g.add_argument(
+        "--weights",
+        metavar="FILE",
+        default=None,
+        help="what an earlier RBFNN run learned (its DIR/weights.npz): rbfnn-o, rbfnn-l and "
+        "rbfnn start learning from it (nodes, width and weights); rbfnn-frozen uses it without "
+        "learning",
+    )
     g = pp.add_argument_group("simulation")
     g.add_argument("--duration", type=positive_float, default=300.0, help="simulated s")
     g.add_argument("--substeps", type=positive_int, default=1, help="plant steps per tick")
@@ -268,6 +277,17 @@ def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
                 f"{', '.join(takes_m)} only. Got --controller {args.controller} instead."
             )
         params["m"] = args.m
+    if args.weights is not None:
+        takes = [n for n in sorted(CONTROLLERS) if _takes(CONTROLLERS[n], "weights")]
+        if args.controller not in takes:
+            raise ParameterError(
+                f"The '--weights' option (learned RBFNN weights) is used by the controllers "
+                f"{', '.join(takes)} only. Got --controller {args.controller} instead."
+            )
+        from ..controllers import Knowledge
+
+        Knowledge.load(args.weights)  # a bad file fails here, before the run
+        params["weights"] = str(args.weights)
     if round(args.duration * args.rate) < 1:
         raise ParameterError(
             f"The '--duration' option must be at least one control period (1 / --rate = "
@@ -409,6 +429,8 @@ def execute(
     if len(result):  # no metrics of no ticks (Ctrl-C before the first)
         metrics = exp.metrics_doc(result)
         files["metrics"] = write_json(out / "metrics.json", metrics)
+        if hasattr(exp.controller, "knowledge"):  # an RBFNN: what it learned, to reuse
+            files["weights"] = exp.controller.knowledge(result, metrics).save(out / "weights.npz")
     window, full = metrics_window(exp, result)
     files["run"] = write_json(
         out / "run.json",

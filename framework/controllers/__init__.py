@@ -17,10 +17,11 @@ from ..errors import ParameterError
 from .base import Controller, NetworkTerms, PDController, PDTerms, check_step_output
 from .ctc import ComputedTorque
 from .ilc import ILC
+from .knowledge import Knowledge
 from .law import SwitchingDelta
 from .mbff import MBFF
 from .pid import PID
-from .rbfnn import RBFNN
+from .rbfnn import RBFNN, FrozenRBFNN
 from .slotine_li import SlotineLi
 
 __all__ = [
@@ -33,6 +34,8 @@ __all__ = [
     "MBFF",
     "ComputedTorque",
     "RBFNN",
+    "FrozenRBFNN",
+    "Knowledge",
     "SlotineLi",
     "ILC",
     "CONTROLLERS",
@@ -51,6 +54,7 @@ CONTROLLERS: dict[str, Callable[..., Controller]] = {
     "rbfnn": RBFNN,
     "rbfnn-o": partial(RBFNN, centers="kmeans"),
     "rbfnn-l": partial(RBFNN, centers="lattice"),
+    "rbfnn-frozen": FrozenRBFNN,
     "slotine-li": SlotineLi,
     "ilc": ILC,
 }

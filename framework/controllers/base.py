@@ -348,7 +348,7 @@ def check_learning_rate(gamma: Any, gamma_rate: Any, owner: str) -> tuple[Any, f
     """A learning rate ``gamma`` (``"auto"`` or positive gains) and the ``gamma_rate`` that
     scales its default rule (only with ``"auto"``), validated."""
     if not _is_auto(gamma):
-        as_gain(gamma, "gamma", owner)
+        as_gain(gamma, "gamma", owner, allow_zero=True)  # 0: a network that does not learn
     if gamma_rate is not None:
         gamma_rate = check_positive_scalar(gamma_rate, "gamma_rate", owner)
         if not _is_auto(gamma):

@@ -12,7 +12,7 @@ them on a lattice. Both are this one class with different ``centers``.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -39,9 +39,13 @@ from .base import (
     check_state_keys,
     state_array,
 )
+from .knowledge import Knowledge, load_knowledge
 from .law import SwitchingDelta
 
-__all__ = ["RBFNN"]
+if TYPE_CHECKING:
+    from ..result import Result
+
+__all__ = ["RBFNN", "FrozenRBFNN"]
 
 
 def _check_levels(levels: Any) -> Any:
@@ -103,6 +107,11 @@ class RBFNN(PDController):
         of them.
     weights0 : float
         Initial value of every weight (paper: 0).
+    weights : Knowledge or path, optional
+        Start from what an earlier run learned (a warm start): its nodes, its width (unless
+        ``sigma`` is given) and its weights ``W_bar`` (see :class:`~rbfnn.controllers.knowledge.
+        Knowledge`; ``rbfnn run`` writes one as ``DIR/weights.npz``). Checked against the arm
+        at setup. Not with an array of ``centers``.
 
     Attributes
     ----------
@@ -138,9 +147,10 @@ class RBFNN(PDController):
         kmeans_periods: float = 1.0,
         kmeans_samples: int | None = None,
         weights0: float = 0.0,
+        weights: Any = None,
     ) -> None:
         super().__init__(K1, K2)
-        owner = "RBFNN"
+        owner = type(self).__name__
         if isinstance(centers, str):
             if centers not in ("kmeans", "lattice"):
                 raise ParameterError(
@@ -184,6 +194,13 @@ class RBFNN(PDController):
                 f"The 'weights0' parameter of RBFNN must be a finite number. Got {fmt(weights0)} "
                 "instead."
             )
+        self.weights = weights
+        self._knowledge = None if weights is None else load_knowledge(weights, owner)
+        if self._knowledge is not None and not isinstance(centers, str):
+            raise ParameterError(
+                f"The 'weights' parameter of {owner} brings its own nodes; it cannot be combined "
+                "with an array of centers. Give one."
+            )
 
     # --------------------------------------------------------------------------- setup
     def _setup(self, robot, trajectory, dt):
@@ -191,7 +208,11 @@ class RBFNN(PDController):
         from ..defaults import default_gamma, default_w0
 
         p = 3 * robot.nv
-        if isinstance(self.centers, str):
+        known = self._knowledge
+        if known is not None:
+            known.check(robot, type(self).__name__)
+            c = known.centers
+        elif isinstance(self.centers, str):
             # At high control rates a period holds millions of near-duplicate ticks: K-means
             # sees every stride-th of them, at most KMEANS_MAX_SAMPLES (stride 1 below that).
             _, Z = sample_zd(
@@ -223,13 +244,16 @@ class RBFNN(PDController):
                 f"robot. Got {c.shape[1]} instead."
             )
         self.centers_ = c
-        self.sigma_ = default_sigma(c) if _is_auto(self.sigma) else float(self.sigma)
+        if _is_auto(self.sigma):
+            self.sigma_ = known.sigma if known is not None else default_sigma(c)
+        else:
+            self.sigma_ = float(self.sigma)
         self.rbf_ = GaussianRBF(c, self.sigma_)
         if _is_auto(self.gamma):
             rule = {} if self.gamma_rate is None else {"rate": self.gamma_rate}
             self.gamma_ = default_gamma(self.K2_, **rule)
         else:
-            self.gamma_ = as_gain(self.gamma, "gamma", "RBFNN", robot.nv)
+            self.gamma_ = as_gain(self.gamma, "gamma", "RBFNN", robot.nv, allow_zero=True)
         self.w0_ = default_w0(robot, trajectory, self.rbf_.m) if _is_auto(self.w0) else self.w0
         self.law_ = SwitchingDelta(self.gamma_, self.delta0, self.w0_, dt)
 
@@ -240,7 +264,10 @@ class RBFNN(PDController):
 
     def reset(self) -> None:
         # Fortran order lets BLAS dger update W in place.
-        self.weights_ = np.full((self.rbf_.m, self.robot_.nv), self.weights0, order="F")
+        if self._knowledge is not None:
+            self.weights_ = np.asfortranarray(self._knowledge.weights_mean.copy())
+        else:
+            self.weights_ = np.full((self.rbf_.m, self.robot_.nv), self.weights0, order="F")
         self.switched_ = np.zeros(self.robot_.nv, dtype=np.int64)
         self.law_.reset(self.weights_)
 
@@ -311,10 +338,24 @@ class RBFNN(PDController):
         net = NetworkTerms(self.law_, self.rbf_.m, self.rbf_ if own else None, self.learn)
         return PDTerms(self.K1_, self.K2_, network=net)
 
+    def knowledge(self, result: Result, metrics: dict | None = None) -> Knowledge:
+        """What this network learned in ``result`` (its run), to save or to start from.
+
+        Parameters
+        ----------
+        result : Result
+            The run (its weight snapshots give ``W_bar``, the mean over its last period).
+        metrics : dict, optional
+            The run's metrics, stored with it.
+        """
+        return Knowledge.from_run(self, result, metrics)
+
     def params(self) -> dict[str, Any]:
         out = super().params()
         if not isinstance(self.centers, str):
             out["centers"] = f"array {self.centers.shape}"
+        if isinstance(self.weights, Knowledge):
+            out["weights"] = f"Knowledge({self.weights.robot.get('name')}, m={self.weights.m})"
         if hasattr(self, "sigma_"):
             out["sigma_"] = self.sigma_
             out["m_"] = int(self.rbf_.m)
@@ -323,3 +364,28 @@ class RBFNN(PDController):
         if isinstance(self.lattice_levels, np.ndarray):
             out["lattice_levels"] = fmt(self.lattice_levels)
         return out
+
+
+class FrozenRBFNN(RBFNN):
+    """A learned network as a constant feedforward: ``tau = K2 e2 + W_bar^T S(Z_d)``.
+
+    The nodes, width and ``W_bar`` of ``weights`` (a :class:`~rbfnn.controllers.knowledge.
+    Knowledge` or its file), and no learning: this is :class:`RBFNN` with a zero learning rate,
+    started from ``W_bar``.
+
+    Parameters
+    ----------
+    K1, K2 : see :class:`~rbfnn.controllers.base.PDController`
+    weights : Knowledge or path
+        What to use (required).
+    """
+
+    name = "rbfnn-frozen"
+
+    def __init__(self, K1: Any = "auto", K2: Any = "auto", *, weights: Any = None) -> None:
+        if weights is None:
+            raise ParameterError(
+                "FrozenRBFNN needs the 'weights' parameter: a Knowledge or the path of a "
+                "weights.npz (rbfnn run --weights FILE)."
+            )
+        super().__init__(K1, K2, weights=weights, gamma=0.0)
