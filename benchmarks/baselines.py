@@ -31,7 +31,7 @@ import numpy as np
 import rbfnn
 from rbfnn.commands.args import name_list
 from rbfnn.experiment import ExperimentConfig, build
-from rbfnn.io import write_json, write_text
+from rbfnn.io import jsonable, write_json, write_text
 from rbfnn.nodes import lattice_size
 from rbfnn.parallel import default_jobs, run_tasks
 
@@ -141,17 +141,6 @@ def _run_one(arm, plant, extra, controller, params, duration, progress) -> dict:
         out["last_mass_urdf"] = float(c.body_masses(c.theta0_)[-1])
         out["bounded_ticks"] = int(c.bounded_)
     return out
-
-
-def jsonable(x):
-    """``x`` with every non-finite float (a diverged run's figures) as None, for JSON."""
-    if isinstance(x, dict):
-        return {k: jsonable(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [jsonable(v) for v in x]
-    if isinstance(x, float) and not np.isfinite(x):
-        return None
-    return x
 
 
 def feasible(arm: str, controller: str) -> bool:

@@ -26,6 +26,7 @@ import numpy as np
 from rbfnn.trajectories.fourier import DEFAULT_HARMONICS, DEFAULT_PERIOD
 
 from .controllers import CONTROLLERS, Controller, make_controller
+from .defaults import DEFAULT_M
 from .errors import ParameterError, SimulationInterrupted
 from .simulator import Plant, simulate
 from .validation import check_choice, check_int, check_positive_scalar
@@ -49,8 +50,11 @@ __all__ = [
 ]
 
 #: Reference kinds: ``"auto"`` is the paper's ``[sin t, cos t]`` on the paper arm and a random
-#: Fourier series (:meth:`rbfnn.trajectories.FourierTrajectory.random`) on any other arm.
-TRAJECTORIES = ("auto", "fourier", "paper")
+#: Fourier series (:meth:`rbfnn.trajectories.FourierTrajectory.random`) on any other arm;
+#: ``"quasiperiodic"`` is a member of the family that never repeats
+#: (:meth:`rbfnn.trajectories.QuasiPeriodicTrajectory.random`, the same seed, period and
+#: harmonics).
+TRAJECTORIES = ("auto", "fourier", "paper", "quasiperiodic")
 
 
 @dataclass
@@ -75,8 +79,17 @@ class ExperimentConfig:
     substeps : int
         Plant integration steps per control period.
     integrator : {"rk4", "euler"}
-    trajectory : {"auto", "fourier", "paper"}
+    trajectory : {"auto", "fourier", "paper", "quasiperiodic"}
         See :data:`TRAJECTORIES`.
+    family : int
+        With 0 (default) an RBFNN places its nodes on its own reference. With ``F > 0`` it
+        places them on ``F`` other members of the reference's family instead (seeds
+        ``seed + 1 .. seed + F``), so that the reference it runs on is one it has not seen:
+        K-means over their ``Z_d`` for RBFNN-O, the smallest lattice of at least ``m`` nodes
+        over their range for RBFNN-L (:func:`rbfnn.nodes.family_centers`).
+    family_seed : int
+        The family of a quasi-periodic reference (its centre and its components' curves;
+        ``seed`` then picks the member, its components' phases).
     period : float
         Period of the Fourier reference, s.
     harmonics : int
@@ -123,6 +136,8 @@ class ExperimentConfig:
     nominal_scale: float = 1.0
     nominal_spread: float = 0.0
     nominal_seed: int = 0
+    family: int = 0
+    family_seed: int = 0
 
     def __post_init__(self) -> None:
         owner = "ExperimentConfig"
@@ -134,6 +149,8 @@ class ExperimentConfig:
         check_positive_scalar(self.period, "period", owner)
         check_int(self.harmonics, "harmonics", owner)
         check_int(self.seed, "seed", owner, minimum=0)
+        check_int(self.family, "family", owner, minimum=0)
+        check_int(self.family_seed, "family_seed", owner, minimum=0)
         check_positive_scalar(self.amplitude, "amplitude", owner)
         check_positive_scalar(self.payload, "payload", owner, allow_zero=True)
         check_positive_scalar(self.nominal_scale, "nominal_scale", owner)
@@ -207,8 +224,9 @@ class Experiment:
 
     @property
     def window(self) -> float:
-        """The metrics window: the last period (or the whole run if shorter), s."""
-        return min(self.trajectory.period, self.config.duration)
+        """The metrics window: the reference's (its last period; for one that never repeats,
+        five periods of its slowest component), or the whole run if shorter, s."""
+        return min(self.trajectory.window, self.config.duration)
 
     def run(
         self,
@@ -284,7 +302,7 @@ def build_robot(config: ExperimentConfig) -> Robot:
 
 def build_trajectory(config: ExperimentConfig, robot: Robot) -> PeriodicTrajectory:
     """The reference of ``config`` for ``robot`` (see :data:`TRAJECTORIES`)."""
-    from rbfnn.trajectories import FourierTrajectory, paper_trajectory
+    from rbfnn.trajectories import paper_trajectory
 
     kind = config.trajectory
     if kind == "auto":
@@ -296,11 +314,32 @@ def build_trajectory(config: ExperimentConfig, robot: Robot) -> PeriodicTrajecto
                 "use trajectory 'fourier'."
             )
         return paper_trajectory()
+    return reference_of(config, robot, config.seed, kind)
+
+
+def reference_of(
+    config: ExperimentConfig, robot: Robot, seed: int, kind: str = "fourier"
+) -> PeriodicTrajectory:
+    """The random reference of kind ``kind`` with the settings of ``config`` and ``seed``."""
+    from rbfnn.trajectories import FourierTrajectory, QuasiPeriodicTrajectory
+    from rbfnn.trajectories.quasiperiodic import DEFAULT_SPAN
+
+    if kind == "quasiperiodic":
+        return QuasiPeriodicTrajectory.random(
+            robot,
+            seed,
+            family=config.family_seed,
+            base_period=config.period,
+            harmonics=config.harmonics,
+            span=max(DEFAULT_SPAN, config.duration),
+            margin=config.margin,
+            max_amplitude=config.amplitude,
+        )
     return FourierTrajectory.random(
         robot,
         period=config.period,
         harmonics=config.harmonics,
-        seed=config.seed,
+        seed=seed,
         margin=config.margin,
         max_amplitude=config.amplitude,
     )
@@ -364,5 +403,33 @@ def build(
     trajectory = build_trajectory(config, robot) if trajectory is None else trajectory
     plant = build_plant(config, robot)
     nominal = build_nominal(config, robot)
-    controller = build_controller(config, nominal)
+    setup = config.replace(params=family_params(config, robot)) if config.family else config
+    controller = build_controller(setup, nominal)
     return Experiment(config, robot, trajectory, plant, nominal, controller)
+
+
+def family_params(config: ExperimentConfig, robot: Robot) -> dict[str, Any]:
+    """``config.params`` with the nodes an RBFNN places on ``config.family`` other members of
+    its reference's family (see :class:`ExperimentConfig`)."""
+    from .nodes import family_centers
+
+    name = config.controller.lower()
+    params = dict(config.params)
+    if name not in ("rbfnn-o", "rbfnn-l", "rbfnn"):
+        raise ParameterError(
+            f"The 'family' setting of ExperimentConfig places an RBFNN's nodes; the controller "
+            f"{config.controller!r} has none."
+        )
+    kind = "quasiperiodic" if config.trajectory == "quasiperiodic" else "fourier"
+    members = [
+        reference_of(config, robot, config.seed + k, kind) for k in range(1, config.family + 1)
+    ]
+    scheme = "lattice" if name == "rbfnn-l" or params.get("centers") == "lattice" else "kmeans"
+    params["centers"] = family_centers(
+        members,
+        int(params.get("m", DEFAULT_M)),
+        config.control_dt,
+        scheme=scheme,
+        seed=int(params.get("seed", 0)),
+    ).tolist()
+    return params

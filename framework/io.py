@@ -27,6 +27,7 @@ __all__ = [
     "prepare_output_options",
     "format_bytes",
     "check_free_space",
+    "jsonable",
 ]
 
 
@@ -87,6 +88,20 @@ def atomic_write(path: str | os.PathLike, write: Callable[[IO[bytes]], Any]) -> 
 def write_text(path: str | os.PathLike, text: str) -> Path:
     """Write a text file atomically (UTF-8)."""
     return atomic_write(path, lambda fh: fh.write(text.encode("utf-8")))
+
+
+def jsonable(obj: Any) -> Any:
+    """``obj`` with every non-finite float (a diverged run's figures) as None, which JSON has,
+    and tuple keys as strings."""
+    import math
+
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
 
 
 def write_json(path: str | os.PathLike, obj: Any) -> Path:

@@ -52,6 +52,7 @@ __all__ = [
     "lattice_size",
     "lattice_levels_for",
     "comparable_lattice",
+    "family_centers",
     "default_sigma",
     "nearest_distances",
     "fill_distance",
@@ -127,6 +128,58 @@ def sample_zd(
     stride = 1 if max_samples is None else -(-int(ticks) // int(max_samples))
     t = np.arange(0, int(ticks), stride) * dt
     return t, trajectory.zd(t)
+
+
+def family_centers(
+    references: Sequence[PeriodicTrajectory],
+    m: int,
+    dt: float,
+    *,
+    scheme: str = "kmeans",
+    seconds: float = 300.0,
+    seed: int = 0,
+    n_init: int = 10,
+) -> np.ndarray:
+    """Nodes placed over several references at once (a family, of which a run sees another).
+
+    ``Z_d`` of every reference is sampled at the control ticks over its first ``seconds`` (or
+    its period, if shorter), all of them thinned alike so that together they hold at most
+    :data:`KMEANS_MAX_SAMPLES` samples.
+
+    Parameters
+    ----------
+    references : sequence of PeriodicTrajectory
+    m : int
+        Nodes (K-means), or the least number of them (the lattice).
+    dt : float
+        Control period, s.
+    scheme : {"kmeans", "lattice"}
+        K-means over all the samples, or the smallest lattice of at least ``m`` nodes over
+        their range (:func:`comparable_lattice`).
+    seconds : float
+        How much of each reference is sampled, s.
+    seed, n_init : int
+        K-means' ``random_state`` and restarts.
+
+    Returns
+    -------
+    numpy.ndarray, shape (M, 3 n)
+    """
+    if not references:
+        raise ParameterError("family_centers needs at least one reference.")
+    ticks = [max(2, int(round(min(seconds, r.period) / dt))) for r in references]
+    cap = max(1, KMEANS_MAX_SAMPLES // len(references))
+    Z = np.vstack(
+        [sample_zd(r, dt, ticks=k, max_samples=cap)[1] for r, k in zip(references, ticks)]
+    )
+    if scheme == "lattice":
+        return comparable_lattice(Z, m)[0]
+    if scheme != "kmeans":
+        raise ParameterError(
+            f"The 'scheme' parameter of family_centers must be 'kmeans' or 'lattice'. Got "
+            f"{scheme!r} instead."
+        )
+    return kmeans_centers(Z, m, seed=seed, n_init=n_init)
 
 
 def one_openmp_thread():

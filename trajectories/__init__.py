@@ -8,6 +8,7 @@ from __future__ import annotations
 from .base import FunctionTrajectory, PeriodicTrajectory, check_periodic
 from .fourier import DEFAULT_HARMONICS, DEFAULT_PERIOD, FourierTrajectory, conditioned_center
 from .limits import DEFAULT_ACCELERATION_LIMIT, check_limits, joint_limits, limit_usage
+from .quasiperiodic import QuasiPeriodicTrajectory, incommensurate_frequencies
 from .sinusoid import Sinusoid, paper_trajectory
 from .spline import PeriodicSpline
 
@@ -22,6 +23,8 @@ __all__ = [
     "DEFAULT_PERIOD",
     "DEFAULT_HARMONICS",
     "PeriodicSpline",
+    "QuasiPeriodicTrajectory",
+    "incommensurate_frequencies",
     "check_limits",
     "limit_usage",
     "joint_limits",

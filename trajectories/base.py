@@ -27,6 +27,13 @@ class PeriodicTrajectory(ABC):
 
     period: float
     n: int
+    #: Whether the reference repeats every ``period`` (a quasi-periodic one does not).
+    repeats: bool = True
+
+    @property
+    def window(self) -> float:
+        """The span the metrics of a run of this reference cover at its end, s: one period."""
+        return float(self.period)
 
     @abstractmethod
     def evaluate(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -29,6 +29,20 @@ DEFAULT_PERIOD = 2.0 * np.pi
 DEFAULT_HARMONICS = 3
 
 
+def sinusoid_sum(
+    phase: np.ndarray, w: np.ndarray, offset: np.ndarray, a: np.ndarray, b: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``q = c + sum_k a_k sin(phase_k) + b_k cos(phase_k)`` and its first two time
+    derivatives, for components of frequencies ``w`` (H,) rad/s whose phases (K, H) are
+    ``w_k t`` reduced modulo 2 pi; ``offset`` (n,), ``a`` and ``b`` (H, n). Each (K, n)."""
+    s, c = np.sin(phase), np.cos(phase)
+    q = offset + s @ a + c @ b
+    qd = (c * w) @ a - (s * w) @ b
+    w2 = w * w
+    qdd = -(s * w2) @ a - (c * w2) @ b
+    return q, qd, qdd
+
+
 class FourierTrajectory(PeriodicTrajectory):
     """A finite Fourier series on every joint, one common fundamental period.
 
@@ -87,13 +101,7 @@ class FourierTrajectory(PeriodicTrajectory):
         kw = self._kw
         # Reduce the phase modulo 2 pi per harmonic so that long runs keep full precision.
         phase = np.mod(t[:, None] * (kw / self.omega)[None, :], self.period) * self.omega
-        s, c = np.sin(phase), np.cos(phase)
-        a, b = self.sin_coeffs, self.cos_coeffs
-        q = self.offset + s @ a + c @ b
-        qd = (c * kw) @ a - (s * kw) @ b
-        kw2 = kw * kw
-        qdd = -(s * kw2) @ a - (c * kw2) @ b
-        return q, qd, qdd
+        return sinusoid_sum(phase, kw, self.offset, self.sin_coeffs, self.cos_coeffs)
 
     def __repr__(self) -> str:
         return f"FourierTrajectory(n={self.n}, period={self.period:g}, harmonics={self.harmonics})"

@@ -163,9 +163,23 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         "--trajectory",
         choices=TRAJECTORIES,
         default="auto",
-        help="reference: auto is the paper's on paper_2dof and a Fourier series elsewhere",
+        help="reference: auto is the paper's on paper_2dof and a Fourier series elsewhere; "
+        "quasiperiodic never repeats (incommensurate frequencies)",
     )
     g.add_argument("--amplitude", type=positive_float, default=1.0, help="max excursion, rad")
+    g.add_argument(
+        "--family",
+        type=int,
+        default=0,
+        help="place an RBFNN's nodes on this many other members of the reference's family "
+        "(seeds seed+1 ...), and run on this one (default 0: on its own reference)",
+    )
+    g.add_argument(
+        "--family-seed",
+        type=int,
+        default=0,
+        help="the family of a quasiperiodic reference (--seed picks the member)",
+    )
     g = pp.add_argument_group("controller")
     g.add_argument(
         "--controller",
@@ -307,6 +321,8 @@ def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
         "substeps": args.substeps,
         "integrator": args.integrator,
         "trajectory": args.trajectory,
+        "family": args.family,
+        "family_seed": args.family_seed,
         "amplitude": args.amplitude,
         "viscous": _scalar_or_list(args.friction),
         "coulomb": _scalar_or_list(args.coulomb),
