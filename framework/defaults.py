@@ -13,6 +13,9 @@ composite error obeys ``M(q) e2' = -K2 e2 + (model - ff)``:
   so ``a dt`` must stay well below 2 (above it the loop is unstable). :func:`default_gains`
   scales ``K2`` with the inertia each joint moves, then lowers the gains of the joints that
   take part in any mode faster than ``a dt = 0.5`` along the whole trajectory;
+- the composite error's corner ``K1`` stays at half the slowest feedback mode or below: the
+  network learns the torque at the desired state, and the ``K1`` terms of the torque it does
+  not see must stay small against the feedback (:func:`default_gains`);
 - the adaptation ``W_i' = Gamma_i S e2_i`` then behaves like an integral action whose corner
   is ``(Gamma_i / K2_i) |S|^2``; :func:`default_gamma` makes ``Gamma`` proportional to ``K2``
   so that every joint learns at the same rate, whatever its inertia;
@@ -28,7 +31,8 @@ import numpy as np
 
 from rbfnn.trajectories.limits import reference_torques, sample_period
 
-from .nodes import default_sigma
+from .capacity import Capacity, capacity, fit_samples
+from .nodes import default_sigma, kmeans_centers
 
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
@@ -36,6 +40,10 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DEFAULT_M",
+    "AUTO_M",
+    "auto_nodes",
+    "floor_target",
+    "capacity",
     "default_gains",
     "closed_loop_rate",
     "default_gamma",
@@ -47,12 +55,20 @@ __all__ = [
     "feedback_rate",
 ]
 
-#: Default number of K-means nodes, whatever the number of joints: the desired trajectory is a
-#: closed curve in 3n-D for any n, and what sets the node count is how much the torque varies
-#: along it (the harmonics of the reference), not n. 40 nodes keep the approximation error of
-#: a two- or three-harmonic reference below the level the 1 kHz feedback leaves (the paper's
-#: single-harmonic reference needed 20, and "10 are enough").
+#: The fewest K-means nodes ``m="auto"`` gives: the desired trajectory is a closed curve in
+#: 3n-D for any n, and 40 nodes fit a two- or three-harmonic reference's torque on most arms to
+#: within what the 1 kHz feedback leaves (the paper's single-harmonic reference needed 20).
+#: Also the node count of places that need a number without a reference to check it on.
 DEFAULT_M = 40
+#: The node counts ``m="auto"`` tries, fewest first (:func:`auto_nodes`).
+AUTO_M = (40, 60, 80, 120, 160, 240)
+#: The cost cap of ``m="auto"``: at most this many products ``m * 3 nv`` in the Gaussian layer
+#: (160 nodes on a 7-joint arm), so that a controller call stays within 30 us at p99 on Panda
+#: (``benchmarks/learning.py`` measures it). ``DEFAULT_M`` is always allowed.
+AUTO_BUDGET = 160 * 21
+#: The floor ``m="auto"`` aims for on joint ``i``: ``FLOOR_FRACTION`` of its reference's
+#: half-excursion, at most ``FLOOR_CAP`` rad (m), after ``FLOOR_HORIZON`` s of learning.
+FLOOR_FRACTION, FLOOR_CAP, FLOOR_HORIZON = 5e-3, 2.5e-4, 300.0
 
 
 def _inertias(robot: Robot, trajectory: PeriodicTrajectory, samples: int) -> list[np.ndarray]:
@@ -97,6 +113,7 @@ def default_gains(
     bandwidth: float = 50.0,
     k1: float = 10.0,
     stability: float = 0.5,
+    sliding: float = 0.5,
     samples: int = 64,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Default ``K1`` and ``K2`` from the arm's inertia along the trajectory.
@@ -112,7 +129,15 @@ def default_gains(
       ``K2_i <- K2_i * (stability / (a dt))^(u_i^2 / max_j u_j^2)``. Joints outside the fast
       mode keep their bandwidth; with ``stability = 0.5`` no sampled mode overshoots (the loop
       is unstable beyond ``a dt = 2``);
-    - ``K1_i = min(k1, 0.05 / dt)`` 1/s, the corner frequency of ``e2 = e1' + K1 e1``.
+    - ``K1 = min(k1, 0.05 / dt, sliding * a_min)`` 1/s on every joint, the corner frequency of
+      ``e2 = e1' + K1 e1``, with ``a_min`` the slowest feedback mode along the trajectory
+      (the smallest eigenvalue of ``M^-1 K2``, after the cap). The torque an RBFNN must learn
+      is ``M(q) (q''_d + K1 e1') + C (q'_d + K1 e1) + g``, and its input ``Z_d`` does not
+      carry the ``K1`` terms: they are a disturbance of size ``M K1 e1'`` against the
+      feedback's ``K2 e2``, small only while ``K1`` stays below the feedback's modes. Where
+      coupling makes a mode slow (about 4 1/s on a 64-joint chain, against the usual 10 to
+      50), a ``K1`` of 10 let the learned error creep back up; at half the slowest mode it
+      falls steadily.
 
     Parameters
     ----------
@@ -127,6 +152,8 @@ def default_gains(
         ``K1`` before the cap, 1/s.
     stability : float
         Largest ``a dt`` allowed for the fastest feedback mode.
+    sliding : float
+        Largest ``K1`` as a share of the slowest feedback mode.
     samples : int
         Points per period at which ``M(q_d(t))`` is evaluated.
 
@@ -150,7 +177,9 @@ def default_gains(
             break
         share = u**2 / np.max(u**2)
         K2 = K2 * (limit / worst) ** share
-    K1 = np.full(robot.nv, min(k1, 0.05 / dt))
+    k = np.sqrt(K2)
+    slowest = min(float(np.linalg.eigvalsh(Mi * k[:, None] * k[None, :])[0]) for Mi in inv)
+    K1 = np.full(robot.nv, min(k1, 0.05 / dt, sliding * slowest))
     return K1, K2
 
 
@@ -279,3 +308,80 @@ def default_adaptation(A: np.ndarray, rate: float = 2.0) -> np.ndarray:
     r = np.sqrt(D)
     lam = float(np.linalg.eigvalsh(A * r[:, None] * r[None, :])[-1])
     return (rate / lam) * D
+
+
+def floor_target(trajectory: PeriodicTrajectory, *, samples: int = 1024) -> np.ndarray:
+    """The tracking floor ``m="auto"`` aims for, per joint, rad (m) (see :data:`FLOOR_CAP`).
+
+    ``min(FLOOR_FRACTION * (max q_d - min q_d) / 2, FLOOR_CAP)``: a joint that barely moves
+    asks for a floor in proportion.
+    """
+    q, _, _ = sample_period(trajectory, samples)
+    half = 0.5 * (q.max(axis=0) - q.min(axis=0))
+    return np.minimum(FLOOR_FRACTION * half, FLOOR_CAP)
+
+
+def auto_nodes(
+    robot: Robot,
+    trajectory: PeriodicTrajectory,
+    dt: float,
+    Z: np.ndarray,
+    K1: np.ndarray,
+    K2: np.ndarray,
+    gamma: np.ndarray,
+    *,
+    sigma: float | None = None,
+    seed: int = 0,
+    n_init: int = 10,
+    target: np.ndarray | None = None,
+) -> tuple[np.ndarray, float, Capacity]:
+    """The fewest K-means nodes whose predicted floor is below the target (``m="auto"``).
+
+    For each ``m`` of :data:`AUTO_M` within the cost cap :data:`AUTO_BUDGET`: K-means over the
+    samples ``Z``, the width of :func:`default_sigma`, and the capacity check
+    (:func:`rbfnn.capacity.capacity`) at :data:`FLOOR_HORIZON` s of learning. The first ``m``
+    whose floor is at most ``target`` on every joint is taken; if none is, the one with the
+    lowest floor relative to the target.
+
+    Parameters
+    ----------
+    robot : Robot
+        The nominal model.
+    trajectory : PeriodicTrajectory
+    dt : float
+        Control period, s.
+    Z : numpy.ndarray, shape (K, 3 nv)
+        The samples of ``Z_d`` to cluster.
+    K1, K2 : numpy.ndarray, shape (nv,)
+    gamma : numpy.ndarray, shape (nv,)
+        The learning rate the network will use, N m/rad.
+    sigma : float, optional
+        The width of every node set; default :func:`default_sigma` of each.
+    seed, n_init : int
+        K-means ``random_state`` and restarts.
+    target : numpy.ndarray, shape (nv,), optional
+        rad (m); default :func:`floor_target`.
+
+    Returns
+    -------
+    centers : numpy.ndarray, shape (m, 3 nv)
+    sigma : float
+    capacity : Capacity
+        The check of the chosen nodes.
+    """
+    target = floor_target(trajectory) if target is None else np.asarray(target, dtype=float)
+    fit = fit_samples(robot, trajectory, dt)
+    nv = robot.nv
+    ms = [m for m in AUTO_M if m <= len(Z) and (m <= DEFAULT_M or m * 3 * nv <= AUTO_BUDGET)]
+    best = None
+    for m in ms or [len(Z)]:  # fewer samples than DEFAULT_M: a node on each
+        C = kmeans_centers(Z, m, seed=seed, n_init=n_init)
+        width = default_sigma(C) if sigma is None else sigma
+        cap = capacity(robot, trajectory, C, width, dt, K1, K2, gamma=gamma,
+                       horizon=FLOOR_HORIZON, fit=fit)  # fmt: skip
+        score = float(np.max(cap.floor / target))
+        if best is None or score < best[0]:
+            best = (score, C, width, cap)
+        if score <= 1.0:
+            break
+    return best[1], best[2], best[3]

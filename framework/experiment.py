@@ -279,9 +279,22 @@ class Experiment:
         """MATE, MAAE and RMS per joint over the last period of ``result``."""
         return result.metrics(window=min(self.window, float(result.t[-1]) or self.window))
 
+    @property
+    def step(self) -> float:
+        """The span of one entry of ``MATE_by_period``: the period, or for a reference that
+        never repeats its metrics window, s."""
+        return self.trajectory.period if self.trajectory.repeats else self.trajectory.window
+
     def metrics_doc(self, result: Result) -> dict[str, Any]:
-        """``{"robot", "controller", "nv", "MATE", "MAAE", "RMS"}`` over the last period."""
+        """``{"robot", "controller", "nv", "MATE", "MAAE", "RMS"}`` over the last period, with
+        ``"MATE_by_period"`` (per joint, each full period, :func:`rbfnn.metrics.mate_by_period`;
+        windows of :attr:`step` for a reference that never repeats), ``"period_s"`` and
+        ``"trend"`` (:func:`rbfnn.metrics.trend`)."""
+        from .metrics import mate_by_period, trend
+
         m = self.metrics(result)
+        by = mate_by_period(result.t, result.e, self.step)
+        verdict = trend(by)
         return {
             "robot": self.robot.name,
             "controller": self.config.controller,
@@ -289,6 +302,12 @@ class Experiment:
             "MATE": m["MATE"],
             "MAAE": m["MAAE"],
             "RMS": m["RMS"],
+            "period_s": self.step,
+            "MATE_by_period": by,
+            "trend": {
+                "state": verdict.state,
+                "drifting_joints": [self.robot.velocity_joint(i) for i in verdict.drifting],
+            },
         }
 
 

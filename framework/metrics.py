@@ -2,13 +2,29 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["window_mask", "mate", "maae", "rms", "compute_metrics"]
+__all__ = [
+    "window_mask",
+    "mate",
+    "maae",
+    "rms",
+    "compute_metrics",
+    "mate_by_period",
+    "Trend",
+    "trend",
+]
+
+#: A joint drifts when its last period's MATE exceeds its best period's by this factor.
+DRIFT_FACTOR = 1.2
+#: A run is still learning while its worst joint fell by more than this share over its last
+#: ``LEARNING_SPAN`` of the periods.
+LEARNING_DROP, LEARNING_SPAN = 0.1, 0.2
 
 
 def window_mask(t: np.ndarray, window: Any = None) -> np.ndarray:
@@ -79,3 +95,77 @@ def compute_metrics(
         "MAAE": maae(tau_fb[m]).tolist(),
         "RMS": rms(e[m]).tolist(),
     }
+
+
+def mate_by_period(t: np.ndarray, e: np.ndarray, period: float) -> list[list[float]]:
+    """MATE per joint over each full period ``[j T, (j + 1) T)`` of a run from ``t[0] = 0``.
+
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (N,)
+        Sample times, s.
+    e : numpy.ndarray, shape (N, nv)
+        Tracking error.
+    period : float
+        ``T``, s (for a reference that never repeats, its metrics window).
+
+    Returns
+    -------
+    list of list of float
+        ``[n_periods][nv]``; empty when the run is shorter than one period.
+    """
+    t = np.asarray(t, dtype=float)
+    if len(t) < 2:
+        return []
+    h = t[1] - t[0]
+    # A period is full once the run reaches its last tick, (j + 1) T - h.
+    n = int(np.floor((t[-1] - t[0] + h) / period + 1e-9))
+    if n < 1:
+        return []
+    edges = np.searchsorted(t, t[0] + np.arange(n + 1) * period - 1e-6 * h)
+    a = np.abs(np.asarray(e, dtype=float))[: edges[-1]]
+    return np.maximum.reduceat(a, edges[:-1], axis=0).tolist()
+
+
+@dataclass(frozen=True)
+class Trend:
+    """How a run's error evolved, period by period (see :func:`trend`).
+
+    Attributes
+    ----------
+    state : {"converged", "learning", "drifting", "short"}
+    worst : list of float
+        The worst joint's MATE in each period, rad (or m).
+    drifting : list of int
+        The joints whose last period exceeds their best by :data:`DRIFT_FACTOR`.
+    """
+
+    state: str
+    worst: list[float]
+    drifting: list[int]
+
+
+def trend(by_period: list[list[float]]) -> Trend:
+    """The verdict on a run from its MATE per period (:func:`mate_by_period`).
+
+    - ``"drifting"``: some joint's last period is above :data:`DRIFT_FACTOR` times its best
+      period (a learned error that grows back);
+    - ``"learning"``: otherwise, if the worst joint fell by more than :data:`LEARNING_DROP` of
+      its value over the last :data:`LEARNING_SPAN` of the periods (at least two): more time
+      would still help;
+    - ``"converged"``: neither; ``"short"``: fewer than three periods to judge.
+    """
+    M = np.asarray(by_period, dtype=float)
+    if M.ndim != 2 or len(M) < 3:
+        return Trend("short", M.max(axis=1).tolist() if M.ndim == 2 else [], [])
+    worst = M.max(axis=1)
+    drifting = np.flatnonzero(M[-1] > DRIFT_FACTOR * M.min(axis=0)).tolist()
+    back = max(2, int(np.ceil(LEARNING_SPAN * len(M))))
+    before = worst[max(0, len(M) - 1 - back)]
+    if drifting:
+        state = "drifting"
+    elif worst[-1] < (1.0 - LEARNING_DROP) * before:
+        state = "learning"
+    else:
+        state = "converged"
+    return Trend(state, worst.tolist(), drifting)

@@ -21,7 +21,7 @@ LAYERS = [
     ("errors/validation/io", ["rbfnn.errors", "rbfnn.validation", "rbfnn.io", "rbfnn.progress",
                               "rbfnn.parallel", "rbfnn.metrics", "rbfnn.result"]),
     ("robots and trajectories", ["rbfnn.robots", "rbfnn.trajectories"]),
-    ("nodes", ["rbfnn.rbf", "rbfnn.nodes"]),
+    ("nodes", ["rbfnn.rbf", "rbfnn.nodes", "rbfnn.capacity"]),
     ("controllers", ["rbfnn.controllers", "rbfnn.defaults"]),
     ("engine", ["rbfnn.engine", "rbfnn.simulator", "rbfnn.batch"]),
     ("experiment, paper and sweep", ["rbfnn.experiment", "rbfnn.paper", "rbfnn.published",

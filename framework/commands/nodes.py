@@ -1,7 +1,8 @@
 """``rbfnn nodes``: choosing the number of hidden nodes (the paper's Remark 5).
 
 For each candidate ``m`` it places ``m`` K-means nodes along the reference (as RBFNN-O does) and
-reports the PE level, the fill and the separation distances, beside the same figures for the
+reports the PE level, the fill and the separation distances, and the capacity check (the torque
+the best weights leave and the tracking floor it implies), beside the same figures for the
 smallest lattice of at least ``m`` nodes.
 """
 
@@ -57,21 +58,47 @@ def format_levels(levels: list[int] | None) -> str:
 def node_table(
     robot, trajectory, ms, *, dt, sigma=None, n_init=10, kmeans_seed=0, samples=4096
 ) -> list[dict]:
-    """K-means and comparable-lattice reports for each ``m`` (dicts of :class:`NodeReport`)."""
+    """K-means and comparable-lattice reports for each ``m`` (dicts of :class:`NodeReport`),
+    each with its capacity check (:func:`rbfnn.capacity.capacity`) under the default gains and
+    learning rate: ``"residual"`` (N m, RMS, per joint), ``"torque_rms"``, ``"floor"`` (the
+    least-squares fit's, rad per joint) and ``"floor_horizon"`` (after
+    :data:`rbfnn.defaults.FLOOR_HORIZON` s of learning)."""
+    from ..capacity import capacity, fit_samples
+    from ..controllers import PDController
+    from ..defaults import FLOOR_HORIZON, default_gamma
     from ..nodes import comparable_lattice, kmeans_centers, node_report, sample_zd
 
     _, Z = sample_zd(trajectory, dt)
+    pd = PDController()
+    pd.setup(robot, trajectory, dt)
+    gains = (dt, pd.K1_, pd.K2_)
+    fit = fit_samples(robot, trajectory, dt)
+
+    def row(C, report) -> dict:
+        args = (robot, trajectory, C, report.sigma, *gains)
+        ls = capacity(*args, fit=fit)
+        late = capacity(*args, gamma=default_gamma(pd.K2_), horizon=FLOOR_HORIZON, fit=fit)
+        return {
+            "m_requested": m,
+            **report.to_dict(),
+            "residual": ls.residual.tolist(),
+            "torque_rms": ls.torque_rms.tolist(),
+            "floor": ls.floor.tolist(),
+            "floor_horizon": late.floor.tolist(),
+        }
+
     rows = []
     for m in ms:
         C = kmeans_centers(Z, m, seed=kmeans_seed, n_init=n_init)
         km = node_report(trajectory, C, sigma, kind="kmeans", samples=samples)
         L, levels = comparable_lattice(Z, m)
         lat = node_report(trajectory, L, sigma, kind="lattice", samples=samples, levels=levels)
-        rows += [{"m_requested": m, **km.to_dict()}, {"m_requested": m, **lat.to_dict()}]
+        rows += [row(C, km), row(L, lat)]
     return rows
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..defaults import FLOOR_HORIZON
     from ..experiment import ExperimentConfig, build_robot, build_trajectory
     from ..io import prepare_output_options, write_json
 
@@ -99,18 +126,25 @@ def run(args: argparse.Namespace) -> int:
     print(f"{robot.name}: {3 * robot.nv} network inputs, reference {traj!r}; {width}.")
     print(
         f"{'nodes':<8} {'m':>5}  {'lattice levels':<16} {'sigma':>8}  {'PE level (s)':>12}  "
-        f"{'alpha_1 (s)':>11}  {'fill dist':>9}  {'separation':>10}"
+        f"{'alpha_1 (s)':>11}  {'fill dist':>9}  {'separation':>10}  {'residual':>8}  "
+        f"{'floor':>9}  {'floor 300s':>10}"
     )
     for r in rows:
+        share = max(a / max(b, 1e-12) for a, b in zip(r["residual"], r["torque_rms"]))
         print(
             f"{r['kind']:<8} {r['m']:>5}  {format_levels(r['levels']):<16} {r['sigma']:>8.3g}  "
             f"{r['pe_level']:>12.3e}  {r['pe_upper']:>11.3e}  {r['fill_distance']:>9.3g}  "
-            f"{r['separation_distance']:>10.3g}"
+            f"{r['separation_distance']:>10.3g}  {share:>8.2%}  {max(r['floor']):>9.2e}  "
+            f"{max(r['floor_horizon']):>10.2e}"
         )
     print(
         "PE level: lambda_min of the integral of S S^T over one period (higher: faster "
         "convergence of the least-excited weights); fill distance: farthest the reference "
-        f"gets from a node; separation: half the closest node pair. ({wall:.1f} s)"
+        "gets from a node; separation: half the closest node pair. Capacity check (the "
+        "default gains): residual: the torque the best constant weights leave (RMS, worst "
+        "joint, share of the torque's RMS); floor: the tracking error it leaves (max |e1|, "
+        "worst joint, rad), with the best weights and with those the default learning rate "
+        f"reaches in {FLOOR_HORIZON:g} s. ({wall:.1f} s)"
     )
     if args.json:
         doc = {

@@ -3,7 +3,8 @@
 ``rbfnn run --robot ur5 --controller rbfnn-o --duration 300 --out DIR`` builds the experiment
 from the options (:mod:`rbfnn.experiment`), runs it with a progress bar, prints the per-joint
 metrics of the last period and writes ``DIR/result.npz`` (:class:`rbfnn.Result`),
-``DIR/metrics.json`` (``{"robot", "controller", "nv", "MATE", "MAAE", "RMS"}``),
+``DIR/metrics.json`` (``{"robot", "controller", "nv", "MATE", "MAAE", "RMS",
+"MATE_by_period", "trend"}``, see :meth:`rbfnn.experiment.Experiment.metrics_doc`),
 ``DIR/run.json`` (the configuration, status and timing) and, for an RBFNN, ``DIR/weights.npz``
 (what it learned, :class:`rbfnn.Knowledge`; ``--weights`` starts another run from it).
 
@@ -513,7 +514,39 @@ def report(outcome: RunOutcome) -> None:
                 f"  {label:<{w}}  {max(m['MATE'][i] for i in idx):>11.3e}  "
                 f"{max(m['MAAE'][i] for i in idx):>11.3e}  {max(m['RMS'][i] for i in idx):>11.3e}"
             )
+        print_trend(m, exp.trajectory.repeats)
     print("Wrote " + ", ".join(str(p) for p in outcome.files.values()))
+
+
+TREND_WORDS = {
+    "converged": "converged",
+    "learning": "still learning (more time would lower it)",
+    "drifting": "drifting upward",
+    "short": "too few periods to judge",
+}
+
+
+def print_trend(metrics: dict, repeats: bool = True) -> None:
+    """The worst joint at periods 1, 10 and the last, the verdict, and a warning on a drift
+    that names the joints (see :func:`rbfnn.metrics.trend`)."""
+    import warnings
+
+    by, verdict = metrics.get("MATE_by_period") or [], metrics.get("trend") or {}
+    if not by:
+        return
+    unit = "period" if repeats else f"window of {metrics['period_s']:.4g} s"
+    marks = sorted({0, min(9, len(by) - 1), len(by) - 1})
+    cells = ", ".join(f"{j + 1}: {max(by[j]):.2e}" for j in marks)
+    state = verdict.get("state", "short")
+    print(f"Worst joint's MATE by {unit}: {cells} (last); {TREND_WORDS[state]}.")
+    if state == "drifting":
+        joints = ", ".join(verdict["drifting_joints"])
+        warnings.warn(
+            f"The tracking error drifts upward on joint(s) {joints}: their last {unit}'s MATE "
+            "is above 1.2 times their best; the learning rate or the width may be too high for "
+            "this arm (--param gamma_rate=..., sigma=...).",
+            stacklevel=2,
+        )
 
 
 def run(args: argparse.Namespace) -> int:

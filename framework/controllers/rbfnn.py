@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..defaults import DEFAULT_M
+from ..defaults import auto_nodes, default_gamma, default_w0
 from ..errors import ParameterError
 from ..nodes import (
     KMEANS_MAX_SAMPLES,
@@ -75,8 +75,11 @@ class RBFNN(PDController):
         rate over ``kmeans_periods`` periods (or the first ``kmeans_samples`` ticks), evenly
         subsampled to at most :data:`KMEANS_MAX_SAMPLES` samples.
         ``"lattice"``: ``lattice_levels`` levels per input. An array is used as given.
-    m : int
-        Number of K-means nodes (paper: 20); default :data:`rbfnn.defaults.DEFAULT_M`.
+    m : int or "auto"
+        Number of K-means nodes (paper: 20). ``"auto"`` (default): the fewest of
+        :data:`rbfnn.defaults.AUTO_M` whose predicted tracking floor (the capacity check,
+        :func:`rbfnn.defaults.auto_nodes`) is below :func:`rbfnn.defaults.floor_target`, with
+        the width of ``sigma="auto"``.
     sigma : float or "auto"
         Gaussian width (paper: 1.1). ``"auto"``: :func:`rbfnn.defaults.default_sigma` from the
         node spacing.
@@ -125,6 +128,8 @@ class RBFNN(PDController):
         The adapted ``W`` (column ``i`` drives joint ``i``).
     switched_ : numpy.ndarray of int, shape (nv,)
         Ticks each joint's column spent with the delta-modification on.
+    capacity_ : rbfnn.capacity.Capacity
+        With ``m="auto"``: the capacity check of the nodes chosen (their predicted floor).
     """
 
     name = "rbfnn"
@@ -135,7 +140,7 @@ class RBFNN(PDController):
         K2: Any = "auto",
         *,
         centers: str | ArrayLike = "kmeans",
-        m: int = DEFAULT_M,
+        m: int | str = "auto",
         sigma: Any = "auto",
         gamma: Any = "auto",
         gamma_rate: float | None = None,
@@ -171,7 +176,7 @@ class RBFNN(PDController):
                     f"shape {centers.shape} instead."
                 )
         self.centers = centers
-        self.m = check_int(m, "m", owner)
+        self.m = m if _is_auto(m) else check_int(m, "m", owner)
         if not _is_auto(sigma):
             check_positive_scalar(sigma, "sigma", owner)
         self.sigma = sigma
@@ -205,7 +210,6 @@ class RBFNN(PDController):
     # --------------------------------------------------------------------------- setup
     def _setup(self, robot, trajectory, dt):
         super()._setup(robot, trajectory, dt)
-        from ..defaults import default_gamma, default_w0
 
         p = 3 * robot.nv
         known = self._knowledge
@@ -222,7 +226,13 @@ class RBFNN(PDController):
                 periods=self.kmeans_periods,
                 max_samples=KMEANS_MAX_SAMPLES,
             )
-            if self.centers == "kmeans":
+            if self.centers == "kmeans" and _is_auto(self.m):
+                width = None if _is_auto(self.sigma) else float(self.sigma)
+                c, _, self.capacity_ = auto_nodes(
+                    robot, trajectory, dt, Z, self.K1_, self.K2_, self._gamma(robot),
+                    sigma=width, seed=self.seed, n_init=self.n_init,
+                )  # fmt: skip
+            elif self.centers == "kmeans":
                 if self.m > len(Z):
                     raise ParameterError(
                         f"The 'm' parameter of RBFNN ({self.m} nodes) exceeds the {len(Z)} samples "
@@ -249,13 +259,16 @@ class RBFNN(PDController):
         else:
             self.sigma_ = float(self.sigma)
         self.rbf_ = GaussianRBF(c, self.sigma_)
-        if _is_auto(self.gamma):
-            rule = {} if self.gamma_rate is None else {"rate": self.gamma_rate}
-            self.gamma_ = default_gamma(self.K2_, **rule)
-        else:
-            self.gamma_ = as_gain(self.gamma, "gamma", "RBFNN", robot.nv, allow_zero=True)
+        self.gamma_ = self._gamma(robot)
         self.w0_ = default_w0(robot, trajectory, self.rbf_.m) if _is_auto(self.w0) else self.w0
         self.law_ = SwitchingDelta(self.gamma_, self.delta0, self.w0_, dt)
+
+    def _gamma(self, robot) -> np.ndarray:
+        """The learning rate ``Gamma`` (nv,): the rule's, or the one given."""
+        if _is_auto(self.gamma):
+            rule = {} if self.gamma_rate is None else {"rate": self.gamma_rate}
+            return default_gamma(self.K2_, **rule)
+        return as_gain(self.gamma, "gamma", "RBFNN", robot.nv, allow_zero=True)
 
     @property
     def feature_bytes(self) -> int:
@@ -361,6 +374,8 @@ class RBFNN(PDController):
             out["m_"] = int(self.rbf_.m)
             out["gamma_"] = self.gamma_.tolist()
             out["w0_"] = self.w0_
+        if hasattr(self, "capacity_"):
+            out["predicted_floor_"] = self.capacity_.floor.tolist()
         if isinstance(self.lattice_levels, np.ndarray):
             out["lattice_levels"] = fmt(self.lattice_levels)
         return out

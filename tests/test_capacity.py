@@ -1,0 +1,116 @@
+"""The capacity check against independent references: a direct least-squares fit of the
+closed-form paper arm, the averaged learning law integrated step by step, and a run of the fitted
+network whose tracking error the predicted floor must match."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_robot import closed_form
+
+import rbfnn
+from rbfnn.capacity import capacity, fit_samples, learned_weights
+from rbfnn.controllers.knowledge import Knowledge
+from rbfnn.nodes import kmeans_centers, sample_zd
+from rbfnn.rbf import GaussianRBF
+
+DT = 1e-3
+
+
+@pytest.fixture(scope="module")
+def setup():
+    robot = rbfnn.robots.load("paper_2dof")
+    traj = rbfnn.trajectories.paper_trajectory()
+    ctrl = rbfnn.PDController()
+    ctrl.setup(robot, traj, DT)
+    _, Z = sample_zd(traj, DT)
+    C = kmeans_centers(Z, 20, seed=0, n_init=2)
+    return robot, traj, ctrl, C
+
+
+def test_fit_is_the_direct_least_squares_of_the_closed_form_torque(setup):
+    robot, traj, ctrl, C = setup
+    sigma = 0.5
+    cap = capacity(robot, traj, C, sigma, DT, ctrl.K1_, ctrl.K2_, samples=512)
+    # Independently: the closed-form torque averaged over each hold interval (midpoint and
+    # two-point Gauss rules agree to O(dt^2)), Gaussian features written out, numpy lstsq.
+    t = np.arange(512) * traj.period / 512
+    q, v, a = traj.evaluate(t)
+    x = (1 - 1 / np.sqrt(3)) / 2, (1 + 1 / np.sqrt(3)) / 2
+    tau = np.zeros((512, 2))
+    for xi in x:
+        qh, vh, ah = traj.evaluate(t + xi * DT)
+        for k in range(512):
+            M, Cm, G = closed_form(qh[k], vh[k])
+            tau[k] += 0.5 * (M @ ah[k] + Cm @ vh[k] + G)
+    Z = np.hstack([q, v, a])
+    S = np.exp(-((Z[:, None, :] - C[None]) ** 2).sum(-1) / sigma**2)
+    W = np.linalg.lstsq(S, tau, rcond=None)[0]
+    r = tau - S @ W
+    np.testing.assert_allclose(cap.residual, np.sqrt((r**2).mean(0)), rtol=1e-6)
+    np.testing.assert_allclose(cap.torque_rms, np.sqrt((tau**2).mean(0)), rtol=1e-9)
+    assert np.all(cap.residual < 0.05 * cap.torque_rms)  # 20 nodes fit the paper's task
+
+
+def test_finite_horizon_is_the_averaged_law_integrated(setup):
+    robot, traj, ctrl, C = setup
+    Z, tau = fit_samples(robot, traj, DT, samples=256)
+    S = GaussianRBF(C[:8], 0.6)(Z)
+    rho, horizon = np.array([2.0, 5.0]), 40.0
+    W = learned_weights(S, tau, rho, horizon)
+    # Forward Euler on W' = rho (S^T tau - S^T S W) / K from W = 0, small steps.
+    R, b = S.T @ S / len(S), S.T @ tau / len(S)
+    Wi = np.zeros_like(W)
+    h = 1e-3
+    for _ in range(int(horizon / h)):
+        Wi += h * rho * (b - R @ Wi)
+    np.testing.assert_allclose(W, Wi, rtol=2e-3, atol=1e-6 * np.abs(Wi).max())
+    # And an infinite horizon is the least-squares fit.
+    np.testing.assert_allclose(
+        learned_weights(S, tau), np.linalg.lstsq(S, tau, rcond=None)[0], rtol=1e-9
+    )
+
+
+def test_predicted_floor_matches_a_run_of_the_fitted_network(setup):
+    robot, traj, ctrl, C = setup
+    sigma = 0.5
+    cap = capacity(robot, traj, C, sigma, DT, ctrl.K1_, ctrl.K2_)
+    know = Knowledge(
+        centers=C, sigma=sigma, weights_mean=cap.weights, weights_final=cap.weights,
+        robot={"nv": 2},
+    )  # fmt: skip
+    T = traj.period
+    res = rbfnn.simulate(robot, rbfnn.FrozenRBFNN(weights=know), traj, duration=2 * T,
+                         control_dt=DT)  # fmt: skip
+    measured = np.array(res.metrics(window=(T, 2 * T - 1e-9))["MATE"])
+    ratio = measured / cap.floor
+    assert np.all((ratio > 0.6) & (ratio < 1.6)), ratio
+
+
+def test_auto_nodes_grow_until_the_predicted_floor_meets_the_target(setup):
+    from rbfnn.defaults import DEFAULT_M, auto_nodes, default_gamma, floor_target
+
+    robot, traj, ctrl, _ = setup
+    _, Z = sample_zd(traj, DT)
+    gamma = default_gamma(ctrl.K2_)
+    args = (robot, traj, DT, Z, ctrl.K1_, ctrl.K2_, gamma)
+    C, _, cap = auto_nodes(*args, n_init=1)
+    assert len(C) == DEFAULT_M and np.all(cap.floor <= floor_target(traj))
+    tight = 0.5 * cap.floor.max()
+    C2, _, cap2 = auto_nodes(*args, n_init=1, target=np.full(2, tight))
+    assert len(C2) > DEFAULT_M and cap2.floor.max() < cap.floor.max()
+
+
+def test_k1_stays_below_the_slowest_feedback_mode():
+    from rbfnn.defaults import _inertias, default_gains
+
+    robot = rbfnn.robots.load("chain24")
+    traj = rbfnn.trajectories.FourierTrajectory.random(robot, seed=0)
+    K1, K2 = default_gains(robot, traj, DT)
+    k = np.sqrt(K2)
+    slowest = min(
+        np.linalg.eigvalsh(np.linalg.inv(M) * k[:, None] * k[None, :])[0]
+        for M in _inertias(robot, traj, 64)
+    )
+    assert slowest < 20  # a chain's coupling makes a slow mode
+    np.testing.assert_allclose(K1, 0.5 * slowest)

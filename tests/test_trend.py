@@ -1,0 +1,42 @@
+"""MATE period by period and the verdict on a run: converged, still learning, or drifting."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import rbfnn
+from rbfnn.metrics import DRIFT_FACTOR, mate_by_period, trend
+
+
+def test_mate_by_period_is_the_max_over_each_full_period():
+    dt, T = 0.01, 1.0
+    t = np.arange(int(3.5 / dt)) * dt  # 3.5 periods: three full ones
+    e = np.c_[np.sin(7 * t) * np.exp(-t), np.cos(3 * t)]
+    by = np.array(mate_by_period(t, e, T))
+    assert by.shape == (3, 2)
+    for j in range(3):
+        inside = (t >= j * T - 1e-9) & (t < (j + 1) * T - 1e-9)
+        np.testing.assert_array_equal(by[j], np.abs(e[inside]).max(axis=0))
+    assert mate_by_period(t[:50], e[:50], T) == []
+
+
+def test_trend_verdicts():
+    flat = [[1e-3, 2e-4]] * 10
+    assert trend(flat).state == "converged"
+    falling = [[10.0**-k, 1e-4] for k in np.linspace(1, 3, 10)]
+    assert trend(falling).state == "learning"
+    rising = [[1e-3, 1e-4]] * 5 + [[1e-3, 1e-4 * DRIFT_FACTOR * 1.1]]
+    verdict = trend(rising)
+    assert verdict.state == "drifting" and verdict.drifting == [1]
+    assert trend([[1.0]] * 2).state == "short"
+
+
+def test_run_reports_its_trend(paper_robot, paper_traj):
+    exp = rbfnn.experiment.build(
+        rbfnn.experiment.ExperimentConfig(
+            robot="paper_2dof", controller="pd", duration=3.2 * paper_traj.period, rate=200
+        )
+    )
+    doc = exp.metrics_doc(exp.run())
+    assert len(doc["MATE_by_period"]) == 3 and doc["period_s"] == exp.trajectory.period
+    assert doc["trend"]["state"] in ("converged", "learning")  # PD: nothing to drift
