@@ -16,9 +16,12 @@ composite error obeys ``M(q) e2' = -K2 e2 + (model - ff)``:
 - the composite error's corner ``K1`` stays at half the slowest feedback mode or below: the
   network learns the torque at the desired state, and the ``K1`` terms of the torque it does
   not see must stay small against the feedback (:func:`default_gains`);
-- the adaptation ``W_i' = Gamma_i S e2_i`` then behaves like an integral action whose corner
-  is ``(Gamma_i / K2_i) |S|^2``; :func:`default_gamma` makes ``Gamma`` proportional to ``K2``
-  so that every joint learns at the same rate, whatever its inertia;
+- the adaptation ``W_i' = Gamma_i S e2_i`` then behaves like a gradient flow whose rates are
+  ``(Gamma_i / K2_i)`` times the eigenvalues of the period-averaged ``S S^T``;
+  :func:`default_gamma` makes ``Gamma`` proportional to ``K2`` so that every joint learns at
+  the same rate, whatever its inertia;
+- the node count follows from the capacity check: ``m="auto"`` takes the fewest nodes whose
+  predicted floor is below a target (:func:`auto_nodes`, :mod:`rbfnn.capacity`);
 - the switching delta-modification must not act on weights of the size the task needs, so
   :func:`default_w0` puts its threshold well above them.
 """
@@ -33,6 +36,7 @@ from rbfnn.trajectories.limits import reference_torques, sample_period
 
 from .capacity import Capacity, capacity, fit_samples
 from .nodes import default_sigma, kmeans_centers
+from .rbf import GaussianRBF
 
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
@@ -47,6 +51,9 @@ __all__ = [
     "default_gains",
     "closed_loop_rate",
     "default_gamma",
+    "slowest_mode",
+    "LEARNING_SPEED",
+    "EXCITATION_SAMPLES",
     "default_w0",
     "default_sigma",
     "default_ctc_gains",
@@ -101,6 +108,18 @@ def closed_loop_rate(
     # eig(M^-1 K2) = eig(K2^1/2 M^-1 K2^1/2), a symmetric matrix.
     return max(
         float(np.linalg.eigvalsh(np.linalg.inv(M) * k[:, None] * k[None, :])[-1])
+        for M in _inertias(robot, trajectory, samples)
+    )
+
+
+def slowest_mode(
+    robot: Robot, trajectory: PeriodicTrajectory, K2: np.ndarray, *, samples: int = 64
+) -> float:
+    """Slowest decay rate of the feedback ``K2 e2`` along the trajectory, 1/s:
+    ``min_t lambda_min(M(q_d(t))^-1 diag(K2))`` (compare :func:`closed_loop_rate`)."""
+    k = np.sqrt(np.asarray(K2, dtype=float))
+    return min(
+        float(np.linalg.eigvalsh(np.linalg.inv(M) * k[:, None] * k[None, :])[0])
         for M in _inertias(robot, trajectory, samples)
     )
 
@@ -197,28 +216,75 @@ def feedback_rate(
     return float(np.min(np.asarray(K2, dtype=float) / peak))
 
 
-def default_gamma(K2: np.ndarray, rate: float = 2.0) -> np.ndarray:
-    """Default learning rate ``Gamma_i = rate * K2_i`` (N m/rad).
+#: Most samples of ``Z_d`` the learning-rate rule evaluates ``S`` at (evenly subsampled).
+EXCITATION_SAMPLES = 8192
+#: The rate of the fastest learning mode the default learning rate aims for, 1/s.
+LEARNING_SPEED = 0.2
+#: The learning's largest instantaneous integral gain, as a share of the slowest feedback mode.
+LEARNING_DAMPING = 1.0
 
-    Near convergence ``e2_i ~ (F_i - W_i^T S) / K2_i``, so ``W_i' = Gamma_i S e2_i`` is a
-    gradient flow on the approximation error whose speed is ``(Gamma_i / K2_i) |S|^2``: a
-    ``Gamma`` proportional to ``K2`` makes it the same on every joint, heavy or light. With
-    Gaussian nodes spaced about one width apart ``|S|^2`` is about 1.2 along the trajectory,
-    so ``rate = 2`` 1/s puts the learning corner at about 2.5 1/s, a decade below the default
-    feedback bandwidth (a well-damped adaptive loop). The paper's ``Gamma = 6`` with ``K2 =
-    (3, 1.8)`` is ``rate`` = 2 and 3.3.
+
+def default_gamma(
+    K2: np.ndarray,
+    rate: float | None = None,
+    *,
+    features: np.ndarray | None = None,
+    slowest: float | None = None,
+) -> np.ndarray:
+    """Default learning rate ``Gamma_i = rho K2_i`` (N m/rad).
+
+    Near convergence ``e2_i ~ (F_i - W_i^T S) / K2_i``, so ``W_i' = Gamma_i S e2_i`` is, over a
+    period, the gradient flow ``W_i' = rho (b_i - R W_i)`` with ``R = mean_t S S^T`` and
+    ``rho = Gamma_i / K2_i`` (:mod:`rbfnn.capacity`): a ``Gamma`` proportional to ``K2`` makes
+    it the same on every joint, heavy or light. ``rho`` follows from the nodes' excitation
+    (``features``, ``S`` along the reference):
+
+    - **speed**: ``rho = LEARNING_SPEED / lambda_max(R)`` puts the fastest learning mode at
+      :data:`LEARNING_SPEED` (0.2 1/s, a time constant of about one period of the default
+      reference), whatever ``m`` and the width are. ``R``'s largest eigenvalue is 0.06 to 0.1
+      with the default widths (each node is lit for a part of the period only), so ``rho`` is
+      2 to 3 1/s; the weakly excited directions (``lambda_min`` about 1e-3) are what is still
+      learned after 300 s, which the floor at a finite time accounts for;
+    - **stability**: the learning adds to the torque at the rate ``Gamma_i |S|^2 e2_i =
+      rho |S|^2 (K2_i e2_i)``, an integral action of gain ``rho |S(t)|^2`` around the feedback.
+      Against the slowest feedback mode ``a_min`` (``slowest``, :func:`slowest_mode`) that loop
+      is ``s^2 + a_min s + rho |S|^2 a_min``, damped at ``zeta >= 0.5`` while
+      ``rho max_t |S|^2 <= a_min`` (:data:`LEARNING_DAMPING`); ``rho`` is capped there. The
+      sampled law's own bound (``rho |S|^2 dt < 2``, LMS) lies far beyond, since
+      ``a_min dt <= 0.5``. Past the cap the learning stalls: on the paper arm with 20 K-means
+      nodes at 1 kHz (cap 22 1/s) twice the cap levels off at 1.3e-3 rad after 12 periods,
+      against 3.1e-4 rad and falling at half of it. On a 64-joint chain (``a_min`` = 4.1 1/s)
+      the cap is 3.1 1/s, above the speed rule's 2.5.
+
+    Without ``features``, ``rho = 2`` 1/s (the value the speed rule gives on the arms measured).
+    An explicit ``rate`` is ``rho`` itself (``gamma_rate``). The paper's ``Gamma = 6`` with
+    ``K2 = (3, 1.8)`` is ``rho`` = 2 and 3.3.
 
     Parameters
     ----------
     K2 : numpy.ndarray, shape (nv,)
-    rate : float
-        1/s.
+    rate : float, optional
+        ``rho``, 1/s.
+    features : numpy.ndarray, shape (K, m), optional
+        ``S(Z_d)`` at samples along one period.
+    slowest : float, optional
+        The slowest feedback mode, 1/s.
 
     Returns
     -------
     numpy.ndarray, shape (nv,)
     """
-    return rate * np.asarray(K2, dtype=float)
+    K2 = np.asarray(K2, dtype=float)
+    if rate is not None:
+        return float(rate) * K2
+    if features is None:
+        return 2.0 * K2
+    S = np.asarray(features, dtype=float)
+    lam = float(np.linalg.eigvalsh(S.T @ S / len(S))[-1])
+    rho = LEARNING_SPEED / max(lam, 1e-12)
+    if slowest is not None:
+        rho = min(rho, LEARNING_DAMPING * slowest / float(np.einsum("ij,ij->i", S, S).max()))
+    return rho * K2
 
 
 def default_w0(
@@ -328,8 +394,9 @@ def auto_nodes(
     Z: np.ndarray,
     K1: np.ndarray,
     K2: np.ndarray,
-    gamma: np.ndarray,
+    gamma: np.ndarray | None = None,
     *,
+    rate: float | None = None,
     sigma: float | None = None,
     seed: int = 0,
     n_init: int = 10,
@@ -353,8 +420,11 @@ def auto_nodes(
     Z : numpy.ndarray, shape (K, 3 nv)
         The samples of ``Z_d`` to cluster.
     K1, K2 : numpy.ndarray, shape (nv,)
-    gamma : numpy.ndarray, shape (nv,)
-        The learning rate the network will use, N m/rad.
+    gamma : numpy.ndarray, shape (nv,), optional
+        The learning rate the network will use, N m/rad; default :func:`default_gamma` of each
+        node set (with ``rate``, if given).
+    rate : float, optional
+        ``rho`` of :func:`default_gamma`, 1/s.
     sigma : float, optional
         The width of every node set; default :func:`default_sigma` of each.
     seed, n_init : int
@@ -371,13 +441,18 @@ def auto_nodes(
     """
     target = floor_target(trajectory) if target is None else np.asarray(target, dtype=float)
     fit = fit_samples(robot, trajectory, dt)
+    slowest = slowest_mode(robot, trajectory, K2) if gamma is None else None
     nv = robot.nv
     ms = [m for m in AUTO_M if m <= len(Z) and (m <= DEFAULT_M or m * 3 * nv <= AUTO_BUDGET)]
     best = None
     for m in ms or [len(Z)]:  # fewer samples than DEFAULT_M: a node on each
         C = kmeans_centers(Z, m, seed=seed, n_init=n_init)
         width = default_sigma(C) if sigma is None else sigma
-        cap = capacity(robot, trajectory, C, width, dt, K1, K2, gamma=gamma,
+        g = gamma
+        if g is None:
+            S = GaussianRBF(C, width)(Z[:: max(1, len(Z) // EXCITATION_SAMPLES)])
+            g = default_gamma(K2, rate, features=S, slowest=slowest)
+        cap = capacity(robot, trajectory, C, width, dt, K1, K2, gamma=g,
                        horizon=FLOOR_HORIZON, fit=fit)  # fmt: skip
         score = float(np.max(cap.floor / target))
         if best is None or score < best[0]:

@@ -8,7 +8,10 @@ the benchmarks):
 - placement by K-means along the sampled ``Z_d`` (RBFNN-O, :func:`kmeans_centers`) or on a
   lattice (RBFNN-L, :func:`lattice_centers`, :func:`lattice_levels_for`,
   :func:`comparable_lattice`);
-- the width rule (:func:`default_sigma`);
+- placement at random or by a Latin hypercube in the box ``Z_d`` spans (:func:`box_centers`),
+  the schemes that test *where* the nodes go at equal ``m``;
+- the width rules (:func:`default_sigma` for nodes on the orbit, :func:`scheme_sigma` for
+  every scheme);
 - the persistent-excitation level and the node-distribution distances of the paper's
   Definition 1 and Lemma 2 (:func:`pe_matrix`, :func:`pe_level`, :func:`fill_distance`,
   :func:`separation_distance`, :func:`node_report`).
@@ -53,6 +56,9 @@ __all__ = [
     "lattice_levels_for",
     "comparable_lattice",
     "family_centers",
+    "NODE_SCHEMES",
+    "box_centers",
+    "scheme_sigma",
     "default_sigma",
     "nearest_distances",
     "fill_distance",
@@ -347,6 +353,61 @@ def default_sigma(centers: np.ndarray, factor: float = 1.0) -> float:
         return 1.0
     spacing = float(np.median(nearest_distances(c, c, 2)[:, 1]))
     return factor * spacing if spacing > 0 else 1.0
+
+
+#: Node placements: on the orbit (K-means), on a lattice over the box ``Z_d`` spans, or ``m``
+#: nodes in that box at random or by a Latin hypercube.
+NODE_SCHEMES = ("kmeans", "lattice", "random", "lhs")
+
+
+def box_centers(Z: ArrayLike, m: int, scheme: str = "random", seed: int = 0) -> np.ndarray:
+    """``m`` nodes in the box the samples ``Z`` (K, p) span: uniformly at random
+    (``"random"``) or by a Latin hypercube (``"lhs"``, ``scipy.stats.qmc``), seeded.
+
+    Returns
+    -------
+    numpy.ndarray, shape (m, p)
+    """
+    from scipy.stats import qmc
+
+    Z = np.asarray(Z, dtype=float)
+    lo, hi = Z.min(axis=0), Z.max(axis=0)
+    if scheme == "random":
+        u = np.random.default_rng(seed).random((int(m), Z.shape[1]))
+    elif scheme == "lhs":
+        u = qmc.LatinHypercube(d=Z.shape[1], seed=seed).random(int(m))
+    else:
+        raise ParameterError(
+            f"The 'scheme' parameter of box_centers must be 'random' or 'lhs'. Got {scheme!r} "
+            "instead."
+        )
+    return lo + u * (hi - lo)
+
+
+def scheme_sigma(centers: np.ndarray, Z: ArrayLike, scheme: str = "kmeans") -> float:
+    """The width rule of a node scheme (s, in the input's units).
+
+    - ``"kmeans"``: :func:`default_sigma`, the node spacing. K-means puts the nodes on the
+      orbit, so the orbit's farthest point from a node (the fill distance) is within the
+      spacing already;
+    - a lattice, random or Latin-hypercube nodes fill a box of which the orbit is a thin curve:
+      their spacing says nothing of how far the orbit passes from them. The width is then
+      ``max(spacing, fill distance along Z)``, so that no point of the orbit is farther than
+      one width from a node (its activation there is at least ``exp(-1)``). On the 2-joint
+      chain's lattice it is 1.62 instead of the spacing's 0.59.
+
+    Parameters
+    ----------
+    centers : numpy.ndarray, shape (m, p)
+    Z : array_like, shape (K, p)
+        Samples of the orbit.
+    scheme : str
+        One of :data:`NODE_SCHEMES`.
+    """
+    sigma = default_sigma(centers)
+    if scheme == "kmeans":
+        return sigma
+    return max(sigma, fill_distance(np.asarray(Z, dtype=float), centers))
 
 
 def _period_samples(traj: PeriodicTrajectory, samples: int) -> tuple[np.ndarray, float]:

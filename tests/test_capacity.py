@@ -114,3 +114,23 @@ def test_k1_stays_below_the_slowest_feedback_mode():
     )
     assert slowest < 20  # a chain's coupling makes a slow mode
     np.testing.assert_allclose(K1, 0.5 * slowest)
+
+
+def test_sampled_law_is_stable_up_to_its_per_tick_bound():
+    """The sampled law on its own, fed the quasi-static ``e2 = (tau - W^T S) / K2``, is LMS:
+    its error contracts by ``1 - rho dt |S|^2`` a tick, stable just below 2 and not past it."""
+    from rbfnn.controllers.law import SwitchingDelta
+
+    rng = np.random.default_rng(0)
+    S = np.exp(-rng.random(12))
+    K2, tau, dt = np.array([3.0, 0.5]), np.array([2.0, -1.0]), 1e-3
+    for share, grows in ((0.95, False), (1.05, True)):
+        rho = share * 2 / (dt * S.dot(S))
+        law = SwitchingDelta(rho * K2, 0.0, 1e12, dt)
+        W = np.zeros((12, 2), order="F")
+        law.reset(W)
+        e2 = tau / K2
+        for _ in range(400):
+            law.step(W, S, e2, np.zeros(2, dtype=np.int64))
+            e2 = (tau - S @ W) / K2
+        assert (np.abs(e2 * K2).max() > np.abs(tau).max()) == grows

@@ -190,9 +190,12 @@ def test_cli_nodes_compares_kmeans_with_a_lattice(tmp_path, capsys):
     assert main([*argv, "--samples", "512", "--json", str(out)]) == 0
     assert "PE level" in capsys.readouterr().out
     rows = json.loads(out.read_text())["rows"]
-    assert [r["kind"] for r in rows] == ["kmeans", "lattice", "kmeans", "lattice"]
-    for km, lat in zip(rows[::2], rows[1::2]):
-        assert lat["m"] >= km["m"] and km["pe_level"] > lat["pe_level"]
+    assert [r["kind"] for r in rows] == ["kmeans", "lattice", "random", "lhs"] * 2
+    for km, lat, rnd, lhs in zip(rows[::4], rows[1::4], rows[2::4], rows[3::4]):
+        assert lat["m"] >= km["m"] == rnd["m"] == lhs["m"] and km["pe_level"] > lat["pe_level"]
+        for r in (km, lat, rnd, lhs):  # the best width of the sweep is no worse than the rule's
+            assert r["best_floor_horizon"] <= max(r["floor_horizon"]) * (1 + 1e-12)
+            assert all(f >= 0 for f in r["floor"]) and len(r["residual"]) == 2
 
 
 def test_bad_controller_parameters_from_a_config(tmp_path, capsys):

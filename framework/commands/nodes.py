@@ -3,7 +3,8 @@
 For each candidate ``m`` it places ``m`` K-means nodes along the reference (as RBFNN-O does) and
 reports the PE level, the fill and the separation distances, and the capacity check (the torque
 the best weights leave and the tracking floor it implies), beside the same figures for the
-smallest lattice of at least ``m`` nodes.
+smallest lattice of at least ``m`` nodes and for ``m`` nodes at random and by a Latin hypercube
+in the box ``Z_d`` spans: each scheme at its width rule, and at the best width of a small sweep.
 """
 
 from __future__ import annotations
@@ -11,6 +12,8 @@ from __future__ import annotations
 import argparse
 import time
 from pathlib import Path
+
+import numpy as np
 
 from .args import int_list, positive_float, positive_int
 from .run import add_reference_arguments, reference_changes
@@ -33,7 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--sigma",
         type=positive_float,
         default=None,
-        help="one Gaussian width for every node set (default: each set's own default width)",
+        help="one Gaussian width for every node set (default: each scheme's width rule)",
     )
     pp.add_argument("--n-init", type=positive_int, default=10, help="K-means restarts")
     pp.add_argument("--kmeans-seed", type=int, default=0, help="K-means random_state")
@@ -55,29 +58,56 @@ def format_levels(levels: list[int] | None) -> str:
     return " x ".join(parts) or "1"
 
 
+#: The widths of the small sweep ``rbfnn nodes`` makes for each node set: these multiples of
+#: the scheme's rule (:func:`rbfnn.nodes.scheme_sigma`).
+WIDTH_SWEEP = (0.5, 0.75, 1.0, 1.5, 2.0, 3.0)
+
+
 def node_table(
     robot, trajectory, ms, *, dt, sigma=None, n_init=10, kmeans_seed=0, samples=4096
 ) -> list[dict]:
-    """K-means and comparable-lattice reports for each ``m`` (dicts of :class:`NodeReport`),
-    each with its capacity check (:func:`rbfnn.capacity.capacity`) under the default gains and
-    learning rate: ``"residual"`` (N m, RMS, per joint), ``"torque_rms"``, ``"floor"`` (the
-    least-squares fit's, rad per joint) and ``"floor_horizon"`` (after
-    :data:`rbfnn.defaults.FLOOR_HORIZON` s of learning)."""
+    """For each ``m``: K-means nodes, the comparable lattice, and ``m`` nodes at random and by a
+    Latin hypercube in the box ``Z_d`` spans, each a :class:`NodeReport` dict at the scheme's
+    width (or ``sigma``) with its capacity check (:func:`rbfnn.capacity.capacity`) under the
+    default gains and learning rate: ``"residual"`` (N m, RMS, per joint), ``"torque_rms"``,
+    ``"floor"`` (the least-squares fit's, rad per joint), ``"floor_horizon"`` (after
+    :data:`rbfnn.defaults.FLOOR_HORIZON` s of learning), and ``"best_sigma"`` /
+    ``"best_floor_horizon"``: the width of :data:`WIDTH_SWEEP` whose floor after that time is
+    the lowest, and that floor (worst joint)."""
     from ..capacity import capacity, fit_samples
     from ..controllers import PDController
-    from ..defaults import FLOOR_HORIZON, default_gamma
-    from ..nodes import comparable_lattice, kmeans_centers, node_report, sample_zd
+    from ..defaults import EXCITATION_SAMPLES, FLOOR_HORIZON, default_gamma, slowest_mode
+    from ..nodes import (
+        box_centers,
+        comparable_lattice,
+        kmeans_centers,
+        node_report,
+        sample_zd,
+        scheme_sigma,
+    )
+    from ..rbf import GaussianRBF
 
     _, Z = sample_zd(trajectory, dt)
     pd = PDController()
     pd.setup(robot, trajectory, dt)
-    gains = (dt, pd.K1_, pd.K2_)
+    slowest = slowest_mode(robot, trajectory, pd.K2_)
     fit = fit_samples(robot, trajectory, dt)
+    Zs = Z[:: max(1, len(Z) // EXCITATION_SAMPLES)]
 
-    def row(C, report) -> dict:
-        args = (robot, trajectory, C, report.sigma, *gains)
-        ls = capacity(*args, fit=fit)
-        late = capacity(*args, gamma=default_gamma(pd.K2_), horizon=FLOOR_HORIZON, fit=fit)
+    def check(C, width, horizon=np.inf):
+        S = GaussianRBF(C, width)(Zs)
+        gamma = default_gamma(pd.K2_, features=S, slowest=slowest)
+        return capacity(robot, trajectory, C, width, dt, pd.K1_, pd.K2_, gamma=gamma,
+                        horizon=horizon, fit=fit)  # fmt: skip
+
+    def row(m, scheme, C, levels=None) -> dict:
+        rule = scheme_sigma(C, Z, scheme)
+        width = rule if sigma is None else sigma
+        report = node_report(trajectory, C, width, kind=scheme, samples=samples, levels=levels)
+        ls, late = check(C, width), check(C, width, FLOOR_HORIZON)
+        sweep = [(float(check(C, f * rule, FLOOR_HORIZON).floor.max()), f * rule)
+                 for f in WIDTH_SWEEP]  # fmt: skip
+        best_floor, best_sigma = min(sweep)
         return {
             "m_requested": m,
             **report.to_dict(),
@@ -85,15 +115,19 @@ def node_table(
             "torque_rms": ls.torque_rms.tolist(),
             "floor": ls.floor.tolist(),
             "floor_horizon": late.floor.tolist(),
+            "best_sigma": best_sigma,
+            "best_floor_horizon": best_floor,
         }
 
     rows = []
     for m in ms:
-        C = kmeans_centers(Z, m, seed=kmeans_seed, n_init=n_init)
-        km = node_report(trajectory, C, sigma, kind="kmeans", samples=samples)
         L, levels = comparable_lattice(Z, m)
-        lat = node_report(trajectory, L, sigma, kind="lattice", samples=samples, levels=levels)
-        rows += [row(C, km), row(L, lat)]
+        rows += [
+            row(m, "kmeans", kmeans_centers(Z, m, seed=kmeans_seed, n_init=n_init)),
+            row(m, "lattice", L, levels),
+            row(m, "random", box_centers(Z, m, "random", seed=kmeans_seed)),
+            row(m, "lhs", box_centers(Z, m, "lhs", seed=kmeans_seed)),
+        ]
     return rows
 
 
@@ -119,7 +153,7 @@ def run(args: argparse.Namespace) -> int:
     )
     wall = time.perf_counter() - t0
     width = (
-        "each set's default width (median nearest-node distance)"
+        "each scheme's width rule (rbfnn.nodes.scheme_sigma)"
         if args.sigma is None
         else (f"sigma = {args.sigma:g} for every set")
     )
@@ -127,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"{'nodes':<8} {'m':>5}  {'lattice levels':<16} {'sigma':>8}  {'PE level (s)':>12}  "
         f"{'alpha_1 (s)':>11}  {'fill dist':>9}  {'separation':>10}  {'residual':>8}  "
-        f"{'floor':>9}  {'floor 300s':>10}"
+        f"{'floor':>9}  {'floor 300s':>10}  {'best sigma':>10}  {'its floor':>9}"
     )
     for r in rows:
         share = max(a / max(b, 1e-12) for a, b in zip(r["residual"], r["torque_rms"]))
@@ -135,7 +169,8 @@ def run(args: argparse.Namespace) -> int:
             f"{r['kind']:<8} {r['m']:>5}  {format_levels(r['levels']):<16} {r['sigma']:>8.3g}  "
             f"{r['pe_level']:>12.3e}  {r['pe_upper']:>11.3e}  {r['fill_distance']:>9.3g}  "
             f"{r['separation_distance']:>10.3g}  {share:>8.2%}  {max(r['floor']):>9.2e}  "
-            f"{max(r['floor_horizon']):>10.2e}"
+            f"{max(r['floor_horizon']):>10.2e}  {r['best_sigma']:>10.3g}  "
+            f"{r['best_floor_horizon']:>9.2e}"
         )
     print(
         "PE level: lambda_min of the integral of S S^T over one period (higher: faster "
@@ -144,7 +179,9 @@ def run(args: argparse.Namespace) -> int:
         "default gains): residual: the torque the best constant weights leave (RMS, worst "
         "joint, share of the torque's RMS); floor: the tracking error it leaves (max |e1|, "
         "worst joint, rad), with the best weights and with those the default learning rate "
-        f"reaches in {FLOOR_HORIZON:g} s. ({wall:.1f} s)"
+        f"reaches in {FLOOR_HORIZON:g} s; best sigma: the width of a sweep over "
+        f"{', '.join(f'{f:g}' for f in WIDTH_SWEEP)} times the scheme's rule with the lowest "
+        f"floor after {FLOOR_HORIZON:g} s, and that floor. ({wall:.1f} s)"
     )
     if args.json:
         doc = {

@@ -204,8 +204,9 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         "--m",
         type=positive_int,
         default=None,
-        help=f"K-means node count, for rbfnn-o and rbfnn (default {DEFAULT_M}; rbfnn-l sizes its "
-        "lattice by --param lattice_levels=N)",
+        help="K-means node count, for rbfnn-o and rbfnn (default: the fewest, from "
+        f"{DEFAULT_M}, whose predicted floor meets the target, see 'rbfnn nodes'; rbfnn-l "
+        "sizes its lattice by --param lattice_levels=N)",
     )
     g.add_argument(
         "--weights",

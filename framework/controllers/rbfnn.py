@@ -17,16 +17,26 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..defaults import auto_nodes, default_gamma, default_w0
+from ..defaults import (
+    DEFAULT_M,
+    EXCITATION_SAMPLES,
+    auto_nodes,
+    default_gamma,
+    default_w0,
+    slowest_mode,
+)
 from ..errors import ParameterError
 from ..nodes import (
     KMEANS_MAX_SAMPLES,
+    NODE_SCHEMES,
+    box_centers,
     default_sigma,
     kmeans_centers,
     lattice_centers,
     lattice_levels_for,
     network_input,
     sample_zd,
+    scheme_sigma,
 )
 from ..rbf import GaussianRBF
 from ..validation import as_gain, check_int, check_positive_scalar, fmt
@@ -70,27 +80,31 @@ class RBFNN(PDController):
     Parameters
     ----------
     K1, K2 : see :class:`~rbfnn.controllers.base.PDController`.
-    centers : {"kmeans", "lattice"} or array_like of shape (m, 3n)
+    centers : {"kmeans", "lattice", "random", "lhs"} or array_like of shape (m, 3n)
         Node placement. ``"kmeans"``: ``m`` K-means centres over ``Z_d`` sampled at the control
         rate over ``kmeans_periods`` periods (or the first ``kmeans_samples`` ticks), evenly
         subsampled to at most :data:`KMEANS_MAX_SAMPLES` samples.
-        ``"lattice"``: ``lattice_levels`` levels per input. An array is used as given.
+        ``"lattice"``: ``lattice_levels`` levels per input. ``"random"``, ``"lhs"``: ``m``
+        nodes (40 with ``m="auto"``) uniformly at random or by a Latin hypercube in the box
+        the sampled ``Z_d`` spans (:func:`rbfnn.nodes.box_centers`). An array is used as given.
     m : int or "auto"
         Number of K-means nodes (paper: 20). ``"auto"`` (default): the fewest of
         :data:`rbfnn.defaults.AUTO_M` whose predicted tracking floor (the capacity check,
         :func:`rbfnn.defaults.auto_nodes`) is below :func:`rbfnn.defaults.floor_target`, with
         the width of ``sigma="auto"``.
     sigma : float or "auto"
-        Gaussian width (paper: 1.1). ``"auto"``: :func:`rbfnn.defaults.default_sigma` from the
-        node spacing.
+        Gaussian width (paper: 1.1). ``"auto"``: the scheme's rule,
+        :func:`rbfnn.nodes.scheme_sigma` (the node spacing for K-means and an array; at least
+        the orbit's distance from the nodes for the box-filling schemes).
     gamma : float, array_like of shape (nv,), or "auto"
-        Learning rate ``Gamma`` (paper: 6). ``"auto"``: proportional to ``K2``, see
-        :func:`rbfnn.defaults.default_gamma`.
+        Learning rate ``Gamma`` (paper: 6). ``"auto"``: proportional to ``K2``, from the nodes'
+        excitation and the slowest feedback mode, see :func:`rbfnn.defaults.default_gamma`.
     gamma_rate : float, optional
-        With ``gamma="auto"``: the ``rate`` of :func:`rbfnn.defaults.default_gamma`, 1/s, so
-        ``Gamma_i = gamma_rate * K2_i`` (default 2). It scales the default rule on every joint
-        at once, which a scalar ``gamma`` cannot do on arms whose joints' ``K2`` differ a
-        hundredfold (a sweep over learning rates). Not with an explicit ``gamma``.
+        With ``gamma="auto"``: ``rho`` of :func:`rbfnn.defaults.default_gamma`, 1/s, so
+        ``Gamma_i = gamma_rate * K2_i`` (default: ``rho`` from the nodes' excitation, 2 to 3
+        1/s on the arms measured). It sets the rule on every joint at once, which a scalar
+        ``gamma`` cannot do on arms whose joints' ``K2`` differ a hundredfold (a sweep over
+        learning rates). Not with an explicit ``gamma``.
     w0 : float or "auto"
         Switching threshold ``W0`` of the delta-modification, on each column norm (paper: 10).
         ``"auto"``: above the weights the nominal torques need, see
@@ -157,10 +171,11 @@ class RBFNN(PDController):
         super().__init__(K1, K2)
         owner = type(self).__name__
         if isinstance(centers, str):
-            if centers not in ("kmeans", "lattice"):
+            if centers not in NODE_SCHEMES:
                 raise ParameterError(
-                    f"The 'centers' parameter of RBFNN must be 'kmeans', 'lattice' or an array of "
-                    f"shape (m, 3n). Got {centers!r} instead."
+                    "The 'centers' parameter of RBFNN must be one of "
+                    f"{', '.join(repr(x) for x in NODE_SCHEMES)} or an array of shape (m, 3n). "
+                    f"Got {centers!r} instead."
                 )
         else:
             try:
@@ -213,25 +228,29 @@ class RBFNN(PDController):
 
         p = 3 * robot.nv
         known = self._knowledge
+        # At high control rates a period holds millions of near-duplicate ticks: K-means (and
+        # the learning-rate rule) see every stride-th of them, at most KMEANS_MAX_SAMPLES.
+        _, Z = sample_zd(
+            trajectory,
+            dt,
+            ticks=self.kmeans_samples,
+            periods=self.kmeans_periods,
+            max_samples=KMEANS_MAX_SAMPLES,
+        )
         if known is not None:
             known.check(robot, type(self).__name__)
             c = known.centers
         elif isinstance(self.centers, str):
-            # At high control rates a period holds millions of near-duplicate ticks: K-means
-            # sees every stride-th of them, at most KMEANS_MAX_SAMPLES (stride 1 below that).
-            _, Z = sample_zd(
-                trajectory,
-                dt,
-                ticks=self.kmeans_samples,
-                periods=self.kmeans_periods,
-                max_samples=KMEANS_MAX_SAMPLES,
-            )
             if self.centers == "kmeans" and _is_auto(self.m):
                 width = None if _is_auto(self.sigma) else float(self.sigma)
+                given = None if _is_auto(self.gamma) else self._gamma(robot)
                 c, _, self.capacity_ = auto_nodes(
-                    robot, trajectory, dt, Z, self.K1_, self.K2_, self._gamma(robot),
-                    sigma=width, seed=self.seed, n_init=self.n_init,
+                    robot, trajectory, dt, Z, self.K1_, self.K2_, given,
+                    rate=self.gamma_rate, sigma=width, seed=self.seed, n_init=self.n_init,
                 )  # fmt: skip
+            elif self.centers in ("random", "lhs"):
+                m = DEFAULT_M if _is_auto(self.m) else self.m
+                c = box_centers(Z, m, self.centers, seed=self.seed)
             elif self.centers == "kmeans":
                 if self.m > len(Z):
                     raise ParameterError(
@@ -254,21 +273,30 @@ class RBFNN(PDController):
                 f"robot. Got {c.shape[1]} instead."
             )
         self.centers_ = c
-        if _is_auto(self.sigma):
-            self.sigma_ = known.sigma if known is not None else default_sigma(c)
+        if _is_auto(self.sigma) and known is not None:
+            self.sigma_ = known.sigma
+        elif _is_auto(self.sigma) and isinstance(self.centers, str):
+            self.sigma_ = scheme_sigma(c, Z, self.centers)
+        elif _is_auto(self.sigma):
+            self.sigma_ = default_sigma(c)
         else:
             self.sigma_ = float(self.sigma)
         self.rbf_ = GaussianRBF(c, self.sigma_)
-        self.gamma_ = self._gamma(robot)
+        self.gamma_ = self._gamma(robot, trajectory, Z)
         self.w0_ = default_w0(robot, trajectory, self.rbf_.m) if _is_auto(self.w0) else self.w0
         self.law_ = SwitchingDelta(self.gamma_, self.delta0, self.w0_, dt)
 
-    def _gamma(self, robot) -> np.ndarray:
-        """The learning rate ``Gamma`` (nv,): the rule's, or the one given."""
-        if _is_auto(self.gamma):
-            rule = {} if self.gamma_rate is None else {"rate": self.gamma_rate}
-            return default_gamma(self.K2_, **rule)
-        return as_gain(self.gamma, "gamma", "RBFNN", robot.nv, allow_zero=True)
+    def _gamma(self, robot, trajectory=None, Z=None) -> np.ndarray:
+        """The learning rate ``Gamma`` (nv,): the one given, ``gamma_rate * K2``, or the rule
+        of :func:`rbfnn.defaults.default_gamma` from this network's features along ``Z``."""
+        if not _is_auto(self.gamma):
+            return as_gain(self.gamma, "gamma", "RBFNN", robot.nv, allow_zero=True)
+        if self.gamma_rate is not None:
+            return default_gamma(self.K2_, self.gamma_rate)
+        S = self.rbf_(Z[:: max(1, len(Z) // EXCITATION_SAMPLES)])
+        return default_gamma(
+            self.K2_, features=S, slowest=slowest_mode(robot, trajectory, self.K2_)
+        )
 
     @property
     def feature_bytes(self) -> int:

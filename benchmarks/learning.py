@@ -1,0 +1,225 @@
+"""Learning on every arm by rule: the tables of docs/arms.md ("Learning on every arm").
+
+    python benchmarks/learning.py [--out rbfnn-learning] [--duration 300] [--jobs 2]
+                                  [--arms all|a,b,...] [--chains 2,3,...] [--seeds 0,1,2]
+                                  [--chain-duration 600] [--doc docs/arms.md]
+
+Every run is ``rbfnn run``'s defaults at 1 kHz (one ``rbfnn.experiment`` configuration):
+RBFNN-O with ``m="auto"`` and PD with the same gains, for ``--duration`` s, on every arm that
+``rbfnn robots`` lists and on the URDFs of ``benchmarks/urdf`` (a light desktop arm of
+hobby servos, a heavy industrial arm, a SCARA with a prismatic quill, mixed joint axes). For
+each arm: the
+node count and width chosen, the learning rate, ``K1``, the floor the capacity check predicts
+(:func:`rbfnn.capacity.capacity` after 300 s of learning), the MATE measured over the last
+period, PD's over RBFNN-O's, the periods to come within twice the final MATE, the verdict of
+:func:`rbfnn.metrics.trend` and the last period over the best (a drift shows above 1.2).
+
+With ``--chains``, generated chains of those sizes and ``--seeds`` run ``--chain-duration`` s;
+the table gives MATE after 300 s and at the end, with the predicted floor beside them.
+
+The controller's time per call (p50 and p99 over 2000 calls, us) is measured on Panda at the
+node count chosen, and at the cost cap (:data:`rbfnn.defaults.AUTO_BUDGET`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rbfnn.commands.args import name_list
+from rbfnn.experiment import ExperimentConfig, build
+from rbfnn.io import jsonable, write_json, write_text
+from rbfnn.parallel import default_jobs, run_tasks
+
+MARK = "<!-- learning -->"
+#: Arms written outside the registry, of the kinds a user brings (``benchmarks/urdf``).
+USER_ARMS = [str(p) for p in sorted((Path(__file__).parent / "urdf").glob("*.urdf"))]
+
+
+def run(cfg: dict, progress) -> dict:
+    """One run (in a worker): its figures."""
+    import warnings
+
+    warnings.simplefilter("ignore")  # missing meshes: irrelevant here
+    exp = build(ExperimentConfig.from_dict(cfg))
+    t0 = time.perf_counter()
+    res = exp.run(progress=progress, on_divergence="return")
+    wall = time.perf_counter() - t0
+    doc = exp.metrics_doc(res) if len(res) else {"MATE": [], "MATE_by_period": []}
+    c = exp.controller
+    out = {
+        "config": cfg,
+        "status": res.status,
+        "wall_s": wall,
+        "MATE": doc["MATE"],
+        "mate_by_period": doc["MATE_by_period"],
+        "trend": doc.get("trend", {}),
+        "period": exp.trajectory.period,
+        "K1": float(c.K1_[0]),
+    }
+    if hasattr(c, "rbf_"):
+        out.update(
+            m=int(c.rbf_.m),
+            sigma=float(c.sigma_),
+            rate=(c.gamma_ / c.K2_).tolist(),
+            floor=c.capacity_.floor.tolist() if hasattr(c, "capacity_") else None,
+        )
+    return out
+
+
+def call_times(robot: str, m: int | None, calls: int = 2000) -> tuple[float, float]:
+    """p50 and p99 of one RBFNN-O call ``ctrl(t, q, v, q_d, v_d, a_d)`` on ``robot``, us."""
+    params = {} if m is None else {"m": m, "n_init": 1}
+    exp = build(ExperimentConfig(robot=robot, controller="rbfnn-o", duration=1.0, params=params))
+    c = exp.controller
+    c.setup(exp.robot, exp.trajectory, exp.config.control_dt)
+    c.reset()
+    t = np.arange(calls + 200) * exp.config.control_dt
+    q, v, a = exp.trajectory.evaluate(t)
+    qc = exp.robot.configuration(q)
+    times = np.empty(len(t))
+    for k in range(len(t)):
+        t0 = time.perf_counter_ns()
+        c(t[k], qc[k], v[k], q[k], v[k], a[k])
+        times[k] = time.perf_counter_ns() - t0
+    d = times[200:] / 1e3
+    return float(np.percentile(d, 50)), float(np.percentile(d, 99))
+
+
+def reach(d: dict) -> int | None:
+    """The first period whose worst joint is within twice the final worst joint."""
+    by = d["mate_by_period"]
+    if not by:
+        return None
+    final = max(by[-1])
+    return next(j + 1 for j, m in enumerate(by) if max(m) <= 2 * final)
+
+
+def at(d: dict, seconds: float) -> float:
+    """The worst joint's MATE over the last full period before ``seconds``."""
+    by = d["mate_by_period"]
+    j = min(len(by), int(np.floor(seconds / d["period"] + 1e-9))) - 1
+    return max(by[j]) if j >= 0 else float("nan")
+
+
+def arm_table(r: dict) -> str:
+    lines = [
+        "| arm | nv | m | sigma | Gamma / K2 (1/s) | K1 (1/s) | predicted floor | RBFNN-O MATE "
+        "| PD MATE | PD / RBFNN-O | periods to 2x final | trend | last / best |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for arm, d in r.items():
+        o, p = d["rbfnn-o"], d["pd"]
+        if not o["MATE"] or not p["MATE"]:
+            lines.append(f"| {Path(arm).stem} | {o['status']} / {p['status']} |" + " |" * 11)
+            continue
+        worst = [max(x) for x in o["mate_by_period"]]
+        lines.append(
+            f"| {Path(arm).stem} | {len(o['MATE'])} | {o['m']} | {o['sigma']:.3g} "
+            f"| {min(o['rate']):.3g} "
+            f"| {o['K1']:.3g} | {max(o['floor']):.2e} | {max(o['MATE']):.2e} "
+            f"| {max(p['MATE']):.2e} | {max(p['MATE']) / max(o['MATE']):.0f} | {reach(o)} "
+            f"| {o['trend'].get('state', '-')} | {worst[-1] / min(worst):.2f} |"
+        )
+    return "\n".join(lines)
+
+
+def chain_table(r: dict, chain_s: float) -> str:
+    lines = [
+        f"| chain | seed | m | K1 (1/s) | predicted floor | MATE after 300 s | MATE after "
+        f"{chain_s:.0f} s | PD MATE | trend |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for (n, seed), d in r.items():
+        o, p = d["rbfnn-o"], d["pd"]
+        if not o["MATE"]:
+            lines.append(f"| {n} | {seed} | {o['status']} |" + " |" * 6)
+            continue
+        lines.append(
+            f"| {n} | {seed} | {o['m']} | {o['K1']:.3g} | {max(o['floor']):.2e} "
+            f"| {at(o, 300.0):.2e} | {max(o['MATE']):.2e} | {max(p['MATE']):.2e} "
+            f"| {o['trend'].get('state', '-')} |"
+        )
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    from rbfnn.robots.registry import available
+
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--out", default="rbfnn-learning", help="output folder")
+    p.add_argument("--duration", type=float, default=300.0, help="simulated s per arm")
+    p.add_argument("--arms", type=name_list, default=None, help="arms (default: every one)")
+    p.add_argument("--chains", type=name_list, default=[], help="chain sizes, e.g. 2,3,4")
+    p.add_argument("--seeds", type=name_list, default=["0"], help="chain seeds")
+    p.add_argument("--chain-duration", type=float, default=600.0, help="simulated s per chain")
+    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: 2)")
+    p.add_argument("--doc", default=None, help="a page whose tables to rewrite")
+    args = p.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = args.jobs or min(2, default_jobs())
+    arms = list(args.arms or [a for a in sorted(available()) if "<" not in a] + USER_ARMS)
+    chains = [(int(n), int(s)) for n in args.chains for s in args.seeds]
+
+    def cfg(robot, controller, duration) -> dict:
+        return ExperimentConfig(robot=robot, controller=controller, duration=duration).to_dict()
+
+    keys = [("arm", a, c) for a in arms for c in ("rbfnn-o", "pd")]
+    keys += [("chain", ns, c) for ns in chains for c in ("rbfnn-o", "pd")]
+    cfgs = [
+        cfg(k[1], k[2], args.duration)
+        if k[0] == "arm"
+        else cfg(f"chain{k[1][0]}:{k[1][1]}" if k[1][1] else f"chain{k[1][0]}", k[2],
+                 args.chain_duration if k[2] == "rbfnn-o" else args.duration)
+        for k in keys
+    ]  # fmt: skip
+    t0 = time.perf_counter()
+    done = run_tasks(
+        [functools.partial(run, c) for c in cfgs],
+        jobs,
+        total=sum(c["duration"] for c in cfgs),
+        label="learning",
+    )
+    r: dict = {"arm": {}, "chain": {}}
+    for (group, name, ctrl), doc in zip(keys, done):
+        r[group].setdefault(name, {})[ctrl] = doc
+    wall = time.perf_counter() - t0
+    text = ""
+    if r["arm"]:
+        text += arm_table(r["arm"]) + "\n"
+    if r["chain"]:
+        text += "\n" + chain_table(r["chain"], args.chain_duration) + "\n"
+    panda = r["arm"].get("panda", {}).get("rbfnn-o")
+    if panda:
+        from rbfnn.defaults import AUTO_BUDGET
+
+        cap = AUTO_BUDGET // 21
+        chosen, capped = call_times("panda", panda["m"]), call_times("panda", cap)
+        text += (
+            f"\nRBFNN-O's call on Panda (p50 / p99, us): {chosen[0]:.1f} / {chosen[1]:.1f} at "
+            f"the m = {panda['m']} chosen, {capped[0]:.1f} / {capped[1]:.1f} at the cap "
+            f"m = {cap}.\n"
+        )
+        r["panda_call_us"] = {"chosen": chosen, "cap": capped}
+    write_text(out / "results.md", text)
+    write_json(out / "results.json", {"wall_s": wall, "runs": jsonable(
+        {g: {str(k): v for k, v in d.items()} if isinstance(d, dict) else d
+         for g, d in r.items()})})  # fmt: skip
+    if args.doc:
+        page = Path(args.doc).read_text().split(MARK)
+        if len(page) != 3:
+            raise SystemExit(f"{args.doc}: expected two '{MARK}' markers around the tables")
+        write_text(args.doc, page[0] + MARK + "\n" + text + MARK + page[2])
+    print(text)
+    print(f"{len(cfgs)} runs in {wall:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
