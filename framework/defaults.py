@@ -36,7 +36,6 @@ from rbfnn.trajectories.limits import reference_torques, sample_period
 
 from .capacity import Capacity, capacity, fit_samples
 from .nodes import default_sigma, kmeans_centers
-from .rbf import GaussianRBF
 
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
@@ -46,14 +45,14 @@ __all__ = [
     "DEFAULT_M",
     "AUTO_M",
     "auto_nodes",
+    "best_width",
+    "WIDTH_SWEEP",
     "floor_target",
     "capacity",
     "default_gains",
     "closed_loop_rate",
     "default_gamma",
     "slowest_mode",
-    "LEARNING_SPEED",
-    "EXCITATION_SAMPLES",
     "default_w0",
     "default_sigma",
     "default_ctc_gains",
@@ -196,8 +195,7 @@ def default_gains(
             break
         share = u**2 / np.max(u**2)
         K2 = K2 * (limit / worst) ** share
-    k = np.sqrt(K2)
-    slowest = min(float(np.linalg.eigvalsh(Mi * k[:, None] * k[None, :])[0]) for Mi in inv)
+    slowest = slowest_mode(robot, trajectory, K2, samples=samples)
     K1 = np.full(robot.nv, min(k1, 0.05 / dt, sliding * slowest))
     return K1, K2
 
@@ -216,75 +214,35 @@ def feedback_rate(
     return float(np.min(np.asarray(K2, dtype=float) / peak))
 
 
-#: Most samples of ``Z_d`` the learning-rate rule evaluates ``S`` at (evenly subsampled).
-EXCITATION_SAMPLES = 8192
-#: The rate of the fastest learning mode the default learning rate aims for, 1/s.
-LEARNING_SPEED = 0.2
-#: The learning's largest instantaneous integral gain, as a share of the slowest feedback mode.
-LEARNING_DAMPING = 1.0
-
-
-def default_gamma(
-    K2: np.ndarray,
-    rate: float | None = None,
-    *,
-    features: np.ndarray | None = None,
-    slowest: float | None = None,
-) -> np.ndarray:
-    """Default learning rate ``Gamma_i = rho K2_i`` (N m/rad).
+def default_gamma(K2: np.ndarray, rate: float | None = None) -> np.ndarray:
+    """Default learning rate ``Gamma_i = rho K2_i`` (N m/rad), ``rho = rate`` (2 1/s).
 
     Near convergence ``e2_i ~ (F_i - W_i^T S) / K2_i``, so ``W_i' = Gamma_i S e2_i`` is, over a
     period, the gradient flow ``W_i' = rho (b_i - R W_i)`` with ``R = mean_t S S^T`` and
     ``rho = Gamma_i / K2_i`` (:mod:`rbfnn.capacity`): a ``Gamma`` proportional to ``K2`` makes
-    it the same on every joint, heavy or light. ``rho`` follows from the nodes' excitation
-    (``features``, ``S`` along the reference):
+    it the same on every joint, heavy or light. With K-means nodes at the default width,
+    ``R``'s eigenvalues lie between about 1e-3 and 0.1 (each node is lit for a part of the
+    period only), so ``rho = 2`` 1/s puts the fastest learning mode near 0.2 1/s and the
+    slowest near 2e-3 1/s: the weakly excited directions are what is still learned after
+    300 s, which the floor at a finite time accounts for (:func:`rbfnn.capacity.capacity`).
 
-    - **speed**: ``rho = LEARNING_SPEED / lambda_max(R)`` puts the fastest learning mode at
-      :data:`LEARNING_SPEED` (0.2 1/s, a time constant of about one period of the default
-      reference), whatever ``m`` and the width are. ``R``'s largest eigenvalue is 0.06 to 0.1
-      with the default widths (each node is lit for a part of the period only), so ``rho`` is
-      2 to 3 1/s; the weakly excited directions (``lambda_min`` about 1e-3) are what is still
-      learned after 300 s, which the floor at a finite time accounts for;
-    - **stability**: the learning adds to the torque at the rate ``Gamma_i |S|^2 e2_i =
-      rho |S|^2 (K2_i e2_i)``, an integral action of gain ``rho |S(t)|^2`` around the feedback.
-      Against the slowest feedback mode ``a_min`` (``slowest``, :func:`slowest_mode`) that loop
-      is ``s^2 + a_min s + rho |S|^2 a_min``, damped at ``zeta >= 0.5`` while
-      ``rho max_t |S|^2 <= a_min`` (:data:`LEARNING_DAMPING`); ``rho`` is capped there. The
-      sampled law's own bound (``rho |S|^2 dt < 2``, LMS) lies far beyond, since
-      ``a_min dt <= 0.5``. Past the cap the learning stalls: on the paper arm with 20 K-means
-      nodes at 1 kHz (cap 22 1/s) twice the cap levels off at 1.3e-3 rad after 12 periods,
-      against 3.1e-4 rad and falling at half of it. On a 64-joint chain (``a_min`` = 4.1 1/s)
-      the cap is 3.1 1/s, above the speed rule's 2.5.
-
-    Without ``features``, ``rho = 2`` 1/s (the value the speed rule gives on the arms measured).
-    An explicit ``rate`` is ``rho`` itself (``gamma_rate``). The paper's ``Gamma = 6`` with
-    ``K2 = (3, 1.8)`` is ``rho`` = 2 and 3.3.
+    ``rho`` is a constant, not derived from ``R``: normalizing it by ``lambda_max(R)`` (the
+    fastest mode at a fixed rate) slowed wide, overlapping node sets a hundredfold, e.g. the
+    2-joint chain's 729-node lattice at width 2 (``lambda_max`` = 13) reached 7.8e-3 rad after
+    10 periods against 9.6e-4 with ``rho = 2``. The paper's ``Gamma = 6`` with ``K2 = (3,
+    1.8)`` is ``rho`` = 2 and 3.3.
 
     Parameters
     ----------
     K2 : numpy.ndarray, shape (nv,)
     rate : float, optional
-        ``rho``, 1/s.
-    features : numpy.ndarray, shape (K, m), optional
-        ``S(Z_d)`` at samples along one period.
-    slowest : float, optional
-        The slowest feedback mode, 1/s.
+        ``rho``, 1/s (default 2).
 
     Returns
     -------
     numpy.ndarray, shape (nv,)
     """
-    K2 = np.asarray(K2, dtype=float)
-    if rate is not None:
-        return float(rate) * K2
-    if features is None:
-        return 2.0 * K2
-    S = np.asarray(features, dtype=float)
-    lam = float(np.linalg.eigvalsh(S.T @ S / len(S))[-1])
-    rho = LEARNING_SPEED / max(lam, 1e-12)
-    if slowest is not None:
-        rho = min(rho, LEARNING_DAMPING * slowest / float(np.einsum("ij,ij->i", S, S).max()))
-    return rho * K2
+    return (2.0 if rate is None else float(rate)) * np.asarray(K2, dtype=float)
 
 
 def default_w0(
@@ -421,8 +379,8 @@ def auto_nodes(
         The samples of ``Z_d`` to cluster.
     K1, K2 : numpy.ndarray, shape (nv,)
     gamma : numpy.ndarray, shape (nv,), optional
-        The learning rate the network will use, N m/rad; default :func:`default_gamma` of each
-        node set (with ``rate``, if given).
+        The learning rate the network will use, N m/rad; default :func:`default_gamma` (with
+        ``rate``, if given).
     rate : float, optional
         ``rho`` of :func:`default_gamma`, 1/s.
     sigma : float, optional
@@ -441,18 +399,14 @@ def auto_nodes(
     """
     target = floor_target(trajectory) if target is None else np.asarray(target, dtype=float)
     fit = fit_samples(robot, trajectory, dt)
-    slowest = slowest_mode(robot, trajectory, K2) if gamma is None else None
+    gamma = default_gamma(K2, rate) if gamma is None else gamma
     nv = robot.nv
     ms = [m for m in AUTO_M if m <= len(Z) and (m <= DEFAULT_M or m * 3 * nv <= AUTO_BUDGET)]
     best = None
     for m in ms or [len(Z)]:  # fewer samples than DEFAULT_M: a node on each
         C = kmeans_centers(Z, m, seed=seed, n_init=n_init)
         width = default_sigma(C) if sigma is None else sigma
-        g = gamma
-        if g is None:
-            S = GaussianRBF(C, width)(Z[:: max(1, len(Z) // EXCITATION_SAMPLES)])
-            g = default_gamma(K2, rate, features=S, slowest=slowest)
-        cap = capacity(robot, trajectory, C, width, dt, K1, K2, gamma=g,
+        cap = capacity(robot, trajectory, C, width, dt, K1, K2, gamma=gamma,
                        horizon=FLOOR_HORIZON, fit=fit)  # fmt: skip
         score = float(np.max(cap.floor / target))
         if best is None or score < best[0]:
@@ -460,3 +414,50 @@ def auto_nodes(
         if score <= 1.0:
             break
     return best[1], best[2], best[3]
+
+
+#: The widths of the small sweep :func:`best_width` makes: these multiples of a scheme's rule
+#: (:func:`rbfnn.nodes.scheme_sigma`).
+WIDTH_SWEEP = (0.5, 0.75, 1.0, 1.5, 2.0, 3.0)
+
+
+def best_width(
+    robot: Robot,
+    trajectory: PeriodicTrajectory,
+    centers: np.ndarray,
+    rule: float,
+    dt: float,
+    K1: np.ndarray,
+    K2: np.ndarray,
+    *,
+    horizon: float = FLOOR_HORIZON,
+    fit: tuple[np.ndarray, np.ndarray] | None = None,
+) -> list[tuple[float, Capacity]]:
+    """The capacity check of ``centers`` at each width of :data:`WIDTH_SWEEP` times ``rule``,
+    with the default learning rate (:func:`default_gamma`) after ``horizon`` s, best first
+    (the lowest worst-joint floor).
+
+    Parameters
+    ----------
+    robot, trajectory, centers, dt, K1, K2
+        As for :func:`rbfnn.capacity.capacity`.
+    rule : float
+        The scheme's width.
+    horizon : float
+        s.
+    fit : (Z, tau), optional
+        :func:`rbfnn.capacity.fit_samples`, reused.
+
+    Returns
+    -------
+    list of (float, Capacity)
+    """
+    fit = fit_samples(robot, trajectory, dt) if fit is None else fit
+    gamma = default_gamma(K2)
+    out = []
+    for f in WIDTH_SWEEP:
+        width = f * rule
+        cap = capacity(robot, trajectory, centers, width, dt, K1, K2, gamma=gamma,
+                       horizon=horizon, fit=fit)  # fmt: skip
+        out.append((width, cap))
+    return sorted(out, key=lambda wc: float(wc[1].floor.max()))

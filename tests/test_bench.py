@@ -128,9 +128,10 @@ def test_bench_scaling_rows_nodes_and_feasibility(tmp_path):
     args = ["bench", "scaling", "--dofs", "2,3", "--arms", "", "--periods", "0.1"]
     assert main(args + ["--budget-gib", str(100 / 2**20), "--out", str(out)]) == 0
     rows = {(int(r["n"]), r["scheme"]): r for r in csv.DictReader(open(out / "scaling.csv"))}
-    assert sorted(rows) == [(n, s) for n in (2, 3) for s in ("kmeans20", "kmeans50", "lattice3")]
+    schemes = ("kmeans20", "kmeans50", "lattice3", "lhs50", "random50")
+    assert sorted(rows) == [(n, s) for n in (2, 3) for s in schemes]
     for (n, scheme), r in rows.items():
-        nodes = {"kmeans20": 20, "kmeans50": 50, "lattice3": 3 ** (3 * n)}[scheme]
+        nodes = 3 ** (3 * n) if scheme == "lattice3" else int(scheme[-2:])
         assert int(r["nodes"]) == nodes  # K-means flat in n, the lattice 3^(3n)
         assert int(r["memory_bytes"]) == nodes * 4 * n * 8
         feasible = not (scheme == "lattice3" and n == 3)
@@ -138,6 +139,9 @@ def test_bench_scaling_rows_nodes_and_feasibility(tmp_path):
         measured = [float(r[k]) for k in ("step_us", "controller_us", "mate_max")]
         assert all(np.isfinite(measured)) == feasible
         assert 0 < float(r["amplitude"]) <= 1.0
+        if feasible:  # each feasible scheme also at the best width of its sweep
+            assert float(r["sigma"]) > 0 and float(r["best_sigma"]) > 0
+            assert np.isfinite(float(r["mate_best"]))
     md = (out / "scaling.md").read_text()
     assert "| chain3 | 3 |" in md and "grows as n^" in md
     assert (out / "scaling_nodes.png").stat().st_size > 0 and (out / "scaling_cost.png").exists()

@@ -148,13 +148,7 @@ def test_params_record_the_resolved_gains(paper_robot, paper_traj):
 def test_gamma_rate_scales_the_default_rule(paper_robot, paper_traj):
     base = rbfnn.RBFNN(m=5, n_init=1).setup(paper_robot, paper_traj, 0.01)
     fast = rbfnn.RBFNN(m=5, n_init=1, gamma_rate=8.0).setup(paper_robot, paper_traj, 0.01)
-    # The rule: the fastest learning mode at LEARNING_SPEED, from the features along Z_d.
-    from rbfnn.defaults import LEARNING_SPEED
-    from rbfnn.nodes import sample_zd
-
-    S = base.rbf_(sample_zd(paper_traj, 0.01)[1])
-    lam = np.linalg.eigvalsh(S.T @ S / len(S))[-1]
-    np.testing.assert_allclose(base.gamma_, LEARNING_SPEED / lam * base.K2_, rtol=1e-9)
+    np.testing.assert_allclose(base.gamma_, 2.0 * base.K2_)
     np.testing.assert_allclose(fast.gamma_, 8.0 * fast.K2_)
     with pytest.raises(ParameterError, match="'gamma_rate' .* cannot be combined with gamma"):
         rbfnn.RBFNN(gamma=6.0, gamma_rate=2.0)

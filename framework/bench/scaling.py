@@ -17,6 +17,11 @@ whatever n is. This benchmark measures it on generated n-joint chains
   at n = 4 would take about 8 minutes), the row keeps that timing, ``ticks`` says how many
   were run, and it has no MATE: it was not run to convergence.
 
+Each scheme runs at its width rule (:func:`rbfnn.nodes.scheme_sigma`, ``sigma``). A scheme of at
+most :data:`SWEEP_NODES` nodes is also run at the best width of a small sweep
+(:func:`rbfnn.defaults.best_width`, by the capacity check's floor after the run's length):
+``best_sigma`` and ``mate_best``, so that no scheme is compared at a width that handicaps it.
+
 Every row also gives its reference's ``amplitude`` (the largest half-range of a joint over one
 period, rad): the random reference keeps the torque it needs within the effort limits, so long
 chains get smaller excursions than short ones (see
@@ -45,8 +50,14 @@ __all__ = [
     "COLUMNS",
 ]
 
-#: The schemes: K-means with m = 20 and m = 50, and the lattice with 3 levels per input.
-SCHEMES = ("kmeans20", "kmeans50", "lattice3")
+#: The schemes: K-means with m = 20 and m = 50; at m = 50 as well, nodes at random and by a
+#: Latin hypercube in the box ``Z_d`` spans (where the nodes go, at equal m); and the lattice
+#: with 3 levels per input.
+SCHEMES = ("kmeans20", "kmeans50", "random50", "lhs50", "lattice3")
+#: The node kinds of the scheme names, and those that take ``m`` nodes.
+KINDS = ("kmeans", "random", "lhs", "lattice")
+#: Schemes of at most this many nodes are also run at their best width (:func:`best_width`).
+SWEEP_NODES = 5000
 
 COLUMNS = (
     "n",
@@ -57,6 +68,9 @@ COLUMNS = (
     "step_us",
     "controller_us",
     "mate_max",
+    "sigma",
+    "best_sigma",
+    "mate_best",
     "feasible",
     "robot",
     "amplitude",
@@ -71,16 +85,21 @@ PROBE_TICKS = 1000
 
 def _scheme_param(scheme: str) -> int:
     """The number in a scheme's name: K-means' node count or the lattice's levels per input."""
-    for kind in ("kmeans", "lattice"):
+    return int(scheme[len(_kind(scheme)) :])
+
+
+def _kind(scheme: str) -> str:
+    """The node kind a scheme's name starts with (one of :data:`KINDS`)."""
+    for kind in KINDS:
         if scheme.startswith(kind):
-            return int(scheme[len(kind) :])
+            return kind
     raise ValueError(scheme)
 
 
 def scheme_nodes(scheme: str, n: int) -> int:
     """Hidden nodes of ``scheme`` for an n-joint arm (exact, a Python int)."""
     k = _scheme_param(scheme)
-    return k if scheme.startswith("kmeans") else k ** (3 * n)
+    return k ** (3 * n) if _kind(scheme) == "lattice" else k
 
 
 def _reference(robot):
@@ -127,6 +146,9 @@ def scaling_row(
         "step_us": float("nan"),
         "controller_us": float("nan"),
         "mate_max": float("nan"),
+        "sigma": float("nan"),
+        "best_sigma": float("nan"),
+        "mate_best": float("nan"),
         "feasible": bool(mem <= budget and nodes <= max_nodes),
         "robot": robot.name,
         "ticks": 0,
@@ -137,10 +159,11 @@ def scaling_row(
     if not row["feasible"]:
         return row
     dt = 1.0 / rate
-    if scheme.startswith("kmeans"):
-        ctrl = RBFNN(centers="kmeans", m=nodes)
-    else:
+    kind = _kind(scheme)
+    if kind == "lattice":
         ctrl = RBFNN(centers="lattice", lattice_levels=_scheme_param(scheme))
+    else:
+        ctrl = RBFNN(centers=kind, m=nodes)
     t0 = time.perf_counter()
     ctrl.setup(robot, traj, dt)
     row["kmeans_s"] = time.perf_counter() - t0
@@ -166,7 +189,29 @@ def scaling_row(
     if full and res.status == "success":
         row["mate_max"] = float(max(res.metrics(traj.period)["MATE"]))
     row["controller_us"] = _controller_us(ctrl, traj, robot, dt, float(res.t[-1]))
+    row["sigma"] = ctrl.sigma_
+    if full and nodes <= SWEEP_NODES:
+        _best_width_run(row, robot, ctrl, traj, dt, duration)
     return row
+
+
+def _best_width_run(row, robot, ctrl, traj, dt: float, duration: float) -> None:
+    """The scheme at the best width of :func:`rbfnn.defaults.best_width` over the run's length:
+    ``best_sigma``, and ``mate_best`` from a run at it (the rule's own MATE if it is the rule)."""
+    from ..controllers import RBFNN
+    from ..defaults import best_width
+    from ..simulator import simulate
+
+    sweep = best_width(robot, traj, ctrl.centers_, ctrl.sigma_, dt, ctrl.K1_, ctrl.K2_,
+                       horizon=duration)  # fmt: skip
+    row["best_sigma"] = best = sweep[0][0]
+    if best == ctrl.sigma_:
+        row["mate_best"] = row["mate_max"]
+        return
+    res = simulate(robot, RBFNN(centers=ctrl.centers_, sigma=best), traj, duration,
+                   control_dt=dt, on_divergence="return")  # fmt: skip
+    if res.status == "success":
+        row["mate_best"] = float(max(res.metrics(traj.period)["MATE"]))
 
 
 def _controller_us(ctrl, traj, robot, dt: float, t_end: float, calls: int = 2000) -> float:
@@ -273,8 +318,9 @@ def scaling_markdown(rows: list[dict[str, Any]]) -> str:
     """The rows as a Markdown table, with the fitted growth exponent."""
     lines = [
         "| arm | n | reference amplitude (rad) | scheme | nodes | memory | "
-        "K-means / lattice (s) | step (us) | controller (us) | MATE max (rad) | feasible |",
-        "|" + "---|" * 11,
+        "placing (s) | step (us) | controller (us) | sigma | MATE max (rad) | best sigma | "
+        "MATE at it (rad) | feasible |",
+        "|" + "---|" * 14,
     ]
     for r in rows:
         fin = r["feasible"]
@@ -284,13 +330,19 @@ def scaling_markdown(rows: list[dict[str, Any]]) -> str:
             f"{_bytes(r['memory_bytes'])} | "
             + (
                 f"{r['kmeans_s']:.2f} | {r['step_us']:.1f} | {r['controller_us']:.1f} | "
+                f"{r['sigma']:.3g} | "
                 + (
                     f"{r['mate_max']:.2e}"
                     if np.isfinite(r["mate_max"])
                     else f"- (timed on {r['ticks']:,} ticks)"
                 )
+                + (
+                    f" | {r['best_sigma']:.3g} | {r['mate_best']:.2e}"
+                    if np.isfinite(r["best_sigma"])
+                    else " | - | -"
+                )
                 if fin
-                else "- | - | - | -"
+                else "- | - | - | - | - | - | -"
             )
             + f" | {'yes' if fin else 'no'} |"
         )

@@ -13,8 +13,6 @@ import argparse
 import time
 from pathlib import Path
 
-import numpy as np
-
 from .args import int_list, positive_float, positive_int
 from .run import add_reference_arguments, reference_changes
 
@@ -58,11 +56,6 @@ def format_levels(levels: list[int] | None) -> str:
     return " x ".join(parts) or "1"
 
 
-#: The widths of the small sweep ``rbfnn nodes`` makes for each node set: these multiples of
-#: the scheme's rule (:func:`rbfnn.nodes.scheme_sigma`).
-WIDTH_SWEEP = (0.5, 0.75, 1.0, 1.5, 2.0, 3.0)
-
-
 def node_table(
     robot, trajectory, ms, *, dt, sigma=None, n_init=10, kmeans_seed=0, samples=4096
 ) -> list[dict]:
@@ -72,11 +65,11 @@ def node_table(
     default gains and learning rate: ``"residual"`` (N m, RMS, per joint), ``"torque_rms"``,
     ``"floor"`` (the least-squares fit's, rad per joint), ``"floor_horizon"`` (after
     :data:`rbfnn.defaults.FLOOR_HORIZON` s of learning), and ``"best_sigma"`` /
-    ``"best_floor_horizon"``: the width of :data:`WIDTH_SWEEP` whose floor after that time is
-    the lowest, and that floor (worst joint)."""
+    ``"best_floor_horizon"``: the width of :data:`rbfnn.defaults.WIDTH_SWEEP` whose floor
+    after that time is the lowest, and that floor (worst joint)."""
     from ..capacity import capacity, fit_samples
     from ..controllers import PDController
-    from ..defaults import EXCITATION_SAMPLES, FLOOR_HORIZON, default_gamma, slowest_mode
+    from ..defaults import best_width
     from ..nodes import (
         box_centers,
         comparable_lattice,
@@ -85,38 +78,28 @@ def node_table(
         sample_zd,
         scheme_sigma,
     )
-    from ..rbf import GaussianRBF
 
     _, Z = sample_zd(trajectory, dt)
     pd = PDController()
     pd.setup(robot, trajectory, dt)
-    slowest = slowest_mode(robot, trajectory, pd.K2_)
     fit = fit_samples(robot, trajectory, dt)
-    Zs = Z[:: max(1, len(Z) // EXCITATION_SAMPLES)]
-
-    def check(C, width, horizon=np.inf):
-        S = GaussianRBF(C, width)(Zs)
-        gamma = default_gamma(pd.K2_, features=S, slowest=slowest)
-        return capacity(robot, trajectory, C, width, dt, pd.K1_, pd.K2_, gamma=gamma,
-                        horizon=horizon, fit=fit)  # fmt: skip
 
     def row(m, scheme, C, levels=None) -> dict:
         rule = scheme_sigma(C, Z, scheme)
         width = rule if sigma is None else sigma
         report = node_report(trajectory, C, width, kind=scheme, samples=samples, levels=levels)
-        ls, late = check(C, width), check(C, width, FLOOR_HORIZON)
-        sweep = [(float(check(C, f * rule, FLOOR_HORIZON).floor.max()), f * rule)
-                 for f in WIDTH_SWEEP]  # fmt: skip
-        best_floor, best_sigma = min(sweep)
+        exact = capacity(robot, trajectory, C, width, dt, pd.K1_, pd.K2_, fit=fit)
+        sweep = best_width(robot, trajectory, C, width, dt, pd.K1_, pd.K2_, fit=fit)
+        own = dict(sweep)[width]  # the sweep's factor 1 is the width itself
         return {
             "m_requested": m,
             **report.to_dict(),
-            "residual": ls.residual.tolist(),
-            "torque_rms": ls.torque_rms.tolist(),
-            "floor": ls.floor.tolist(),
-            "floor_horizon": late.floor.tolist(),
-            "best_sigma": best_sigma,
-            "best_floor_horizon": best_floor,
+            "residual": exact.residual.tolist(),
+            "torque_rms": exact.torque_rms.tolist(),
+            "floor": exact.floor.tolist(),
+            "floor_horizon": own.floor.tolist(),
+            "best_sigma": sweep[0][0],
+            "best_floor_horizon": float(sweep[0][1].floor.max()),
         }
 
     rows = []
@@ -132,7 +115,7 @@ def node_table(
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..defaults import FLOOR_HORIZON
+    from ..defaults import FLOOR_HORIZON, WIDTH_SWEEP
     from ..experiment import ExperimentConfig, build_robot, build_trajectory
     from ..io import prepare_output_options, write_json
 

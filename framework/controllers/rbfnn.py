@@ -17,14 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..defaults import (
-    DEFAULT_M,
-    EXCITATION_SAMPLES,
-    auto_nodes,
-    default_gamma,
-    default_w0,
-    slowest_mode,
-)
+from ..defaults import DEFAULT_M, auto_nodes, default_gamma, default_w0
 from ..errors import ParameterError
 from ..nodes import (
     KMEANS_MAX_SAMPLES,
@@ -97,14 +90,13 @@ class RBFNN(PDController):
         :func:`rbfnn.nodes.scheme_sigma` (the node spacing for K-means and an array; at least
         the orbit's distance from the nodes for the box-filling schemes).
     gamma : float, array_like of shape (nv,), or "auto"
-        Learning rate ``Gamma`` (paper: 6). ``"auto"``: proportional to ``K2``, from the nodes'
-        excitation and the slowest feedback mode, see :func:`rbfnn.defaults.default_gamma`.
+        Learning rate ``Gamma`` (paper: 6). ``"auto"``: proportional to ``K2``, see
+        :func:`rbfnn.defaults.default_gamma`.
     gamma_rate : float, optional
         With ``gamma="auto"``: ``rho`` of :func:`rbfnn.defaults.default_gamma`, 1/s, so
-        ``Gamma_i = gamma_rate * K2_i`` (default: ``rho`` from the nodes' excitation, 2 to 3
-        1/s on the arms measured). It sets the rule on every joint at once, which a scalar
-        ``gamma`` cannot do on arms whose joints' ``K2`` differ a hundredfold (a sweep over
-        learning rates). Not with an explicit ``gamma``.
+        ``Gamma_i = gamma_rate * K2_i`` (default 2). It sets the rule on every joint at once,
+        which a scalar ``gamma`` cannot do on arms whose joints' ``K2`` differ a hundredfold (a
+        sweep over learning rates). Not with an explicit ``gamma``.
     w0 : float or "auto"
         Switching threshold ``W0`` of the delta-modification, on each column norm (paper: 10).
         ``"auto"``: above the weights the nominal torques need, see
@@ -228,8 +220,8 @@ class RBFNN(PDController):
 
         p = 3 * robot.nv
         known = self._knowledge
-        # At high control rates a period holds millions of near-duplicate ticks: K-means (and
-        # the learning-rate rule) see every stride-th of them, at most KMEANS_MAX_SAMPLES.
+        # At high control rates a period holds millions of near-duplicate ticks: K-means and the
+        # width rules see every stride-th of them, at most KMEANS_MAX_SAMPLES.
         _, Z = sample_zd(
             trajectory,
             dt,
@@ -282,21 +274,16 @@ class RBFNN(PDController):
         else:
             self.sigma_ = float(self.sigma)
         self.rbf_ = GaussianRBF(c, self.sigma_)
-        self.gamma_ = self._gamma(robot, trajectory, Z)
+        self.gamma_ = self._gamma(robot)
         self.w0_ = default_w0(robot, trajectory, self.rbf_.m) if _is_auto(self.w0) else self.w0
         self.law_ = SwitchingDelta(self.gamma_, self.delta0, self.w0_, dt)
 
-    def _gamma(self, robot, trajectory=None, Z=None) -> np.ndarray:
-        """The learning rate ``Gamma`` (nv,): the one given, ``gamma_rate * K2``, or the rule
-        of :func:`rbfnn.defaults.default_gamma` from this network's features along ``Z``."""
+    def _gamma(self, robot) -> np.ndarray:
+        """The learning rate ``Gamma`` (nv,): the one given, or ``gamma_rate * K2`` (the rule of
+        :func:`rbfnn.defaults.default_gamma`)."""
         if not _is_auto(self.gamma):
             return as_gain(self.gamma, "gamma", "RBFNN", robot.nv, allow_zero=True)
-        if self.gamma_rate is not None:
-            return default_gamma(self.K2_, self.gamma_rate)
-        S = self.rbf_(Z[:: max(1, len(Z) // EXCITATION_SAMPLES)])
-        return default_gamma(
-            self.K2_, features=S, slowest=slowest_mode(robot, trajectory, self.K2_)
-        )
+        return default_gamma(self.K2_, self.gamma_rate)
 
     @property
     def feature_bytes(self) -> int:

@@ -17,7 +17,13 @@ def scaling_figures(rows: list[dict[str, Any]], out: Path, budget: float) -> lis
     paths = []
     chains = [r for r in rows if r["robot"].startswith("chain")]
     ns = sorted({r["n"] for r in rows})
-    markers = {"kmeans20": "o-", "kmeans50": "s-", "lattice3": "^--"}
+    markers = {
+        "kmeans20": "o-",
+        "kmeans50": "s-",
+        "random50": "x:",
+        "lhs50": "+:",
+        "lattice3": "^--",
+    }
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for scheme in SCHEMES:
         rs = [r for r in chains if r["scheme"] == scheme]
