@@ -132,18 +132,19 @@ def arm_table(r: dict) -> str:
 def chain_table(r: dict, chain_s: float) -> str:
     lines = [
         f"| chain | seed | m | K1 (1/s) | predicted floor | MATE after 300 s | MATE after "
-        f"{chain_s:.0f} s | PD MATE | trend |",
-        "|---|---|---|---|---|---|---|---|---|",
+        f"{chain_s:.0f} s | PD MATE | trend | last / best |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for (n, seed), d in r.items():
         o, p = d["rbfnn-o"], d["pd"]
         if not o["MATE"]:
-            lines.append(f"| {n} | {seed} | {o['status']} |" + " |" * 6)
+            lines.append(f"| {n} | {seed} | {o['status']} |" + " |" * 7)
             continue
+        worst = [max(x) for x in o["mate_by_period"]]
         lines.append(
             f"| {n} | {seed} | {o['m']} | {o['K1']:.3g} | {max(o['floor']):.2e} "
             f"| {at(o, 300.0):.2e} | {max(o['MATE']):.2e} | {max(p['MATE']):.2e} "
-            f"| {o['trend'].get('state', '-')} |"
+            f"| {o['trend'].get('state', '-')} | {worst[-1] / min(worst):.2f} |"
         )
     return "\n".join(lines)
 

@@ -69,8 +69,9 @@ DEFAULT_M = 40
 #: The node counts ``m="auto"`` tries, fewest first (:func:`auto_nodes`).
 AUTO_M = (40, 60, 80, 120, 160, 240)
 #: The cost cap of ``m="auto"``: at most this many products ``m * 3 nv`` in the Gaussian layer
-#: (160 nodes on a 7-joint arm), so that a controller call stays within 30 us at p99 on Panda
-#: (``benchmarks/learning.py`` measures it). ``DEFAULT_M`` is always allowed.
+#: (160 nodes on a 7-joint arm). On Panda a controller call's median is 11 to 16 us from 40 to
+#: 160 nodes (``benchmarks/learning.py`` measures it): the call's Python overhead, not the
+#: layer, sets it. ``DEFAULT_M`` is always allowed.
 AUTO_BUDGET = 160 * 21
 #: The floor ``m="auto"`` aims for on joint ``i``: ``FLOOR_FRACTION`` of its reference's
 #: half-excursion, at most ``FLOOR_CAP`` rad (m), after ``FLOOR_HORIZON`` s of learning.

@@ -20,8 +20,11 @@ __all__ = [
     "trend",
 ]
 
-#: A joint drifts when its last period's MATE exceeds its best period's by this factor.
-DRIFT_FACTOR = 1.2
+#: A joint drifts when its last period's MATE exceeds its best period's by this factor, while it
+#: is at least ``DRIFT_SHARE`` of the worst joint's: joints far below the worst move by tens of
+#: percent from period to period as the others learn (2 to 6 % of the worst joint's error, at a
+#: few urad, on a 48-joint chain) without setting the run's accuracy.
+DRIFT_FACTOR, DRIFT_SHARE = 1.2, 0.1
 #: A run is still learning while its worst joint fell by more than this share over its last
 #: ``LEARNING_SPAN`` of the periods.
 LEARNING_DROP, LEARNING_SPAN = 0.1, 0.2
@@ -149,7 +152,8 @@ def trend(by_period: list[list[float]]) -> Trend:
     """The verdict on a run from its MATE per period (:func:`mate_by_period`).
 
     - ``"drifting"``: some joint's last period is above :data:`DRIFT_FACTOR` times its best
-      period (a learned error that grows back);
+      period (a learned error that grows back), and at least :data:`DRIFT_SHARE` of the worst
+      joint's;
     - ``"learning"``: otherwise, if the worst joint fell by more than :data:`LEARNING_DROP` of
       its value over the last :data:`LEARNING_SPAN` of the periods (at least two): more time
       would still help;
@@ -159,7 +163,8 @@ def trend(by_period: list[list[float]]) -> Trend:
     if M.ndim != 2 or len(M) < 3:
         return Trend("short", M.max(axis=1).tolist() if M.ndim == 2 else [], [])
     worst = M.max(axis=1)
-    drifting = np.flatnonzero(M[-1] > DRIFT_FACTOR * M.min(axis=0)).tolist()
+    rising = (M[-1] > DRIFT_FACTOR * M.min(axis=0)) & (M[-1] >= DRIFT_SHARE * worst[-1])
+    drifting = np.flatnonzero(rising).tolist()
     back = max(2, int(np.ceil(LEARNING_SPAN * len(M))))
     before = worst[max(0, len(M) - 1 - back)]
     if drifting:

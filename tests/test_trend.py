@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-import rbfnn
 from rbfnn.metrics import DRIFT_FACTOR, mate_by_period, trend
 
 
@@ -25,18 +24,20 @@ def test_trend_verdicts():
     assert trend(flat).state == "converged"
     falling = [[10.0**-k, 1e-4] for k in np.linspace(1, 3, 10)]
     assert trend(falling).state == "learning"
-    rising = [[1e-3, 1e-4]] * 5 + [[1e-3, 1e-4 * DRIFT_FACTOR * 1.1]]
+    rising = [[1e-3, 2e-4]] * 5 + [[1e-3, 2e-4 * DRIFT_FACTOR * 1.1]]
     verdict = trend(rising)
     assert verdict.state == "drifting" and verdict.drifting == [1]
+    # A joint far below the worst that moves is not a drift of the run.
+    quiet = [[1e-3, 1e-6]] * 5 + [[1e-3, 1e-6 * DRIFT_FACTOR * 2]]
+    assert trend(quiet).state == "converged"
     assert trend([[1.0]] * 2).state == "short"
 
 
 def test_run_reports_its_trend(paper_robot, paper_traj):
-    exp = rbfnn.experiment.build(
-        rbfnn.experiment.ExperimentConfig(
-            robot="paper_2dof", controller="pd", duration=3.2 * paper_traj.period, rate=200
-        )
-    )
+    from rbfnn.experiment import ExperimentConfig, build
+
+    exp = build(ExperimentConfig(robot="paper_2dof", controller="pd",
+                                 duration=3.2 * paper_traj.period, rate=200))  # fmt: skip
     doc = exp.metrics_doc(exp.run())
     assert len(doc["MATE_by_period"]) == 3 and doc["period_s"] == exp.trajectory.period
     assert doc["trend"]["state"] in ("converged", "learning")  # PD: nothing to drift
