@@ -36,6 +36,7 @@ from rbfnn.trajectories.limits import reference_torques, sample_period
 
 from .capacity import Capacity, capacity, fit_samples
 from .nodes import default_sigma, kmeans_centers
+from .rbf import GaussianRBF
 
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
@@ -53,6 +54,7 @@ __all__ = [
     "closed_loop_rate",
     "default_gamma",
     "slowest_mode",
+    "feature_peak",
     "default_w0",
     "default_sigma",
     "default_ctc_gains",
@@ -215,7 +217,29 @@ def feedback_rate(
     return float(np.min(np.asarray(K2, dtype=float) / peak))
 
 
-def default_gamma(K2: np.ndarray, rate: float | None = None) -> np.ndarray:
+#: The default learning rate keeps ``rho dt max_t |S|^2`` at most this: a quarter of the sampled
+#: law's own stability edge, 2 (see :func:`default_gamma`).
+STEP_SHARE = 0.5
+#: Most feature values (samples x nodes) :func:`feature_peak` evaluates.
+PEAK_BUDGET = 4_000_000
+
+
+def feature_peak(centers: np.ndarray, sigma: float, Z: np.ndarray) -> float:
+    """``max_t |S(Z_d(t))|^2`` over the samples ``Z`` (K, 3 nv), evenly subsampled so that at
+    most :data:`PEAK_BUDGET` activations are evaluated (at least 16 samples)."""
+    m = len(centers)
+    keep = max(16, PEAK_BUDGET // max(1, m))
+    S = GaussianRBF(centers, sigma)(Z[:: max(1, -(-len(Z) // keep))])
+    return float(np.einsum("ij,ij->i", S, S).max())
+
+
+def default_gamma(
+    K2: np.ndarray,
+    rate: float | None = None,
+    *,
+    peak: float | None = None,
+    dt: float | None = None,
+) -> np.ndarray:
     """Default learning rate ``Gamma_i = rho K2_i`` (N m/rad), ``rho = rate`` (2 1/s).
 
     Near convergence ``e2_i ~ (F_i - W_i^T S) / K2_i``, so ``W_i' = Gamma_i S e2_i`` is, over a
@@ -227,23 +251,38 @@ def default_gamma(K2: np.ndarray, rate: float | None = None) -> np.ndarray:
     slowest near 2e-3 1/s: the weakly excited directions are what is still learned after
     300 s, which the floor at a finite time accounts for (:func:`rbfnn.capacity.capacity`).
 
-    ``rho`` is a constant, not derived from ``R``: normalizing it by ``lambda_max(R)`` (the
-    fastest mode at a fixed rate) slowed wide, overlapping node sets a hundredfold, e.g. the
-    2-joint chain's 729-node lattice at width 2 (``lambda_max`` = 13) reached 7.8e-3 rad after
-    10 periods against 9.6e-4 with ``rho = 2``. The paper's ``Gamma = 6`` with ``K2 = (3,
-    1.8)`` is ``rho`` = 2 and 3.3.
+    **The sampled law's bound.** One tick of the law moves the network's output by
+    ``rho dt |S|^2`` times the error it sees (LMS), so past ``rho dt |S|^2 = 2`` it overshoots
+    and grows. With ``peak = max_t |S|^2`` (:func:`feature_peak`) and ``dt``, the default
+    ``rho`` is capped at ``STEP_SHARE / (dt peak)``, a quarter of that edge. K-means nodes at
+    their width have ``|S|^2`` near 1.5 (the cap is 300 1/s at 1 kHz and never binds); a wide
+    lattice does not: the 4-joint chain's 531,441 nodes at width 3.4 have ``|S|^2`` = 1.3e4,
+    where ``rho = 2`` diverged in 55 ticks.
+
+    ``rho`` is otherwise a constant, not derived from ``R``: normalizing it by
+    ``lambda_max(R)`` (the fastest mode at a fixed rate) slowed wide, overlapping node sets a
+    hundredfold, e.g. the 2-joint chain's 729-node lattice at width 2 (``lambda_max`` = 13)
+    reached 7.8e-3 rad after 10 periods against 9.6e-4 with ``rho = 2``. The paper's
+    ``Gamma = 6`` with ``K2 = (3, 1.8)`` is ``rho`` = 2 and 3.3.
 
     Parameters
     ----------
     K2 : numpy.ndarray, shape (nv,)
     rate : float, optional
-        ``rho``, 1/s (default 2).
+        ``rho``, 1/s (default 2); an explicit rate is not capped.
+    peak : float, optional
+        ``max_t |S(Z_d(t))|^2``.
+    dt : float, optional
+        Control period, s.
 
     Returns
     -------
     numpy.ndarray, shape (nv,)
     """
-    return (2.0 if rate is None else float(rate)) * np.asarray(K2, dtype=float)
+    rho = 2.0 if rate is None else float(rate)
+    if rate is None and peak is not None and dt is not None:
+        rho = min(rho, STEP_SHARE / (dt * max(peak, 1e-300)))
+    return rho * np.asarray(K2, dtype=float)
 
 
 def default_w0(
@@ -400,14 +439,16 @@ def auto_nodes(
     """
     target = floor_target(trajectory) if target is None else np.asarray(target, dtype=float)
     fit = fit_samples(robot, trajectory, dt)
-    gamma = default_gamma(K2, rate) if gamma is None else gamma
     nv = robot.nv
     ms = [m for m in AUTO_M if m <= len(Z) and (m <= DEFAULT_M or m * 3 * nv <= AUTO_BUDGET)]
     best = None
     for m in ms or [len(Z)]:  # fewer samples than DEFAULT_M: a node on each
         C = kmeans_centers(Z, m, seed=seed, n_init=n_init)
         width = default_sigma(C) if sigma is None else sigma
-        cap = capacity(robot, trajectory, C, width, dt, K1, K2, gamma=gamma,
+        g = gamma
+        if g is None:
+            g = default_gamma(K2, rate, peak=feature_peak(C, width, Z), dt=dt)
+        cap = capacity(robot, trajectory, C, width, dt, K1, K2, gamma=g,
                        horizon=FLOOR_HORIZON, fit=fit)  # fmt: skip
         score = float(np.max(cap.floor / target))
         if best is None or score < best[0]:
@@ -430,13 +471,14 @@ def best_width(
     dt: float,
     K1: np.ndarray,
     K2: np.ndarray,
+    Z: np.ndarray,
     *,
     horizon: float = FLOOR_HORIZON,
     fit: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> list[tuple[float, Capacity]]:
     """The capacity check of ``centers`` at each width of :data:`WIDTH_SWEEP` times ``rule``,
-    with the default learning rate (:func:`default_gamma`) after ``horizon`` s, best first
-    (the lowest worst-joint floor).
+    with the default learning rate of that width (:func:`default_gamma`) after ``horizon`` s,
+    best first (the lowest worst-joint floor).
 
     Parameters
     ----------
@@ -444,6 +486,8 @@ def best_width(
         As for :func:`rbfnn.capacity.capacity`.
     rule : float
         The scheme's width.
+    Z : numpy.ndarray, shape (K, 3 nv)
+        Samples of ``Z_d`` (for the learning rate's cap, :func:`feature_peak`).
     horizon : float
         s.
     fit : (Z, tau), optional
@@ -454,10 +498,10 @@ def best_width(
     list of (float, Capacity)
     """
     fit = fit_samples(robot, trajectory, dt) if fit is None else fit
-    gamma = default_gamma(K2)
     out = []
     for f in WIDTH_SWEEP:
         width = f * rule
+        gamma = default_gamma(K2, peak=feature_peak(centers, width, Z), dt=dt)
         cap = capacity(robot, trajectory, centers, width, dt, K1, K2, gamma=gamma,
                        horizon=horizon, fit=fit)  # fmt: skip
         out.append((width, cap))

@@ -134,3 +134,21 @@ def test_sampled_law_is_stable_up_to_its_per_tick_bound():
             law.step(W, S, e2, np.zeros(2, dtype=np.int64))
             e2 = (tau - S @ W) / K2
         assert (np.abs(e2 * K2).max() > np.abs(tau).max()) == grows
+
+
+def test_default_learning_rate_keeps_a_wide_lattice_inside_the_law_bound(setup):
+    """4096 lattice nodes of width 4 on the paper arm: |S|^2 reaches about 2000, so rho = 2
+    at 1 kHz is twice past the sampled law's edge and diverges; the default is capped."""
+    from rbfnn.defaults import STEP_SHARE, feature_peak
+
+    robot, traj, _, _ = setup
+    wide = {"centers": "lattice", "lattice_levels": 4, "sigma": 4.0}
+    net = rbfnn.RBFNN(**wide).setup(robot, traj, DT)
+    peak = feature_peak(net.centers_, net.sigma_, sample_zd(traj, DT)[1])
+    assert 2.0 * DT * peak > 2  # the uncapped rule is past the edge
+    np.testing.assert_allclose(net.gamma_, STEP_SHARE / (DT * peak) * net.K2_)
+    capped = rbfnn.simulate(robot, rbfnn.RBFNN(**wide), traj, duration=1.0, control_dt=DT,
+                            on_divergence="return")  # fmt: skip
+    uncapped = rbfnn.simulate(robot, rbfnn.RBFNN(**wide, gamma_rate=2.0), traj, duration=1.0,
+                              control_dt=DT, on_divergence="return")  # fmt: skip
+    assert capped.status == "success" and uncapped.status == "diverged"

@@ -200,9 +200,11 @@ def _best_width_run(row, robot, ctrl, traj, dt: float, duration: float) -> None:
     ``best_sigma``, and ``mate_best`` from a run at it (the rule's own MATE if it is the rule)."""
     from ..controllers import RBFNN
     from ..defaults import best_width
+    from ..nodes import sample_zd
     from ..simulator import simulate
 
-    sweep = best_width(robot, traj, ctrl.centers_, ctrl.sigma_, dt, ctrl.K1_, ctrl.K2_,
+    _, Z = sample_zd(traj, dt)
+    sweep = best_width(robot, traj, ctrl.centers_, ctrl.sigma_, dt, ctrl.K1_, ctrl.K2_, Z,
                        horizon=duration)  # fmt: skip
     row["best_sigma"] = best = sweep[0][0]
     if best == ctrl.sigma_:

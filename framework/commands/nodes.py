@@ -89,7 +89,7 @@ def node_table(
         width = rule if sigma is None else sigma
         report = node_report(trajectory, C, width, kind=scheme, samples=samples, levels=levels)
         exact = capacity(robot, trajectory, C, width, dt, pd.K1_, pd.K2_, fit=fit)
-        sweep = best_width(robot, trajectory, C, width, dt, pd.K1_, pd.K2_, fit=fit)
+        sweep = best_width(robot, trajectory, C, width, dt, pd.K1_, pd.K2_, Z, fit=fit)
         own = dict(sweep)[width]  # the sweep's factor 1 is the width itself
         return {
             "m_requested": m,

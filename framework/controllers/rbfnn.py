@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..defaults import DEFAULT_M, auto_nodes, default_gamma, default_w0
+from ..defaults import DEFAULT_M, auto_nodes, default_gamma, default_w0, feature_peak
 from ..errors import ParameterError
 from ..nodes import (
     KMEANS_MAX_SAMPLES,
@@ -274,16 +274,18 @@ class RBFNN(PDController):
         else:
             self.sigma_ = float(self.sigma)
         self.rbf_ = GaussianRBF(c, self.sigma_)
-        self.gamma_ = self._gamma(robot)
+        self.gamma_ = self._gamma(robot, Z, dt)
         self.w0_ = default_w0(robot, trajectory, self.rbf_.m) if _is_auto(self.w0) else self.w0
         self.law_ = SwitchingDelta(self.gamma_, self.delta0, self.w0_, dt)
 
-    def _gamma(self, robot) -> np.ndarray:
-        """The learning rate ``Gamma`` (nv,): the one given, or ``gamma_rate * K2`` (the rule of
-        :func:`rbfnn.defaults.default_gamma`)."""
+    def _gamma(self, robot, Z=None, dt=None) -> np.ndarray:
+        """The learning rate ``Gamma`` (nv,): the one given, ``gamma_rate * K2``, or the rule of
+        :func:`rbfnn.defaults.default_gamma`, capped by this network's features along ``Z``."""
         if not _is_auto(self.gamma):
             return as_gain(self.gamma, "gamma", "RBFNN", robot.nv, allow_zero=True)
-        return default_gamma(self.K2_, self.gamma_rate)
+        if self.gamma_rate is not None or Z is None:
+            return default_gamma(self.K2_, self.gamma_rate)
+        return default_gamma(self.K2_, peak=feature_peak(self.centers_, self.sigma_, Z), dt=dt)
 
     @property
     def feature_bytes(self) -> int:
