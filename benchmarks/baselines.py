@@ -32,6 +32,7 @@ import rbfnn
 from rbfnn.commands.args import name_list
 from rbfnn.experiment import ExperimentConfig, build
 from rbfnn.io import jsonable, write_json, write_text
+from rbfnn.metrics import mate_by_period, settled_period
 from rbfnn.nodes import lattice_size
 from rbfnn.parallel import default_jobs, run_tasks
 
@@ -54,18 +55,6 @@ CONTROLLERS = (
 #: The largest lattice RBFNN-L is run with (nodes): the paper arm's 3^6 fits, 3^18 does not.
 LATTICE_CAP = 2_000_000
 MARK = "<!-- tables -->"
-
-
-def period_mates(res, period: float) -> list[float]:
-    """The worst joint's MATE over each full period of a run, rad."""
-    n = int(np.floor(float(res.t[-1]) / period + 1e-9))
-    err = np.abs(res.e)
-    out = []
-    for j in range(n):
-        m = (res.t >= j * period) & (res.t < (j + 1) * period)
-        if m.any():
-            out.append(float(err[m].max()))
-    return out
 
 
 def call_times(exp, res, calls: int = 2000) -> tuple[float, float]:
@@ -116,10 +105,10 @@ def _run_one(arm, plant, extra, controller, params, duration, progress) -> dict:
     res = exp.run(progress=progress, on_divergence="return")
     wall = time.perf_counter() - t0
     period = exp.trajectory.period
-    mates = period_mates(res, period)
+    by = mate_by_period(res.t, res.e, period)
+    mates = [max(m) for m in by]
     final = exp.metrics(res)["MATE"] if len(res) else [float("nan")] * exp.robot.nv
-    worst = max(final)
-    reach = next((j + 1 for j, m in enumerate(mates) if m <= 2 * worst), None)
+    reach = settled_period(by, max(final))
     p50, p99 = call_times(exp, res) if res.status == "success" else (float("nan"),) * 2
     out = {
         "arm": arm,

@@ -38,6 +38,7 @@ import numpy as np
 
 from rbfnn.experiment import ExperimentConfig, build
 from rbfnn.io import jsonable, write_json, write_text
+from rbfnn.metrics import mate_by_period, settled_period
 from rbfnn.parallel import default_jobs, run_tasks
 
 FROZEN_ARMS = ("ur5", "panda", "paper_2dof")
@@ -59,9 +60,8 @@ def run(cfg: dict, out: str, name: str, progress) -> dict:
     t0 = time.perf_counter()
     res = exp.run(progress=progress, on_divergence="return")
     wall = time.perf_counter() - t0
-    T = exp.trajectory.period if exp.trajectory.repeats else exp.window
-    n = int(np.floor(float(res.t[-1]) / T + 1e-9)) if len(res) else 0
-    by = [res.metrics((j * T, (j + 1) * T - 1e-9))["MATE"] for j in range(n)]
+    T = exp.step
+    by = mate_by_period(res.t, res.e, T)
     doc = {
         "config": cfg,
         "status": res.status,
@@ -84,8 +84,7 @@ def _name(key: tuple[str, str]) -> str:
 
 def reach(doc: dict) -> int | None:
     """The first period whose worst joint is within twice the final worst joint."""
-    final = max(doc["MATE"])
-    return next((j + 1 for j, m in enumerate(doc["mate_by_step"]) if max(m) <= 2 * final), None)
+    return settled_period(doc["mate_by_step"], max(doc["MATE"]))
 
 
 def fmt(x: float) -> str:

@@ -34,6 +34,7 @@ import numpy as np
 from rbfnn.commands.args import name_list
 from rbfnn.experiment import ExperimentConfig, build
 from rbfnn.io import jsonable, write_json, write_text
+from rbfnn.metrics import settled_period
 from rbfnn.parallel import default_jobs, run_tasks
 
 MARK = "<!-- learning -->"
@@ -93,11 +94,13 @@ def call_times(robot: str, m: int | None, calls: int = 2000) -> tuple[float, flo
 
 def reach(d: dict) -> int | None:
     """The first period whose worst joint is within twice the final worst joint."""
-    by = d["mate_by_period"]
-    if not by:
-        return None
-    final = max(by[-1])
-    return next(j + 1 for j, m in enumerate(by) if max(m) <= 2 * final)
+    return settled_period(d["mate_by_period"])
+
+
+def settling(o: dict) -> str:
+    """The trend's cells of a row: the verdict, and the last period over the best."""
+    worst = [max(x) for x in o["mate_by_period"]]
+    return f"{o['trend'].get('state', '-')} | {worst[-1] / min(worst):.2f}"
 
 
 def at(d: dict, seconds: float) -> float:
@@ -118,13 +121,12 @@ def arm_table(r: dict) -> str:
         if not o["MATE"] or not p["MATE"]:
             lines.append(f"| {Path(arm).stem} | {o['status']} / {p['status']} |" + " |" * 11)
             continue
-        worst = [max(x) for x in o["mate_by_period"]]
         lines.append(
             f"| {Path(arm).stem} | {len(o['MATE'])} | {o['m']} | {o['sigma']:.3g} "
             f"| {min(o['rate']):.3g} "
             f"| {o['K1']:.3g} | {max(o['floor']):.2e} | {max(o['MATE']):.2e} "
             f"| {max(p['MATE']):.2e} | {max(p['MATE']) / max(o['MATE']):.0f} | {reach(o)} "
-            f"| {o['trend'].get('state', '-')} | {worst[-1] / min(worst):.2f} |"
+            f"| {settling(o)} |"
         )
     return "\n".join(lines)
 
@@ -140,11 +142,10 @@ def chain_table(r: dict, chain_s: float) -> str:
         if not o["MATE"]:
             lines.append(f"| {n} | {seed} | {o['status']} |" + " |" * 7)
             continue
-        worst = [max(x) for x in o["mate_by_period"]]
         lines.append(
             f"| {n} | {seed} | {o['m']} | {o['K1']:.3g} | {max(o['floor']):.2e} "
             f"| {at(o, 300.0):.2e} | {max(o['MATE']):.2e} | {max(p['MATE']):.2e} "
-            f"| {o['trend'].get('state', '-')} | {worst[-1] / min(worst):.2f} |"
+            f"| {settling(o)} |"
         )
     return "\n".join(lines)
 

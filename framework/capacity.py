@@ -187,11 +187,9 @@ def tracking_floor(
     numpy.ndarray, shape (nv,)
     """
     R = np.fft.rfft(residual, axis=0)  # (F, nv)
-    omega = 2 * np.pi * np.arange(len(R)) / period
-    E = np.empty_like(R)
-    for f, w in enumerate(omega):
-        G = 1j * w * M_bar + np.diag(K2)
-        E[f] = np.linalg.solve(G, R[f]) / (1j * w + K1)
+    jw = 2j * np.pi * np.arange(len(R)) / period  # (F,)
+    G = jw[:, None, None] * M_bar + np.diag(K2)  # (F, nv, nv), one solve each
+    E = np.linalg.solve(G, R[:, :, None])[:, :, 0] / (jw[:, None] + K1)
     e1 = np.fft.irfft(E, n=len(residual), axis=0)
     return np.abs(e1).max(axis=0)
 

@@ -85,6 +85,18 @@ def _inertias(robot: Robot, trajectory: PeriodicTrajectory, samples: int) -> lis
     return [robot.mass_matrix(c) for c in robot.configuration(q)]
 
 
+def _feedback_modes(
+    robot: Robot, trajectory: PeriodicTrajectory, K2: np.ndarray, samples: int
+) -> list[np.ndarray]:
+    """The decay rates of ``K2 e2`` at each sample of the trajectory, ascending, 1/s."""
+    k = np.sqrt(np.asarray(K2, dtype=float))
+    # eig(M^-1 K2) = eig(K2^1/2 M^-1 K2^1/2), a symmetric matrix.
+    return [
+        np.linalg.eigvalsh(np.linalg.inv(M) * k[:, None] * k[None, :])
+        for M in _inertias(robot, trajectory, samples)
+    ]
+
+
 def closed_loop_rate(
     robot: Robot, trajectory: PeriodicTrajectory, K2: np.ndarray, *, samples: int = 64
 ) -> float:
@@ -106,12 +118,7 @@ def closed_loop_rate(
     -------
     float
     """
-    k = np.sqrt(np.asarray(K2, dtype=float))
-    # eig(M^-1 K2) = eig(K2^1/2 M^-1 K2^1/2), a symmetric matrix.
-    return max(
-        float(np.linalg.eigvalsh(np.linalg.inv(M) * k[:, None] * k[None, :])[-1])
-        for M in _inertias(robot, trajectory, samples)
-    )
+    return max(float(w[-1]) for w in _feedback_modes(robot, trajectory, K2, samples))
 
 
 def slowest_mode(
@@ -119,11 +126,7 @@ def slowest_mode(
 ) -> float:
     """Slowest decay rate of the feedback ``K2 e2`` along the trajectory, 1/s:
     ``min_t lambda_min(M(q_d(t))^-1 diag(K2))`` (compare :func:`closed_loop_rate`)."""
-    k = np.sqrt(np.asarray(K2, dtype=float))
-    return min(
-        float(np.linalg.eigvalsh(np.linalg.inv(M) * k[:, None] * k[None, :])[0])
-        for M in _inertias(robot, trajectory, samples)
-    )
+    return min(float(w[0]) for w in _feedback_modes(robot, trajectory, K2, samples))
 
 
 def default_gains(

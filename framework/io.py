@@ -28,6 +28,8 @@ __all__ = [
     "format_bytes",
     "check_free_space",
     "jsonable",
+    "write_archive",
+    "read_archive",
 ]
 
 
@@ -210,3 +212,71 @@ def prepare_output_options(args: Any, *names: str) -> None:
         path = getattr(args, name, None)
         if path:
             prepare_output_file(path, f"--{name}")
+
+
+def write_archive(
+    path: str | os.PathLike, arrays: dict[str, Any], header: dict, *, compress: bool = False
+) -> Path:
+    """Write ``arrays`` and a JSON ``header`` atomically as one ``.npz`` (nothing pickled).
+
+    The header goes in as the bytes of ``header_json``; :func:`read_archive` reads both back.
+    """
+    import numpy as np
+
+    p = Path(path)
+    payload = dict(arrays)
+    payload["header_json"] = np.frombuffer(
+        json.dumps(header, allow_nan=True).encode("utf-8"), dtype=np.uint8
+    )
+    savez = np.savez_compressed if compress else np.savez
+    atomic_write(p, lambda fh: savez(fh, **payload))
+    return p
+
+
+def read_archive(
+    path: str | os.PathLike, required: tuple[str, ...], *, kind: str, bad: str, expected: str
+) -> tuple[dict, dict[str, Any]]:
+    """The header and every array of a file written by :func:`write_archive`.
+
+    Parameters
+    ----------
+    path : path
+    required : tuple of str
+        Arrays the file must hold.
+    kind : str
+        What the file is, for the message on a missing file (``"no such <kind> file"``).
+    bad : str
+        What a file that is not one is called, e.g. ``"not a knowledge file"``.
+    expected : str
+        The end of every message: what was expected.
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        No such file, not a ``.npz`` archive, an archive without the header or the required
+        arrays, or one that cannot be read.
+    """
+    import zipfile
+
+    import numpy as np
+
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"{p}: no such {kind} file; {expected}.")
+    # np.load would take any other file for a pickle (and advise loading it unsafely).
+    if not zipfile.is_zipfile(p):
+        raise ParameterError(f"{p}: {bad} (not a .npz archive); {expected}.")
+    try:
+        with np.load(p, allow_pickle=False) as z:
+            missing = [k for k in ("header_json", *required) if k not in z.files]
+            if missing:
+                raise ParameterError(
+                    f"{p}: {bad} (no {', '.join(missing)} in the archive); {expected}."
+                )
+            header = json.loads(bytes(z["header_json"]).decode("utf-8"))
+            arrays = {k: np.array(z[k]) for k in z.files if k != "header_json"}
+    except ParameterError:
+        raise
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
+        raise ParameterError(f"{p}: {bad} ({type(exc).__name__}: {exc}); {expected}.") from None
+    return header, arrays

@@ -16,6 +16,7 @@ __all__ = [
     "rms",
     "compute_metrics",
     "mate_by_period",
+    "settled_period",
     "Trend",
     "trend",
 ]
@@ -128,6 +129,17 @@ def mate_by_period(t: np.ndarray, e: np.ndarray, period: float) -> list[list[flo
     edges = np.searchsorted(t, t[0] + np.arange(n + 1) * period - 1e-6 * h)
     a = np.abs(np.asarray(e, dtype=float))[: edges[-1]]
     return np.maximum.reduceat(a, edges[:-1], axis=0).tolist()
+
+
+def settled_period(
+    by_period: list[list[float]], final: float | None = None, factor: float = 2.0
+) -> int | None:
+    """The first period (from 1) whose worst joint is within ``factor`` times ``final`` (the
+    worst joint at the end; default: of the last period), or None for no period."""
+    if not by_period:
+        return None
+    final = max(by_period[-1]) if final is None else final
+    return next((j + 1 for j, m in enumerate(by_period) if max(m) <= factor * final), None)
 
 
 @dataclass(frozen=True)

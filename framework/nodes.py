@@ -58,6 +58,7 @@ __all__ = [
     "family_centers",
     "NODE_SCHEMES",
     "box_centers",
+    "place_nodes",
     "scheme_sigma",
     "default_sigma",
     "nearest_distances",
@@ -159,9 +160,8 @@ def family_centers(
         Nodes (K-means), or the least number of them (the lattice).
     dt : float
         Control period, s.
-    scheme : {"kmeans", "lattice"}
-        K-means over all the samples, or the smallest lattice of at least ``m`` nodes over
-        their range (:func:`comparable_lattice`).
+    scheme : str
+        One of :data:`NODE_SCHEMES`, placed over all the samples (:func:`place_nodes`).
     seconds : float
         How much of each reference is sampled, s.
     seed, n_init : int
@@ -178,14 +178,7 @@ def family_centers(
     Z = np.vstack(
         [sample_zd(r, dt, ticks=k, max_samples=cap)[1] for r, k in zip(references, ticks)]
     )
-    if scheme == "lattice":
-        return comparable_lattice(Z, m)[0]
-    if scheme != "kmeans":
-        raise ParameterError(
-            f"The 'scheme' parameter of family_centers must be 'kmeans' or 'lattice'. Got "
-            f"{scheme!r} instead."
-        )
-    return kmeans_centers(Z, m, seed=seed, n_init=n_init)
+    return place_nodes(Z, scheme, m, seed=seed, n_init=n_init, owner="family_centers")
 
 
 def one_openmp_thread():
@@ -382,6 +375,37 @@ def box_centers(Z: ArrayLike, m: int, scheme: str = "random", seed: int = 0) -> 
             "instead."
         )
     return lo + u * (hi - lo)
+
+
+def place_nodes(
+    Z: ArrayLike,
+    scheme: str,
+    m: int,
+    *,
+    seed: int = 0,
+    n_init: int = 10,
+    owner: str = "place_nodes",
+) -> np.ndarray:
+    """``m`` nodes of a scheme of :data:`NODE_SCHEMES` over the samples ``Z`` (K, p).
+
+    ``"kmeans"``: :func:`kmeans_centers`; ``"random"``, ``"lhs"``: :func:`box_centers`;
+    ``"lattice"``: the smallest lattice of at least ``m`` nodes (:func:`comparable_lattice`).
+
+    Returns
+    -------
+    numpy.ndarray, shape (M, p)
+        ``M = m``, or more for the lattice.
+    """
+    if scheme == "kmeans":
+        return kmeans_centers(Z, m, seed=seed, n_init=n_init)
+    if scheme in ("random", "lhs"):
+        return box_centers(Z, m, scheme, seed=seed)
+    if scheme == "lattice":
+        return comparable_lattice(Z, m)[0]
+    raise ParameterError(
+        f"The 'scheme' parameter of {owner} must be one of {', '.join(map(repr, NODE_SCHEMES))}. "
+        f"Got {scheme!r} instead."
+    )
 
 
 def scheme_sigma(centers: np.ndarray, Z: ArrayLike, scheme: str = "kmeans") -> float:

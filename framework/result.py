@@ -9,7 +9,6 @@ tick in float64.
 
 from __future__ import annotations
 
-import json
 import os
 import warnings
 from dataclasses import dataclass, field
@@ -19,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ParameterError
-from .io import atomic_write
+from .io import read_archive, write_archive
 from .metrics import compute_metrics
 
 __all__ = ["Result", "COMPACT", "stored_ticks", "saved_bytes"]
@@ -244,12 +243,7 @@ class Result:
             if arr.dtype.kind == "f" and k != "t_state":
                 arr = arr.astype(dtype, copy=False)
             payload["extra__" + k] = np.ascontiguousarray(arr)
-        payload["header_json"] = np.frombuffer(
-            json.dumps(header, allow_nan=True).encode("utf-8"), dtype=np.uint8
-        )
-        savez = np.savez_compressed if compress else np.savez
-        atomic_write(p, lambda fh: savez(fh, **payload))
-        return p
+        return write_archive(p, payload, header, compress=compress)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Result:
@@ -261,46 +255,21 @@ class Result:
             No such file, a directory, or a file that is not an rbfnn result (not a ``.npz``
             archive, or one without the result's header and arrays).
         """
-        import zipfile
-
         p = Path(path)
         expected = "expected a .npz written by Result.save"
         if p.is_dir():
             raise ParameterError(f"{p}: is a directory; {expected}.")
-        if not p.is_file():
-            raise ParameterError(f"{p}: no such result file; {expected}.")
-        # np.load would take any other file for a pickle (and advise loading it unsafely).
-        if not zipfile.is_zipfile(p):
-            raise ParameterError(
-                f"{p}: not a readable rbfnn result file (not a .npz archive); {expected}."
-            )
-        try:
-            with np.load(p, allow_pickle=False) as z:
-                missing = [k for k in ("header_json", *_ARRAYS) if k not in z.files]
-                if missing:
-                    raise ParameterError(
-                        f"{p}: not a readable rbfnn result file (no {', '.join(missing)} in the "
-                        f"archive); {expected}."
-                    )
-                header = json.loads(bytes(z["header_json"]).decode("utf-8"))
-                if not isinstance(header, dict) or not str(header.get("format", "")).startswith(
-                    "rbfnn-result/"
-                ):
-                    raise ParameterError(
-                        f"{p}: not a readable rbfnn result file (its header has no rbfnn-result "
-                        f"format); {expected}."
-                    )
-                # A compact file's float32 arrays come back as float64, as a run's are.
-                arrays = {k: _float64(z[k]) for k in _ARRAYS}
-                extras = {
-                    k[len("extra__") :]: _float64(z[k]) for k in z.files if k.startswith("extra__")
-                }
-        except ParameterError:
-            raise
-        except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
-            raise ParameterError(
-                f"{p}: not a readable rbfnn result ({type(exc).__name__}: {exc}); {expected}."
-            ) from None
+        bad = "not a readable rbfnn result file"
+        header, raw = read_archive(p, _ARRAYS, kind="result", bad=bad, expected=expected)
+        if not isinstance(header, dict) or not str(header.get("format", "")).startswith(
+            "rbfnn-result/"
+        ):
+            raise ParameterError(f"{p}: {bad} (its header has no rbfnn-result format); {expected}.")
+        # A compact file's float32 arrays come back as float64, as a run's are.
+        arrays = {k: _float64(raw[k]) for k in _ARRAYS}
+        extras = {
+            k[len("extra__") :]: _float64(v) for k, v in raw.items() if k.startswith("extra__")
+        }
         meta = header.get("meta", {})
         if header.get("storage", {}).get("mode") == "compact":
             meta = {**meta, "storage": header["storage"]}

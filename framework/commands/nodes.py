@@ -71,10 +71,10 @@ def node_table(
     from ..controllers import PDController
     from ..defaults import best_width
     from ..nodes import (
-        box_centers,
+        NODE_SCHEMES,
         comparable_lattice,
-        kmeans_centers,
         node_report,
+        place_nodes,
         sample_zd,
         scheme_sigma,
     )
@@ -104,13 +104,12 @@ def node_table(
 
     rows = []
     for m in ms:
-        L, levels = comparable_lattice(Z, m)
-        rows += [
-            row(m, "kmeans", kmeans_centers(Z, m, seed=kmeans_seed, n_init=n_init)),
-            row(m, "lattice", L, levels),
-            row(m, "random", box_centers(Z, m, "random", seed=kmeans_seed)),
-            row(m, "lhs", box_centers(Z, m, "lhs", seed=kmeans_seed)),
-        ]
+        for scheme in NODE_SCHEMES:
+            if scheme == "lattice":  # its levels go in the report
+                C, levels = comparable_lattice(Z, m)
+            else:
+                C, levels = place_nodes(Z, scheme, m, seed=kmeans_seed, n_init=n_init), None
+            rows.append(row(m, scheme, C, levels))
     return rows
 
 

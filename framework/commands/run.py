@@ -284,22 +284,21 @@ def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
     from ..errors import ParameterError
     from ..experiment import ExperimentConfig
 
-    params = dict(args.param)
-    if args.m is not None:
-        takes_m = [n for n in sorted(CONTROLLERS) if _takes(CONTROLLERS[n], "m")]
-        if args.controller not in takes_m:
-            raise ParameterError(
-                f"The '--m' option (RBFNN node count) is used by the controllers "
-                f"{', '.join(takes_m)} only. Got --controller {args.controller} instead."
-            )
-        params["m"] = args.m
-    if args.weights is not None:
-        takes = [n for n in sorted(CONTROLLERS) if _takes(CONTROLLERS[n], "weights")]
+    def require(option: str, param: str, what: str) -> None:
+        # An option that sets a controller parameter, refused for a controller without it.
+        takes = [n for n in sorted(CONTROLLERS) if _takes(CONTROLLERS[n], param)]
         if args.controller not in takes:
             raise ParameterError(
-                f"The '--weights' option (learned RBFNN weights) is used by the controllers "
+                f"The '{option}' option ({what}) is used by the controllers "
                 f"{', '.join(takes)} only. Got --controller {args.controller} instead."
             )
+
+    params = dict(args.param)
+    if args.m is not None:
+        require("--m", "m", "RBFNN node count")
+        params["m"] = args.m
+    if args.weights is not None:
+        require("--weights", "weights", "learned RBFNN weights")
         from ..controllers import Knowledge
 
         Knowledge.load(args.weights)  # a bad file fails here, before the run

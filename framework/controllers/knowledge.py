@@ -13,9 +13,7 @@ controller checks it against the arm it is used on before using it:
 
 from __future__ import annotations
 
-import json
 import os
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -23,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import ParameterError
-from ..io import atomic_write
+from ..io import read_archive, write_archive
 
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
@@ -132,11 +130,7 @@ class Knowledge:
             "averaged": self.averaged,
         }
         payload = {k: np.ascontiguousarray(getattr(self, k), dtype=float) for k in _ARRAYS}
-        payload["header_json"] = np.frombuffer(
-            json.dumps(header, allow_nan=True).encode("utf-8"), dtype=np.uint8
-        )
-        atomic_write(p, lambda fh: np.savez(fh, **payload))
-        return p
+        return write_archive(p, payload, header)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Knowledge:
@@ -149,25 +143,10 @@ class Knowledge:
         """
         p = Path(path)
         expected = "expected a weights.npz written by rbfnn run or Knowledge.save"
-        if not p.is_file():
-            raise ParameterError(f"{p}: no such knowledge file; {expected}.")
-        if not zipfile.is_zipfile(p):
-            raise ParameterError(f"{p}: not a knowledge file (not a .npz archive); {expected}.")
-        try:
-            with np.load(p, allow_pickle=False) as z:
-                missing = [k for k in ("header_json", *_ARRAYS) if k not in z.files]
-                if missing:
-                    raise ParameterError(
-                        f"{p}: not a knowledge file (no {', '.join(missing)} in it); {expected}."
-                    )
-                header = json.loads(bytes(z["header_json"]).decode("utf-8"))
-                arrays = {k: np.array(z[k], dtype=float) for k in _ARRAYS}
-        except ParameterError:
-            raise
-        except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
-            raise ParameterError(
-                f"{p}: not a readable knowledge file ({type(exc).__name__}: {exc}); {expected}."
-            ) from None
+        header, raw = read_archive(
+            p, _ARRAYS, kind="knowledge", bad="not a knowledge file", expected=expected
+        )
+        arrays = {k: np.asarray(raw[k], dtype=float) for k in _ARRAYS}
         if not isinstance(header, dict) or header.get("format") != FORMAT:
             raise ParameterError(f"{p}: its header is not {FORMAT!r}; {expected}.")
         c, wm, wf = arrays["centers"], arrays["weights_mean"], arrays["weights_final"]

@@ -240,9 +240,13 @@ class RBFNN(PDController):
                     robot, trajectory, dt, Z, self.K1_, self.K2_, given,
                     rate=self.gamma_rate, sigma=width, seed=self.seed, n_init=self.n_init,
                 )  # fmt: skip
-            elif self.centers in ("random", "lhs"):
-                m = DEFAULT_M if _is_auto(self.m) else self.m
-                c = box_centers(Z, m, self.centers, seed=self.seed)
+            elif self.centers == "lattice":
+                lv = self.lattice_levels
+                if np.ndim(lv) == 0:
+                    levels = lattice_levels_for(Z, check_int(lv, "lattice_levels", "RBFNN"))
+                    c = lattice_centers(levels)
+                else:
+                    c = lattice_centers(lv, p)
             elif self.centers == "kmeans":
                 if self.m > len(Z):
                     raise ParameterError(
@@ -250,13 +254,9 @@ class RBFNN(PDController):
                         "of Z_d used for K-means; use fewer nodes or more samples."
                     )
                 c = kmeans_centers(Z, self.m, seed=self.seed, n_init=self.n_init)
-            else:
-                lv = self.lattice_levels
-                if np.ndim(lv) == 0:
-                    levels = lattice_levels_for(Z, check_int(lv, "lattice_levels", "RBFNN"))
-                    c = lattice_centers(levels)
-                else:
-                    c = lattice_centers(lv, p)
+            else:  # m nodes at random or by a Latin hypercube
+                m = DEFAULT_M if _is_auto(self.m) else self.m
+                c = box_centers(Z, m, self.centers, seed=self.seed)
         else:
             c = self.centers
         if c.shape[1] != p:
