@@ -19,7 +19,8 @@ composite error obeys ``M(q) e2' = -K2 e2 + (model - ff)``:
 - the adaptation ``W_i' = Gamma_i S e2_i`` then behaves like a gradient flow whose rates are
   ``(Gamma_i / K2_i)`` times the eigenvalues of the period-averaged ``S S^T``;
   :func:`default_gamma` makes ``Gamma`` proportional to ``K2`` so that every joint learns at
-  the same rate, whatever its inertia;
+  the same rate, whatever its inertia, and scales it with ``m / trace(S S^T)`` so that every
+  node learns at the same rate, whatever the node count;
 - the node count follows from the capacity check: ``m="auto"`` takes the fewest nodes whose
   predicted floor is below a target (:func:`auto_nodes`, :mod:`rbfnn.capacity`);
 - the switching delta-modification must not act on weights of the size the task needs, so
@@ -54,7 +55,9 @@ __all__ = [
     "closed_loop_rate",
     "default_gamma",
     "slowest_mode",
-    "feature_peak",
+    "feature_energy",
+    "default_rate",
+    "NODE_RATE",
     "default_w0",
     "default_sigma",
     "default_ctc_gains",
@@ -138,9 +141,10 @@ def default_gains(
     k1: float = 10.0,
     stability: float = 0.5,
     sliding: float = 0.5,
+    stiffness: float = 0.5,
     samples: int = 64,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Default ``K1`` and ``K2`` from the arm's inertia along the trajectory.
+    """Default ``K1`` and ``K2`` from the arm's inertia and stiffness along the trajectory.
 
     - ``K2_i = bandwidth * max_t M_ii(q_d(t))`` to start with: each joint's gain is
       proportional to the largest inertia it moves along the reference, so that every joint's
@@ -161,7 +165,22 @@ def default_gains(
       feedback's ``K2 e2``, small only while ``K1`` stays below the feedback's modes. Where
       coupling makes a mode slow (about 4 1/s on a 64-joint chain, against the usual 10 to
       50), a ``K1`` of 10 let the learned error creep back up; at half the slowest mode it
-      falls steadily.
+      falls steadily;
+    - then the static stiffness. Linearized about the reference, the error obeys
+      ``M e1'' + (K2 + D) e1' + (K1 K2 + H) e1 = 0`` with ``H = d RNEA / dq`` at the desired
+      state (:meth:`~rbfnn.robots.Robot.rnea_stiffness`): where gravity pulls a light link
+      away from its reference (``H`` negative, a link above its joint), it eats the feedback's
+      stiffness ``K1 K2``, and past it the loop has no restoring force. A 20 g servo link's
+      ``g / l`` is about 500 1/s^2, above ``K1 a`` = 375 at ``K1`` = 7.5 and ``a`` = 50.
+      While ``lambda_min(K^-1/2 (K + sym H) K^-1/2) < stiffness`` (``K = K1 K2``) at some
+      point of the reference, the gains of the joints in that direction ``u`` go up,
+      ``K2_i <- K2_i * f^(u_i^2 / max_j u_j^2)`` with ``f = (1 - lambda) / (1 - stiffness)``
+      (at most 4 at a time), as long as the sampled-loop cap allows it (``K1`` follows the
+      new slowest mode); past the cap, the ``K1`` of those joints goes up by ``f`` instead,
+      each at most ``0.05 / dt`` and half its own rate ``K2_i / max_t M_ii``, so ``K1`` is
+      then no longer the same on every joint. With ``stiffness = 0.5`` gravity takes at most half of the feedback's
+      stiffness; every registered arm has at least 0.48 with the inertia rule alone, and a
+      hobby-servo arm and an arm of mixed axes had -0.17 and -0.42.
 
     Parameters
     ----------
@@ -178,8 +197,10 @@ def default_gains(
         Largest ``a dt`` allowed for the fastest feedback mode.
     sliding : float
         Largest ``K1`` as a share of the slowest feedback mode.
+    stiffness : float
+        Smallest share of the feedback's static stiffness left after ``H``.
     samples : int
-        Points per period at which ``M(q_d(t))`` is evaluated.
+        Points per period at which ``M(q_d(t))`` and ``H`` are evaluated.
 
     Returns
     -------
@@ -201,9 +222,44 @@ def default_gains(
             break
         share = u**2 / np.max(u**2)
         K2 = K2 * (limit / worst) ** share
+    q, v, a = sample_period(trajectory, samples)
+    H = [robot.rnea_stiffness(c, vk, ak) for c, vk, ak in zip(robot.configuration(q), v, a)]
+    H = [0.5 * (h + h.T) for h in H]
     slowest = slowest_mode(robot, trajectory, K2, samples=samples)
     K1 = np.full(robot.nv, min(k1, 0.05 / dt, sliding * slowest))
+    own = K2 / np.max([np.diag(M) for M in Ms], axis=0)  # each joint's own feedback rate
+    for _ in range(50):
+        lam, u = _weakest_stiffness(K1 * K2, H)
+        if lam >= stiffness:
+            break
+        share = u**2 / np.max(u**2)
+        f = min(4.0, (1.0 - lam) / (1.0 - stiffness)) ** share
+        raised = K2 * f
+        if closed_loop_rate(robot, trajectory, raised, samples=samples) <= limit * (1 + 1e-9):
+            K2 = raised
+            K1 = np.maximum(K1, min(k1, 0.05 / dt, sliding * slowest_mode(
+                robot, trajectory, K2, samples=samples)))  # fmt: skip
+            continue
+        # The sampled loop allows no more K2 there: raise those joints' K1, each at most
+        # 0.05 / dt and half its own feedback rate.
+        top = np.minimum(0.05 / dt, sliding * own)
+        raised = np.minimum(K1 * f, np.maximum(K1, top))
+        if np.allclose(raised, K1):
+            break  # neither allows more: a faster control rate is needed
+        K1 = raised
     return K1, K2
+
+
+def _weakest_stiffness(K: np.ndarray, H: list[np.ndarray]) -> tuple[float, np.ndarray]:
+    """The smallest eigenvalue of ``K^-1/2 (diag K + H) K^-1/2`` over the samples ``H``, and its
+    unit eigenvector (see :func:`default_gains`)."""
+    k = 1.0 / np.sqrt(K)
+    worst, u = np.inf, None
+    for h in H:
+        w, V = np.linalg.eigh(np.eye(len(K)) + h * k[:, None] * k[None, :])
+        if w[0] < worst:
+            worst, u = float(w[0]), V[:, 0]
+    return worst, u
 
 
 def feedback_rate(
@@ -220,61 +276,105 @@ def feedback_rate(
     return float(np.min(np.asarray(K2, dtype=float) / peak))
 
 
+#: Each node's own weight converges at this rate under the default learning rate, 1/s: an
+#: e-fold in 16 s, about 2.5 periods of the default 2 pi s reference (see
+#: :func:`default_gamma`).
+NODE_RATE = 1.0 / 16.0
+#: ``rho`` where no nodes are known to normalize by: :data:`NODE_RATE` at 40 K-means nodes of
+#: the spacing width, whose ``mean_t |S|^2`` is 1.25 on every arm checked.
+DEFAULT_RATE = 2.0
 #: The default learning rate keeps ``rho dt max_t |S|^2`` at most this: a quarter of the sampled
 #: law's own stability edge, 2 (see :func:`default_gamma`).
 STEP_SHARE = 0.5
-#: Most feature values (samples x nodes) :func:`feature_peak` evaluates.
+#: Most feature values (samples x nodes) :func:`feature_energy` evaluates.
 PEAK_BUDGET = 4_000_000
 
 
-def feature_peak(centers: np.ndarray, sigma: float, Z: np.ndarray) -> float:
-    """``max_t |S(Z_d(t))|^2`` over the samples ``Z`` (K, 3 nv), evenly subsampled so that at
-    most :data:`PEAK_BUDGET` activations are evaluated (at least 16 samples)."""
+def feature_energy(centers: np.ndarray, sigma: float, Z: np.ndarray) -> tuple[float, float]:
+    """``mean_t |S(Z_d(t))|^2`` and ``max_t |S(Z_d(t))|^2`` over the samples ``Z`` (K, 3 nv).
+
+    The mean is the trace of ``R = mean_t S S^T``, the max bounds its spectrum. ``Z`` is evenly
+    subsampled so that at most :data:`PEAK_BUDGET` activations are evaluated (at least 16
+    samples).
+    """
     m = len(centers)
     keep = max(16, PEAK_BUDGET // max(1, m))
     S = GaussianRBF(centers, sigma)(Z[:: max(1, -(-len(Z) // keep))])
-    return float(np.einsum("ij,ij->i", S, S).max())
+    e = np.einsum("ij,ij->i", S, S)
+    return float(e.mean()), float(e.max())
+
+
+def default_rate(m: int, energy: tuple[float, float], dt: float | None = None) -> float:
+    """The default ``rho = Gamma_i / K2_i`` of ``m`` nodes, 1/s (see :func:`default_gamma`).
+
+    ``rho = NODE_RATE * m / mean_t |S|^2``, at most ``STEP_SHARE / (dt max_t |S|^2)``.
+
+    Parameters
+    ----------
+    m : int
+        Number of nodes.
+    energy : (float, float)
+        ``mean_t |S|^2`` and ``max_t |S|^2`` along the reference (:func:`feature_energy`).
+    dt : float, optional
+        Control period, s (the sampled law's cap).
+    """
+    mean, peak = energy
+    rho = NODE_RATE * m / max(mean, 1e-300)
+    if dt is not None:
+        rho = min(rho, STEP_SHARE / (dt * max(peak, 1e-300)))
+    return rho
 
 
 def default_gamma(
     K2: np.ndarray,
     rate: float | None = None,
     *,
-    peak: float | None = None,
+    m: int | None = None,
+    energy: tuple[float, float] | None = None,
     dt: float | None = None,
 ) -> np.ndarray:
-    """Default learning rate ``Gamma_i = rho K2_i`` (N m/rad), ``rho = rate`` (2 1/s).
+    """Default learning rate ``Gamma_i = rho K2_i`` (N m/rad).
 
-    Near convergence ``e2_i ~ (F_i - W_i^T S) / K2_i``, so ``W_i' = Gamma_i S e2_i`` is, over a
-    period, the gradient flow ``W_i' = rho (b_i - R W_i)`` with ``R = mean_t S S^T`` and
-    ``rho = Gamma_i / K2_i`` (:mod:`rbfnn.capacity`): a ``Gamma`` proportional to ``K2`` makes
-    it the same on every joint, heavy or light. With K-means nodes at the default width,
-    ``R``'s eigenvalues lie between about 1e-3 and 0.1 (each node is lit for a part of the
-    period only), so ``rho = 2`` 1/s puts the fastest learning mode near 0.2 1/s and the
-    slowest near 2e-3 1/s: the weakly excited directions are what is still learned after
-    300 s, which the floor at a finite time accounts for (:func:`rbfnn.capacity.capacity`).
+    **Every joint alike.** Near convergence ``e2_i ~ (F_i - W_i^T S) / K2_i``, so
+    ``W_i' = Gamma_i S e2_i`` is, over a period, the gradient flow ``W_i' = rho (b_i - R W_i)``
+    with ``R = mean_t S S^T`` and ``rho = Gamma_i / K2_i`` (:mod:`rbfnn.capacity`): a ``Gamma``
+    proportional to ``K2`` makes it the same on every joint, heavy or light.
+
+    **Every node alike, whatever m.** Alone, node ``j``'s weight converges at
+    ``rho R_jj``, ``R_jj = mean_t S_j^2`` (how long and how strongly the orbit lights it).
+    The more nodes share the orbit, the less each is lit: with K-means nodes at their spacing
+    width ``mean_t |S|^2 = trace R`` stays near 1.25 whatever ``m``, so ``R_jj`` falls as
+    ``1/m`` and a constant ``rho`` learns twice as slowly with twice the nodes. The rule keeps
+    the mean node rate at :data:`NODE_RATE`: ``rho = NODE_RATE * m / trace R``
+    (:func:`default_rate`). On K-means nodes that is ``rho`` = 2 1/s at 40 nodes, 4 at 80 and
+    12 at 240; a node set that overlaps more (a wide lattice, random nodes) has a larger
+    ``trace R`` and gets a smaller ``rho``. The directions of ``R`` that the orbit excites
+    less than the mean node are learned more slowly; the floor at a finite time accounts for
+    them (:func:`rbfnn.capacity.capacity`).
 
     **The sampled law's bound.** One tick of the law moves the network's output by
     ``rho dt |S|^2`` times the error it sees (LMS), so past ``rho dt |S|^2 = 2`` it overshoots
-    and grows. With ``peak = max_t |S|^2`` (:func:`feature_peak`) and ``dt``, the default
-    ``rho`` is capped at ``STEP_SHARE / (dt peak)``, a quarter of that edge. K-means nodes at
-    their width have ``|S|^2`` near 1.5 (the cap is 300 1/s at 1 kHz and never binds); a wide
-    lattice does not: the 4-joint chain's 531,441 nodes at width 3.4 have ``|S|^2`` = 1.3e4,
-    where ``rho = 2`` diverged in 55 ticks.
+    and grows. With ``dt``, the default ``rho`` is capped at ``STEP_SHARE / (dt max_t |S|^2)``,
+    a quarter of that edge. K-means nodes at their width have ``|S|^2`` near 1.5 (the cap is
+    300 1/s at 1 kHz and never binds); a wide lattice does not: the 4-joint chain's 531,441
+    nodes at width 3.4 have ``|S|^2`` = 1.3e4, where ``rho = 2`` diverged in 55 ticks.
 
-    ``rho`` is otherwise a constant, not derived from ``R``: normalizing it by
-    ``lambda_max(R)`` (the fastest mode at a fixed rate) slowed wide, overlapping node sets a
-    hundredfold, e.g. the 2-joint chain's 729-node lattice at width 2 (``lambda_max`` = 13)
-    reached 7.8e-3 rad after 10 periods against 9.6e-4 with ``rho = 2``. The paper's
-    ``Gamma = 6`` with ``K2 = (3, 1.8)`` is ``rho`` = 2 and 3.3.
+    A rate normalized by the fastest mode, ``lambda_max(R)``, instead of the mean one slowed
+    wide, overlapping node sets a hundredfold (the 2-joint chain's 729-node lattice at width 2,
+    ``lambda_max`` = 13, reached 7.8e-3 rad after 10 periods against 9.6e-4 with ``rho = 2``):
+    there one common mode is fast and the rest are not. The paper's ``Gamma = 6`` with
+    ``K2 = (3, 1.8)`` is ``rho`` = 2 and 3.3 at 20 nodes.
 
     Parameters
     ----------
     K2 : numpy.ndarray, shape (nv,)
     rate : float, optional
-        ``rho``, 1/s (default 2); an explicit rate is not capped.
-    peak : float, optional
-        ``max_t |S(Z_d(t))|^2``.
+        ``rho``, 1/s; an explicit rate is used as given.
+    m : int, optional
+        Number of nodes (with ``energy``).
+    energy : (float, float), optional
+        ``mean_t |S|^2`` and ``max_t |S|^2`` of the nodes (:func:`feature_energy`); without
+        them ``rho`` = :data:`DEFAULT_RATE`.
     dt : float, optional
         Control period, s.
 
@@ -282,9 +382,12 @@ def default_gamma(
     -------
     numpy.ndarray, shape (nv,)
     """
-    rho = 2.0 if rate is None else float(rate)
-    if rate is None and peak is not None and dt is not None:
-        rho = min(rho, STEP_SHARE / (dt * max(peak, 1e-300)))
+    if rate is not None:
+        rho = float(rate)
+    elif m is not None and energy is not None:
+        rho = default_rate(m, energy, dt)
+    else:
+        rho = DEFAULT_RATE
     return rho * np.asarray(K2, dtype=float)
 
 
@@ -450,7 +553,7 @@ def auto_nodes(
         width = default_sigma(C) if sigma is None else sigma
         g = gamma
         if g is None:
-            g = default_gamma(K2, rate, peak=feature_peak(C, width, Z), dt=dt)
+            g = default_gamma(K2, rate, m=m, energy=feature_energy(C, width, Z), dt=dt)
         cap = capacity(robot, trajectory, C, width, dt, K1, K2, gamma=g,
                        horizon=FLOOR_HORIZON, fit=fit)  # fmt: skip
         score = float(np.max(cap.floor / target))
@@ -490,7 +593,7 @@ def best_width(
     rule : float
         The scheme's width.
     Z : numpy.ndarray, shape (K, 3 nv)
-        Samples of ``Z_d`` (for the learning rate's cap, :func:`feature_peak`).
+        Samples of ``Z_d`` (for the learning rate, :func:`feature_energy`).
     horizon : float
         s.
     fit : (Z, tau), optional
@@ -504,7 +607,7 @@ def best_width(
     out = []
     for f in WIDTH_SWEEP:
         width = f * rule
-        gamma = default_gamma(K2, peak=feature_peak(centers, width, Z), dt=dt)
+        gamma = default_gamma(K2, m=len(centers), energy=feature_energy(centers, width, Z), dt=dt)
         cap = capacity(robot, trajectory, centers, width, dt, K1, K2, gamma=gamma,
                        horizon=horizon, fit=fit)  # fmt: skip
         out.append((width, cap))

@@ -348,6 +348,12 @@ class Robot:
         """``C(q, v) v + G(q)``, shape (nv,), N m (N for prismatic joints)."""
         return pin.nonLinearEffects(self.model, self.data, q, v).copy()
 
+    def rnea_stiffness(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """``d RNEA(q, v, a) / dq`` by ``pin.computeRNEADerivatives``, shape (nv, nv), N m/rad:
+        how the torque a motion needs changes with the configuration (gravity's stiffness, the
+        inertia's and Coriolis terms' change along the arm)."""
+        return pin.computeRNEADerivatives(self.model, self.data, q, v, a)[0].copy()
+
     def coriolis_matrix(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The Coriolis matrix ``C(q, v)`` with ``Mdot - 2C`` skew, shape (nv, nv)."""
         return pin.computeCoriolisMatrix(self.model, self.data, q, v).copy()

@@ -138,17 +138,62 @@ def test_sampled_law_is_stable_up_to_its_per_tick_bound():
 
 def test_default_learning_rate_keeps_a_wide_lattice_inside_the_law_bound(setup):
     """4096 lattice nodes of width 4 on the paper arm: |S|^2 reaches about 2000, so rho = 2
-    at 1 kHz is twice past the sampled law's edge and diverges; the default is capped."""
-    from rbfnn.defaults import STEP_SHARE, feature_peak
+    at 1 kHz is twice past the sampled law's edge and diverges; the default stays inside it."""
+    from rbfnn.defaults import NODE_RATE, STEP_SHARE, default_rate, feature_energy
 
     robot, traj, _, _ = setup
     wide = {"centers": "lattice", "lattice_levels": 4, "sigma": 4.0}
     net = rbfnn.RBFNN(**wide).setup(robot, traj, DT)
-    peak = feature_peak(net.centers_, net.sigma_, sample_zd(traj, DT)[1])
-    assert 2.0 * DT * peak > 2  # the uncapped rule is past the edge
-    np.testing.assert_allclose(net.gamma_, STEP_SHARE / (DT * peak) * net.K2_)
+    mean, peak = feature_energy(net.centers_, net.sigma_, sample_zd(traj, DT)[1])
+    assert 2.0 * DT * peak > 2  # rho = 2 is past the edge
+    rho = net.gamma_ / net.K2_
+    np.testing.assert_allclose(rho, min(NODE_RATE * 4096 / mean, STEP_SHARE / (DT * peak)))
+    assert rho[0] * DT * peak <= 2 * STEP_SHARE + 1e-12
+    # The cap on its own: a set whose mean is low but whose peak is high.
+    assert default_rate(4096, (1e-3, peak), DT) == pytest.approx(STEP_SHARE / (DT * peak))
     capped = rbfnn.simulate(robot, rbfnn.RBFNN(**wide), traj, duration=1.0, control_dt=DT,
                             on_divergence="return")  # fmt: skip
     uncapped = rbfnn.simulate(robot, rbfnn.RBFNN(**wide, gamma_rate=2.0), traj, duration=1.0,
                               control_dt=DT, on_divergence="return")  # fmt: skip
     assert capped.status == "success" and uncapped.status == "diverged"
+
+
+def _weakest(robot, traj, K):
+    """min over the reference of lambda_min(K^-1/2 (K + sym H) K^-1/2), with H = d RNEA / dq by
+    central differences of the joint angles (independent of Pinocchio's derivatives)."""
+    from rbfnn.trajectories.limits import sample_period
+
+    q, v, a = sample_period(traj, 64)
+    k, h, worst = 1.0 / np.sqrt(K), 1e-6, np.inf
+    for qk, vk, ak in zip(q, v, a):
+        H = np.empty((robot.nv, robot.nv))
+        for j in range(robot.nv):
+            dq = np.zeros(robot.nv)
+            dq[j] = h
+            up, down = robot.configuration(qk + dq), robot.configuration(qk - dq)
+            H[:, j] = (robot.rnea(up, vk, ak) - robot.rnea(down, vk, ak)) / (2 * h)
+        S = np.eye(robot.nv) + 0.5 * (H + H.T) * k[:, None] * k[None, :]
+        worst = min(worst, np.linalg.eigvalsh(S)[0])
+    return worst
+
+
+def test_gains_leave_half_the_static_stiffness_to_the_feedback():
+    """A hobby-servo arm: gravity's pull on its light wrist exceeds K1 K2 of the inertia rule
+    (no restoring force there); the default raises the gains until it takes at most half."""
+    from pathlib import Path
+
+    from rbfnn.defaults import closed_loop_rate, default_gains
+
+    urdf = Path(__file__).parents[1] / "benchmarks" / "urdf" / "desktop_servo.urdf"
+    robot = rbfnn.robots.load(str(urdf))
+    traj = rbfnn.trajectories.FourierTrajectory.random(robot, seed=0)
+    K1, K2 = default_gains(robot, traj, DT)
+    assert _weakest(robot, traj, K1 * K2) >= 0.5 - 1e-3
+    assert closed_loop_rate(robot, traj, K2) <= 0.5 / DT * (1 + 1e-6)
+    K1o, K2o = default_gains(robot, traj, DT, stiffness=-np.inf)
+    assert _weakest(robot, traj, K1o * K2o) < 0
+    ur5 = rbfnn.robots.load("ur5")
+    traj5 = rbfnn.trajectories.FourierTrajectory.random(ur5, seed=0)
+    for got, inertia_only in zip(default_gains(ur5, traj5, DT),
+                                 default_gains(ur5, traj5, DT, stiffness=-np.inf)):  # fmt: skip
+        np.testing.assert_array_equal(got, inertia_only)  # ample stiffness: untouched

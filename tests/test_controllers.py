@@ -145,10 +145,27 @@ def test_params_record_the_resolved_gains(paper_robot, paper_traj):
     assert "K1_" not in rbfnn.PID().params()  # not before setup
 
 
+def test_default_rate_keeps_each_node_learning_at_node_rate(paper_robot, paper_traj):
+    """rho trace(R) / m, with R = mean S S^T from its eigenvalues over a finer sample of the
+    period, is NODE_RATE whatever m; the same K-means widths make rho grow about as m."""
+    from rbfnn.capacity import excitation, fit_samples
+    from rbfnn.defaults import NODE_RATE
+    from rbfnn.rbf import GaussianRBF
+
+    Z, _ = fit_samples(paper_robot, paper_traj, 0.01)
+    rhos = []
+    for m in (10, 20, 40):
+        net = rbfnn.RBFNN(m=m, n_init=1).setup(paper_robot, paper_traj, 0.01)
+        rho = net.gamma_ / net.K2_
+        np.testing.assert_allclose(rho, rho[0])  # every joint alike
+        lam, _ = excitation(GaussianRBF(net.centers_, net.sigma_)(Z))
+        assert rho[0] * lam.sum() / m == pytest.approx(NODE_RATE, rel=0.02)
+        rhos.append(rho[0])
+    assert 3.0 < rhos[2] / rhos[0] < 5.5
+
+
 def test_gamma_rate_scales_the_default_rule(paper_robot, paper_traj):
-    base = rbfnn.RBFNN(m=5, n_init=1).setup(paper_robot, paper_traj, 0.01)
     fast = rbfnn.RBFNN(m=5, n_init=1, gamma_rate=8.0).setup(paper_robot, paper_traj, 0.01)
-    np.testing.assert_allclose(base.gamma_, 2.0 * base.K2_)
     np.testing.assert_allclose(fast.gamma_, 8.0 * fast.K2_)
     with pytest.raises(ParameterError, match="'gamma_rate' .* cannot be combined with gamma"):
         rbfnn.RBFNN(gamma=6.0, gamma_rate=2.0)

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..defaults import DEFAULT_M, auto_nodes, default_gamma, default_w0, feature_peak
+from ..defaults import DEFAULT_M, auto_nodes, default_gamma, default_w0, feature_energy
 from ..errors import ParameterError
 from ..nodes import (
     KMEANS_MAX_SAMPLES,
@@ -94,9 +94,11 @@ class RBFNN(PDController):
         :func:`rbfnn.defaults.default_gamma`.
     gamma_rate : float, optional
         With ``gamma="auto"``: ``rho`` of :func:`rbfnn.defaults.default_gamma`, 1/s, so
-        ``Gamma_i = gamma_rate * K2_i`` (default 2). It sets the rule on every joint at once,
-        which a scalar ``gamma`` cannot do on arms whose joints' ``K2`` differ a hundredfold (a
-        sweep over learning rates). Not with an explicit ``gamma``.
+        ``Gamma_i = gamma_rate * K2_i`` (default: from the node count and how the orbit
+        excites the nodes, about 2 on 40 K-means nodes, :func:`rbfnn.defaults.default_rate`).
+        It sets the rule on every joint at once, which a scalar ``gamma`` cannot do on arms
+        whose joints' ``K2`` differ a hundredfold (a sweep over learning rates). Not with an
+        explicit ``gamma``.
     w0 : float or "auto"
         Switching threshold ``W0`` of the delta-modification, on each column norm (paper: 10).
         ``"auto"``: above the weights the nominal torques need, see
@@ -285,7 +287,8 @@ class RBFNN(PDController):
             return as_gain(self.gamma, "gamma", "RBFNN", robot.nv, allow_zero=True)
         if self.gamma_rate is not None or Z is None:
             return default_gamma(self.K2_, self.gamma_rate)
-        return default_gamma(self.K2_, peak=feature_peak(self.centers_, self.sigma_, Z), dt=dt)
+        energy = feature_energy(self.centers_, self.sigma_, Z)
+        return default_gamma(self.K2_, m=len(self.centers_), energy=energy, dt=dt)
 
     @property
     def feature_bytes(self) -> int:
