@@ -61,7 +61,7 @@ def run(cfg: dict, progress) -> dict:
         "mate_by_period": doc["MATE_by_period"],
         "trend": doc.get("trend", {}),
         "period": exp.trajectory.period,
-        "K1": float(c.K1_[0]),
+        "K1": np.asarray(c.K1_, dtype=float).tolist(),
     }
     if hasattr(c, "rbf_"):
         out.update(
@@ -110,6 +110,12 @@ def at(d: dict, seconds: float) -> float:
     return max(by[j]) if j >= 0 else float("nan")
 
 
+def gains(k1: list[float]) -> str:
+    """``K1`` of a row: one value, or its range where the stiffness rule raised some joints."""
+    lo, hi = min(k1), max(k1)
+    return f"{lo:.3g}" if hi <= lo * (1 + 1e-6) else f"{lo:.3g} to {hi:.3g}"
+
+
 def arm_table(r: dict) -> str:
     lines = [
         "| arm | nv | m | sigma | Gamma / K2 (1/s) | K1 (1/s) | predicted floor | RBFNN-O MATE "
@@ -124,7 +130,7 @@ def arm_table(r: dict) -> str:
         lines.append(
             f"| {Path(arm).stem} | {len(o['MATE'])} | {o['m']} | {o['sigma']:.3g} "
             f"| {min(o['rate']):.3g} "
-            f"| {o['K1']:.3g} | {max(o['floor']):.2e} | {max(o['MATE']):.2e} "
+            f"| {gains(o['K1'])} | {max(o['floor']):.2e} | {max(o['MATE']):.2e} "
             f"| {max(p['MATE']):.2e} | {max(p['MATE']) / max(o['MATE']):.0f} | {reach(o)} "
             f"| {settling(o)} |"
         )
@@ -143,7 +149,7 @@ def chain_table(r: dict, chain_s: float) -> str:
             lines.append(f"| {n} | {seed} | {o['status']} |" + " |" * 7)
             continue
         lines.append(
-            f"| {n} | {seed} | {o['m']} | {o['K1']:.3g} | {max(o['floor']):.2e} "
+            f"| {n} | {seed} | {o['m']} | {gains(o['K1'])} | {max(o['floor']):.2e} "
             f"| {at(o, 300.0):.2e} | {max(o['MATE']):.2e} | {max(p['MATE']):.2e} "
             f"| {settling(o)} |"
         )
