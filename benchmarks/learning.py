@@ -3,6 +3,7 @@
     python benchmarks/learning.py [--out rbfnn-learning] [--duration 300] [--jobs 2]
                                   [--arms all|a,b,...] [--chains 2,3,...] [--seeds 0,1,2]
                                   [--chain-duration 600] [--doc docs/arms.md]
+                                  [--m-arms ur5,kinova] [--ms 40,80,160,240]
 
 Every run is ``rbfnn run``'s defaults at 1 kHz (one ``rbfnn.experiment`` configuration):
 RBFNN-O with ``m="auto"`` and PD with the same gains, for ``--duration`` s, on every arm that
@@ -16,6 +17,11 @@ period, PD's over RBFNN-O's, the periods to come within twice the final MATE, th
 
 With ``--chains``, generated chains of those sizes and ``--seeds`` run ``--chain-duration`` s;
 the table gives MATE after 300 s and at the end, with the predicted floor beside them.
+
+With ``--m-arms``, RBFNN-O runs on those arms at each node count of ``--ms``, once with the
+default learning rate (:func:`rbfnn.defaults.default_rate`, which keeps each node's rate
+whatever ``m``) and once at the constant ``rho = 2`` 1/s: the periods to come within twice the
+final MATE, and the final MATE, side by side.
 
 The controller's time per call (p50 and p99 over 2000 calls, us) is measured on Panda at the
 node count chosen, and at the cost cap (:data:`rbfnn.defaults.AUTO_BUDGET`).
@@ -156,6 +162,24 @@ def chain_table(r: dict, chain_s: float) -> str:
     return "\n".join(lines)
 
 
+def m_table(r: dict) -> str:
+    lines = [
+        "| arm | m | default rho (1/s) | periods to 2x final | MATE | periods at rho = 2 "
+        "| MATE at rho = 2 |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for (arm, m), d in r.items():
+        o, c = d["rule"], d["constant"]
+        if not o["MATE"] or not c["MATE"]:
+            lines.append(f"| {arm} | {m} | {o['status']} / {c['status']} |" + " |" * 4)
+            continue
+        lines.append(
+            f"| {arm} | {m} | {min(o['rate']):.3g} | {reach(o)} | {max(o['MATE']):.2e} "
+            f"| {reach(c)} | {max(c['MATE']):.2e} |"
+        )
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     from rbfnn.robots.registry import available
 
@@ -166,6 +190,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--chains", type=name_list, default=[], help="chain sizes, e.g. 2,3,4")
     p.add_argument("--seeds", type=name_list, default=["0"], help="chain seeds")
     p.add_argument("--chain-duration", type=float, default=600.0, help="simulated s per chain")
+    p.add_argument("--m-arms", type=name_list, default=["ur5", "kinova"],
+                   help="arms of the node-count table (empty: none)")  # fmt: skip
+    p.add_argument("--ms", type=name_list, default=["40", "80", "160", "240"],
+                   help="node counts of that table")  # fmt: skip
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: 2)")
     p.add_argument("--doc", default=None, help="a page whose tables to rewrite")
     args = p.parse_args(argv)
@@ -175,11 +203,19 @@ def main(argv: list[str] | None = None) -> int:
     arms = list(args.arms or [a for a in sorted(available()) if "<" not in a] + USER_ARMS)
     chains = [(int(n), int(s)) for n in args.chains for s in args.seeds]
 
-    def cfg(robot, controller, duration) -> dict:
-        return ExperimentConfig(robot=robot, controller=controller, duration=duration).to_dict()
+    def cfg(robot, controller, duration, params=None) -> dict:
+        return ExperimentConfig(
+            robot=robot, controller=controller, duration=duration, params=params or {}
+        ).to_dict()
 
     keys = [("arm", a, c) for a in arms for c in ("rbfnn-o", "pd")]
     keys += [("chain", ns, c) for ns in chains for c in ("rbfnn-o", "pd")]
+    sized = [(a, int(m)) for a in (args.m_arms or []) if a for m in args.ms]
+    cfgs_m = [
+        cfg(a, "rbfnn-o", args.duration, {"m": m, **({"gamma_rate": 2.0} if k else {})})
+        for a, m in sized
+        for k in (0, 1)
+    ]
     cfgs = [
         cfg(k[1], k[2], args.duration)
         if k[0] == "arm"
@@ -187,6 +223,8 @@ def main(argv: list[str] | None = None) -> int:
                  args.chain_duration if k[2] == "rbfnn-o" else args.duration)
         for k in keys
     ]  # fmt: skip
+    keys += [("m", am, kind) for am in sized for kind in ("rule", "constant")]
+    cfgs += cfgs_m
     t0 = time.perf_counter()
     done = run_tasks(
         [functools.partial(run, c) for c in cfgs],
@@ -194,7 +232,7 @@ def main(argv: list[str] | None = None) -> int:
         total=sum(c["duration"] for c in cfgs),
         label="learning",
     )
-    r: dict = {"arm": {}, "chain": {}}
+    r: dict = {"arm": {}, "chain": {}, "m": {}}
     for (group, name, ctrl), doc in zip(keys, done):
         r[group].setdefault(name, {})[ctrl] = doc
     wall = time.perf_counter() - t0
@@ -203,6 +241,8 @@ def main(argv: list[str] | None = None) -> int:
         text += arm_table(r["arm"]) + "\n"
     if r["chain"]:
         text += "\n" + chain_table(r["chain"], args.chain_duration) + "\n"
+    if r["m"]:
+        text += "\n" + m_table(r["m"]) + "\n"
     panda = r["arm"].get("panda", {}).get("rbfnn-o")
     if panda:
         from rbfnn.defaults import AUTO_BUDGET

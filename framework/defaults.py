@@ -49,6 +49,8 @@ __all__ = [
     "auto_nodes",
     "best_width",
     "WIDTH_SWEEP",
+    "AUTO_WIDTHS",
+    "WIDTH_GAIN",
     "floor_target",
     "capacity",
     "default_gains",
@@ -78,6 +80,13 @@ AUTO_M = (40, 60, 80, 120, 160, 240)
 #: 160 nodes (``benchmarks/learning.py`` measures it): the call's Python overhead, not the
 #: layer, sets it. ``DEFAULT_M`` is always allowed.
 AUTO_BUDGET = 160 * 21
+#: The widths ``m="auto"`` checks at each node count, as multiples of the spacing rule
+#: (:func:`rbfnn.nodes.default_sigma`).
+AUTO_WIDTHS = (0.75, 1.0, 1.5)
+#: Another width replaces the spacing rule only where its predicted floor is this many times
+#: lower: the prediction holds to within about that factor (docs/arms.md), and the rule is the
+#: best of :data:`AUTO_WIDTHS` at the node count chosen on every arm checked.
+WIDTH_GAIN = 1.5
 #: The floor ``m="auto"`` aims for on joint ``i``: ``FLOOR_FRACTION`` of its reference's
 #: half-excursion, at most ``FLOOR_CAP`` rad (m), after ``FLOOR_HORIZON`` s of learning.
 FLOOR_FRACTION, FLOOR_CAP, FLOOR_HORIZON = 5e-3, 2.5e-4, 300.0
@@ -177,10 +186,10 @@ def default_gains(
       ``K2_i <- K2_i * f^(u_i^2 / max_j u_j^2)`` with ``f = (1 - lambda) / (1 - stiffness)``
       (at most 4 at a time), as long as the sampled-loop cap allows it (``K1`` follows the
       new slowest mode); past the cap, the ``K1`` of those joints goes up by ``f`` instead,
-      each at most ``0.05 / dt`` and half its own rate ``K2_i / max_t M_ii``, so ``K1`` is
-      then no longer the same on every joint. With ``stiffness = 0.5`` gravity takes at most half of the feedback's
-      stiffness; every registered arm has at least 0.48 with the inertia rule alone, and a
-      hobby-servo arm and an arm of mixed axes had -0.17 and -0.42.
+      each at most ``0.05 / dt`` and half its own rate ``K2_i / max_t M_ii``, so ``K1`` then
+      differs between joints. With ``stiffness = 0.5`` gravity takes at most
+      half of the feedback's stiffness; every registered arm has at least 0.48 with the
+      inertia rule alone, and a hobby-servo arm and an arm of mixed axes had -0.17 and -0.42.
 
     Parameters
     ----------
@@ -506,13 +515,16 @@ def auto_nodes(
     n_init: int = 10,
     target: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float, Capacity]:
-    """The fewest K-means nodes whose predicted floor is below the target (``m="auto"``).
+    """The fewest K-means nodes, with their width, whose predicted floor is below the target
+    (``m="auto"``, ``sigma="auto"``).
 
     For each ``m`` of :data:`AUTO_M` within the cost cap :data:`AUTO_BUDGET`: K-means over the
-    samples ``Z``, the width of :func:`default_sigma`, and the capacity check
-    (:func:`rbfnn.capacity.capacity`) at :data:`FLOOR_HORIZON` s of learning. The first ``m``
-    whose floor is at most ``target`` on every joint is taken; if none is, the one with the
-    lowest floor relative to the target.
+    samples ``Z``, and the capacity check (:func:`rbfnn.capacity.capacity`) at
+    :data:`FLOOR_HORIZON` s of learning, with the default learning rate of each width, at the
+    widths :data:`AUTO_WIDTHS` times :func:`default_sigma`. The rule's width is kept unless
+    another one's floor is :data:`WIDTH_GAIN` times lower. The first ``m`` whose floor is at
+    most ``target`` on every joint is taken; if none is, the one with the lowest floor relative
+    to the target.
 
     Parameters
     ----------
@@ -530,7 +542,7 @@ def auto_nodes(
     rate : float, optional
         ``rho`` of :func:`default_gamma`, 1/s.
     sigma : float, optional
-        The width of every node set; default :func:`default_sigma` of each.
+        The width of every node set; default: chosen as above.
     seed, n_init : int
         K-means ``random_state`` and restarts.
     target : numpy.ndarray, shape (nv,), optional
@@ -550,13 +562,20 @@ def auto_nodes(
     best = None
     for m in ms or [len(Z)]:  # fewer samples than DEFAULT_M: a node on each
         C = kmeans_centers(Z, m, seed=seed, n_init=n_init)
-        width = default_sigma(C) if sigma is None else sigma
-        g = gamma
-        if g is None:
-            g = default_gamma(K2, rate, m=m, energy=feature_energy(C, width, Z), dt=dt)
-        cap = capacity(robot, trajectory, C, width, dt, K1, K2, gamma=g,
-                       horizon=FLOOR_HORIZON, fit=fit)  # fmt: skip
-        score = float(np.max(cap.floor / target))
+        rule = default_sigma(C) if sigma is None else sigma
+        widths = [f * rule for f in AUTO_WIDTHS] if sigma is None else [sigma]
+        checks = []
+        for width in widths:
+            g = gamma
+            if g is None:
+                g = default_gamma(K2, rate, m=m, energy=feature_energy(C, width, Z), dt=dt)
+            cap = capacity(robot, trajectory, C, width, dt, K1, K2, gamma=g,
+                           horizon=FLOOR_HORIZON, fit=fit)  # fmt: skip
+            checks.append((float(np.max(cap.floor / target)), width, cap))
+        score, width, cap = next(c for c in checks if c[1] == rule)
+        other = min(checks, key=lambda c: c[0])
+        if other[0] * WIDTH_GAIN <= score:  # clearly better than the rule's
+            score, width, cap = other
         if best is None or score < best[0]:
             best = (score, C, width, cap)
         if score <= 1.0:

@@ -83,10 +83,11 @@ class RBFNN(PDController):
     m : int or "auto"
         Number of K-means nodes (paper: 20). ``"auto"`` (default): the fewest of
         :data:`rbfnn.defaults.AUTO_M` whose predicted tracking floor (the capacity check,
-        :func:`rbfnn.defaults.auto_nodes`) is below :func:`rbfnn.defaults.floor_target`, with
-        the width of ``sigma="auto"``.
+        :func:`rbfnn.defaults.auto_nodes`) is below :func:`rbfnn.defaults.floor_target`.
     sigma : float or "auto"
-        Gaussian width (paper: 1.1). ``"auto"``: the scheme's rule,
+        Gaussian width (paper: 1.1). ``"auto"`` with ``m="auto"``: the width the same check
+        chose with the nodes (the spacing rule, unless another width predicts a floor
+        :data:`rbfnn.defaults.WIDTH_GAIN` times lower). Otherwise ``"auto"`` is the scheme's rule,
         :func:`rbfnn.nodes.scheme_sigma` (the node spacing for K-means and an array; at least
         the orbit's distance from the nodes for the box-filling schemes).
     gamma : float, array_like of shape (nv,), or "auto"
@@ -222,6 +223,7 @@ class RBFNN(PDController):
 
         p = 3 * robot.nv
         known = self._knowledge
+        chosen = None  # the width m="auto" chose with its nodes
         # At high control rates a period holds millions of near-duplicate ticks: K-means and the
         # width rules see every stride-th of them, at most KMEANS_MAX_SAMPLES.
         _, Z = sample_zd(
@@ -238,7 +240,7 @@ class RBFNN(PDController):
             if self.centers == "kmeans" and _is_auto(self.m):
                 width = None if _is_auto(self.sigma) else float(self.sigma)
                 given = None if _is_auto(self.gamma) else self._gamma(robot)
-                c, _, self.capacity_ = auto_nodes(
+                c, chosen, self.capacity_ = auto_nodes(
                     robot, trajectory, dt, Z, self.K1_, self.K2_, given,
                     rate=self.gamma_rate, sigma=width, seed=self.seed, n_init=self.n_init,
                 )  # fmt: skip
@@ -269,6 +271,8 @@ class RBFNN(PDController):
         self.centers_ = c
         if _is_auto(self.sigma) and known is not None:
             self.sigma_ = known.sigma
+        elif _is_auto(self.sigma) and chosen is not None:
+            self.sigma_ = chosen
         elif _is_auto(self.sigma) and isinstance(self.centers, str):
             self.sigma_ = scheme_sigma(c, Z, self.centers)
         elif _is_auto(self.sigma):
