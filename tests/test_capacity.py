@@ -88,14 +88,15 @@ def test_predicted_floor_matches_a_run_of_the_fitted_network(setup):
 
 
 def test_auto_nodes_grow_until_the_predicted_floor_meets_the_target(setup):
-    from rbfnn.defaults import DEFAULT_M, auto_nodes, default_gamma, floor_target
+    from rbfnn.defaults import AUTO_WIDTHS, DEFAULT_M, auto_nodes, floor_target
+    from rbfnn.nodes import default_sigma
 
     robot, traj, ctrl, _ = setup
     _, Z = sample_zd(traj, DT)
-    gamma = default_gamma(ctrl.K2_)
-    args = (robot, traj, DT, Z, ctrl.K1_, ctrl.K2_, gamma)
-    C, _, cap = auto_nodes(*args, n_init=1)
+    args = (robot, traj, DT, Z, ctrl.K1_, ctrl.K2_)
+    C, width, cap = auto_nodes(*args, n_init=1)
     assert len(C) == DEFAULT_M and np.all(cap.floor <= floor_target(traj))
+    assert any(np.isclose(width, f * default_sigma(C)) for f in AUTO_WIDTHS)
     tight = 0.5 * cap.floor.max()
     C2, _, cap2 = auto_nodes(*args, n_init=1, target=np.full(2, tight))
     assert len(C2) > DEFAULT_M and cap2.floor.max() < cap.floor.max()
