@@ -198,3 +198,40 @@ def test_gains_leave_half_the_static_stiffness_to_the_feedback():
     for got, inertia_only in zip(default_gains(ur5, traj5, DT),
                                  default_gains(ur5, traj5, DT, stiffness=-np.inf)):  # fmt: skip
         np.testing.assert_array_equal(got, inertia_only)  # ample stiffness: untouched
+
+
+PENDULUM = """<robot name="inverted">
+  <link name="base"/>
+  <link name="arm">
+    <inertial><origin xyz="0 0 0.2"/><mass value="1"/>
+      <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+  </link>
+  <joint name="hinge" type="revolute"><parent link="base"/><child link="arm"/>
+    <axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="50" velocity="5"/></joint>
+</robot>
+"""
+
+
+@pytest.mark.parametrize("share, falls", [(0.8, True), (1.25, False)])
+def test_static_stiffness_bound_on_an_inverted_pendulum(tmp_path, share, falls):
+    """An upright pendulum (m g l = 1.96 N m/rad) under MBFF's exact feedforward, started 0.01
+    rad off: its error obeys M e'' + K2 e' + (K1 K2 - m g l) e = 0, which grows past the bound
+    K1 K2 = m g l and decays above it, as the stiffness rule of default_gains assumes."""
+    from rbfnn.defaults import _weakest_stiffness
+    from rbfnn.trajectories import Sinusoid
+
+    urdf = tmp_path / "inverted.urdf"
+    urdf.write_text(PENDULUM)
+    robot = rbfnn.robots.load(str(urdf))
+    traj = Sinusoid(amplitude=[0.01], omega=1.0, offset=[0.05])
+    mgl = 1.0 * 9.81 * 0.2
+    q, v, a = traj.evaluate(np.array([0.0]))
+    H = robot.rnea_stiffness(robot.configuration(q[0]), v[0], a[0])
+    assert H[0, 0] == pytest.approx(-mgl * np.cos(0.05), rel=1e-9)
+    K1, K2 = share * mgl / 0.5, 0.5
+    lam, _ = _weakest_stiffness(np.array([K1 * K2]), [H])
+    assert (lam < 0) == falls
+    res = rbfnn.simulate(robot, rbfnn.MBFF(K1=K1, K2=K2), traj, duration=8.0, control_dt=DT,
+                         q0=robot.configuration(q[0] + 0.01), on_divergence="return")  # fmt: skip
+    err = np.abs(res.e[:, 0])
+    assert (err[-1] > 0.3) == falls and (err[-1] < 1e-3) == (not falls)
