@@ -79,23 +79,33 @@ def run(cfg: dict, progress) -> dict:
     return out
 
 
-def call_times(robot: str, m: int | None, calls: int = 2000) -> tuple[float, float]:
-    """p50 and p99 of one RBFNN-O call ``ctrl(t, q, v, q_d, v_d, a_d)`` on ``robot``, us."""
+def call_times(
+    robot: str, m: int | None, calls: int = 2000, bursts: int = 11
+) -> dict[str, tuple[float, float]]:
+    """p50 and p99 of one RBFNN-O call ``ctrl(t, q, v, q_d, v_d, a_d)`` on ``robot``, us, and of
+    Pinocchio's ABA at the same state timed beside it: the medians over ``bursts`` bursts of
+    ``calls`` calls each (a burst that the shared machine interrupts moves one sample)."""
     params = {} if m is None else {"m": m, "n_init": 1}
     exp = build(ExperimentConfig(robot=robot, controller="rbfnn-o", duration=1.0, params=params))
-    c = exp.controller
-    c.setup(exp.robot, exp.trajectory, exp.config.control_dt)
+    c, r = exp.controller, exp.robot
+    c.setup(r, exp.trajectory, exp.config.control_dt)
     c.reset()
     t = np.arange(calls + 200) * exp.config.control_dt
     q, v, a = exp.trajectory.evaluate(t)
-    qc = exp.robot.configuration(q)
-    times = np.empty(len(t))
-    for k in range(len(t)):
-        t0 = time.perf_counter_ns()
-        c(t[k], qc[k], v[k], q[k], v[k], a[k])
-        times[k] = time.perf_counter_ns() - t0
-    d = times[200:] / 1e3
-    return float(np.percentile(d, 50)), float(np.percentile(d, 99))
+    qc = r.configuration(q)
+    tau = np.zeros(r.nv)
+    stats: dict[str, list] = {"controller": [], "aba": []}
+    for _ in range(bursts):
+        own, aba = np.empty(len(t)), np.empty(len(t))
+        for k in range(len(t)):
+            t0 = time.perf_counter_ns()
+            c(t[k], qc[k], v[k], q[k], v[k], a[k])
+            t1 = time.perf_counter_ns()
+            r.aba(qc[k], v[k], tau)
+            own[k], aba[k] = t1 - t0, time.perf_counter_ns() - t1
+        for name, d in (("controller", own), ("aba", aba)):
+            stats[name].append(np.percentile(d[200:] / 1e3, [50, 99]))
+    return {k: tuple(float(x) for x in np.median(v, axis=0)) for k, v in stats.items()}
 
 
 def reach(d: dict) -> int | None:
@@ -250,9 +260,11 @@ def main(argv: list[str] | None = None) -> int:
         cap = AUTO_BUDGET // 21
         chosen, capped = call_times("panda", panda["m"]), call_times("panda", cap)
         text += (
-            f"\nRBFNN-O's call on Panda (p50 / p99, us): {chosen[0]:.1f} / {chosen[1]:.1f} at "
-            f"the m = {panda['m']} chosen, {capped[0]:.1f} / {capped[1]:.1f} at the cap "
-            f"m = {cap}.\n"
+            "\nRBFNN-O's call on Panda (p50 / p99, us, medians of 11 bursts of 2000 calls): "
+            f"{chosen['controller'][0]:.1f} / {chosen['controller'][1]:.1f} at the m = "
+            f"{panda['m']} chosen, {capped['controller'][0]:.1f} / {capped['controller'][1]:.1f} "
+            f"at the cap m = {cap}; Pinocchio's ABA alone, timed beside it: "
+            f"{chosen['aba'][0]:.1f} / {chosen['aba'][1]:.1f}.\n"
         )
         r["panda_call_us"] = {"chosen": chosen, "cap": capped}
     write_text(out / "results.md", text)
