@@ -84,9 +84,10 @@ AUTO_BUDGET = 160 * 21
 #: (:func:`rbfnn.nodes.default_sigma`).
 AUTO_WIDTHS = (0.75, 1.0, 1.5)
 #: Another width replaces the spacing rule only where its predicted floor is this many times
-#: lower: the prediction holds to within about that factor (docs/arms.md), and the rule is the
-#: best of :data:`AUTO_WIDTHS` at the node count chosen on every arm checked.
-WIDTH_GAIN = 1.5
+#: lower. The measured MATE is 0.9 to 3.3 times the predicted floor on the arms of
+#: docs/arms.md, so a smaller predicted gain is within the prediction's error: on the paper
+#: arm, 1.5 times the rule predicted a 2.2 times lower floor and measured 1.2 times higher.
+WIDTH_GAIN = 3.0
 #: The floor ``m="auto"`` aims for on joint ``i``: ``FLOOR_FRACTION`` of its reference's
 #: half-excursion, at most ``FLOOR_CAP`` rad (m), after ``FLOOR_HORIZON`` s of learning.
 FLOOR_FRACTION, FLOOR_CAP, FLOOR_HORIZON = 5e-3, 2.5e-4, 300.0
