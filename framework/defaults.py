@@ -13,16 +13,21 @@ composite error obeys ``M(q) e2' = -K2 e2 + (model - ff)``:
   so ``a dt`` must stay well below 2 (above it the loop is unstable). :func:`default_gains`
   scales ``K2`` with the inertia each joint moves, then lowers the gains of the joints that
   take part in any mode faster than ``a dt = 0.5`` along the whole trajectory;
-- the composite error's corner ``K1`` stays at half the slowest feedback mode or below: the
+- the composite error's corner ``K1`` is at most half the slowest feedback mode (unless the
+  next rule needs more on a joint): the
   network learns the torque at the desired state, and the ``K1`` terms of the torque it does
   not see must stay small against the feedback (:func:`default_gains`);
+- gravity's stiffness ``d RNEA / dq`` takes at most half of the feedback's ``K1 K2`` anywhere
+  along the reference: where it would take more (a light link above its joint), the gains of
+  the joints involved go up (:func:`default_gains`);
 - the adaptation ``W_i' = Gamma_i S e2_i`` then behaves like a gradient flow whose rates are
   ``(Gamma_i / K2_i)`` times the eigenvalues of the period-averaged ``S S^T``;
   :func:`default_gamma` makes ``Gamma`` proportional to ``K2`` so that every joint learns at
-  the same rate, whatever its inertia, and scales it with ``m / trace(S S^T)`` so that every
+  the same rate, whatever its inertia, and scales it with ``m / trace(mean S S^T)`` so that every
   node learns at the same rate, whatever the node count;
-- the node count follows from the capacity check: ``m="auto"`` takes the fewest nodes whose
-  predicted floor is below a target (:func:`auto_nodes`, :mod:`rbfnn.capacity`);
+- the node count follows from the capacity check: ``m="auto"`` takes the fewest nodes, with
+  their width, whose predicted floor is below a target (:func:`auto_nodes`,
+  :mod:`rbfnn.capacity`);
 - the switching delta-modification must not act on weights of the size the task needs, so
   :func:`default_w0` puts its threshold well above them.
 """
