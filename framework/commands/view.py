@@ -189,8 +189,8 @@ def run(args: argparse.Namespace) -> int:
         from ..viz.api import view
 
         viewer = view(runs, robot, host=args.host, port=args.port, **replay)
-        print("Serving; press Ctrl-C to stop.", flush=True)
-        try:
+        try:  # before the message: a Ctrl-C right after it must still close the viewer
+            print("Serving; press Ctrl-C to stop.", flush=True)
             viewer.wait()
         except KeyboardInterrupt:
             pass

@@ -338,8 +338,8 @@ class Session:
                 if info.note:
                     self._say(f"  ({replay_note(info.note)})")
                 if wait:
-                    self._say("Serving the replay; press Ctrl-C to stop.")
-                    try:
+                    try:  # a Ctrl-C right after the message is the same Ctrl-C
+                        self._say("Serving the replay; press Ctrl-C to stop.")
                         self.viewer.wait()
                     except KeyboardInterrupt:
                         pass
