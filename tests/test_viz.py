@@ -614,7 +614,9 @@ def test_rbfnn_view_serves_until_interrupted(paper, tmp_path):
         assert b"MeshCat.Viewer" in get(m.group(1))
         assert "Serving; press Ctrl-C to stop." in proc.stdout.readline()
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=10) == 0
+        # communicate drains both pipes: a child that writes after the signal cannot block
+        _, err = proc.communicate(timeout=30)
+        assert proc.returncode == 0, err
         with pytest.raises(urllib.error.URLError):
             get(m.group(1), timeout=2)
     finally:
