@@ -599,13 +599,16 @@ def test_report_tables_and_figures_give_each_joint_its_unit():
     assert "<caption>MATE (rad)</caption>" in page and "<caption>MAAE (N m)</caption>" in page
 
 
-def test_rbfnn_view_serves_until_interrupted(paper, tmp_path):
+@pytest.mark.parametrize("started", [signal.SIG_DFL, signal.SIG_IGN])
+def test_rbfnn_view_serves_until_interrupted(paper, tmp_path, started):
+    """Ctrl-C stops it, also when started with SIGINT ignored (a background job of a script)."""
     f = paper[2].save(tmp_path / "run.npz")
     proc = subprocess.Popen(
         [sys.executable, "-m", "rbfnn.cli", "view", str(f), "--host", "127.0.0.2", "--port", "0"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, started),
     )
     try:
         line = proc.stdout.readline()

@@ -153,7 +153,7 @@ def run(args: argparse.Namespace) -> int:
     from ..io import prepare_output_options
     from ..result import Result
     from ..viz.replay import as_results, resolve_robot
-    from .viewer import cli_warnings, replay_note
+    from .viewer import cli_warnings, honour_ctrl_c, replay_note
 
     prepare_output_options(args, "html", "report")  # before the replay is built (slow)
     files = result_files(args.results)
@@ -189,6 +189,7 @@ def run(args: argparse.Namespace) -> int:
         from ..viz.api import view
 
         viewer = view(runs, robot, host=args.host, port=args.port, **replay)
+        honour_ctrl_c()
         try:  # before the message: a Ctrl-C right after it must still close the viewer
             print("Serving; press Ctrl-C to stop.", flush=True)
             viewer.wait()

@@ -145,6 +145,19 @@ def replay_note(note: str, *, window: str = "--view-window", speed: str = "--vie
     )
 
 
+def honour_ctrl_c() -> None:
+    """Make SIGINT raise KeyboardInterrupt while a command serves "until Ctrl-C".
+
+    A shell without job control starts background commands with SIGINT ignored, and Python then
+    leaves it ignored: ``rbfnn view DIR &`` from a script could not be stopped by
+    ``kill -INT``. The serving commands ask for Ctrl-C, so they take it back.
+    """
+    import signal
+
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 @contextmanager
 def cli_warnings() -> Iterator[None]:
     """Show every viewer warning as one ``rbfnn: warning: ...`` line on stderr, while inside.
@@ -338,6 +351,7 @@ class Session:
                 if info.note:
                     self._say(f"  ({replay_note(info.note)})")
                 if wait:
+                    honour_ctrl_c()
                     try:  # a Ctrl-C right after the message is the same Ctrl-C
                         self._say("Serving the replay; press Ctrl-C to stop.")
                         self.viewer.wait()
