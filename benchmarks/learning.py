@@ -23,8 +23,9 @@ default learning rate (:func:`rbfnn.defaults.default_rate`, which keeps each nod
 whatever ``m``) and once at the constant ``rho = 2`` 1/s: the periods to come within twice the
 final MATE, and the final MATE, side by side.
 
-The controller's time per call (p50 and p99 over 2000 calls, us) is measured on Panda at the
-node count chosen, and at the cost cap (:data:`rbfnn.defaults.AUTO_BUDGET`).
+The controller's time per call (p50 and p99, us, the medians over 11 bursts of 2000 calls) is
+measured on Panda at the node count chosen and at the cost cap
+(:data:`rbfnn.defaults.AUTO_BUDGET`), with Pinocchio's ABA timed beside it.
 """
 
 from __future__ import annotations

@@ -41,6 +41,7 @@ import numpy as np
 from rbfnn.trajectories.limits import reference_torques, sample_period
 
 from .capacity import Capacity, capacity, fit_samples
+from .errors import ParameterError
 from .nodes import default_sigma, kmeans_centers
 from .rbf import GaussianRBF
 
@@ -192,10 +193,13 @@ def default_gains(
       ``K2_i <- K2_i * f^(u_i^2 / max_j u_j^2)`` with ``f = (1 - lambda) / (1 - stiffness)``
       (at most 4 at a time), as long as the sampled-loop cap allows it (``K1`` follows the
       new slowest mode); past the cap, the ``K1`` of those joints goes up by ``f`` instead,
-      each at most ``0.05 / dt`` and half its own rate ``K2_i / max_t M_ii``, so ``K1`` then
+      each at most ``0.05 / dt`` and half its own rate ``K2_i / max_t M_ii`` (with the ``K2``
+      of the inertia rule and the cap), so ``K1`` then
       differs between joints. With ``stiffness = 0.5`` gravity takes at most
       half of the feedback's stiffness; every registered arm has at least 0.48 with the
-      inertia rule alone, and a hobby-servo arm and an arm of mixed axes had -0.17 and -0.42.
+      inertia rule alone, and a hobby-servo arm and an arm of mixed axes have -0.17 and -0.42.
+      Where neither gain can go up further, the rule stops short of ``stiffness`` (after at
+      most 50 steps); a faster control rate leaves more room.
 
     Parameters
     ----------
@@ -222,6 +226,11 @@ def default_gains(
     K1, K2 : numpy.ndarray, shape (nv,)
         In 1/s and N m s/rad.
     """
+    if not -np.inf <= stiffness < 1.0:
+        raise ParameterError(
+            f"The 'stiffness' parameter of default_gains must be below 1 (the share of the "
+            f"feedback's stiffness left after gravity's). Got {stiffness!r} instead."
+        )
     Ms = _inertias(robot, trajectory, samples)
     inv = [np.linalg.inv(M) for M in Ms]
     K2 = bandwidth * np.max([np.diag(M) for M in Ms], axis=0)
@@ -256,7 +265,7 @@ def default_gains(
                 robot, trajectory, K2, samples=samples)))  # fmt: skip
             continue
         # The sampled loop allows no more K2 there: raise those joints' K1, each at most
-        # 0.05 / dt and half its own feedback rate.
+        # 0.05 / dt and half its own feedback rate before this rule.
         top = np.minimum(0.05 / dt, sliding * own)
         raised = np.minimum(K1 * f, np.maximum(K1, top))
         if np.allclose(raised, K1):
@@ -578,7 +587,7 @@ def auto_nodes(
             cap = capacity(robot, trajectory, C, width, dt, K1, K2, gamma=g,
                            horizon=FLOOR_HORIZON, fit=fit)  # fmt: skip
             checks.append((float(np.max(cap.floor / target)), width, cap))
-        score, width, cap = next(c for c in checks if c[1] == rule)
+        score, width, cap = next((c for c in checks if c[1] == rule), checks[0])
         other = min(checks, key=lambda c: c[0])
         if other[0] * WIDTH_GAIN <= score:  # clearly better than the rule's
             score, width, cap = other

@@ -593,7 +593,8 @@ def node_report(
     centers : array_like, shape (m, 3n)
     sigma : float, optional
         Gaussian width; default :func:`default_sigma` of the nodes (the width
-        RBFNN would use with ``sigma="auto"``).
+        RBFNN uses with ``sigma="auto"`` and an explicit ``m``; with ``m="auto"`` it keeps
+        it unless the capacity check finds a clearly better one).
     kind : str
         A label for the report.
     samples : int

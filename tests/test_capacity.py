@@ -191,6 +191,7 @@ def test_gains_leave_half_the_static_stiffness_to_the_feedback():
     K1, K2 = default_gains(robot, traj, DT)
     assert _weakest(robot, traj, K1 * K2) >= 0.5 - 1e-3
     assert closed_loop_rate(robot, traj, K2) <= 0.5 / DT * (1 + 1e-6)
+    assert np.all(K1 <= 0.05 / DT + 1e-9) and K1.max() > K1.min()  # raised on some joints
     K1o, K2o = default_gains(robot, traj, DT, stiffness=-np.inf)
     assert _weakest(robot, traj, K1o * K2o) < 0
     ur5 = rbfnn.robots.load("ur5")
@@ -235,3 +236,30 @@ def test_static_stiffness_bound_on_an_inverted_pendulum(tmp_path, share, falls):
                          q0=robot.configuration(q[0] + 0.01), on_divergence="return")  # fmt: skip
     err = np.abs(res.e[:, 0])
     assert (err[-1] > 0.3) == falls and (err[-1] < 1e-3) == (not falls)
+
+
+def test_auto_width_replaces_the_rule_only_for_a_clear_gain(setup, monkeypatch):
+    """On the paper arm 1.5 times the spacing rule predicts a floor about 2.2 times lower:
+    below WIDTH_GAIN = 3 the controller keeps the rule; with the gain lowered to 1 it takes the
+    wider width, the one auto_nodes reports."""
+    import rbfnn.defaults as defaults
+    from rbfnn.nodes import default_sigma
+
+    robot, traj, _, _ = setup
+    kept = rbfnn.RBFNN().setup(robot, traj, DT)
+    assert kept.sigma_ == pytest.approx(default_sigma(kept.centers_))
+    monkeypatch.setattr(defaults, "WIDTH_GAIN", 1.0)
+    wider = rbfnn.RBFNN().setup(robot, traj, DT)
+    assert wider.sigma_ == pytest.approx(1.5 * default_sigma(wider.centers_))
+    _, Z = sample_zd(traj, DT)
+    _, width, _ = defaults.auto_nodes(robot, traj, DT, Z, wider.K1_, wider.K2_)
+    assert wider.sigma_ == pytest.approx(width)
+
+
+def test_stiffness_share_must_be_below_one(setup):
+    from rbfnn.defaults import default_gains
+    from rbfnn.errors import ParameterError
+
+    robot, traj, _, _ = setup
+    with pytest.raises(ParameterError, match="'stiffness' parameter of default_gains"):
+        default_gains(robot, traj, DT, stiffness=1.0)

@@ -148,8 +148,8 @@ def replay_note(note: str, *, window: str = "--view-window", speed: str = "--vie
 def honour_ctrl_c() -> None:
     """Make SIGINT raise KeyboardInterrupt while a command serves "until Ctrl-C".
 
-    A shell without job control starts background commands with SIGINT ignored, and Python then
-    leaves it ignored: ``rbfnn view DIR &`` from a script could not be stopped by
+    A shell without job control starts background commands with SIGINT ignored, and Python
+    leaves it ignored, so without this ``rbfnn view DIR &`` in a script would not stop on
     ``kill -INT``. The serving commands ask for Ctrl-C, so they take it back.
     """
     import signal

@@ -278,7 +278,8 @@ class PDController(Controller):
         :func:`rbfnn.defaults.default_gains`.
     K2 : float, array_like of shape (nv,), or "auto"
         N m s/rad; the paper's ``K2``. ``"auto"``: scaled by the arm's inertia along the
-        trajectory, see :func:`rbfnn.defaults.default_gains`.
+        trajectory, lowered where the sampled loop needs it and raised where gravity's
+        stiffness needs it, see :func:`rbfnn.defaults.default_gains`.
     """
 
     name = "pd"

@@ -286,7 +286,8 @@ class RBFNN(PDController):
 
     def _gamma(self, robot, Z=None, dt=None) -> np.ndarray:
         """The learning rate ``Gamma`` (nv,): the one given, ``gamma_rate * K2``, or the rule of
-        :func:`rbfnn.defaults.default_gamma`, capped by this network's features along ``Z``."""
+        :func:`rbfnn.defaults.default_gamma` for this network's features along ``Z`` (their
+        count and ``mean |S|^2``, capped by ``max |S|^2``)."""
         if not _is_auto(self.gamma):
             return as_gain(self.gamma, "gamma", "RBFNN", robot.nv, allow_zero=True)
         if self.gamma_rate is not None or Z is None:
