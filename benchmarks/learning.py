@@ -133,12 +133,13 @@ def gains(k1: list[float]) -> str:
     return f"{lo:.3g}" if hi <= lo * (1 + 1e-6) else f"{lo:.3g} to {hi:.3g}"
 
 
+def table(header: str, rows: list[str]) -> str:
+    """A Markdown table: the ``header`` line, its rule and the ``rows``."""
+    return "\n".join([header, "|" + "---|" * (header.count("|") - 1), *rows])
+
+
 def arm_table(r: dict) -> str:
-    lines = [
-        "| arm | nv | m | sigma | Gamma / K2 (1/s) | K1 (1/s) | predicted floor | RBFNN-O MATE "
-        "| PD MATE | PD / RBFNN-O | periods to 2x final | trend | last / best |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
+    lines = []
     for arm, d in r.items():
         o, p = d["rbfnn-o"], d["pd"]
         if not o["MATE"] or not p["MATE"]:
@@ -151,15 +152,15 @@ def arm_table(r: dict) -> str:
             f"| {max(p['MATE']):.2e} | {max(p['MATE']) / max(o['MATE']):.0f} | {reach(o)} "
             f"| {settling(o)} |"
         )
-    return "\n".join(lines)
+    return table(
+        "| arm | nv | m | sigma | Gamma / K2 (1/s) | K1 (1/s) | predicted floor | RBFNN-O MATE "
+        "| PD MATE | PD / RBFNN-O | periods to 2x final | trend | last / best |",
+        lines,
+    )
 
 
 def chain_table(r: dict, chain_s: float) -> str:
-    lines = [
-        f"| chain | seed | m | K1 (1/s) | predicted floor | MATE after 300 s | MATE after "
-        f"{chain_s:.0f} s | PD MATE | trend | last / best |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-    ]
+    lines = []
     for (n, seed), d in r.items():
         o, p = d["rbfnn-o"], d["pd"]
         if not o["MATE"]:
@@ -170,15 +171,15 @@ def chain_table(r: dict, chain_s: float) -> str:
             f"| {at(o, 300.0):.2e} | {max(o['MATE']):.2e} | {max(p['MATE']):.2e} "
             f"| {settling(o)} |"
         )
-    return "\n".join(lines)
+    return table(
+        f"| chain | seed | m | K1 (1/s) | predicted floor | MATE after 300 s | MATE after "
+        f"{chain_s:.0f} s | PD MATE | trend | last / best |",
+        lines,
+    )
 
 
 def m_table(r: dict) -> str:
-    lines = [
-        "| arm | m | default rho (1/s) | periods to 2x final | MATE | periods at rho = 2 "
-        "| MATE at rho = 2 |",
-        "|---|---|---|---|---|---|---|",
-    ]
+    lines = []
     for (arm, m), d in r.items():
         o, c = d["rule"], d["constant"]
         if not o["MATE"] or not c["MATE"]:
@@ -188,7 +189,11 @@ def m_table(r: dict) -> str:
             f"| {arm} | {m} | {min(o['rate']):.3g} | {reach(o)} | {max(o['MATE']):.2e} "
             f"| {reach(c)} | {max(c['MATE']):.2e} |"
         )
-    return "\n".join(lines)
+    return table(
+        "| arm | m | default rho (1/s) | periods to 2x final | MATE | periods at rho = 2 "
+        "| MATE at rho = 2 |",
+        lines,
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -134,7 +134,12 @@ def excitation(S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def learned_weights(
-    S: np.ndarray, tau: np.ndarray, rho: ArrayLike | None = None, horizon: float = np.inf
+    S: np.ndarray,
+    tau: np.ndarray,
+    rho: ArrayLike | None = None,
+    horizon: float = np.inf,
+    *,
+    eig: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """The weights the averaged learning law reaches from zero after ``horizon`` s.
 
@@ -148,6 +153,8 @@ def learned_weights(
         ``Gamma_i / K2_i`` per joint, 1/s; needed for a finite ``horizon``.
     horizon : float
         s; ``inf`` gives the minimum-norm least-squares fit ``W*``.
+    eig : (numpy.ndarray, numpy.ndarray), optional
+        :func:`excitation` of ``S``, computed before.
 
     Returns
     -------
@@ -157,7 +164,7 @@ def learned_weights(
         return np.linalg.lstsq(S, tau, rcond=None)[0]
     if rho is None:
         raise ParameterError("learned_weights needs 'rho' (Gamma / K2) for a finite horizon.")
-    lam, V = excitation(S)
+    lam, V = excitation(S) if eig is None else eig
     b = V.T @ (S.T @ tau / len(S))  # (m, nv) in the eigenbasis
     x = np.outer(lam, np.asarray(rho, dtype=float) * horizon)  # (m, nv)
     # (1 - exp(-rho lambda t)) / lambda, which tends to rho t as lambda -> 0.
@@ -240,11 +247,12 @@ def capacity(
     Z, tau = fit if fit is not None else fit_samples(robot, trajectory, dt, samples)
     S = GaussianRBF(centers, sigma)(Z)
     rho = None if gamma is None else np.asarray(gamma, dtype=float) / K2
-    W = learned_weights(S, tau, rho, horizon)
+    eig = excitation(S)
+    W = learned_weights(S, tau, rho, horizon, eig=eig)
     r = tau - S @ W
     q, _, _ = sample_period(trajectory, INERTIA_SAMPLES)
     M_bar = np.mean([robot.mass_matrix(c) for c in robot.configuration(q)], axis=0)
-    lam, _ = excitation(S)
+    lam = eig[0]
     return Capacity(
         residual=np.sqrt(np.mean(r**2, axis=0)),
         residual_max=np.abs(r).max(axis=0),

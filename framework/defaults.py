@@ -104,16 +104,18 @@ def _inertias(robot: Robot, trajectory: PeriodicTrajectory, samples: int) -> lis
     return [robot.mass_matrix(c) for c in robot.configuration(q)]
 
 
+def _modes(inv: list[np.ndarray], K2: np.ndarray) -> list[np.ndarray]:
+    """The decay rates of ``K2 e2`` at each inverse inertia ``inv``, ascending, 1/s."""
+    k = np.sqrt(np.asarray(K2, dtype=float))
+    # eig(M^-1 K2) = eig(K2^1/2 M^-1 K2^1/2), a symmetric matrix.
+    return [np.linalg.eigvalsh(Mi * k[:, None] * k[None, :]) for Mi in inv]
+
+
 def _feedback_modes(
     robot: Robot, trajectory: PeriodicTrajectory, K2: np.ndarray, samples: int
 ) -> list[np.ndarray]:
     """The decay rates of ``K2 e2`` at each sample of the trajectory, ascending, 1/s."""
-    k = np.sqrt(np.asarray(K2, dtype=float))
-    # eig(M^-1 K2) = eig(K2^1/2 M^-1 K2^1/2), a symmetric matrix.
-    return [
-        np.linalg.eigvalsh(np.linalg.inv(M) * k[:, None] * k[None, :])
-        for M in _inertias(robot, trajectory, samples)
-    ]
+    return _modes([np.linalg.inv(M) for M in _inertias(robot, trajectory, samples)], K2)
 
 
 def closed_loop_rate(
@@ -233,7 +235,8 @@ def default_gains(
         )
     Ms = _inertias(robot, trajectory, samples)
     inv = [np.linalg.inv(M) for M in Ms]
-    K2 = bandwidth * np.max([np.diag(M) for M in Ms], axis=0)
+    peak_inertia = np.max([np.diag(M) for M in Ms], axis=0)
+    K2 = bandwidth * peak_inertia
     limit = stability / dt
     for _ in range(200):
         k = np.sqrt(K2)
@@ -249,9 +252,12 @@ def default_gains(
     q, v, a = sample_period(trajectory, samples)
     H = [robot.rnea_stiffness(c, vk, ak) for c, vk, ak in zip(robot.configuration(q), v, a)]
     H = [0.5 * (h + h.T) for h in H]
-    slowest = slowest_mode(robot, trajectory, K2, samples=samples)
-    K1 = np.full(robot.nv, min(k1, 0.05 / dt, sliding * slowest))
-    own = K2 / np.max([np.diag(M) for M in Ms], axis=0)  # each joint's own feedback rate
+
+    def k1_cap(K2: np.ndarray) -> float:  # the K1 rule above, at these K2
+        return min(k1, 0.05 / dt, sliding * min(float(w[0]) for w in _modes(inv, K2)))
+
+    K1 = np.full(robot.nv, k1_cap(K2))
+    own = K2 / peak_inertia  # each joint's own feedback rate
     for _ in range(50):
         lam, u = _weakest_stiffness(K1 * K2, H)
         if lam >= stiffness:
@@ -259,10 +265,9 @@ def default_gains(
         share = u**2 / np.max(u**2)
         f = min(4.0, (1.0 - lam) / (1.0 - stiffness)) ** share
         raised = K2 * f
-        if closed_loop_rate(robot, trajectory, raised, samples=samples) <= limit * (1 + 1e-9):
+        if max(float(w[-1]) for w in _modes(inv, raised)) <= limit * (1 + 1e-9):
             K2 = raised
-            K1 = np.maximum(K1, min(k1, 0.05 / dt, sliding * slowest_mode(
-                robot, trajectory, K2, samples=samples)))  # fmt: skip
+            K1 = np.maximum(K1, k1_cap(K2))
             continue
         # The sampled loop allows no more K2 there: raise those joints' K1, each at most
         # 0.05 / dt and half its own feedback rate before this rule.
@@ -579,14 +584,12 @@ def auto_nodes(
         C = kmeans_centers(Z, m, seed=seed, n_init=n_init)
         rule = default_sigma(C) if sigma is None else sigma
         widths = [f * rule for f in AUTO_WIDTHS] if sigma is None else [sigma]
-        checks = []
-        for width in widths:
-            g = gamma
-            if g is None:
-                g = default_gamma(K2, rate, m=m, energy=feature_energy(C, width, Z), dt=dt)
-            cap = capacity(robot, trajectory, C, width, dt, K1, K2, gamma=g,
-                           horizon=FLOOR_HORIZON, fit=fit)  # fmt: skip
-            checks.append((float(np.max(cap.floor / target)), width, cap))
+        checks = [
+            (float(np.max(cap.floor / target)), width, cap)
+            for width, cap in _width_checks(
+                robot, trajectory, C, widths, dt, K1, K2, Z, FLOOR_HORIZON, fit, gamma, rate
+            )  # fmt: skip
+        ]
         score, width, cap = next((c for c in checks if c[1] == rule), checks[0])
         other = min(checks, key=lambda c: c[0])
         if other[0] * WIDTH_GAIN <= score:  # clearly better than the rule's
@@ -638,11 +641,23 @@ def best_width(
     list of (float, Capacity)
     """
     fit = fit_samples(robot, trajectory, dt) if fit is None else fit
+    widths = [f * rule for f in WIDTH_SWEEP]
+    out = _width_checks(robot, trajectory, centers, widths, dt, K1, K2, Z, horizon, fit)
+    return sorted(out, key=lambda wc: float(wc[1].floor.max()))
+
+
+def _width_checks(
+    robot, trajectory, centers, widths, dt, K1, K2, Z, horizon, fit, gamma=None, rate=None
+) -> list[tuple[float, Capacity]]:
+    """The capacity check of ``centers`` at each of ``widths`` after ``horizon`` s, with
+    ``gamma`` or else the default learning rate of that width (``rate``, if given)."""
     out = []
-    for f in WIDTH_SWEEP:
-        width = f * rule
-        gamma = default_gamma(K2, m=len(centers), energy=feature_energy(centers, width, Z), dt=dt)
-        cap = capacity(robot, trajectory, centers, width, dt, K1, K2, gamma=gamma,
+    for width in widths:
+        g = gamma
+        if g is None:
+            energy = feature_energy(centers, width, Z)
+            g = default_gamma(K2, rate, m=len(centers), energy=energy, dt=dt)
+        cap = capacity(robot, trajectory, centers, width, dt, K1, K2, gamma=g,
                        horizon=horizon, fit=fit)  # fmt: skip
         out.append((width, cap))
-    return sorted(out, key=lambda wc: float(wc[1].floor.max()))
+    return out

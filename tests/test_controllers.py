@@ -186,7 +186,7 @@ def test_kmeans_sees_at_most_kmeans_max_samples(paper_robot, paper_traj, monkeyp
         seen.append(np.array(Z))
         return kmeans_centers(Z, m, **kw)
 
-    monkeypatch.setattr(mod, "kmeans_centers", spy)
+    monkeypatch.setattr(sys.modules["rbfnn.nodes"], "kmeans_centers", spy)  # place_nodes
     # Below the cap: every tick of the period.
     rbfnn.RBFNN(m=5, n_init=1).setup(paper_robot, paper_traj, 0.01)
     assert len(seen[-1]) == 628

@@ -22,12 +22,10 @@ from ..errors import ParameterError
 from ..nodes import (
     KMEANS_MAX_SAMPLES,
     NODE_SCHEMES,
-    box_centers,
-    default_sigma,
-    kmeans_centers,
     lattice_centers,
     lattice_levels_for,
     network_input,
+    place_nodes,
     sample_zd,
     scheme_sigma,
 )
@@ -251,16 +249,15 @@ class RBFNN(PDController):
                     c = lattice_centers(levels)
                 else:
                     c = lattice_centers(lv, p)
-            elif self.centers == "kmeans":
-                if self.m > len(Z):
+            else:  # m nodes by K-means, at random or by a Latin hypercube
+                m = DEFAULT_M if _is_auto(self.m) else self.m
+                if self.centers == "kmeans" and m > len(Z):
                     raise ParameterError(
-                        f"The 'm' parameter of RBFNN ({self.m} nodes) exceeds the {len(Z)} samples "
+                        f"The 'm' parameter of RBFNN ({m} nodes) exceeds the {len(Z)} samples "
                         "of Z_d used for K-means; use fewer nodes or more samples."
                     )
-                c = kmeans_centers(Z, self.m, seed=self.seed, n_init=self.n_init)
-            else:  # m nodes at random or by a Latin hypercube
-                m = DEFAULT_M if _is_auto(self.m) else self.m
-                c = box_centers(Z, m, self.centers, seed=self.seed)
+                c = place_nodes(Z, self.centers, m, seed=self.seed, n_init=self.n_init,
+                                owner="RBFNN")  # fmt: skip
         else:
             c = self.centers
         if c.shape[1] != p:
@@ -269,16 +266,15 @@ class RBFNN(PDController):
                 f"robot. Got {c.shape[1]} instead."
             )
         self.centers_ = c
-        if _is_auto(self.sigma) and known is not None:
-            self.sigma_ = known.sigma
-        elif _is_auto(self.sigma) and chosen is not None:
-            self.sigma_ = chosen
-        elif _is_auto(self.sigma) and isinstance(self.centers, str):
-            self.sigma_ = scheme_sigma(c, Z, self.centers)
-        elif _is_auto(self.sigma):
-            self.sigma_ = default_sigma(c)
-        else:
+        if not _is_auto(self.sigma):
             self.sigma_ = float(self.sigma)
+        elif known is not None:
+            self.sigma_ = known.sigma
+        elif chosen is not None:
+            self.sigma_ = chosen
+        else:  # an array of centers takes the spacing rule, as K-means nodes do
+            scheme = self.centers if isinstance(self.centers, str) else "kmeans"
+            self.sigma_ = scheme_sigma(c, Z, scheme)
         self.rbf_ = GaussianRBF(c, self.sigma_)
         self.gamma_ = self._gamma(robot, Z, dt)
         self.w0_ = default_w0(robot, trajectory, self.rbf_.m) if _is_auto(self.w0) else self.w0
