@@ -33,6 +33,7 @@ Lemma 2 states the trade-off these measure; Remark 5 asks the user to choose the
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
@@ -64,6 +65,7 @@ __all__ = [
     "place_nodes",
     "scheme_sigma",
     "default_sigma",
+    "lattice_nearest",
     "nearest_distances",
     "fill_distance",
     "separation_distance",
@@ -337,8 +339,52 @@ def default_sigma(centers: np.ndarray, factor: float = 1.0) -> float:
     c = np.asarray(centers, dtype=float)
     if len(c) < 2:
         return 1.0
-    spacing = float(np.median(nearest_distances(c, c, 2)[:, 1]))
+    nearest = lattice_nearest(c)
+    if nearest is None:
+        nearest = nearest_distances(c, c, 2)[:, 1]
+    spacing = float(np.median(nearest))
     return factor * spacing if spacing > 0 else 1.0
+
+
+def lattice_nearest(centers: np.ndarray) -> np.ndarray | None:
+    """Each node's distance to its nearest other node, when the nodes form a full lattice.
+
+    On the Cartesian product of per-input levels, a node's nearest neighbour is the adjacent
+    level on one input (every other node differs on that input by at least as much), so the
+    distance is the smallest gap to an adjacent level over the inputs: the same numbers a
+    neighbour search gives (the other coordinates are equal, and ``sqrt(d^2) = |d|`` in floating
+    point), in O(m p) instead of a tree search in 3n dimensions (74 s for a 531,441-node
+    lattice in 12-D).
+
+    Parameters
+    ----------
+    centers : numpy.ndarray, shape (m, p)
+
+    Returns
+    -------
+    numpy.ndarray, shape (m,), or None
+        None when the nodes are not a full lattice (K-means, random nodes).
+    """
+    c = np.asarray(centers, dtype=float)
+    axes = []
+    for column in c.T:
+        axes.append(np.unique(column))
+        if math.prod(len(a) for a in axes) > len(c):
+            return None
+    if math.prod(len(a) for a in axes) != len(c):
+        return None
+    index = [np.searchsorted(a, column) for a, column in zip(axes, c.T, strict=True)]
+    shape = tuple(len(a) for a in axes)
+    if len(np.unique(np.ravel_multi_index(index, shape))) != len(c):
+        return None  # repeated nodes: not the product of the levels
+    nearest = np.full(len(c), np.inf)
+    for a, i in zip(axes, index, strict=True):
+        if len(a) < 2:
+            continue
+        gap = np.diff(a)
+        adjacent = np.minimum(np.append(gap, np.inf), np.insert(gap, 0, np.inf))
+        np.minimum(nearest, adjacent[i], out=nearest)
+    return nearest
 
 
 #: Node placements: on the orbit (K-means), on a lattice over the box ``Z_d`` spans, or ``m``

@@ -46,3 +46,26 @@ def test_rbfnn_runs_with_box_nodes(paper_robot, paper_traj, scheme):
     assert res.status == "success" and ctrl.centers_.shape == (15, 6)
     assert ctrl.sigma_ == pytest.approx(scheme_sigma(ctrl.centers_, sample_zd(paper_traj, 1e-2)[1],
                                                      scheme))  # fmt: skip
+
+
+def test_lattice_spacing_equals_the_neighbour_search():
+    """The closed form of a lattice's nearest distances is the tree search's, to the bit."""
+    from rbfnn.nodes import (
+        lattice_centers,
+        lattice_levels_for,
+        lattice_nearest,
+        nearest_distances,
+    )
+
+    rng = np.random.default_rng(3)
+    lattices = [
+        lattice_centers([-1.0, 0.0, 1.0], 6),  # the paper's RBFNN-L
+        lattice_centers(lattice_levels_for(rng.normal(size=(400, 6)) * [3, 1, 2, 0.5, 1, 1], 3)),
+        lattice_centers([np.array([0.0, 0.1, 0.5]), np.array([2.0]), np.array([0, 1, 1.05, 3])]),
+    ]
+    for c in lattices:
+        np.testing.assert_array_equal(lattice_nearest(c), nearest_distances(c, c, 2)[:, 1])
+    # Not a full lattice: K-means-like nodes, a lattice with a node missing or repeated.
+    assert lattice_nearest(rng.normal(size=(40, 6))) is None
+    assert lattice_nearest(lattices[0][:-1]) is None
+    assert lattice_nearest(np.vstack([lattices[0], lattices[0][:1]])) is None
