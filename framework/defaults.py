@@ -34,6 +34,7 @@ composite error obeys ``M(q) e2' = -K2 e2 + (model - ff)``:
 
 from __future__ import annotations
 
+import warnings
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -44,6 +45,7 @@ from .capacity import Capacity, capacity, fit_samples
 from .errors import ParameterError
 from .nodes import default_sigma, kmeans_centers
 from .rbf import GaussianRBF
+from .sampled_loop import LoopLag, loop_matrix, spectral_radius, zoh_step
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -74,6 +76,7 @@ __all__ = [
     "default_adaptation",
     "adaptation_excitation",
     "feedback_rate",
+    "LAG_STEPS",
 ]
 
 #: The fewest K-means nodes ``m="auto"`` gives: the desired trajectory is a closed curve in
@@ -163,6 +166,8 @@ def default_gains(
     sliding: float = 0.5,
     stiffness: float = 0.5,
     samples: int = 64,
+    lag: LoopLag | None = None,
+    gain_margin: float = 2.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Default ``K1`` and ``K2`` from the arm's inertia and stiffness along the trajectory.
 
@@ -203,7 +208,17 @@ def default_gains(
       half of the feedback's stiffness; every registered arm has at least 0.48 with the
       inertia rule alone, and a hobby-servo arm and an arm of mixed axes have -0.17 and -0.42.
       Where neither gain can go up further, the rule stops short of ``stiffness`` (after at
-      most 50 steps); a faster control rate leaves more room.
+      most 50 steps); a faster control rate leaves more room;
+    - then, on a loop with delays or an estimated velocity (``lag``), the loop's own
+      eigenvalues. Delays and a velocity filter cost phase, the fast modes first, so ``a dt =
+      stability`` may be unstable there (an SO-101 wrist behind the hobby profile's 20 Hz
+      filter and two ticks rings at 35 Hz). :func:`rbfnn.sampled_loop.loop_matrix` steps the
+      loop linearized at each sample of the reference; while it is unstable at ``K2`` or at
+      ``gain_margin * K2`` somewhere (a gain margin of 2, 6 dB, the textbook's), the
+      sampled-loop limit is lowered by a fifth and the rules above run again (at most
+      :data:`LAG_STEPS` times; past it the gains whose loop is the least unstable are kept,
+      with a warning). The ideal loop (no ``lag``) skips this step, so its gains stay
+      exactly what the rules above give.
 
     Parameters
     ----------
@@ -224,6 +239,11 @@ def default_gains(
         Smallest share of the feedback's static stiffness left after ``H``.
     samples : int
         Points per period at which ``M(q_d(t))`` and ``H`` are evaluated.
+    lag : LoopLag, optional
+        The loop's delays and velocity estimate (from :func:`rbfnn.engine.loop_lag`); None
+        for the ideal loop.
+    gain_margin : float
+        The factor on ``K2`` at which the loop behind ``lag`` must still be stable.
 
     Returns
     -------
@@ -238,17 +258,67 @@ def default_gains(
     Ms = _inertias(robot, trajectory, samples)
     inv = [np.linalg.inv(M) for M in Ms]
     peak_inertia = np.max([np.diag(M) for M in Ms], axis=0)
-    limit = stability / dt
-    K2 = _sampled_loop_cap(bandwidth * peak_inertia, inv, limit)
-
-    def k1_cap(K2: np.ndarray) -> float:  # the K1 rule above, at these K2
-        return min(k1, 0.05 / dt, sliding * min(float(w[0]) for w in _modes(inv, K2)))
-
-    K1 = np.full(robot.nv, k1_cap(K2))
-    # Each joint's K1 may rise to 0.05 / dt and half its own feedback rate before this rule.
-    top = np.minimum(0.05 / dt, sliding * (K2 / peak_inertia))
     H = _symmetric_stiffness(robot, trajectory, samples)
-    return _stiffness_rule(K1, K2, H, inv, limit, stiffness, top, k1_cap)
+
+    def gains(limit: float) -> tuple[np.ndarray, np.ndarray]:
+        K2 = _sampled_loop_cap(bandwidth * peak_inertia, inv, limit)
+
+        def k1_cap(K2: np.ndarray) -> float:  # the K1 rule above, at these K2
+            return min(k1, 0.05 / dt, sliding * min(float(w[0]) for w in _modes(inv, K2)))
+
+        K1 = np.full(robot.nv, k1_cap(K2))
+        # Each joint's K1 may rise to 0.05 / dt and half its own feedback rate before this rule.
+        top = np.minimum(0.05 / dt, sliding * (K2 / peak_inertia))
+        return _stiffness_rule(K1, K2, H, inv, limit, stiffness, top, k1_cap)
+
+    if lag is None or lag.ideal:
+        return gains(stability / dt)
+    return _lag_rule(gains, stability / dt, Ms, H, dt, lag, gain_margin)
+
+
+#: The most times :func:`default_gains` lowers its sampled-loop limit for a loop's lag.
+LAG_STEPS = 30
+
+
+def _lag_rule(
+    gains: Callable[[float], tuple[np.ndarray, np.ndarray]],
+    limit: float,
+    Ms: list[np.ndarray],
+    H: list[np.ndarray],
+    dt: float,
+    lag: LoopLag,
+    margin: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The gains of the highest sampled-loop limit whose loop behind ``lag`` is stable at ``K2``
+    and ``margin * K2`` at every sample (``Ms``, ``H``); see :func:`default_gains`."""
+    holds = [zoh_step(M, h, dt) for M, h in zip(Ms, H, strict=True)]
+
+    def worst(K1: np.ndarray, K2: np.ndarray) -> float:
+        rho = 0.0
+        for (M, h), hold in zip(zip(Ms, H, strict=True), holds, strict=True):
+            for f in (1.0, margin):
+                rho = max(rho, spectral_radius(loop_matrix(M, h, K1, f * K2, dt, lag, hold=hold)))
+                if rho >= 1.0:
+                    return rho
+        return rho
+
+    best, best_rho = None, np.inf
+    for _ in range(LAG_STEPS):
+        K1, K2 = gains(limit)
+        rho = worst(K1, K2)
+        if rho < 1.0:
+            return K1, K2
+        if rho < best_rho:
+            best, best_rho = (K1, K2), rho
+        limit *= 0.8
+    warnings.warn(
+        f"default_gains: no gains of the sampled-loop rule keep the loop behind {lag} stable "
+        f"with a gain margin of {margin:g} (the least unstable has a spectral radius of "
+        f"{best_rho:.4f}); the feedback may ring. Give K1 and K2, or a faster control rate.",
+        RuntimeWarning,
+        stacklevel=3,
+    )
+    return best
 
 
 def _sampled_loop_cap(K2: np.ndarray, inv: list[np.ndarray], limit: float) -> np.ndarray:

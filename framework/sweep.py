@@ -341,6 +341,9 @@ _TRAJECTORY_KEYS = (  # within a batch, which shares BATCH_KEYS (the robot among
     "seed",
     "margin",
     "amplitude",
+    "frame",
+    "center",
+    "radius",
 )
 
 
@@ -370,6 +373,7 @@ def run_points(configs: list[dict[str, Any]], threads: int = 1) -> list[dict[str
         One record per configuration, in order; ``wall_s`` is the whole batch's.
     """
     from .batch import simulate_batch
+    from .engine.profiles import loop_lag
     from .experiment import Experiment, ExperimentConfig, build, build_robot, build_trajectory
 
     if len({_key(c, BATCH_KEYS) for c in configs}) > 1:
@@ -390,7 +394,9 @@ def run_points(configs: list[dict[str, Any]], threads: int = 1) -> list[dict[str
             if key not in trajectories:
                 trajectories[key] = build_trajectory(cfg, robot)
             exp = build(cfg, robot=robot, trajectory=trajectories[key])
-            exp.controller.setup(robot, exp.trajectory, cfg.control_dt)
+            exp.controller.setup(
+                robot, exp.trajectory, cfg.control_dt, lag=loop_lag(exp.sensing, exp.actuation)
+            )
             runs.append((i, exp))
         except RbfnnError as exc:  # as run_point records it
             records[i]["message"] = str(exc)

@@ -22,7 +22,7 @@ LAYERS = [
                               "rbfnn.parallel", "rbfnn.metrics", "rbfnn.result",
                               "rbfnn.deprecation"]),
     ("robots and trajectories", ["rbfnn.robots", "rbfnn.trajectories"]),
-    ("nodes", ["rbfnn.rbf", "rbfnn.nodes", "rbfnn.capacity"]),
+    ("nodes", ["rbfnn.rbf", "rbfnn.nodes", "rbfnn.capacity", "rbfnn.sampled_loop"]),
     ("controllers", ["rbfnn.controllers", "rbfnn.defaults"]),
     ("engine", ["rbfnn.engine", "rbfnn.simulator", "rbfnn.batch"]),
     ("experiment, paper and sweep", ["rbfnn.experiment", "rbfnn.paper", "rbfnn.published",

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import ParameterError
+from ..sampled_loop import LoopLag
 from ..validation import as_gain, check_positive_scalar, fmt
 from .law import pd_feedback
 
@@ -101,13 +102,25 @@ class Controller:
     trajectory_ : PeriodicTrajectory
     dt_ : float
         Control period in s.
+    lag_ : rbfnn.sampled_loop.LoopLag or None
+        The delays and velocity estimate of the loop it was set up for; None for the ideal
+        loop.
     """
 
     name = "controller"
+    #: The loop's lag given to :meth:`setup` (None: the ideal loop).
+    lag_: LoopLag | None = None
     #: Set-up attributes (arrays) that params() reports once they exist.
     _resolved: tuple[str, ...] = ()
 
-    def setup(self, robot: Robot, trajectory: PeriodicTrajectory, dt: float) -> Controller:
+    def setup(
+        self,
+        robot: Robot,
+        trajectory: PeriodicTrajectory,
+        dt: float,
+        *,
+        lag: LoopLag | None = None,
+    ) -> Controller:
         """Bind the controller to a robot, a reference and a control period, then reset it.
 
         Parameters
@@ -119,6 +132,10 @@ class Controller:
             The reference, with ``trajectory.n == robot.nv``.
         dt : float
             Control period in s.
+        lag : rbfnn.sampled_loop.LoopLag, optional
+            The delays and velocity estimate of the loop the controller will run in (the
+            engine passes :func:`rbfnn.engine.loop_lag` of a run's sensing and actuation);
+            the default gains keep that loop stable. None: the ideal loop.
 
         Returns
         -------
@@ -130,9 +147,15 @@ class Controller:
                 f"The trajectory has {trajectory.n} joints but the robot {robot.name!r} has "
                 f"nv = {robot.nv}; expected one reference per joint."
             )
+        if lag is not None and not isinstance(lag, LoopLag):
+            raise ParameterError(
+                f"The 'lag' parameter of {type(self).__name__}.setup must be a LoopLag or None. "
+                f"Got {type(lag).__name__} instead."
+            )
         self.robot_ = robot
         self.trajectory_ = trajectory
         self.dt_ = check_positive_scalar(dt, "dt", type(self).__name__)
+        self.lag_ = None if lag is None or lag.ideal else lag
         self._setup(robot, trajectory, self.dt_)
         self.reset()
         return self
@@ -300,7 +323,7 @@ class PDController(Controller):
         owner = type(self).__name__
         auto = None
         if _is_auto(self.K1) or _is_auto(self.K2):
-            auto = default_gains(robot, trajectory, dt)
+            auto = default_gains(robot, trajectory, dt, lag=self.lag_)
         self.K1_ = auto[0] if _is_auto(self.K1) else as_gain(self.K1, "K1", owner, robot.nv)
         self.K2_ = auto[1] if _is_auto(self.K2) else as_gain(self.K2, "K2", owner, robot.nv)
         # PD's feedforward: one read-only zero vector, not a fresh one every tick.

@@ -4,7 +4,8 @@
 - :mod:`.plant`: the simulated arm (:class:`Plant`) and its step, ``pin.aba`` for one run or
   ``pin.abaInParallel`` for a batch;
 - :mod:`.sensing` and :mod:`.actuation`: what the controller measures (:class:`Sensing`) and
-  what the plant receives (:class:`Actuation`), off by default;
+  what the plant receives (:class:`Actuation`), off by default; :func:`loop_lag`, the part of
+  them the default gains are made for;
 - :mod:`.integrators`: RK4 and semi-implicit Euler by name (:data:`INTEGRATORS`);
 - :mod:`.kernels`: the controllers' side, one controller or a batch's;
 - :mod:`.recording`: the records, snapshots, divergence checks and results;
@@ -20,6 +21,7 @@ from .checks import RunSetup, check_run
 from .integrators import INTEGRATORS
 from .loop import execute
 from .plant import Plant, friction_torque, torque_limits
+from .profiles import loop_lag
 from .sensing import Sensing
 
 __all__ = [
@@ -30,6 +32,7 @@ __all__ = [
     "Plant",
     "Sensing",
     "Actuation",
+    "loop_lag",
     "friction_torque",
     "torque_limits",
 ]

@@ -32,10 +32,19 @@ from .actuation import ActuatorBank
 from .checks import RunSetup, initial_state
 from .kernels import OneRun, batch_kernel, chunk_for
 from .plant import plant_step, torque_limits
+from .profiles import loop_lag
 from .recording import Recorder, Snapshots, divergence_message, saturation_log
 from .sensing import SensorBank
 
-__all__ = ["execute", "run_meta"]
+__all__ = ["execute", "run_lag", "run_meta"]
+
+
+def run_lag(run: RunSetup, b: int):
+    """:func:`~.profiles.loop_lag` of run ``b``'s sensing and actuation."""
+    return loop_lag(
+        None if run.sensing is None else run.sensing[b],
+        None if run.actuation is None else run.actuation[b],
+    )
 
 
 @one_blas_thread
@@ -53,8 +62,8 @@ def execute(run: RunSetup) -> list[Result]:
     robot, B, batched, dt, n_ticks = run.robot, run.B, run.batched, run.control_dt, run.n_ticks
     nq, nv = robot.nq, robot.nv
     if run.setup:
-        for c, tr in zip(run.ctrls, run.trajectories, strict=True):
-            c.setup(robot, tr, dt)
+        for b, (c, tr) in enumerate(zip(run.ctrls, run.trajectories, strict=True)):
+            c.setup(robot, tr, dt, lag=run_lag(run, b))
     lims = [torque_limits(p.robot, run.torque_limit, run.owner) for p in run.plants]
     lim = None if lims[0] is None else (np.array(lims) if batched else lims[0])
     nlim = None if lim is None else -lim

@@ -35,8 +35,10 @@ beside the profile (``rbfnn run --profile industrial --command-delay 2``) replac
     with ``--armature``.
 
 A profile sets no control rate: pass ``--rate`` for a loop slower than 1 kHz. The default gains
-and learning rates are the ideal loop's: a profile's delays and filters are what the controller
-meets, not what its defaults were made for.
+know the loop's delays and velocity estimate (:func:`loop_lag`): they are lowered until the
+loop, linearized along the reference, is stable with a gain margin of 2
+(:func:`rbfnn.defaults.default_gains`). The rotor inertia, quantization, noise, slew limit and
+torque-speed envelope are what the controller meets unknown.
 """
 
 from __future__ import annotations
@@ -44,10 +46,11 @@ from __future__ import annotations
 from typing import Any
 
 from ..errors import ParameterError
+from ..sampled_loop import LoopLag
 from .actuation import Actuation
 from .sensing import Sensing
 
-__all__ = ["PROFILES", "SENSING_KEYS", "ACTUATION_KEYS", "loop_links"]
+__all__ = ["PROFILES", "SENSING_KEYS", "ACTUATION_KEYS", "loop_lag", "loop_links"]
 
 #: The settings of each profile, by the names of :class:`Sensing` and :class:`Actuation`.
 PROFILES: dict[str, dict[str, Any]] = {
@@ -122,3 +125,25 @@ def loop_links(profile: str = "ideal", **overrides: Any) -> tuple[Sensing | None
         **{ACTUATION_KEYS[k]: v for k, v in values.items() if k in ACTUATION_KEYS}
     )
     return (None if sensing.ideal else sensing), (None if actuation.ideal else actuation)
+
+
+def loop_lag(sensing: Sensing | None, actuation: Actuation | None) -> LoopLag | None:
+    """The linear part of a run's loop, for the default gains: its delays and velocity estimate.
+
+    Parameters
+    ----------
+    sensing : Sensing or None
+    actuation : Actuation or None
+
+    Returns
+    -------
+    rbfnn.sampled_loop.LoopLag or None
+        None where the loop has no delay and the controller reads the true velocity.
+    """
+    lag = LoopLag(
+        sensor_delay=0 if sensing is None else sensing.delay,
+        command_delay=0 if actuation is None else actuation.delay,
+        velocity="true" if sensing is None else sensing.source,
+        cutoff=None if sensing is None else sensing.cutoff,
+    )
+    return None if lag.ideal else lag
