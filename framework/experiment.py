@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from rbfnn.trajectories.fourier import DEFAULT_HARMONICS, DEFAULT_PERIOD
+from rbfnn.trajectories.toolpath import TOOL_PATHS
 
 from .controllers import CONTROLLERS, Controller, make_controller
 from .defaults import DEFAULT_M
@@ -58,8 +59,9 @@ __all__ = [
 #: Fourier series (:meth:`rbfnn.trajectories.FourierTrajectory.random`) on any other arm;
 #: ``"quasiperiodic"`` is a member of the family that never repeats
 #: (:meth:`rbfnn.trajectories.QuasiPeriodicTrajectory.random`, the same seed, period and
-#: harmonics).
-TRAJECTORIES = ("auto", "fourier", "paper", "quasiperiodic")
+#: harmonics); ``"circle"`` and ``"eight"`` are tool paths in Cartesian space
+#: (:mod:`rbfnn.trajectories.toolpath`) of ``frame``, about ``center``, of size ``radius``.
+TRAJECTORIES = ("auto", "fourier", "paper", "quasiperiodic", "circle", "eight")
 
 
 @dataclass
@@ -100,8 +102,15 @@ class ExperimentConfig:
     mujoco_timestep : float, optional
         MuJoCo's step, s, dividing the control period (plant "mujoco" only). Default: the
         control period over ``substeps``.
-    trajectory : {"auto", "fourier", "paper", "quasiperiodic"}
+    trajectory : {"auto", "fourier", "paper", "quasiperiodic", "circle", "eight"}
         See :data:`TRAJECTORIES`.
+    frame : str, optional
+        The frame a tool path moves (``circle``, ``eight``); default the arm's tool frame.
+    center : list of 3 float, optional
+        The tool path's centre in the base frame, m; default where the frame is at the start
+        configuration (:func:`rbfnn.trajectories.toolpath.start_configuration`).
+    radius : float
+        The circle's radius, the eight's half-width, m.
     family : int
         With 0 (default) an RBFNN places its nodes on its own reference. With ``F > 0`` it
         places them on ``F`` other members of the reference's family instead (seeds
@@ -112,7 +121,7 @@ class ExperimentConfig:
         The family of a quasi-periodic reference (its centre and its components' curves;
         ``seed`` then picks the member, its components' phases).
     period : float
-        Period of the Fourier reference, s.
+        Period of the Fourier reference or the tool path, s.
     harmonics : int
         Harmonics of the Fourier reference.
     seed : int
@@ -170,6 +179,9 @@ class ExperimentConfig:
     mujoco_integrator: str = "RK4"
     mujoco_timestep: float | None = None
     trajectory: str = "auto"
+    frame: str | None = None
+    center: list[float] | None = None
+    radius: float = 0.1
     period: float = DEFAULT_PERIOD
     harmonics: int = DEFAULT_HARMONICS
     seed: int = 0
@@ -206,6 +218,14 @@ class ExperimentConfig:
         check_choice(self.integrator, "integrator", owner, ("rk4", "euler"))
         check_choice(self.inertia, "inertia", owner, ("repair", "strict"))
         check_choice(self.trajectory, "trajectory", owner, TRAJECTORIES)
+        check_positive_scalar(self.radius, "radius", owner)
+        if self.center is not None:
+            c = np.asarray(self.center, dtype=float)
+            if c.shape != (3,) or not np.all(np.isfinite(c)):
+                raise ParameterError(
+                    f"The 'center' parameter of {owner} must be 3 finite numbers X,Y,Z in "
+                    f"metres. Got {self.center!r} instead."
+                )
         check_positive_scalar(self.period, "period", owner)
         check_int(self.harmonics, "harmonics", owner)
         check_int(self.seed, "seed", owner, minimum=0)
@@ -420,6 +440,24 @@ class Experiment:
         span, _ = self.metrics_window(result)
         return result.metrics(window=span or None)
 
+    def tool_error(self, result: Result) -> float | None:
+        """The tool's largest distance from its path over :meth:`metrics_window`, m.
+
+        Forward kinematics of the true joint state against the tool path of the reference
+        (:class:`rbfnn.trajectories.toolpath.ToolReference`); None for a joint-space reference
+        or an empty result.
+        """
+        from rbfnn.trajectories.toolpath import ToolReference, frame_positions
+
+        if not isinstance(self.trajectory, ToolReference) or not len(result):
+            return None
+        span, _ = self.metrics_window(result)
+        keep = result.t >= result.t[-1] - span - 1e-12
+        angles = self.robot.angles(result.q[keep])
+        tool = frame_positions(self.robot, angles, self.trajectory.frame)
+        return float(np.max(np.linalg.norm(tool - self.trajectory.path.position(result.t[keep]),
+                                           axis=1)))  # fmt: skip
+
     @property
     def step(self) -> float:
         """The span of one entry of ``MATE_by_period``: the period, or for a reference that
@@ -430,13 +468,15 @@ class Experiment:
         """``{"robot", "controller", "nv", "MATE", "MAAE", "RMS"}`` over the last period, with
         ``"MATE_by_period"`` (per joint, each full period, :func:`rbfnn.metrics.mate_by_period`;
         windows of :attr:`step` for a reference that never repeats), ``"period_s"`` and
-        ``"trend"`` (:func:`rbfnn.metrics.trend`)."""
+        ``"trend"`` (:func:`rbfnn.metrics.trend`); on a tool path also ``"tool_error_mm"``
+        (:meth:`tool_error`) and ``"reference_path_error_mm"`` (the reference's own distance
+        from the path)."""
         from .metrics import mate_by_period, trend
 
         m = self.metrics(result)
         by = mate_by_period(result.t, result.e, self.step)
         verdict = trend(by)
-        return {
+        doc = {
             "robot": self.robot.name,
             "controller": self.config.controller,
             "nv": self.robot.nv,
@@ -450,6 +490,11 @@ class Experiment:
                 "drifting_joints": [self.robot.velocity_joint(i) for i in verdict.drifting],
             },
         }
+        tool = self.tool_error(result)
+        if tool is not None:
+            doc["tool_error_mm"] = tool * 1e3
+            doc["reference_path_error_mm"] = self.trajectory.path_error * 1e3
+        return doc
 
 
 def build_robot(config: ExperimentConfig) -> Robot:
@@ -485,7 +530,30 @@ def build_trajectory(config: ExperimentConfig, robot: Robot) -> PeriodicTrajecto
                 "use trajectory 'fourier'."
             )
         return paper_trajectory()
+    if kind in TOOL_PATHS:
+        return tool_path_reference(config, robot)
     return reference_of(config, robot, config.seed, kind)
+
+
+def tool_path_reference(config: ExperimentConfig, robot: Robot) -> PeriodicTrajectory:
+    """The joint reference of the tool path of ``config`` (its shape, frame, centre, radius and
+    period), checked against the arm's limits with ``config.margin``."""
+    from rbfnn.trajectories import check_limits
+    from rbfnn.trajectories.toolpath import (
+        ToolPath,
+        frame_positions,
+        start_configuration,
+        tool_reference,
+    )
+
+    q0 = start_configuration(robot, config.frame)
+    center = config.center
+    if center is None:
+        center = frame_positions(robot, q0[None], config.frame)[0].tolist()
+    path = ToolPath(config.trajectory, tuple(center), config.radius, config.period)
+    ref = tool_reference(robot, path, frame=config.frame, q0=q0)
+    check_limits(ref, robot, margin=config.margin)
+    return ref
 
 
 def reference_of(

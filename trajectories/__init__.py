@@ -14,6 +14,7 @@ from .quasiperiodic import QuasiPeriodicTrajectory, incommensurate_frequencies
 from .sampling import hold_averaged_torques, period_times, reference_torques, sample_period
 from .sinusoid import Sinusoid, paper_trajectory
 from .spline import PeriodicSpline
+from .toolpath import ToolPath, ToolReference, tool_reference
 
 __all__ = [
     "PeriodicTrajectory",
@@ -26,6 +27,9 @@ __all__ = [
     "DEFAULT_PERIOD",
     "DEFAULT_HARMONICS",
     "PeriodicSpline",
+    "ToolPath",
+    "ToolReference",
+    "tool_reference",
     "QuasiPeriodicTrajectory",
     "incommensurate_frequencies",
     "check_limits",

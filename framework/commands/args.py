@@ -17,6 +17,7 @@ __all__ = [
     "nonnegative_float_list",
     "int_list",
     "name_list",
+    "point",
     "Parser",
     "HelpFormatter",
 ]
@@ -151,6 +152,14 @@ def nonnegative_float_list(text: str) -> list[float]:
         raise argparse.ArgumentTypeError(
             f"expected finite numbers >= 0 separated by commas, got {text!r}"
         )
+    return out
+
+
+def point(text: str) -> list[float]:
+    """argparse type: a point ``X,Y,Z`` of three finite numbers, e.g. ``0.4,0,0.3``."""
+    out = float_list(text)
+    if len(out) != 3 or not all(math.isfinite(x) for x in out):
+        raise argparse.ArgumentTypeError(f"expected X,Y,Z (three numbers, m), got {text!r}")
     return out
 
 

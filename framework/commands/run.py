@@ -34,6 +34,7 @@ from .args import (
     nonnegative_float,
     nonnegative_float_list,
     nonnegative_int,
+    point,
     positive_float,
     positive_float_list,
     positive_int,
@@ -175,7 +176,27 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         choices=TRAJECTORIES,
         default="auto",
         help="reference: auto is the paper's on paper_2dof and a Fourier series elsewhere; "
-        "quasiperiodic never repeats (incommensurate frequencies)",
+        "quasiperiodic never repeats (incommensurate frequencies); circle and eight are tool "
+        "paths (--frame, --center, --radius, --period)",
+    )
+    g.add_argument(
+        "--frame",
+        default=None,
+        help="the frame a tool path moves (default: the arm's tool frame)",
+    )
+    g.add_argument(
+        "--center",
+        type=point,
+        default=None,
+        metavar="X,Y,Z",
+        help="the tool path's centre in the base frame, m (default: where the frame is at a "
+        "well-conditioned start configuration)",
+    )
+    g.add_argument(
+        "--radius",
+        type=positive_float,
+        default=0.1,
+        help="the circle's radius or the eight's half-width, m (default 0.1)",
     )
     g.add_argument("--amplitude", type=positive_float, default=1.0, help="max excursion, rad")
     g.add_argument(
@@ -485,6 +506,9 @@ def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
         "integrator": args.integrator,
         **plant_changes(args),
         "trajectory": args.trajectory,
+        "frame": args.frame,
+        "center": args.center,
+        "radius": args.radius,
         "family": args.family,
         "family_seed": args.family_seed,
         "amplitude": args.amplitude,
@@ -678,6 +702,12 @@ def report(outcome: RunOutcome) -> None:
                 f"{max(m['MAAE'][i] for i in idx):>11.3e}  {max(m['RMS'][i] for i in idx):>11.3e}"
             )
         print_trend(m, exp.trajectory.repeats)
+        if m.get("tool_error_mm") is not None:
+            print(
+                f"Tool ({exp.trajectory.frame}): {m['tool_error_mm']:.4g} mm at most from its "
+                f"{exp.trajectory.path.shape} over the window (the reference itself: "
+                f"{m['reference_path_error_mm']:.2g} mm)."
+            )
     print("Wrote " + ", ".join(str(p) for p in outcome.files.values()))
 
 

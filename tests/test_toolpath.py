@@ -1,0 +1,83 @@
+"""Tool paths in Cartesian space: the IK reference against forward kinematics, and its errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rbfnn.cli import main
+from rbfnn.errors import ParameterError, TrajectoryError
+from rbfnn.experiment import ExperimentConfig, build_robot, build_trajectory
+from rbfnn.robots import load
+from rbfnn.trajectories.toolpath import (
+    ToolPath,
+    frame_positions,
+    start_configuration,
+    tool_reference,
+)
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    return load("ur5")
+
+
+@pytest.mark.parametrize("shape", ["circle", "eight"])
+def test_the_reference_traces_the_path_and_closes_smoothly(ur5, shape):
+    q0 = start_configuration(ur5)
+    center = frame_positions(ur5, q0[None])[0]
+    ref = tool_reference(ur5, ToolPath(shape, tuple(center), 0.1, 4.0), q0=q0)
+    # Every control tick of a period, by forward kinematics of q_d.
+    t = np.arange(4000) * 1e-3
+    q = ref.evaluate(t)[0]
+    tool = frame_positions(ur5, q)
+    assert np.max(np.linalg.norm(tool - ref.path.position(t), axis=1)) < 1e-6
+    # The path itself, written out: a circle of radius 0.1 about the centre in the x-y plane.
+    if shape == "circle":
+        np.testing.assert_allclose(np.linalg.norm(tool[:, :2] - center[:2], axis=1), 0.1,
+                                   atol=1e-6)  # fmt: skip
+        np.testing.assert_allclose(tool[:, 2], center[2], atol=1e-6)
+    # Position, velocity and acceleration are continuous across the period's end.
+    eps = 1e-9
+    before, after = ref.evaluate([4.0 - eps]), ref.evaluate([eps])
+    for k, tol in enumerate((1e-6, 1e-6, 1e-5)):
+        np.testing.assert_allclose(before[k], after[k], atol=tol)
+    # The velocity is the derivative of the position (the spline's, not a second guess).
+    h = 1e-5
+    fd = (ref.evaluate([1.0 + h])[0] - ref.evaluate([1.0 - h])[0]) / (2 * h)
+    np.testing.assert_allclose(ref.evaluate([1.0])[1], fd, atol=1e-6)
+
+
+def test_a_path_out_of_reach_says_where(ur5):
+    far = ToolPath("circle", (3.0, 0.0, 0.5), 0.1, 4.0)
+    with pytest.raises(TrajectoryError, match=r"out of reach .* at t = 0 s .* mm away"):
+        tool_reference(ur5, far)
+    with pytest.raises(ParameterError, match="has no frame 'nowhere'"):
+        tool_reference(ur5, far, frame="nowhere")
+    with pytest.raises(ParameterError, match="'radius' parameter of the tool path"):
+        ToolPath("circle", (0.4, 0.0, 0.3), -1.0, 4.0)
+
+
+def test_the_cli_runs_a_circle_and_refuses_one_out_of_reach(tmp_path, capsys):
+    assert main(["run", "--robot", "ur5", "--trajectory", "circle", "--period", "4",
+                 "--duration", "4", "--quiet", "--out", str(tmp_path)]) == 0  # fmt: skip
+    out = capsys.readouterr().out
+    assert "Tool (tool0):" in out and "mm at most from its circle" in out
+    import json
+
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["tool_error_mm"] > 0 and metrics["reference_path_error_mm"] < 1e-3
+    run = json.loads((tmp_path / "run.json").read_text())
+    config = ExperimentConfig.from_dict(run["config"])  # enough to rebuild the reference
+    robot = build_robot(config)
+    ref = build_trajectory(config, robot)
+    assert ref.path.shape == "circle" and ref.period == 4.0
+    code = main(["run", "--robot", "ur5", "--trajectory", "circle", "--center", "3,0,0.5",
+                 "--duration", "1", "--quiet", "--out", str(tmp_path / "far")])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1 and "out of reach" in err
+    with pytest.raises(SystemExit) as exit_:
+        main(["run", "--robot", "ur5", "--center", "1,2"])
+    assert exit_.value.code == 2
+    assert "expected X,Y,Z" in capsys.readouterr().err

@@ -1,0 +1,328 @@
+"""Periodic tool paths in Cartesian space, and the joint references that trace them.
+
+A user's task is often a repeated motion of the tool: a circle, a figure eight. A
+:class:`ToolPath` is that motion, a periodic point ``p(t)`` of one frame of the arm in the base
+frame, with the orientation left free. :func:`tool_reference` turns it into a joint reference
+the controllers can learn along:
+
+1. inverse kinematics (Pinocchio's frame Jacobian, damped least squares) at ``samples`` points
+   of one period, each warm-started from the last, with a null-space pull towards the start
+   configuration ``q0``. The solution is then the point of the arm's self-motion nearest
+   ``q0``, a function of the target alone, so the joint path closes on itself after a period
+   (checked: the solution at ``t = T`` must be the one at ``t = 0``);
+2. a periodic quintic spline through those solutions (:class:`~.spline.PeriodicSpline`): four
+   continuous derivatives everywhere, across the period's end too, so that the network input
+   ``[q_d, q'_d, q''_d]`` is smooth;
+3. the joint limits, as every reference is checked (:func:`~.limits.check_limits`).
+
+A target the frame cannot reach, and a point where the arm's position Jacobian loses rank, are
+errors that say where along the path (the time and the point) and how far off.
+
+Defaults that work on any arm: ``q0`` is the most manipulable of a few seeded configurations
+inside the joint limits (largest ``sqrt(det(J J^T))`` of the frame's position Jacobian, with
+the circle's points then checked as above), the centre is where the frame is at ``q0``, and
+the path lies in the base frame's horizontal plane.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike
+
+from rbfnn.errors import ParameterError, TrajectoryError
+
+from .spline import PeriodicSpline
+
+if TYPE_CHECKING:
+    from rbfnn.robots import Robot
+
+__all__ = [
+    "TOOL_PATHS",
+    "ToolPath",
+    "ToolReference",
+    "tool_reference",
+    "start_configuration",
+    "frame_positions",
+]
+
+#: Shapes of :class:`ToolPath`.
+TOOL_PATHS = ("circle", "eight")
+#: Default radius of a circle and half-width of an eight, m.
+DEFAULT_RADIUS = 0.1
+#: IK points per period: the spline through them is within 1e-9 m of the path between them on
+#: the registered arms at a 4 s period.
+DEFAULT_SAMPLES = 256
+#: A position Jacobian whose smallest singular value is below this share of its largest is
+#: taken as singular.
+SINGULAR = 1e-3
+#: Largest position error an IK solution may keep, m.
+IK_TOLERANCE = 1e-10
+
+
+@dataclass(frozen=True)
+class ToolPath:
+    """A periodic path of a point in the base frame, ``p(t) = center + r (x(t) u + y(t) v)``.
+
+    ``"circle"``: ``x = cos(2 pi t / T)``, ``y = sin(2 pi t / T)``; ``"eight"`` (Gerono's
+    lemniscate): ``x = sin(2 pi t / T)``, ``y = sin(2 pi t / T) cos(2 pi t / T)``, so that
+    ``size`` is the eight's half-width.
+
+    Parameters
+    ----------
+    shape : {"circle", "eight"}
+    center : array_like, shape (3,)
+        m, in the base frame.
+    size : float
+        The circle's radius, the eight's half-width, m.
+    period : float
+        s.
+    u, v : array_like, shape (3,)
+        Orthonormal directions of the path's plane (default: the base's x and y).
+    """
+
+    shape: str
+    center: tuple[float, float, float]
+    size: float
+    period: float
+    u: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    v: tuple[float, float, float] = (0.0, 1.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if self.shape not in TOOL_PATHS:
+            raise ParameterError(
+                f"The 'shape' parameter of ToolPath must be one of {', '.join(TOOL_PATHS)}. "
+                f"Got {self.shape!r} instead."
+            )
+        c = np.asarray(self.center, dtype=float)
+        if c.shape != (3,) or not np.all(np.isfinite(c)):
+            raise ParameterError(
+                "The 'center' parameter of ToolPath must be 3 finite numbers X,Y,Z in metres. "
+                f"Got {self.center!r} instead."
+            )
+        for name in ("size", "period"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
+                raise ParameterError(
+                    f"The {'radius' if name == 'size' else name!r} parameter of the tool path "
+                    f"must be a positive number. Got {value!r} instead."
+                )
+
+    def position(self, t: ArrayLike) -> np.ndarray:
+        """``p(t)``, shape (K, 3), m."""
+        th = 2 * np.pi * np.atleast_1d(np.asarray(t, dtype=float)) / self.period
+        if self.shape == "circle":
+            x, y = np.cos(th), np.sin(th)
+        else:
+            x, y = np.sin(th), np.sin(th) * np.cos(th)
+        u, v = np.asarray(self.u), np.asarray(self.v)
+        return np.asarray(self.center) + self.size * (x[:, None] * u + y[:, None] * v)
+
+    def params(self) -> dict[str, Any]:
+        """JSON-able fields, enough to build the same path again."""
+        return {
+            "shape": self.shape,
+            "center": [float(x) for x in self.center],
+            "size": float(self.size),
+            "period": float(self.period),
+        }
+
+
+class ToolReference(PeriodicSpline):
+    """The joint reference of a tool path: a :class:`PeriodicSpline` through IK solutions.
+
+    Attributes
+    ----------
+    path : ToolPath
+    frame : str
+        The frame that traces it.
+    q0 : numpy.ndarray, shape (nv,)
+        The start configuration (joint coordinates) the IK pulled towards.
+    path_error : float
+        Largest distance of the frame, driven along the spline (forward kinematics at 16
+        points between each pair of IK samples), from the path, m.
+    """
+
+    path: ToolPath
+    frame: str
+    q0: np.ndarray
+    path_error: float
+
+    def __repr__(self) -> str:
+        return (
+            f"ToolReference({self.path.shape}, frame={self.frame!r}, size={self.path.size:g} m, "
+            f"period={self.period:g} s)"
+        )
+
+
+def _frame_id(robot: Robot, frame: str | None) -> tuple[int, str]:
+    from rbfnn.robots import tool_frame
+
+    name = tool_frame(robot) if frame is None else frame
+    if not robot.model.existFrame(name):
+        known = ", ".join(f.name for f in robot.model.frames[1:])
+        raise ParameterError(
+            f"The arm {robot.name!r} has no frame {name!r} for the tool path; its frames: {known}."
+        )
+    return robot.model.getFrameId(name), name
+
+
+def frame_positions(robot: Robot, angles: ArrayLike, frame: str | None = None) -> np.ndarray:
+    """Positions of ``frame`` (default the tool frame) at joint coordinates ``angles``.
+
+    Parameters
+    ----------
+    robot : Robot
+    angles : array_like, shape (K, nv)
+    frame : str, optional
+
+    Returns
+    -------
+    numpy.ndarray, shape (K, 3)
+        m, in the base frame.
+    """
+    fid, _ = _frame_id(robot, frame)
+    model, data = robot.model, robot.model.createData()
+    out = []
+    for c in robot.configuration(np.atleast_2d(np.asarray(angles, dtype=float))):
+        pin.framesForwardKinematics(model, data, c)
+        out.append(data.oMf[fid].translation.copy())
+    return np.array(out)
+
+
+def _jacobian(robot: Robot, data, fid: int, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The frame's position (3,) and position Jacobian (3, nv) at configuration ``c``."""
+    model = robot.model
+    J = pin.computeFrameJacobian(model, data, c, fid, pin.LOCAL_WORLD_ALIGNED)
+    pin.updateFramePlacements(model, data)
+    return data.oMf[fid].translation.copy(), J[:3]
+
+
+def start_configuration(
+    robot: Robot, frame: str | None = None, *, candidates: int = 64, seed: int = 0
+) -> np.ndarray:
+    """The most manipulable of ``candidates`` seeded configurations inside the joint limits.
+
+    Each is drawn uniformly in the middle 60 % of every joint's range (``[-pi/2, pi/2]`` around
+    zero for a joint without one); the one with the largest ``sqrt(det(J J^T))`` of the frame's
+    position Jacobian is kept, far from the arm's singular postures.
+
+    Returns
+    -------
+    numpy.ndarray, shape (nv,)
+        Joint coordinates.
+    """
+    fid, _ = _frame_id(robot, frame)
+    data = robot.model.createData()
+    lo, hi = robot.angle_limits()
+    mid = np.where(np.isfinite(lo) & np.isfinite(hi), (lo + hi) / 2, 0.0)
+    half = np.where(np.isfinite(lo) & np.isfinite(hi), 0.3 * (hi - lo), np.pi / 2)
+    half = np.minimum(half, np.pi / 2)
+    rng = np.random.default_rng(seed)
+    best, best_m = mid, -1.0
+    for x in rng.uniform(mid - half, mid + half, size=(candidates, robot.nv)):
+        _, J = _jacobian(robot, data, fid, robot.configuration(x))
+        m = float(np.sqrt(max(np.linalg.det(J @ J.T), 0.0)))
+        if m > best_m:
+            best, best_m = x, m
+    return best
+
+
+def _solve(robot, data, fid, x, target, q0, where) -> np.ndarray:
+    """IK for one target from joint coordinates ``x``: damped least squares, with the
+    null-space pull towards ``q0``; raises naming ``where`` when out of reach or singular."""
+    err = np.inf
+    for _ in range(200):
+        p, J = _jacobian(robot, data, fid, robot.configuration(x))
+        e = target - p
+        err = float(np.linalg.norm(e))
+        s = np.linalg.svd(J, compute_uv=False)
+        if s[-1] < SINGULAR * s[0]:
+            raise TrajectoryError(
+                f"The tool path passes a singularity of the arm {where}: the position "
+                f"Jacobian's singular values are {s[-1]:.2g} and {s[0]:.2g} (a ratio below "
+                f"{SINGULAR:g}). Move the path away from it (--center, --radius)."
+            )
+        pinv = np.linalg.pinv(J)
+        null = np.eye(robot.nv) - pinv @ J
+        step = pinv @ e + null @ (q0 - x) * 0.5
+        if err < IK_TOLERANCE and np.linalg.norm(null @ (q0 - x)) < 1e-10:
+            return x
+        # Damped: at most 0.2 rad a step, so that a far target is approached, not jumped to.
+        scale = min(1.0, 0.2 / max(float(np.max(np.abs(step))), 1e-300))
+        x = x + scale * step
+    if err < 1e-8:
+        return x
+    raise TrajectoryError(
+        f"The tool path is out of reach of the arm {where}: the closest the frame gets is "
+        f"{err * 1e3:.3g} mm away. Bring the path nearer the base or make it smaller "
+        "(--center, --radius)."
+    )
+
+
+def tool_reference(
+    robot: Robot,
+    path: ToolPath,
+    *,
+    frame: str | None = None,
+    q0: ArrayLike | None = None,
+    samples: int = DEFAULT_SAMPLES,
+) -> ToolReference:
+    """The joint reference whose ``frame`` traces ``path`` (see the module's notes).
+
+    Parameters
+    ----------
+    robot : Robot
+    path : ToolPath
+    frame : str, optional
+        A frame of the URDF; default the tool frame (:func:`rbfnn.robots.tool_frame`).
+    q0 : array_like, shape (nv,), optional
+        Start configuration, joint coordinates; default :func:`start_configuration`.
+    samples : int
+        IK points per period.
+
+    Returns
+    -------
+    ToolReference
+
+    Raises
+    ------
+    rbfnn.errors.TrajectoryError
+        A point out of reach, a singular point, or a joint path that does not close.
+    rbfnn.errors.ParameterError
+        An unknown frame, or a ``q0`` of the wrong length.
+    """
+    fid, name = _frame_id(robot, frame)
+    start = start_configuration(robot, name) if q0 is None else np.asarray(q0, dtype=float)
+    if start.shape != (robot.nv,) or not np.all(np.isfinite(start)):
+        raise ParameterError(
+            f"The 'q0' parameter of tool_reference must be {robot.nv} finite joint coordinates. "
+            f"Got {np.shape(q0)} instead."
+        )
+    data = robot.model.createData()
+    T = path.period
+    t = np.arange(samples + 1) * (T / samples)
+    targets = path.position(t)
+    X = np.empty((samples + 1, robot.nv))
+    x = start
+    for k, (tk, target) in enumerate(zip(t, targets, strict=True)):
+        where = f"at t = {tk:.3g} s of {T:g} s (point {np.round(target, 4).tolist()} m)"
+        x = X[k] = _solve(robot, data, fid, x, target, start, where)
+    gap = float(np.max(np.abs(X[-1] - X[0])))
+    if gap > 1e-6:
+        raise TrajectoryError(
+            f"The joint path of the tool path does not close after one period: the solution at "
+            f"t = {T:g} s is {gap:.3g} rad from the one at t = 0 (the arm changed posture "
+            "along the way). Give another start configuration, or a smaller path."
+        )
+    ref = ToolReference(X[:-1], period=T)
+    ref.path, ref.frame, ref.q0 = path, name, start
+    fine = np.linspace(0.0, T, 16 * samples, endpoint=False)
+    ref.path_error = float(
+        np.max(np.linalg.norm(frame_positions(robot, ref.evaluate(fine)[0], name)
+                              - path.position(fine), axis=1))
+    )  # fmt: skip
+    return ref
