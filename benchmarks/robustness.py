@@ -10,8 +10,8 @@ per input, as in benchmarks/baselines.py: the paper arm's 729 nodes) and RBFNN-O
 alone (an encoder and a differenced velocity, position noise, a velocity sensor, a delay on
 either side, a rotor inertia, a slew limit, a motor's torque-speed envelope); the
 ``industrial`` and ``hobby`` profiles (:mod:`rbfnn.engine.profiles`) whole; and, where a target
-of docs/robustness.md is checked, a profile with a rotor inertia the controllers' model knows, or
-with ``K2`` at half its rule's value. Each run is the same run as ``rbfnn run --robot ARM
+of docs/robustness.md is checked, a profile with a rotor inertia the controllers' model
+knows. Each run is the same run as ``rbfnn run --robot ARM
 --controller CTRL`` with the loop's options (:func:`cli_options`, and the gains it records as
 ``--param``); the controllers of one arm and loop are stepped together by
 :func:`rbfnn.simulate_batch`, which equals the runs one by one to rounding.
@@ -37,7 +37,7 @@ import numpy as np
 
 import rbfnn
 from rbfnn.commands.args import name_list
-from rbfnn.engine.profiles import PROFILES
+from rbfnn.engine.profiles import PROFILES, loop_lag
 from rbfnn.errors import RbfnnError
 from rbfnn.experiment import ExperimentConfig, build, build_robot, build_trajectory
 from rbfnn.io import jsonable, write_json, write_text
@@ -88,14 +88,11 @@ LOOPS = (
     ("hobby", "hobby profile", {"profile": "hobby"}),
     ("hobby-model", "hobby, 0.012 kg m^2 rotor in the model",
      {"profile": "hobby", "model_armature": 0.012}),
-    ("hobby-k2", "hobby, K2 halved", {"profile": "hobby"}),
 )  # fmt: skip
 #: The "-model" loops put a rotor inertia in the arm itself (``model_armature``,
 #: ``--model-armature``): in the plant, and in the controllers' model and default gains. The
 #: industrial profile's moves there from the plant alone; the hobby profile has none, and its
 #: servos' (a 1e-7 kg m^2 rotor through 1:345 gears, ``345^2 x 1e-7``) is added.
-#: Loops whose controllers take ``K1`` as their rule gives it and ``K2`` times this factor.
-GAIN_SCALE = {"hobby-k2": 0.5}
 LOOP_KEYS = tuple(k for k, _, _ in LOOPS)
 PROFILE_KEYS = ("ideal", "industrial", "hobby")
 #: The loops each arm runs by default, cut so that the whole run takes about 40 minutes of
@@ -106,11 +103,11 @@ _CONDITIONS = tuple(k for k in LOOP_KEYS if not k.startswith(PROFILE_KEYS))
 _BIG = tuple(k for k in _CONDITIONS if k not in ("vsensor", "slew", "envelope"))
 DEFAULT_LOOPS = {
     "paper_2dof": ("ideal", *_CONDITIONS, "industrial", "industrial-model", "hobby"),
-    "so101": ("ideal", *_CONDITIONS, "industrial", "hobby", "hobby-model", "hobby-k2"),
+    "so101": ("ideal", *_CONDITIONS, "industrial", "hobby", "hobby-model"),
     "ur5": ("ideal", *_BIG, "industrial", "industrial-model", "hobby"),
     "panda": ("ideal", *_BIG, "industrial", "industrial-model", "hobby"),
     "kinova": ("ideal", "industrial", "industrial-model", "hobby"),
-    "desktop_servo": ("ideal", "industrial", "hobby", "hobby-model", "hobby-k2"),
+    "desktop_servo": ("ideal", "industrial", "hobby", "hobby-model"),
 }
 #: The controllers each arm runs by default (every one where not listed).
 DEFAULT_ROWS = {"kinova": ("PD", "RBFNN-O"), "desktop_servo": ("PD", "RBFNN-O")}
@@ -218,17 +215,12 @@ def _run_group(arm, loop, rows, duration, long, progress) -> list[dict]:
     exps = []
     for _, name, params in rows:
         cfg = first.replace(controller=name, params=dict(params))
-        if loop in GAIN_SCALE:  # the rule's gains, set up once, then K2 scaled
-            probe = build(cfg, robot=robot, trajectory=traj).controller
-            probe.setup(robot, traj, first.control_dt)
-            K2 = GAIN_SCALE[loop] * probe.K2_
-            cfg = cfg.replace(params={**params, "K1": probe.K1_.tolist(), "K2": K2.tolist()})
         exps.append(build(cfg, robot=robot, trajectory=traj))
     if len(exps) == 1:  # one run: simulate's records, half a batch's peak memory
         results = [exps[0].run(progress=progress, on_divergence="return")]
     else:
-        for e in exps:
-            e.controller.setup(robot, traj, first.control_dt)
+        for e in exps:  # as simulate sets them up: for the loop's lag
+            e.controller.setup(robot, traj, first.control_dt, lag=loop_lag(e.sensing, e.actuation))
         results = rbfnn.simulate_batch(
             robot,
             [e.controller for e in exps],

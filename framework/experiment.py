@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from rbfnn.trajectories.fourier import DEFAULT_HARMONICS, DEFAULT_PERIOD
+from rbfnn.trajectories.recorded import RECORDED_SUFFIXES
 from rbfnn.trajectories.toolpath import TOOL_PATHS
 
 from .controllers import CONTROLLERS, Controller, make_controller
@@ -102,8 +103,9 @@ class ExperimentConfig:
     mujoco_timestep : float, optional
         MuJoCo's step, s, dividing the control period (plant "mujoco" only). Default: the
         control period over ``substeps``.
-    trajectory : {"auto", "fourier", "paper", "quasiperiodic", "circle", "eight"}
-        See :data:`TRAJECTORIES`.
+    trajectory : {"auto", "fourier", "paper", "quasiperiodic", "circle", "eight"} or str
+        See :data:`TRAJECTORIES`; or the path of a recorded joint trajectory, a ``.csv`` or
+        ``.npy`` file (:mod:`rbfnn.trajectories.recorded`).
     frame : str, optional
         The frame a tool path moves (``circle``, ``eight``); default the arm's tool frame.
     center : list of 3 float, optional
@@ -111,6 +113,12 @@ class ExperimentConfig:
         configuration (:func:`rbfnn.trajectories.toolpath.start_configuration`).
     radius : float
         The circle's radius, the eight's half-width, m.
+    cycle : float, optional
+        The period of a recorded trajectory (``trajectory`` a ``.csv`` or ``.npy`` file), s;
+        default detected (:func:`rbfnn.trajectories.recorded.detect_period`).
+    smoothing : float, optional
+        The noise of a recorded trajectory's samples, rad, which sets its smoothing spline;
+        default estimated from them (:func:`rbfnn.trajectories.recorded.noise_level`).
     family : int
         With 0 (default) an RBFNN places its nodes on its own reference. With ``F > 0`` it
         places them on ``F`` other members of the reference's family instead (seeds
@@ -182,6 +190,8 @@ class ExperimentConfig:
     frame: str | None = None
     center: list[float] | None = None
     radius: float = 0.1
+    cycle: float | None = None
+    smoothing: float | None = None
     period: float = DEFAULT_PERIOD
     harmonics: int = DEFAULT_HARMONICS
     seed: int = 0
@@ -217,7 +227,12 @@ class ExperimentConfig:
         check_int(self.substeps, "substeps", owner)
         check_choice(self.integrator, "integrator", owner, ("rk4", "euler"))
         check_choice(self.inertia, "inertia", owner, ("repair", "strict"))
-        check_choice(self.trajectory, "trajectory", owner, TRAJECTORIES)
+        if not is_recorded(self.trajectory):
+            check_choice(self.trajectory, "trajectory", owner, TRAJECTORIES)
+        if self.cycle is not None:
+            check_positive_scalar(self.cycle, "cycle", owner)
+        if self.smoothing is not None:
+            check_positive_scalar(self.smoothing, "smoothing", owner, allow_zero=True)
         check_positive_scalar(self.radius, "radius", owner)
         if self.center is not None:
             c = np.asarray(self.center, dtype=float)
@@ -532,7 +547,21 @@ def build_trajectory(config: ExperimentConfig, robot: Robot) -> PeriodicTrajecto
         return paper_trajectory()
     if kind in TOOL_PATHS:
         return tool_path_reference(config, robot)
+    if is_recorded(kind):
+        from rbfnn.trajectories import check_limits
+        from rbfnn.trajectories.recorded import RecordedTrajectory
+
+        ref = RecordedTrajectory.from_file(
+            kind, robot, period=config.cycle, smoothing=config.smoothing
+        )
+        check_limits(ref, robot, margin=config.margin)
+        return ref
     return reference_of(config, robot, config.seed, kind)
+
+
+def is_recorded(trajectory: str) -> bool:
+    """Whether a ``trajectory`` setting names a file of recorded samples (``.csv``, ``.npy``)."""
+    return isinstance(trajectory, str) and trajectory.lower().endswith(RECORDED_SUFFIXES)
 
 
 def tool_path_reference(config: ExperimentConfig, robot: Robot) -> PeriodicTrajectory:

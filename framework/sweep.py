@@ -344,6 +344,8 @@ _TRAJECTORY_KEYS = (  # within a batch, which shares BATCH_KEYS (the robot among
     "frame",
     "center",
     "radius",
+    "cycle",
+    "smoothing",
 )
 
 

@@ -199,18 +199,16 @@ def test_robustness_script_runs_rbfnn_runs_and_rewrites_its_page(tmp_path):
     spec.loader.exec_module(bench)
     rows = [c for c in bench.CONTROLLERS if c[0] in ("PD", "RBFNN-O")]
     got = bench.run_group("paper_2dof", "noise", rows, 0.2, False, lambda s: None)
-    for loop in ("industrial-model", "hobby-k2"):
-        got += bench.run_group("paper_2dof", loop, rows[:1], 0.2, False, lambda s: None)
-    loops = [{"position_noise": 1e-4, "velocity": "diff:100"}] * 2
-    loops += [{"profile": "industrial", "armature": 0.0, "model_armature": 0.02}]
-    loops += [{"profile": "hobby", "params": got[-1]["params"]}]
-    for rec, (_, name, _), loop in zip(got, rows + rows[:1] * 2, loops, strict=True):
-        exp = build(ExperimentConfig(robot="paper_2dof", controller=name, duration=0.2, **loop))
+    # SO-101's gains under the hobby loop are lowered for its lag: a batch must be set up for
+    # it as rbfnn run's single run is.
+    got += bench.run_group("so101", "hobby", rows, 0.2, False, lambda s: None)
+    got += bench.run_group("paper_2dof", "industrial-model", rows[:1], 0.2, False, lambda s: None)
+    noise = {"position_noise": 1e-4, "velocity": "diff:100"}
+    loops = [("paper_2dof", noise)] * 2 + [("so101", {"profile": "hobby"})] * 2
+    loops += [("paper_2dof", {"profile": "industrial", "armature": 0.0, "model_armature": 0.02})]
+    for rec, (_, name, _), (arm, loop) in zip(got, rows * 2 + rows[:1], loops, strict=True):
+        exp = build(ExperimentConfig(robot=arm, controller=name, duration=0.2, **loop))
         np.testing.assert_allclose(rec["MATE"], exp.metrics(exp.run())["MATE"], rtol=1e-9)
-    pd = build(ExperimentConfig(robot="paper_2dof", controller="pd")).controller
-    pd.setup(exp.robot, exp.trajectory, 1e-3)
-    np.testing.assert_allclose(got[-1]["params"]["K2"], 0.5 * pd.K2_)  # K2 halved, K1 kept
-    np.testing.assert_allclose(got[-1]["params"]["K1"], pd.K1_)
 
     doc = tmp_path / "page.md"
     doc.write_text("before\n<!-- tables -->\nOLD TABLES\n<!-- tables -->\nafter\n")

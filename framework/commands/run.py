@@ -173,11 +173,27 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--trajectory",
-        choices=TRAJECTORIES,
+        type=_reference,
         default="auto",
+        metavar="{" + ",".join(TRAJECTORIES) + "} or FILE",
         help="reference: auto is the paper's on paper_2dof and a Fourier series elsewhere; "
         "quasiperiodic never repeats (incommensurate frequencies); circle and eight are tool "
-        "paths (--frame, --center, --radius, --period)",
+        "paths (--frame, --center, --radius, --period); FILE.csv (header t then the joint "
+        "names) or FILE.npy is a recorded joint trajectory (--cycle, --smoothing)",
+    )
+    g.add_argument(
+        "--cycle",
+        type=positive_float,
+        default=None,
+        help="the period of a recorded trajectory, s (default: detected from the samples)",
+    )
+    g.add_argument(
+        "--smoothing",
+        type=nonnegative_float,
+        default=None,
+        metavar="SIGMA",
+        help="the noise of a recorded trajectory's samples, rad, which sets its periodic "
+        "smoothing spline (0 interpolates; default: estimated from the samples)",
     )
     g.add_argument(
         "--frame",
@@ -456,6 +472,20 @@ def _takes(factory: Callable[..., Any], name: str) -> bool:
         return True
 
 
+def _reference(text: str) -> str:
+    """argparse type of ``--trajectory``: a reference kind, or a .csv or .npy file."""
+    from ..experiment import TRAJECTORIES, is_recorded
+
+    if text in TRAJECTORIES:
+        return text
+    if is_recorded(text):
+        return str(Path(text).resolve())  # run.json rebuilds it from any directory
+    raise argparse.ArgumentTypeError(
+        f"expected one of {', '.join(TRAJECTORIES)}, or a .csv or .npy file of recorded "
+        f"joint positions; got {text!r}"
+    )
+
+
 def _scalar_or_list(x: list[float]) -> float | list[float]:
     return x[0] if len(x) == 1 else list(x)
 
@@ -509,6 +539,8 @@ def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
         "frame": args.frame,
         "center": args.center,
         "radius": args.radius,
+        "cycle": args.cycle,
+        "smoothing": args.smoothing,
         "family": args.family,
         "family_seed": args.family_seed,
         "amplitude": args.amplitude,
