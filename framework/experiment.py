@@ -61,8 +61,10 @@ __all__ = [
 #: ``"quasiperiodic"`` is a member of the family that never repeats
 #: (:meth:`rbfnn.trajectories.QuasiPeriodicTrajectory.random`, the same seed, period and
 #: harmonics); ``"circle"`` and ``"eight"`` are tool paths in Cartesian space
-#: (:mod:`rbfnn.trajectories.toolpath`) of ``frame``, about ``center``, of size ``radius``.
-TRAJECTORIES = ("auto", "fourier", "paper", "quasiperiodic", "circle", "eight")
+#: (:mod:`rbfnn.trajectories.toolpath`) of ``frame``, about ``center``, of size ``radius``;
+#: ``"path"`` is a cycle through the joint waypoints or tool points of the file ``points``
+#: (:mod:`rbfnn.trajectories.waypoints`).
+TRAJECTORIES = ("auto", "fourier", "paper", "quasiperiodic", "circle", "eight", "path")
 
 
 @dataclass
@@ -103,7 +105,7 @@ class ExperimentConfig:
     mujoco_timestep : float, optional
         MuJoCo's step, s, dividing the control period (plant "mujoco" only). Default: the
         control period over ``substeps``.
-    trajectory : {"auto", "fourier", "paper", "quasiperiodic", "circle", "eight"} or str
+    trajectory : {"auto", "fourier", "paper", "quasiperiodic", "circle", "eight", "path"} or str
         See :data:`TRAJECTORIES`; or the path of a recorded joint trajectory, a ``.csv`` or
         ``.npy`` file (:mod:`rbfnn.trajectories.recorded`).
     frame : str, optional
@@ -113,6 +115,12 @@ class ExperimentConfig:
         configuration (:func:`rbfnn.trajectories.toolpath.start_configuration`).
     radius : float
         The circle's radius, the eight's half-width, m.
+    points : str, optional
+        The CSV of waypoints of ``trajectory="path"``: joint waypoints or tool points
+        (:mod:`rbfnn.trajectories.waypoints`).
+    speed : float, optional
+        The speed that times the waypoints, rad/s along joint waypoints, m/s along tool
+        points; default: the file's ``t`` column, else evenly over ``period``.
     cycle : float, optional
         The period of a recorded trajectory (``trajectory`` a ``.csv`` or ``.npy`` file), s;
         default detected (:func:`rbfnn.trajectories.recorded.detect_period`).
@@ -190,6 +198,8 @@ class ExperimentConfig:
     frame: str | None = None
     center: list[float] | None = None
     radius: float = 0.1
+    points: str | None = None
+    speed: float | None = None
     cycle: float | None = None
     smoothing: float | None = None
     period: float = DEFAULT_PERIOD
@@ -231,6 +241,14 @@ class ExperimentConfig:
             check_choice(self.trajectory, "trajectory", owner, TRAJECTORIES)
         if self.cycle is not None:
             check_positive_scalar(self.cycle, "cycle", owner)
+        if self.speed is not None:
+            check_positive_scalar(self.speed, "speed", owner)
+        if (self.trajectory == "path") != (self.points is not None):
+            raise ParameterError(
+                f"The 'points' parameter of {owner} (a CSV of waypoints) goes with "
+                f"trajectory='path', and that trajectory needs it. Got trajectory="
+                f"{self.trajectory!r} and points={self.points!r}."
+            )
         if self.smoothing is not None:
             check_positive_scalar(self.smoothing, "smoothing", owner, allow_zero=True)
         check_positive_scalar(self.radius, "radius", owner)
@@ -547,6 +565,14 @@ def build_trajectory(config: ExperimentConfig, robot: Robot) -> PeriodicTrajecto
         return paper_trajectory()
     if kind in TOOL_PATHS:
         return tool_path_reference(config, robot)
+    if kind == "path":
+        from rbfnn.trajectories import check_limits
+        from rbfnn.trajectories.waypoints import waypoint_reference
+
+        ref = waypoint_reference(robot, config.points, period=config.period,
+                                 speed=config.speed, frame=config.frame)  # fmt: skip
+        check_limits(ref, robot, margin=config.margin)
+        return ref
     if is_recorded(kind):
         from rbfnn.trajectories import check_limits
         from rbfnn.trajectories.recorded import RecordedTrajectory

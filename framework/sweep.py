@@ -346,6 +346,8 @@ _TRAJECTORY_KEYS = (  # within a batch, which shares BATCH_KEYS (the robot among
     "radius",
     "cycle",
     "smoothing",
+    "points",
+    "speed",
 )
 
 

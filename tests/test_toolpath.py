@@ -81,3 +81,36 @@ def test_the_cli_runs_a_circle_and_refuses_one_out_of_reach(tmp_path, capsys):
         main(["run", "--robot", "ur5", "--center", "1,2"])
     assert exit_.value.code == 2
     assert "expected X,Y,Z" in capsys.readouterr().err
+
+
+def test_waypoint_files_joint_and_tool(ur5, tmp_path):
+    from rbfnn.trajectories.waypoints import read_waypoints, waypoint_reference
+
+    names = [ur5.velocity_joint(i) for i in range(ur5.nv)]
+    W = np.array([[0, -1.2, 1.2, -1.5, -1.5, 0], [0.5, -1.0, 1.0, -1.5, -1.5, 0.3],
+                  [0.2, -1.4, 1.5, -1.2, -1.5, 0.0]])  # fmt: skip
+    joint = tmp_path / "joint.csv"
+    rows = ["t," + ",".join(names[::-1])]  # any column order
+    rows += [",".join(str(x) for x in (t, *w[::-1])) for t, w in zip((0, 1.5, 3), W, strict=True)]
+    joint.write_text("\n".join(rows) + "\n")
+    ref = waypoint_reference(ur5, joint, period=4.5)
+    np.testing.assert_allclose(ref.evaluate([0.0, 1.5, 3.0, 4.5])[0], np.vstack([W, W[:1]]),
+                               atol=1e-12)  # fmt: skip
+    # Tool points timed by a speed: each point reached after its share of the closed polygon.
+    P = np.array([[0.45, 0.1, 0.4], [0.45, -0.1, 0.4], [0.35, -0.1, 0.3], [0.35, 0.1, 0.3]])
+    tool = tmp_path / "tool.csv"
+    tool.write_text("x,y,z\n" + "\n".join(",".join(map(str, p)) for p in P) + "\n")
+    kind, points, times = read_waypoints(tool, ur5)
+    assert kind == "tool" and times is None
+    np.testing.assert_array_equal(points, P)
+    ref = waypoint_reference(ur5, tool, period=1.0, speed=0.2)
+    legs = np.linalg.norm(np.diff(np.vstack([P, P[:1]]), axis=0), axis=1)
+    assert ref.period == pytest.approx(legs.sum() / 0.2)
+    reached = np.concatenate([[0.0], np.cumsum(legs)[:-1]]) / 0.2
+    np.testing.assert_allclose(frame_positions(ur5, ref.evaluate(reached)[0]), P, atol=1e-6)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("x,y\n0,1\n1,0\n")
+    with pytest.raises(ParameterError, match=r"bad\.csv: the header must be .* x,y,z"):
+        read_waypoints(bad, ur5)
+    assert main(["run", "--robot", "ur5", "--trajectory", "path", "--points", str(bad),
+                 "--quiet", "--out", str(tmp_path / "o")]) == 2  # fmt: skip

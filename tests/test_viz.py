@@ -680,3 +680,30 @@ def test_a_batch_reaches_the_scene_and_a_bad_one_is_refused(server):
         win.flush()
     win.close()
     assert server.alive
+
+
+def test_a_tool_path_run_draws_its_path_beside_the_trail(tmp_path):
+    """The replay of a circle run draws the circle (from the desired motion) where forward
+    kinematics of the reference puts the tool frame."""
+    from rbfnn.experiment import ExperimentConfig, build
+    from rbfnn.trajectories.toolpath import frame_positions
+
+    exp = build(ExperimentConfig(robot="ur5", controller="pd", trajectory="circle", period=2.0,
+                                 duration=2.5, rate=200.0))  # fmt: skip
+    res = exp.run()
+    page, _, _ = viz_api.replay_page(res, exp.robot)
+    cmds = decode_page(page)
+    paths = [c for c in cmds if c["type"] == "set_object" and c["path"].endswith("/tool_path")]
+    assert len(paths) == 1
+    data = paths[0]["object"]["geometries"][0]["data"]["attributes"]["position"]
+    pts = np.frombuffer(data["array"].data, dtype=np.float32).reshape(-1, 3)
+    ref = exp.trajectory
+    center = np.asarray(ref.path.center)
+    # Every point is on the circle: 0.1 m from its centre, in its horizontal plane.
+    np.testing.assert_allclose(np.linalg.norm(pts[:, :2] - center[:2], axis=1), 0.1, atol=1e-5)
+    np.testing.assert_allclose(pts[:, 2], center[2], atol=1e-5)
+    assert len(frame_positions(exp.robot, ref.q0[None], ref.frame)) == 1
+    # A joint-space run draws none.
+    plain = rbfnn.simulate(exp.robot, "pid", exp.trajectory, 0.5, control_dt=0.005)
+    cmds = decode_page(viz_api.replay_page(plain, exp.robot)[0])
+    assert not [c for c in cmds if c["type"] == "set_object" and c["path"].endswith("/tool_path")]

@@ -178,8 +178,24 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         metavar="{" + ",".join(TRAJECTORIES) + "} or FILE",
         help="reference: auto is the paper's on paper_2dof and a Fourier series elsewhere; "
         "quasiperiodic never repeats (incommensurate frequencies); circle and eight are tool "
-        "paths (--frame, --center, --radius, --period); FILE.csv (header t then the joint "
+        "paths (--frame, --center, --radius, --period); path is a cycle through --points; "
+        "FILE.csv (header t then the joint "
         "names) or FILE.npy is a recorded joint trajectory (--cycle, --smoothing)",
+    )
+    g.add_argument(
+        "--points",
+        type=_existing_csv,
+        default=None,
+        metavar="FILE",
+        help="the waypoints of --trajectory path: a CSV with an optional t column, then the "
+        "joint names (joint waypoints) or x,y,z (tool points, m)",
+    )
+    g.add_argument(
+        "--speed",
+        type=positive_float,
+        default=None,
+        help="the speed that times the waypoints of --trajectory path: rad/s along joint "
+        "waypoints, m/s along tool points (default: their t column, else evenly over --period)",
     )
     g.add_argument(
         "--cycle",
@@ -472,6 +488,11 @@ def _takes(factory: Callable[..., Any], name: str) -> bool:
         return True
 
 
+def _existing_csv(text: str) -> str:
+    """argparse type of ``--points``: the absolute path of a CSV (run.json rebuilds from it)."""
+    return str(Path(text).resolve())
+
+
 def _reference(text: str) -> str:
     """argparse type of ``--trajectory``: a reference kind, or a .csv or .npy file."""
     from ..experiment import TRAJECTORIES, is_recorded
@@ -539,6 +560,8 @@ def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
         "frame": args.frame,
         "center": args.center,
         "radius": args.radius,
+        "points": args.points,
+        "speed": args.speed,
         "cycle": args.cycle,
         "smoothing": args.smoothing,
         "family": args.family,

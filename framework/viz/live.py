@@ -118,10 +118,15 @@ class LiveView:
         import meshcat
         from meshcat.commands import SetObject
 
-        from .scene import ROOT, ArmGeometry, frame_camera, node, trail_object
+        from rbfnn.trajectories.toolpath import ToolReference
+
+        from .scene import PATH_COLOR, ROOT, ArmGeometry, frame_camera, node, trail_object
         from .server import MeshcatServer
         from .windows import ServerWindow, TransformPacker, pack
 
+        path = trajectory if isinstance(trajectory, ToolReference) else None
+        if tool_frame is None and path is not None:
+            tool_frame = path.frame  # the trail is that of the frame the path moves
         self.arm = arm = ArmGeometry(self.robot, tool_frame)
         if self.server is None:
             self.server = MeshcatServer(host, port)
@@ -130,6 +135,9 @@ class LiveView:
         vis = meshcat.Visualizer(window=self._window)
         vis[ROOT].delete()
         arm.load(vis, self.name)
+        if path is not None:  # the tool path, beside the trail
+            pts = path.path.position(np.linspace(0.0, path.period, 401))
+            vis[f"{ROOT}/{self.name}/tool_path"].set_object(trail_object(pts, PATH_COLOR))
         lo, hi = arm.bounds(self._framing_configurations(trajectory))
         frame_camera(lo, hi).apply(vis)
         self._window.flush()

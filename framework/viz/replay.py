@@ -426,6 +426,8 @@ def build_replay(
         )
     names = check_names(list(results))
     runs = [_finite(r) for r in results.values()]
+    if tool_frame is None:  # a tool path's own frame leaves the trail
+        tool_frame = _path_frame(runs[0], robot)
     arm = ArmGeometry(robot, tool_frame)
 
     # Frames of each run (a shorter run holds its last pose to the end of the animation).
@@ -456,6 +458,7 @@ def build_replay(
         for ghost, Q in ((False, r.q), (True, r.q_des)):
             _add_arm_tracks(vis, anim, arm, name, ghost, Q, pad, fps)
         _add_trail(vis, anim, arm, r, name, idx, fps, speed, trail_seconds, n_frames)
+        _add_tool_path(vis, arm, r, name)
     grid.camera.apply(vis)
     vis.set_animation(anim, play=bool(autoplay), repetitions=1)
     t0s = [f[1] for f in frames]
@@ -542,6 +545,38 @@ def _mpath(path: str):
     from meshcat.path import Path as MPath
 
     return MPath(tuple(p for p in path.split("/") if p))
+
+
+#: References whose tool motion the replay draws beside the trail: the tool paths, and the
+#: waypoint cycles (tool points, or the tool's motion through joint waypoints).
+TOOL_REFERENCES = ("circle", "eight", "path")
+
+
+def _path_frame(r: Result, robot) -> str | None:
+    """The frame of a tool-path run's reference (``meta["experiment"]``), when the arm has it."""
+    config = r.meta.get("experiment") or {}
+    if config.get("trajectory") not in TOOL_REFERENCES:
+        return None
+    from rbfnn.robots import tool_frame
+
+    frame = config.get("frame") or tool_frame(robot)
+    return frame if robot.model.existFrame(frame) else None
+
+
+def _add_tool_path(vis, arm, r: Result, name: str) -> None:
+    """A tool-path run's path, where the desired motion puts the tool over one period, drawn
+    beside the trail (:data:`~.scene.PATH_COLOR`)."""
+    from .scene import PATH_COLOR, trail_object
+
+    config = r.meta.get("experiment") or {}
+    period = r.meta.get("period")
+    if config.get("trajectory") not in TOOL_REFERENCES or not period or len(r.t) < 2:
+        return
+    t = np.asarray(r.t)
+    keep = np.flatnonzero(t >= t[-1] - float(period))
+    ks = keep[np.unique(np.linspace(0, len(keep) - 1, min(len(keep), 400)).round().astype(int))]
+    pts = arm.tool_path(np.asarray(r.q_des)[ks])
+    vis[f"{ROOT}/{name}/tool_path"].set_object(trail_object(np.vstack([pts, pts[:1]]), PATH_COLOR))
 
 
 def _add_trail(vis, anim, arm, r, name, idx, fps, speed, trail_seconds, n_frames) -> None:

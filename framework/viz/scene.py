@@ -45,6 +45,7 @@ __all__ = [
     "ROOT",
     "GHOST_COLOR",
     "TRAIL_COLOR",
+    "PATH_COLOR",
     "tool_frame_id",
 ]
 
@@ -52,6 +53,8 @@ ROOT = "rbfnn"
 GHOST_COLOR = 0x33DD55  # green: it must stand out against the blue sky
 GHOST_OPACITY = 0.4
 TRAIL_COLOR = 0xFF3311
+#: The tool path a tool-path reference asks for (drawn beside the trail): dark blue.
+PATH_COLOR = 0x1133AA
 FOV_DEG = 75.0  # the Meshcat viewer's default vertical field of view
 ASPECT = 4.0 / 3.0  # framing assumes a window at least this wide
 
