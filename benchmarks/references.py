@@ -170,7 +170,7 @@ def figure(runs: list[dict[str, Any]], path: Path) -> None:
         for part, style in (("first", "C1"), ("last", "C0")):
             ax.plot(*(r["trail"][part][:, :2] - c[:2]).T * 1e3, style, lw=1.2,
                     label=f"tool, {part} period")  # fmt: skip
-        ax.set_title(f"{arm}, {label}: tool {r['tool_mm']:.3g} mm from the path (last period)")
+        ax.set_title(f"{arm}, {label}: at most {r['tool_mm']:.3g} mm off, last period", fontsize=10)
         ax.set_xlabel("x - centre (mm)")
         ax.set_ylabel("y - centre (mm)")
         ax.set_aspect("equal")
