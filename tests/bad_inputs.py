@@ -27,6 +27,7 @@ from rbfnn.errors import RbfnnError
 REPO = Path(__file__).resolve().parents[1]
 CORPUS = Path("tests") / "urdf_corpus"  # relative, so that messages name it so
 MJCF = Path("tests") / "mjcf_corpus"
+REFERENCES = Path("tests") / "reference_corpus"
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,12 @@ class Case:
     #: (pattern, replacement) for the part of the message that depends on the machine (its
     #: free memory), so that the generated page is the same on every machine.
     mask: tuple[str, str] | None = None
+
+
+def _reference(**settings):
+    """The reference of ``rbfnn run --robot ur5`` with these settings."""
+    config = rbfnn.experiment.ExperimentConfig(robot="ur5", **settings)
+    return rbfnn.experiment.build_trajectory(config, rbfnn.experiment.build_robot(config))
 
 
 def _urdf(file: str, **kwargs) -> Callable[[], object]:
@@ -595,6 +602,42 @@ OTHER_CASES = [
         "ParameterError",
         "'profile' setting must be one of ideal, industrial, hobby",
         lambda: rbfnn.experiment.ExperimentConfig(profile="lab"),
+    ),
+    Case(
+        "--trajectory circle --center 3,0,0.5",
+        "a tool path out of the arm's reach (UR5 reaches about 0.85 m)",
+        "TrajectoryError",
+        r"out of reach of the arm at t = 0 s .* the closest the frame gets is .* mm away",
+        lambda: _reference(trajectory="circle", center=[3.0, 0.0, 0.5]),
+    ),
+    Case(
+        "--trajectory circle --frame nowhere",
+        "a tool path of a frame the URDF does not have",
+        "ParameterError",
+        "has no frame 'nowhere' for the tool path; its frames:",
+        lambda: _reference(trajectory="circle", frame="nowhere"),
+    ),
+    Case(
+        "--trajectory ur5_wrong_columns.csv",
+        "a recorded trajectory whose columns are not the arm's joints",
+        "ParameterError",
+        "the header must be 't' then the arm's joints .*missing wrist_3_joint; not joints of "
+        "the arm: gripper",
+        lambda: _reference(trajectory=str(REFERENCES / "ur5_wrong_columns.csv")),
+    ),
+    Case(
+        "--trajectory ur5_uneven_times.csv",
+        "a recorded trajectory sampled at uneven times",
+        "ParameterError",
+        "the times must increase in even steps",
+        lambda: _reference(trajectory=str(REFERENCES / "ur5_uneven_times.csv")),
+    ),
+    Case(
+        "--trajectory path --points waypoints_two_columns.csv",
+        "waypoints whose header is neither the joints nor x,y,z",
+        "ParameterError",
+        "the header must be an optional 't', then either x,y,z",
+        lambda: _reference(trajectory="path", points=str(REFERENCES / "waypoints_two_columns.csv")),
     ),
     Case(
         "--mjcf paper_2dof_unknown_joint.xml",
