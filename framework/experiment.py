@@ -115,6 +115,12 @@ class ExperimentConfig:
         configuration (:func:`rbfnn.trajectories.toolpath.start_configuration`).
     radius : float
         The circle's radius, the eight's half-width, m.
+    orientation : {"free", "hold"}
+        A tool path's orientation: left free, or held at the start configuration's.
+    start : list of float, optional
+        A tool path's start configuration, joint coordinates (one per velocity DOF); default
+        the most manipulable of seeded ones from which the path solves
+        (:func:`rbfnn.trajectories.toolpath.path_reference`).
     points : str, optional
         The CSV of waypoints of ``trajectory="path"``: joint waypoints or tool points
         (:mod:`rbfnn.trajectories.waypoints`).
@@ -198,6 +204,8 @@ class ExperimentConfig:
     frame: str | None = None
     center: list[float] | None = None
     radius: float = 0.1
+    orientation: str = "free"
+    start: list[float] | None = None
     points: str | None = None
     speed: float | None = None
     cycle: float | None = None
@@ -241,6 +249,12 @@ class ExperimentConfig:
             check_choice(self.trajectory, "trajectory", owner, TRAJECTORIES)
         if self.cycle is not None:
             check_positive_scalar(self.cycle, "cycle", owner)
+        check_choice(self.orientation, "orientation", owner, ("free", "hold"))
+        if self.start is not None and not np.all(np.isfinite(np.asarray(self.start, float))):
+            raise ParameterError(
+                f"The 'start' parameter of {owner} must be finite joint coordinates. Got "
+                f"{self.start!r} instead."
+            )
         if self.speed is not None:
             check_positive_scalar(self.speed, "speed", owner)
         if (self.trajectory == "path") != (self.points is not None):
@@ -594,19 +608,11 @@ def tool_path_reference(config: ExperimentConfig, robot: Robot) -> PeriodicTraje
     """The joint reference of the tool path of ``config`` (its shape, frame, centre, radius and
     period), checked against the arm's limits with ``config.margin``."""
     from rbfnn.trajectories import check_limits
-    from rbfnn.trajectories.toolpath import (
-        ToolPath,
-        frame_positions,
-        start_configuration,
-        tool_reference,
-    )
+    from rbfnn.trajectories.toolpath import path_reference
 
-    q0 = start_configuration(robot, config.frame)
-    center = config.center
-    if center is None:
-        center = frame_positions(robot, q0[None], config.frame)[0].tolist()
-    path = ToolPath(config.trajectory, tuple(center), config.radius, config.period)
-    ref = tool_reference(robot, path, frame=config.frame, q0=q0)
+    ref = path_reference(robot, config.trajectory, config.radius, config.period,
+                         frame=config.frame, center=config.center,
+                         orientation=config.orientation, q0=config.start)  # fmt: skip
     check_limits(ref, robot, margin=config.margin)
     return ref
 

@@ -348,6 +348,8 @@ _TRAJECTORY_KEYS = (  # within a batch, which shares BATCH_KEYS (the robot among
     "smoothing",
     "points",
     "speed",
+    "orientation",
+    "start",
 )
 
 

@@ -114,3 +114,31 @@ def test_waypoint_files_joint_and_tool(ur5, tmp_path):
         read_waypoints(bad, ur5)
     assert main(["run", "--robot", "ur5", "--trajectory", "path", "--points", str(bad),
                  "--quiet", "--out", str(tmp_path / "o")]) == 2  # fmt: skip
+
+
+def test_a_held_orientation_and_a_given_start(tmp_path):
+    from rbfnn.trajectories.toolpath import frame_rotations, path_reference
+
+    panda = load("panda")
+    ref = path_reference(panda, "eight", 0.08, 4.0, orientation="hold")
+    t = np.linspace(0.0, 4.0, 800, endpoint=False)
+    q = ref.evaluate(t)[0]
+    R = frame_rotations(panda, q, ref.frame)
+    # The frame keeps the start's orientation (angle of R_start^T R below 1e-6 rad).
+    cos = (np.einsum("ij,kij->k", ref.rotation, R) - 1.0) / 2.0
+    assert np.max(np.arccos(np.clip(cos, -1.0, 1.0))) < 1e-6
+    assert np.max(np.linalg.norm(frame_positions(panda, q, ref.frame)
+                                 - ref.path.position(t), axis=1)) < 1e-6  # fmt: skip
+    # A 5-joint arm cannot hold a full orientation along a path: one error line.
+    with pytest.raises(TrajectoryError, match="with the frame's orientation held"):
+        path_reference(load("so101"), "circle", 0.05, 4.0, orientation="hold")
+    # A start given on the command line is the start the IK pulls towards.
+    start = [0.0, -1.3, 1.3, -1.6, -1.5, 0.2]
+    assert main(["run", "--robot", "ur5", "--trajectory", "circle", "--radius", "0.05",
+                 "--start", ",".join(map(str, start)), "--duration", "0.5", "--quiet",
+                 "--out", str(tmp_path)]) == 0  # fmt: skip
+    config = ExperimentConfig(robot="ur5", trajectory="circle", radius=0.05, start=start)
+    ref = build_trajectory(config, build_robot(config))
+    np.testing.assert_array_equal(ref.q0, start)
+    assert main(["run", "--robot", "ur5", "--trajectory", "circle", "--start", "0,1",
+                 "--quiet", "--out", str(tmp_path / "bad")]) == 2  # fmt: skip

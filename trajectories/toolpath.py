@@ -16,7 +16,9 @@ the controllers can learn along:
 3. the joint limits, as every reference is checked (:func:`~.limits.check_limits`).
 
 A target the frame cannot reach, and a point where the arm's position Jacobian loses rank, are
-errors that say where along the path (the time and the point) and how far off.
+errors that say where along the path (the time and the point) and how far off. With
+``orientation="hold"`` the frame also keeps its orientation at the start configuration's (six
+equations per point, the rotation error as ``log3``).
 
 Defaults that work on any arm: ``q0`` is the most manipulable of a few seeded configurations
 inside the joint limits (largest ``sqrt(det(J J^T))`` of the frame's position Jacobian, with
@@ -46,11 +48,17 @@ __all__ = [
     "ToolReference",
     "tool_reference",
     "start_configuration",
+    "start_configurations",
+    "path_reference",
     "frame_positions",
+    "frame_rotations",
+    "ORIENTATIONS",
 ]
 
 #: Shapes of :class:`ToolPath`.
 TOOL_PATHS = ("circle", "eight")
+#: What :func:`tool_reference` does with the frame's orientation.
+ORIENTATIONS = ("free", "hold")
 #: Default radius of a circle and half-width of an eight, m.
 DEFAULT_RADIUS = 0.1
 #: IK points per period: the spline through them is within 1e-9 m of the path between them on
@@ -144,12 +152,18 @@ class ToolReference(PeriodicSpline):
     path_error : float
         Largest distance of the frame, driven along the spline (forward kinematics at 16
         points between each pair of IK samples), from the path, m.
+    rotation : numpy.ndarray, shape (3, 3), or None
+        The orientation held (``orientation="hold"``), or None where it is free.
+    orientation_error : float or None
+        With a held orientation, the frame's largest angle from it along the spline, rad.
     """
 
     path: ToolPath
     frame: str
     q0: np.ndarray
     path_error: float
+    rotation: np.ndarray | None
+    orientation_error: float | None
 
     def __repr__(self) -> str:
         return (
@@ -195,71 +209,175 @@ def frame_positions(robot: Robot, angles: ArrayLike, frame: str | None = None) -
 
 def _jacobian(robot: Robot, data, fid: int, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The frame's position (3,) and position Jacobian (3, nv) at configuration ``c``."""
+    p, _, J = _pose_jacobian(robot, data, fid, c)
+    return p, J[:3]
+
+
+def _pose_jacobian(
+    robot: Robot, data, fid: int, c: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The frame's position (3,), rotation (3, 3) and Jacobian (6, nv, linear then angular,
+    in the base's axes) at configuration ``c``."""
     model = robot.model
     J = pin.computeFrameJacobian(model, data, c, fid, pin.LOCAL_WORLD_ALIGNED)
     pin.updateFramePlacements(model, data)
-    return data.oMf[fid].translation.copy(), J[:3]
+    M = data.oMf[fid]
+    return M.translation.copy(), M.rotation.copy(), J
+
+
+def frame_rotations(robot: Robot, angles: ArrayLike, frame: str | None = None) -> np.ndarray:
+    """Rotations of ``frame`` (default the tool frame) at joint coordinates ``angles`` (K, nv):
+    shape (K, 3, 3), in the base frame."""
+    fid, _ = _frame_id(robot, frame)
+    model, data = robot.model, robot.model.createData()
+    out = []
+    for c in robot.configuration(np.atleast_2d(np.asarray(angles, dtype=float))):
+        pin.framesForwardKinematics(model, data, c)
+        out.append(data.oMf[fid].rotation.copy())
+    return np.array(out)
 
 
 def start_configuration(
-    robot: Robot, frame: str | None = None, *, candidates: int = 64, seed: int = 0
+    robot: Robot,
+    frame: str | None = None,
+    *,
+    orientation: str = "free",
+    candidates: int = 64,
+    seed: int = 0,
 ) -> np.ndarray:
     """The most manipulable of ``candidates`` seeded configurations inside the joint limits.
 
     Each is drawn uniformly in the middle 60 % of every joint's range (``[-pi/2, pi/2]`` around
     zero for a joint without one); the one with the largest ``sqrt(det(J J^T))`` of the frame's
-    position Jacobian is kept, far from the arm's singular postures.
+    position Jacobian (its whole Jacobian with ``orientation="hold"``) is kept, far from the
+    arm's singular postures.
 
     Returns
     -------
     numpy.ndarray, shape (nv,)
         Joint coordinates.
     """
+    return start_configurations(
+        robot, frame, orientation=orientation, candidates=candidates, seed=seed
+    )[0]
+
+
+def start_configurations(
+    robot: Robot,
+    frame: str | None = None,
+    *,
+    orientation: str = "free",
+    candidates: int = 64,
+    seed: int = 0,
+) -> np.ndarray:
+    """The ``candidates`` of :func:`start_configuration`, the most manipulable first:
+    shape (candidates, nv)."""
     fid, _ = _frame_id(robot, frame)
     data = robot.model.createData()
     lo, hi = robot.angle_limits()
-    mid = np.where(np.isfinite(lo) & np.isfinite(hi), (lo + hi) / 2, 0.0)
-    half = np.where(np.isfinite(lo) & np.isfinite(hi), 0.3 * (hi - lo), np.pi / 2)
-    half = np.minimum(half, np.pi / 2)
-    rng = np.random.default_rng(seed)
-    best, best_m = mid, -1.0
-    for x in rng.uniform(mid - half, mid + half, size=(candidates, robot.nv)):
-        _, J = _jacobian(robot, data, fid, robot.configuration(x))
-        m = float(np.sqrt(max(np.linalg.det(J @ J.T), 0.0)))
-        if m > best_m:
-            best, best_m = x, m
-    return best
+    bounded = np.isfinite(lo) & np.isfinite(hi)
+    lo0, hi0 = np.where(bounded, lo, 0.0), np.where(bounded, hi, 0.0)
+    mid = (lo0 + hi0) / 2
+    half = np.minimum(np.where(bounded, 0.3 * (hi0 - lo0), np.pi / 2), np.pi / 2)
+    X = np.random.default_rng(seed).uniform(mid - half, mid + half, size=(candidates, robot.nv))
+    score = []
+    for x in X:
+        J = _pose_jacobian(robot, data, fid, robot.configuration(x))[2]
+        J = J if orientation == "hold" else J[:3]
+        score.append(float(np.sqrt(max(np.linalg.det(J @ J.T), 0.0))))
+    return X[np.argsort(score, kind="stable")[::-1]]
 
 
-def _solve(robot, data, fid, x, target, q0, where) -> np.ndarray:
+#: Start configurations :func:`path_reference` tries, the most manipulable first.
+START_TRIES = 8
+
+
+def path_reference(
+    robot: Robot,
+    shape: str,
+    size: float,
+    period: float,
+    *,
+    frame: str | None = None,
+    center: ArrayLike | None = None,
+    orientation: str = "free",
+    q0: ArrayLike | None = None,
+) -> ToolReference:
+    """A circle or an eight with the defaults of ``rbfnn run``: :func:`tool_reference` from the
+    given start ``q0``, or from the most manipulable of :func:`start_configurations` whose whole
+    path solves (at most :data:`START_TRIES`), centred where the frame is at that start unless
+    ``center`` is given.
+
+    Raises
+    ------
+    rbfnn.errors.TrajectoryError
+        The first start's error, when none of them solves the path.
+    """
+    if q0 is not None and np.shape(q0) != (robot.nv,):
+        raise ParameterError(
+            f"The start configuration of the tool path (q0, --start) must be {robot.nv} joint "
+            f"coordinates for {robot.name!r}. Got {len(np.ravel(q0))} instead."
+        )
+    starts = [np.asarray(q0, dtype=float)] if q0 is not None else start_configurations(
+        robot, frame, orientation=orientation)[:START_TRIES]  # fmt: skip
+    first = None
+    for start in starts:
+        c = center if center is not None else frame_positions(robot, start[None], frame)[0]
+        path = ToolPath(shape, tuple(float(x) for x in c), size, period)
+        try:
+            return tool_reference(robot, path, frame=frame, q0=start, orientation=orientation)
+        except TrajectoryError as exc:
+            first = first or exc
+    if len(starts) > 1:
+        raise TrajectoryError(f"{first} (Tried from {len(starts)} start configurations.)")
+    raise first
+
+
+def _solve(robot, data, fid, x, target, q0, where, rotation=None) -> np.ndarray:
     """IK for one target from joint coordinates ``x``: damped least squares, with the
-    null-space pull towards ``q0``; raises naming ``where`` when out of reach or singular."""
-    err = np.inf
+    null-space pull towards ``q0``; raises naming ``where`` when out of reach or singular.
+    With ``rotation`` (3, 3) the frame's orientation is held at it too."""
+    err = off = np.inf
     for _ in range(200):
-        p, J = _jacobian(robot, data, fid, robot.configuration(x))
+        p, R, J6 = _pose_jacobian(robot, data, fid, robot.configuration(x))
         e = target - p
-        err = float(np.linalg.norm(e))
+        err = off = float(np.linalg.norm(e))  # m, and with a held orientation rad too
+        if rotation is None:
+            J = J6[:3]
+        else:  # the rotation error in the base's axes, as the angular rows of J6 are
+            J = J6
+            turn = pin.log3(rotation @ R.T)
+            off = max(err, float(np.linalg.norm(turn)))
+            e = np.concatenate([e, turn])
         s = np.linalg.svd(J, compute_uv=False)
         if s[-1] < SINGULAR * s[0]:
             raise TrajectoryError(
-                f"The tool path passes a singularity of the arm {where}: the position "
-                f"Jacobian's singular values are {s[-1]:.2g} and {s[0]:.2g} (a ratio below "
-                f"{SINGULAR:g}). Move the path away from it (--center, --radius)."
+                f"The tool path passes a singularity of the arm {where}: the "
+                f"{'position ' if rotation is None else ''}Jacobian's singular values are "
+                f"{s[-1]:.2g} and {s[0]:.2g} (a ratio below {SINGULAR:g}). Move the path away "
+                "from it (--center, --radius)."
             )
         pinv = np.linalg.pinv(J)
         null = np.eye(robot.nv) - pinv @ J
         step = pinv @ e + null @ (q0 - x) * 0.5
-        if err < IK_TOLERANCE and np.linalg.norm(null @ (q0 - x)) < 1e-10:
+        if off < IK_TOLERANCE and np.linalg.norm(null @ (q0 - x)) < 1e-10:
             return x
         # Damped: at most 0.2 rad a step, so that a far target is approached, not jumped to.
         scale = min(1.0, 0.2 / max(float(np.max(np.abs(step))), 1e-300))
         x = x + scale * step
-    if err < 1e-8:
+    if off < 1e-8:
         return x
+    if rotation is None:
+        raise TrajectoryError(
+            f"The tool path is out of reach of the arm {where}: the closest the frame gets is "
+            f"{err * 1e3:.3g} mm away. Bring the path nearer the base or make it smaller "
+            "(--center, --radius)."
+        )
     raise TrajectoryError(
-        f"The tool path is out of reach of the arm {where}: the closest the frame gets is "
-        f"{err * 1e3:.3g} mm away. Bring the path nearer the base or make it smaller "
-        "(--center, --radius)."
+        f"The tool path is out of reach of the arm with the frame's orientation held {where}: "
+        f"the frame ends {err * 1e3:.3g} mm from the point and "
+        f"{np.linalg.norm(e[3:]) * 1e3:.3g} mrad from the orientation. Bring the path nearer "
+        "the base, make it smaller (--center, --radius), or leave the orientation free."
     )
 
 
@@ -269,6 +387,7 @@ def tool_reference(
     *,
     frame: str | None = None,
     q0: ArrayLike | None = None,
+    orientation: str = "free",
     samples: int = DEFAULT_SAMPLES,
 ) -> ToolReference:
     """The joint reference whose ``frame`` traces ``path`` (see the module's notes).
@@ -281,6 +400,9 @@ def tool_reference(
         A frame of the URDF; default the tool frame (:func:`rbfnn.robots.tool_frame`).
     q0 : array_like, shape (nv,), optional
         Start configuration, joint coordinates; default :func:`start_configuration`.
+    orientation : {"free", "hold"}
+        Leave the frame's orientation free, or hold it at its orientation at ``q0`` along the
+        whole path (six equations per point: an arm of 6 joints has no self-motion left).
     samples : int
         IK points per period.
 
@@ -296,13 +418,24 @@ def tool_reference(
         An unknown frame, or a ``q0`` of the wrong length.
     """
     fid, name = _frame_id(robot, frame)
-    start = start_configuration(robot, name) if q0 is None else np.asarray(q0, dtype=float)
+    if q0 is None:
+        start = start_configuration(robot, name, orientation=orientation)
+    else:
+        start = np.asarray(q0, dtype=float)
     if start.shape != (robot.nv,) or not np.all(np.isfinite(start)):
         raise ParameterError(
-            f"The 'q0' parameter of tool_reference must be {robot.nv} finite joint coordinates. "
-            f"Got {np.shape(q0)} instead."
+            f"The start configuration of the tool path (q0, --start) must be {robot.nv} finite "
+            f"joint coordinates. Got {np.shape(q0)} instead."
+        )
+    if orientation not in ORIENTATIONS:
+        raise ParameterError(
+            f"The 'orientation' parameter of the tool path must be one of "
+            f"{', '.join(ORIENTATIONS)}. Got {orientation!r} instead."
         )
     data = robot.model.createData()
+    rotation = None
+    if orientation == "hold":
+        rotation = _pose_jacobian(robot, data, fid, robot.configuration(start))[1]
     T = path.period
     t = np.arange(samples + 1) * (T / samples)
     targets = path.position(t)
@@ -310,7 +443,7 @@ def tool_reference(
     x = start
     for k, (tk, target) in enumerate(zip(t, targets, strict=True)):
         where = f"at t = {tk:.3g} s of {T:g} s (point {np.round(target, 4).tolist()} m)"
-        x = X[k] = _solve(robot, data, fid, x, target, start, where)
+        x = X[k] = _solve(robot, data, fid, x, target, start, where, rotation)
     gap = float(np.max(np.abs(X[-1] - X[0])))
     if gap > 1e-6:
         raise TrajectoryError(
@@ -319,10 +452,14 @@ def tool_reference(
             "along the way). Give another start configuration, or a smaller path."
         )
     ref = ToolReference(X[:-1], period=T)
-    ref.path, ref.frame, ref.q0 = path, name, start
+    ref.path, ref.frame, ref.q0, ref.rotation = path, name, start, rotation
     fine = np.linspace(0.0, T, 16 * samples, endpoint=False)
+    q = ref.evaluate(fine)[0]
     ref.path_error = float(
-        np.max(np.linalg.norm(frame_positions(robot, ref.evaluate(fine)[0], name)
-                              - path.position(fine), axis=1))
-    )  # fmt: skip
+        np.max(np.linalg.norm(frame_positions(robot, q, name) - path.position(fine), axis=1))
+    )
+    ref.orientation_error = None
+    if rotation is not None:
+        turns = [pin.log3(rotation @ R.T) for R in frame_rotations(robot, q, name)]
+        ref.orientation_error = float(np.max(np.linalg.norm(turns, axis=1)))
     return ref

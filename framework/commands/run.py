@@ -183,6 +183,20 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         "names) or FILE.npy is a recorded joint trajectory (--cycle, --smoothing)",
     )
     g.add_argument(
+        "--orientation",
+        choices=("free", "hold"),
+        default="free",
+        help="a tool path's orientation: free, or held at the start configuration's",
+    )
+    g.add_argument(
+        "--start",
+        type=float_list,
+        default=None,
+        metavar="Q1,Q2,...",
+        help="a tool path's start configuration, one joint coordinate per joint (default: the "
+        "most manipulable of seeded ones from which the path solves)",
+    )
+    g.add_argument(
         "--points",
         type=_existing_csv,
         default=None,
@@ -560,6 +574,8 @@ def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
         "frame": args.frame,
         "center": args.center,
         "radius": args.radius,
+        "orientation": args.orientation,
+        "start": args.start,
         "points": args.points,
         "speed": args.speed,
         "cycle": args.cycle,
