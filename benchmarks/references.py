@@ -10,9 +10,10 @@ run``'s defaults (the same runs as ``rbfnn run --robot ARM --trajectory circle -
 distance from its path over that period (mm), and how far the reference itself is from the
 path. ``--doc`` rewrites the table of that page (between its ``<!-- tables -->`` markers);
 ``--figure`` draws the first arm's circle with the tool of both controllers over the first and
-the last period. Then the recorded case: one cycle of UR5's default reference sampled at
-100 Hz with 1e-4 rad of white noise, written as a CSV (``OUT/ur5_cycle.csv``), and RBFNN-O on
-it beside RBFNN-O on the original.
+the last period. Then the recorded case: one cycle of each arm's default reference sampled at
+100 Hz with 1e-4 rad of white noise, written as a CSV (``OUT/ARM_cycle.csv``), and RBFNN-O on
+it beside RBFNN-O on the original; and the waypoint case: the tool through the corners of a
+0.1 m square (``OUT/ARM_square.csv``) at 0.1 m/s, under PD and RBFNN-O.
 """
 
 from __future__ import annotations
@@ -70,59 +71,103 @@ def _task(arm: str, shape: str, controller: str, settings: dict[str, float]):
     return functools.partial(run_one, arm, shape, controller, settings)
 
 
-#: The recorded case: one cycle of ``rbfnn run``'s reference of this arm, sampled at this rate
+#: The recorded case: one cycle of ``rbfnn run``'s reference of the arm, sampled at this rate
 #: (Hz) with this white noise (rad), written as a CSV.
-RECORDED_ARM, RECORDED_RATE, RECORDED_NOISE = "ur5", 100.0, 1e-4
+RECORDED_RATE, RECORDED_NOISE = 100.0, 1e-4
+#: The waypoint case: the corners of a square of this side (m) in the base's horizontal plane,
+#: centred where the tool is at the default start, at this speed (m/s), as tool points.
+SQUARE_SIDE, SQUARE_SPEED = 0.1, 0.1
 
 
-def write_recording(out: Path, seed: int = 0) -> tuple[Path, float]:
-    """The CSV of one noisy cycle of UR5's default reference, and the largest distance of the
-    reference rbfnn makes of it from the original over a period, rad."""
+def _csv(path: Path, header: list[str], rows: np.ndarray) -> Path:
+    lines = [",".join(header)] + [",".join(f"{x:.9g}" for x in r) for r in rows]
+    write_text(path, "\n".join(lines) + "\n")
+    return path
+
+
+def write_recording(out: Path, arm: str, seed: int = 0) -> dict[str, Any]:
+    """The CSV of one noisy cycle of ``arm``'s default reference, with how far the reference
+    rbfnn makes of it is from the original over a period (rad), its period and its noise."""
     from rbfnn.experiment import build_robot, build_trajectory
     from rbfnn.trajectories.recorded import RecordedTrajectory
 
-    config = ExperimentConfig(robot=RECORDED_ARM)
+    config = ExperimentConfig(robot=arm)
     robot = build_robot(config)
     original = build_trajectory(config, robot)
     t = np.arange(0.0, original.period, 1.0 / RECORDED_RATE)
     q = original.evaluate(t)[0]
     q = q + np.random.default_rng(seed).normal(0.0, RECORDED_NOISE, q.shape)
     names = [robot.velocity_joint(i) for i in range(robot.nv)]
-    rows = [",".join(["t", *names])]
-    rows += [",".join(f"{x:.9g}" for x in (tk, *qk)) for tk, qk in zip(t, q, strict=True)]
-    path = out / f"{RECORDED_ARM}_cycle.csv"
-    write_text(path, "\n".join(rows) + "\n")
+    path = _csv(out / f"{arm}_cycle.csv", ["t", *names], np.column_stack([t, q]))
     ref = RecordedTrajectory.from_file(path, robot)
     grid = np.linspace(0.0, original.period, 4096, endpoint=False)
     error = float(np.max(np.abs(ref.evaluate(grid)[0] - original.evaluate(grid)[0])))
-    return path, error
+    return {"arm": arm, "file": str(path), "error": error, "period": ref.period,
+            "original_period": original.period, "sigma": float(np.median(ref.sigma))}  # fmt: skip
 
 
-def run_recorded(trajectory: str, duration: float, progress) -> dict:
-    """RBFNN-O with defaults on UR5's reference (``"auto"``) or on a recorded file of it."""
-    config = ExperimentConfig(robot=RECORDED_ARM, controller="rbfnn-o", trajectory=trajectory,
-                              duration=duration)  # fmt: skip
+def write_square(out: Path, arm: str) -> Path:
+    """The CSV of the waypoint case's tool points for ``arm``."""
+    from rbfnn.experiment import build_robot
+    from rbfnn.trajectories.toolpath import frame_positions, start_configuration
+
+    robot = build_robot(ExperimentConfig(robot=arm))
+    c = frame_positions(robot, start_configuration(robot)[None])[0]
+    h = SQUARE_SIDE / 2
+    corners = c + np.array([[h, h, 0], [-h, h, 0], [-h, -h, 0], [h, -h, 0]])
+    return _csv(out / f"{arm}_square.csv", ["x", "y", "z"], corners)
+
+
+def run_config(arm: str, controller: str, settings: dict[str, Any], duration: float,
+               progress) -> dict:  # fmt: skip
+    """One run of ``rbfnn run --robot ARM --controller CTRL`` with the reference ``settings``."""
+    config = ExperimentConfig(robot=arm, controller=controller, duration=duration, **settings)
     exp = build(config)
     res = exp.run(progress=progress, on_divergence="return")
-    mate = float(max(exp.metrics_doc(res)["MATE"]))
-    return {"trajectory": trajectory, "status": res.status, "mate": mate,
+    doc = exp.metrics_doc(res)
+    return {"arm": arm, "controller": controller, "status": res.status,
+            "mate": float(max(doc["MATE"])), "tool_mm": doc.get("tool_error_mm"),
             "period": exp.trajectory.period}  # fmt: skip
 
 
-def recorded_table(runs: list[dict[str, Any]], error: float, sigma: float) -> str:
-    """The Markdown of the recorded case."""
-    original, recorded = runs
-    return (
-        f"\nOne cycle of `rbfnn run --robot {RECORDED_ARM}`'s reference, sampled at "
-        f"{RECORDED_RATE:g} Hz with {RECORDED_NOISE:g} rad of white noise, written as a CSV and "
-        f"given back as `--trajectory FILE.csv`: the period detected is {recorded['period']:.6g} s "
-        f"(the original's {original['period']:.6g} s), the noise estimated {sigma:.2g} rad, and "
-        f"the reference is at most {error:.2e} rad from the original.\n\n"
-        "| reference | RBFNN-O MATE | ratio to the original |\n|---|---|---|\n"
-        f"| the original (Fourier) | {original['mate']:.2e} | 1 |\n"
-        f"| recorded CSV of it | {recorded['mate']:.2e} | "
-        f"{recorded['mate'] / original['mate']:.2f} |\n"
-    )
+def recorded_table(recordings: list[dict], runs: list[dict]) -> str:
+    """The Markdown of the recorded case: RBFNN-O on each arm's reference and on its CSV."""
+    lines = [
+        f"\nOne cycle of each arm's `rbfnn run` reference, sampled at {RECORDED_RATE:g} Hz with "
+        f"{RECORDED_NOISE:g} rad of white noise, written as a CSV (`OUT/ARM_cycle.csv`) and "
+        "given back as `--trajectory FILE.csv`; RBFNN-O with defaults on both.\n",
+        "| arm | period detected (s) | original's (s) | noise estimated (rad) | reference from "
+        "the original (rad) | RBFNN-O on the original | on the CSV | ratio |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for rec in recordings:
+        a, b = (r for r in runs if r["arm"] == rec["arm"])
+        lines.append(
+            f"| {rec['arm']} | {rec['period']:.6g} | {rec['original_period']:.6g} | "
+            f"{rec['sigma']:.2g} | {rec['error']:.2e} | {a['mate']:.2e} | {b['mate']:.2e} | "
+            f"{b['mate'] / a['mate']:.2f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def waypoint_table(runs: list[dict]) -> str:
+    """The Markdown of the waypoint case: PD and RBFNN-O around each arm's square."""
+    lines = [
+        f"\nTool points: the corners of a {SQUARE_SIDE:g} m square (`OUT/ARM_square.csv`, "
+        f"`--trajectory path --points FILE --speed {SQUARE_SPEED:g}`), a closed spline through "
+        "them at that speed in m/s.\n",
+        "| arm | period (s) | PD MATE | PD tool (mm) | RBFNN-O MATE | RBFNN-O tool (mm) "
+        "| PD / RBFNN-O |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for arm in dict.fromkeys(r["arm"] for r in runs):
+        pd, net = (next(r for r in runs if (r["arm"], r["controller"]) == (arm, c))
+                   for c in ("pd", "rbfnn-o"))  # fmt: skip
+        lines.append(
+            f"| {arm} | {net['period']:.3g} | {pd['mate']:.2e} | {pd['tool_mm']:.3g} | "
+            f"{net['mate']:.2e} | {net['tool_mm']:.3g} | {pd['mate'] / net['mate']:.0f} |"
+        )
+    return "\n".join(lines) + "\n"
 
 
 def table(runs: list[dict[str, Any]], settings: dict[str, float], wall: float) -> str:
@@ -131,8 +176,9 @@ def table(runs: list[dict[str, Any]], settings: dict[str, float], wall: float) -
         f"Defaults of `rbfnn run`, 1000 Hz, {settings['duration']:g} s per run, a "
         f"{settings['radius']:g} m circle (radius) and eight (half-width) at a "
         f"{settings['period']:g} s period; MATE of the worst joint over the last period (rad), "
-        f"the tool's largest distance from its path over that period (mm). {len(runs)} runs in "
-        f"{wall / 60:.0f} min on {settings['jobs']} worker(s).",
+        f"the tool's largest distance from its path over that period (mm). All "
+        f"{settings['runs']} runs of this page in {wall / 60:.0f} min on {settings['jobs']} "
+        "worker(s).",
         "",
         "| arm | tool frame | path | reference from path (mm) | PD MATE | PD tool (mm) "
         "| RBFNN-O MATE | RBFNN-O tool (mm) | PD / RBFNN-O |",
@@ -199,26 +245,38 @@ def main(argv: list[str] | None = None) -> int:
                 "jobs": jobs}  # fmt: skip
     out = Path(args.out)
     tasks = [_task(a, s, c, settings) for a in args.arms for s in SHAPES for _, c in CONTROLLERS]
+    n_paths = len(tasks)
     t0 = time.perf_counter()
     try:
-        recording, error = write_recording(out)
-        tasks += [functools.partial(run_recorded, kind, args.duration)
-                  for kind in ("auto", str(recording))]  # fmt: skip
+        recordings = [write_recording(out, arm) for arm in args.arms]
+        for rec in recordings:
+            for kind in ("auto", rec["file"]):
+                reference = {"trajectory": kind}
+                tasks.append(functools.partial(run_config, rec["arm"], "rbfnn-o", reference,
+                                               args.duration))  # fmt: skip
+        squares = {arm: write_square(out, arm) for arm in args.arms}
+        tasks += [
+            functools.partial(run_config, arm, c, {"trajectory": "path", "points": str(f),
+                                                   "speed": SQUARE_SPEED}, args.duration)
+            for arm, f in squares.items() for _, c in CONTROLLERS
+        ]  # fmt: skip
         done = run_tasks(tasks, jobs, total=len(tasks) * args.duration, label="references")
     except RbfnnError as exc:
         print(f"references: error: {exc}", file=sys.stderr)
         return 2
     wall = time.perf_counter() - t0
-    runs, recorded = done[:-2], done[-2:]
-    from rbfnn.experiment import build_robot
-    from rbfnn.trajectories.recorded import RecordedTrajectory
-
-    sigma = float(np.median(RecordedTrajectory.from_file(
-        recording, build_robot(ExperimentConfig(robot=RECORDED_ARM))).sigma))  # fmt: skip
-    text = table(runs, settings, wall) + recorded_table(recorded, error, sigma)
+    n_rec = 2 * len(recordings)
+    runs, recorded, waypoints = (
+        done[:n_paths],
+        done[n_paths : n_paths + n_rec],
+        done[n_paths + n_rec :],
+    )
+    settings["runs"] = len(done)
+    text = (table(runs, settings, wall) + recorded_table(recordings, recorded)
+            + waypoint_table(waypoints))  # fmt: skip
     summary = [{k: v for k, v in r.items() if k not in ("path", "trail")} for r in runs]
-    record = {"settings": settings, "runs": summary, "recorded": recorded,
-              "recorded_error": error}  # fmt: skip
+    record = {"settings": settings, "runs": summary, "recordings": recordings,
+              "recorded": recorded, "waypoints": waypoints}  # fmt: skip
     write_json(out / "references.json", jsonable(record))
     write_text(out / "references.md", text)
     print(text)

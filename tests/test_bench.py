@@ -226,3 +226,32 @@ def test_robustness_script_runs_rbfnn_runs_and_rewrites_its_page(tmp_path):
     assert slew["settings"]["slew"] == [5000.0, 5000.0]  # the 50 N m effort limit in 10 ms
     (long,) = [r for r in runs if r["duration"] == 0.3]
     assert long["row"] == "RBFNN-O" and len(long["learned"]["max|W|"]) == len(long["t_state"])
+
+
+def test_references_script_measures_each_kind_and_rewrites_its_page(tmp_path):
+    """benchmarks/references.py on a tiny run: tool paths, a recorded cycle and a waypoint cycle
+    on one arm, the same runs as rbfnn run's, and its page rewritten between the markers."""
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "benchmarks" / "references.py"
+    spec = importlib.util.spec_from_file_location("references", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    doc = tmp_path / "page.md"
+    doc.write_text(f"head\n{bench.MARK}\nold\n{bench.MARK}\ntail\n")
+    out = tmp_path / "out"
+    assert bench.main(["--duration", "0.3", "--arms", "ur5", "--jobs", "1", "--out", str(out),
+                       "--doc", str(doc)]) == 0  # fmt: skip
+    page = doc.read_text()
+    assert page.startswith("head\n") and page.endswith("tail\n") and "old" not in page
+    assert "| ur5 | tool0 | circle |" in page and "Tool points" in page
+    record = json.loads((out / "references.json").read_text())
+    assert record["recordings"][0]["error"] < 1e-3
+    from rbfnn.experiment import ExperimentConfig, build
+
+    exp = build(ExperimentConfig(robot="ur5", controller="pd", trajectory="circle", period=4.0,
+                                 duration=0.3))  # fmt: skip
+    pd_circle = next(r for r in record["runs"] if (r["shape"], r["controller"]) == ("circle", "pd"))
+    assert pd_circle["mate"] == pytest.approx(max(exp.metrics(exp.run())["MATE"]), rel=1e-12)
