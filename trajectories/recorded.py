@@ -25,7 +25,6 @@ third differences are mostly noise at these rates). ``sigma = 0`` interpolates.
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -36,6 +35,7 @@ from numpy.typing import ArrayLike
 from rbfnn.errors import ParameterError, TrajectoryError
 
 from .base import PeriodicTrajectory, check_periodic
+from .csvfile import read_header, read_numbers
 
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
@@ -61,7 +61,7 @@ def load_samples(path: str | Path, robot: Robot) -> tuple[np.ndarray, np.ndarray
         raise ParameterError(
             f"{p}: a recorded trajectory must be a .csv or .npy file. Got {p.suffix!r} instead."
         )
-    if not p.is_file():
+    if p.suffix.lower() == ".npy" and not p.is_file():
         raise ParameterError(f"{p}: no such file (a recorded joint trajectory).")
     names = [robot.velocity_joint(i) for i in range(robot.nv)]
     if p.suffix.lower() == ".npy":
@@ -92,14 +92,7 @@ def load_samples(path: str | Path, robot: Robot) -> tuple[np.ndarray, np.ndarray
 
 
 def _read_csv(p: Path, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
-    try:
-        with p.open(newline="") as f:
-            rows = [r for r in csv.reader(f) if r and any(c.strip() for c in r)]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"{p}: cannot be read as CSV ({exc}).") from None
-    if not rows:
-        raise ParameterError(f"{p}: empty; expected a header 't,{','.join(names)}'.")
-    header = [c.strip() for c in rows[0]]
+    header, rows = read_header(p, "a recorded joint trajectory")
     expected = ["t", *names]
     if header[:1] != ["t"] or sorted(header[1:]) != sorted(names) or len(header) != len(expected):
         missing = [n for n in names if n not in header]
@@ -117,14 +110,7 @@ def _read_csv(p: Path, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
             f"{p}: the header must be 't' then the arm's joints ({', '.join(names)}), in any "
             f"order. Got {','.join(header)} ({detail or 'a column repeated'})."
         )
-    try:
-        data = np.array([[float(c) for c in r] for r in rows[1:]], dtype=float)
-    except ValueError as exc:
-        raise ParameterError(
-            f"{p}: every value below the header must be a number ({exc})."
-        ) from None
-    if data.ndim != 2 or data.shape[1] != len(header):
-        raise ParameterError(f"{p}: every row must have {len(header)} values, as the header.")
+    data = read_numbers(p, rows, len(header))
     order = [header.index(n) for n in names]
     return data[:, 0], data[:, order]
 

@@ -18,7 +18,6 @@ sets the period; or, with neither, evenly over ``--period``.
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -27,6 +26,7 @@ from numpy.typing import ArrayLike
 
 from rbfnn.errors import ParameterError, TrajectoryError
 
+from .csvfile import read_header, read_numbers
 from .spline import PeriodicSpline
 
 if TYPE_CHECKING:
@@ -84,15 +84,8 @@ def read_waypoints(path: str | Path, robot: Robot) -> tuple[str, np.ndarray, np.
         is not a finite number, or fewer than 2 waypoints.
     """
     p = Path(path)
-    if not p.is_file():
-        raise ParameterError(f"{p}: no such file (waypoints for --trajectory path).")
-    try:
-        with p.open(newline="") as f:
-            rows = [r for r in csv.reader(f) if r and any(c.strip() for c in r)]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"{p}: cannot be read as CSV ({exc}).") from None
+    header, rows = read_header(p, "waypoints for --trajectory path")
     names = [robot.velocity_joint(i) for i in range(robot.nv)]
-    header = [c.strip() for c in rows[0]] if rows else []
     timed = header[:1] == ["t"]
     columns = header[1:] if timed else header
     if columns == TOOL_COLUMNS:
@@ -104,18 +97,7 @@ def read_waypoints(path: str | Path, robot: Robot) -> tuple[str, np.ndarray, np.
             f"{p}: the header must be an optional 't', then either x,y,z (tool points, m) or "
             f"the arm's joints ({', '.join(names)}) in any order. Got {','.join(header)}."
         )
-    try:
-        data = np.array([[float(c) for c in r] for r in rows[1:]], dtype=float)
-    except ValueError as exc:
-        raise ParameterError(
-            f"{p}: every value below the header must be a number ({exc})."
-        ) from None
-    if data.ndim != 2 or data.shape[1] != len(header) or len(data) < 2:
-        raise ParameterError(
-            f"{p}: needs at least 2 rows of {len(header)} values below the header."
-        )
-    if not np.all(np.isfinite(data)):
-        raise ParameterError(f"{p}: every value must be a finite number.")
+    data = read_numbers(p, rows, len(header), least=2)
     times = data[:, 0] if timed else None
     points = data[:, 1:] if timed else data
     if kind == "joint":
