@@ -91,7 +91,7 @@ def simulate_batch(
         Ctrl-C raises :class:`~rbfnn.errors.SimulationInterrupted` whose ``.result`` is the
         list of the runs' partial results.
     setup : bool
-        Set each controller up first.
+        Set each controller up first, for its run's loop (as :func:`rbfnn.simulate` does).
     sensing, actuation : Sensing or Actuation, or a sequence of B, optional
         As in :func:`rbfnn.simulate`: one for every run, or one per run (None: ideal). Each
         run draws its noise from its own seed, so a batch equals its runs one by one.

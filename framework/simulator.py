@@ -101,8 +101,10 @@ def simulate(
         limits (N m). The recorded ``tau_fb``/``tau_ff`` are the controller's commands; how
         often each joint saturated is in ``result.meta["saturation"]`` and logged.
     setup : bool
-        Call ``controller.setup(robot, trajectory, control_dt)`` first (resetting it). Pass
-        False to continue from a controller's current state.
+        Call ``controller.setup(robot, trajectory, control_dt, lag=loop_lag(sensing,
+        actuation))`` first (resetting it; :func:`rbfnn.engine.loop_lag`, so that the default
+        gains are made for the loop's delays and velocity filter). Pass False to continue from
+        a controller's current state.
     chunk : int
         Ticks per precomputed block of reference and features (fewer when the controller's
         features would not fit in :data:`~rbfnn.engine.kernels.FEATURE_BUDGET` bytes, e.g. a
