@@ -28,6 +28,7 @@ from ..errors import SimulationDiverged, SimulationInterrupted
 from ..parallel import one_blas_thread
 from ..progress import progress_sink
 from ..result import Result
+from ..sampled_loop import LoopLag
 from .actuation import ActuatorBank
 from .checks import RunSetup, initial_state
 from .kernels import OneRun, batch_kernel, chunk_for
@@ -39,7 +40,7 @@ from .sensing import SensorBank
 __all__ = ["execute", "run_lag", "run_meta"]
 
 
-def run_lag(run: RunSetup, b: int):
+def run_lag(run: RunSetup, b: int) -> LoopLag | None:
     """:func:`~.profiles.loop_lag` of run ``b``'s sensing and actuation."""
     return loop_lag(
         None if run.sensing is None else run.sensing[b],
