@@ -310,7 +310,7 @@ def run_point(config: dict[str, Any]) -> dict[str, Any]:
         res = exp.run(on_divergence="return")
         record["status"] = res.status
         record["message"] = res.message
-        record["metrics"] = exp.metrics(res) if len(res) else None
+        record["metrics"] = point_metrics(exp, res)
     except RbfnnError as exc:
         record["status"] = "error"
         record["message"] = str(exc)
@@ -432,7 +432,7 @@ def run_points(configs: list[dict[str, Any]], threads: int = 1) -> list[dict[str
         records[i].update(
             status=res.status,
             message=res.message,
-            metrics=exp.metrics(res) if len(res) else None,
+            metrics=point_metrics(exp, res),
         )
     wall = time.perf_counter() - t0
     for rec in records:
@@ -638,8 +638,21 @@ def _run_dask(tasks, scheduler: str, retries: int, finished) -> None:
                 finished(rec)
 
 
+def point_metrics(exp, res) -> dict[str, Any] | None:
+    """A run's record metrics: MATE, MAAE and RMS per joint (:meth:`Experiment.metrics`), and
+    on a tool path ``tool_error_mm`` (:meth:`Experiment.tool_error`); None without a tick."""
+    if not len(res):
+        return None
+    m: dict[str, Any] = dict(exp.metrics(res))
+    tool = exp.tool_error(res)
+    if tool is not None:
+        m["tool_error_mm"] = tool * 1e3
+    return m
+
+
 def summary_rows(spec: SweepSpec, records: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """One row per run: grid values, status, and max/per-joint MATE, MAAE and RMS.
+    """One row per run: grid values, status, max/per-joint MATE, MAAE and RMS, and on a tool
+    path the tool's error in mm.
 
     Only a run that succeeded has metrics here: a diverged run's, taken over the few ticks
     before it blew up, would rank it among the best (its own record keeps them).
@@ -652,6 +665,8 @@ def summary_rows(spec: SweepSpec, records: list[dict[str, Any]]) -> list[dict[st
         for key in ("MATE", "MAAE", "RMS"):
             vals = m.get(key)
             row[f"{key.lower()}_max"] = max(vals) if vals else float("nan")
+        if "tool_error_mm" in m:  # a tool path's, beside the joints'
+            row["tool_error_mm"] = m["tool_error_mm"]
         for j, val in enumerate(m.get("MATE") or []):
             row[f"mate_{j + 1}"] = val
         rows.append(row)

@@ -333,3 +333,22 @@ def test_a_diverged_run_is_never_ranked_by_its_partial_metrics(tmp_path):
     assert rows[0]["mate_max"] == 0.07 and np.isnan(rows[1]["mate_max"])
     assert "mate_1" not in rows[1]
     assert sweep_heatmap(spec, records, tmp_path / "h.png").stat().st_size > 0
+
+
+def test_a_sweep_of_tool_paths_reports_the_tool_error(tmp_path):
+    """A grid over a circle's radius, batched and not: each run's tool error is its own run's."""
+    from rbfnn.experiment import ExperimentConfig, build
+    from rbfnn.sweep import summary_csv
+
+    circle = {"robot": "ur5", "controller": "pd", "trajectory": "circle", "period": 2.0,
+              "duration": 0.3}  # fmt: skip
+    spec = spec_from_dict({"experiment": circle, "grid": {"radius": [0.05, 0.08]}})
+    one = run_sweep(spec, tmp_path / "one", jobs=1, progress=False, log=lambda s: None)
+    both = run_sweep(spec, tmp_path / "both", jobs=1, batch=2, progress=False, log=lambda s: None)
+    for a, b in zip(one, both, strict=True):
+        exp = build(ExperimentConfig(robot="ur5", controller="pd", trajectory="circle", period=2.0,
+                                     duration=0.3, radius=a["point"]["radius"]))  # fmt: skip
+        mm = exp.tool_error(exp.run()) * 1e3
+        assert a["metrics"]["tool_error_mm"] == pytest.approx(mm, rel=1e-9)
+        assert b["metrics"]["tool_error_mm"] == pytest.approx(mm, rel=1e-9)
+    assert "tool_error_mm" in summary_csv(spec, one).splitlines()[0]
