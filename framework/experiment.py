@@ -113,8 +113,9 @@ class ExperimentConfig:
     center : list of 3 float, optional
         The tool path's centre in the base frame, m; default where the frame is at the start
         configuration (:func:`rbfnn.trajectories.toolpath.start_configuration`).
-    radius : float
-        The circle's radius, the eight's half-width, m.
+    radius : float, optional
+        The circle's radius, the eight's half-width, m; default 0.1 m, at most 0.15 times the
+        chain's length (:func:`rbfnn.trajectories.toolpath.default_size`).
     orientation : {"free", "hold"}
         A tool path's orientation: left free, or held at the start configuration's.
     start : list of float, optional
@@ -203,7 +204,7 @@ class ExperimentConfig:
     trajectory: str = "auto"
     frame: str | None = None
     center: list[float] | None = None
-    radius: float = 0.1
+    radius: float | None = None
     orientation: str = "free"
     start: list[float] | None = None
     points: str | None = None
@@ -265,7 +266,8 @@ class ExperimentConfig:
             )
         if self.smoothing is not None:
             check_positive_scalar(self.smoothing, "smoothing", owner, allow_zero=True)
-        check_positive_scalar(self.radius, "radius", owner)
+        if self.radius is not None:
+            check_positive_scalar(self.radius, "radius", owner)
         if self.center is not None:
             c = np.asarray(self.center, dtype=float)
             if c.shape != (3,) or not np.all(np.isfinite(c)):
@@ -607,14 +609,12 @@ def is_recorded(trajectory: str) -> bool:
 def tool_path_reference(config: ExperimentConfig, robot: Robot) -> PeriodicTrajectory:
     """The joint reference of the tool path of ``config`` (its shape, frame, centre, radius and
     period), checked against the arm's limits with ``config.margin``."""
-    from rbfnn.trajectories import check_limits
     from rbfnn.trajectories.toolpath import path_reference
 
-    ref = path_reference(robot, config.trajectory, config.radius, config.period,
-                         frame=config.frame, center=config.center,
-                         orientation=config.orientation, q0=config.start)  # fmt: skip
-    check_limits(ref, robot, margin=config.margin)
-    return ref
+    return path_reference(robot, config.trajectory, config.radius, config.period,
+                          frame=config.frame, center=config.center,
+                          orientation=config.orientation, q0=config.start,
+                          margin=config.margin)  # fmt: skip
 
 
 def reference_of(

@@ -142,3 +142,28 @@ def test_a_held_orientation_and_a_given_start(tmp_path):
     np.testing.assert_array_equal(ref.q0, start)
     assert main(["run", "--robot", "ur5", "--trajectory", "circle", "--start", "0,1",
                  "--quiet", "--out", str(tmp_path / "bad")]) == 2  # fmt: skip
+
+
+def test_defaults_that_fit_any_arm():
+    """A planar arm draws its circle in its own plane; a small arm gets a smaller one; a URDF
+    that names a link and a joint alike still finds its tool frame."""
+    from rbfnn.trajectories.toolpath import chain_length, default_size, path_plane
+
+    paper = load("paper_2dof")
+    config = ExperimentConfig(robot="paper_2dof", trajectory="circle")
+    ref = build_trajectory(config, paper)
+    u, v = np.asarray(ref.path.u), np.asarray(ref.path.v)
+    normal = np.cross(u, v)
+    assert abs(normal[1]) == pytest.approx(1.0)  # the arm moves in x-z: the circle does too
+    t = np.linspace(0.0, ref.period, 500, endpoint=False)
+    tool = frame_positions(paper, ref.evaluate(t)[0], ref.frame)
+    assert np.max(np.linalg.norm(tool - ref.path.position(t), axis=1)) < 1e-6
+    assert path_plane(load("ur5"), np.zeros(6)) == ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+    # 0.1 m, at most 0.15 times the chain from the base to the tool.
+    assert default_size(load("ur5")) == 0.1
+    small = load("asr_twodof")
+    assert default_size(small) == pytest.approx(0.15 * chain_length(small))
+    assert default_size(small) < 0.05
+    so100 = load("so100")  # its link and joint "gripper" share a name
+    ref = build_trajectory(ExperimentConfig(robot="so100", trajectory="eight"), so100)
+    assert ref.path_error < 1e-6

@@ -21,9 +21,10 @@ errors that say where along the path (the time and the point) and how far off. W
 equations per point, the rotation error as ``log3``).
 
 Defaults that work on any arm: ``q0`` is the most manipulable of a few seeded configurations
-inside the joint limits (largest ``sqrt(det(J J^T))`` of the frame's position Jacobian, with
-the circle's points then checked as above), the centre is where the frame is at ``q0``, and
-the path lies in the base frame's horizontal plane.
+inside the joint limits (largest ``sqrt(det(J J^T))`` of the frame's position Jacobian) from
+which the whole path solves, the centre is where the frame is at ``q0``, and the path lies in
+the base frame's horizontal plane, or, for an arm that moves its frame in a plane only, in that
+plane (:func:`path_plane`).
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ from numpy.typing import ArrayLike
 
 from rbfnn.errors import ParameterError, TrajectoryError
 
+from .limits import check_limits
 from .spline import PeriodicSpline
 
 if TYPE_CHECKING:
@@ -50,6 +52,9 @@ __all__ = [
     "start_configuration",
     "start_configurations",
     "path_reference",
+    "path_plane",
+    "chain_length",
+    "default_size",
     "frame_positions",
     "frame_rotations",
     "ORIENTATIONS",
@@ -59,8 +64,11 @@ __all__ = [
 TOOL_PATHS = ("circle", "eight")
 #: What :func:`tool_reference` does with the frame's orientation.
 ORIENTATIONS = ("free", "hold")
-#: Default radius of a circle and half-width of an eight, m.
+#: Default radius of a circle and half-width of an eight, m, on an arm whose chain is long
+#: enough (:func:`default_size`).
 DEFAULT_RADIUS = 0.1
+#: The default size's cap, as a share of the length of the chain from the base to the frame.
+SIZE_SHARE = 0.15
 #: IK points per period: the spline through them is within 1e-9 m of the path between them on
 #: the registered arms at a 4 s period.
 DEFAULT_SAMPLES = 256
@@ -136,6 +144,8 @@ class ToolPath:
             "center": [float(x) for x in self.center],
             "size": float(self.size),
             "period": float(self.period),
+            "u": [float(x) for x in self.u],
+            "v": [float(x) for x in self.v],
         }
 
 
@@ -181,7 +191,13 @@ def _frame_id(robot: Robot, frame: str | None) -> tuple[int, str]:
         raise ParameterError(
             f"The arm {robot.name!r} has no frame {name!r} for the tool path; its frames: {known}."
         )
-    return robot.model.getFrameId(name), name
+    # A URDF may name a link and a joint alike (two frames of one name): the link's is the one.
+    ids = [i for i, f in enumerate(robot.model.frames) if f.name == name]
+    kinds = [robot.model.frames[i].type for i in ids]
+    for kind in (pin.FrameType.BODY, pin.FrameType.OP_FRAME, pin.FrameType.FIXED_JOINT):
+        if kind in kinds:
+            return ids[kinds.index(kind)], name
+    return ids[0], name
 
 
 def frame_positions(robot: Robot, angles: ArrayLike, frame: str | None = None) -> np.ndarray:
@@ -284,8 +300,54 @@ def start_configurations(
     for x in X:
         J = _pose_jacobian(robot, data, fid, robot.configuration(x))[2]
         J = J if orientation == "hold" else J[:3]
-        score.append(float(np.sqrt(max(np.linalg.det(J @ J.T), 0.0))))
+        # sqrt(det(J J^T)), or of J^T J on an arm with fewer joints than J has rows (a planar
+        # 2-joint arm's J J^T is singular everywhere): the product of J's singular values.
+        score.append(float(np.prod(np.linalg.svd(J, compute_uv=False))))
     return X[np.argsort(score, kind="stable")[::-1]]
+
+
+def chain_length(robot: Robot, frame: str | None = None) -> float:
+    """The length of the chain from the base to ``frame``: the sum of the distances between
+    consecutive joint origins, and from the last to the frame, at the neutral configuration, m
+    (an upper bound on the arm's reach)."""
+    fid, _ = _frame_id(robot, frame)
+    model, data = robot.model, robot.model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    points = [data.oMf[fid].translation]
+    j = model.frames[fid].parentJoint
+    while j > 0:
+        points.append(data.oMi[j].translation)
+        j = model.parents[j]
+    return float(np.sum(np.linalg.norm(np.diff(np.array(points), axis=0), axis=1)))
+
+
+def default_size(robot: Robot, frame: str | None = None) -> float:
+    """The default radius of a circle (half-width of an eight), m: :data:`DEFAULT_RADIUS`, at
+    most :data:`SIZE_SHARE` of :func:`chain_length`, so that a desktop arm's path fits its
+    reach as an industrial arm's does (0.1 m on UR5 and Panda, 0.072 m on SO-101, 0.032 m on a
+    0.21 m two-link arm)."""
+    return min(DEFAULT_RADIUS, SIZE_SHARE * chain_length(robot, frame))
+
+
+def path_plane(
+    robot: Robot, q0: ArrayLike, frame: str | None = None
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The plane of a tool path's default: the base's horizontal plane, unless the frame cannot
+    move in all three directions at ``q0`` (a planar arm), then the plane it moves in.
+
+    Returns
+    -------
+    u, v : tuple of 3 float
+        Orthonormal directions: ``(1, 0, 0)`` and ``(0, 1, 0)``, or the two leading left
+        singular vectors of the frame's position Jacobian at ``q0``.
+    """
+    fid, _ = _frame_id(robot, frame)
+    data = robot.model.createData()
+    J = _pose_jacobian(robot, data, fid, robot.configuration(np.asarray(q0, dtype=float)))[2][:3]
+    U, s, _ = np.linalg.svd(J)
+    if len(s) == 3 and s[2] >= SINGULAR * s[0]:
+        return (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)
+    return tuple(float(x) for x in U[:, 0]), tuple(float(x) for x in U[:, 1])
 
 
 #: Start configurations :func:`path_reference` tries, the most manipulable first.
@@ -295,18 +357,21 @@ START_TRIES = 8
 def path_reference(
     robot: Robot,
     shape: str,
-    size: float,
+    size: float | None,
     period: float,
     *,
     frame: str | None = None,
     center: ArrayLike | None = None,
     orientation: str = "free",
     q0: ArrayLike | None = None,
+    margin: float | None = None,
 ) -> ToolReference:
     """A circle or an eight with the defaults of ``rbfnn run``: :func:`tool_reference` from the
     given start ``q0``, or from the most manipulable of :func:`start_configurations` whose whole
     path solves (at most :data:`START_TRIES`), centred where the frame is at that start unless
-    ``center`` is given.
+    ``center`` is given, in :func:`path_plane`, of size ``size`` (m; None:
+    :func:`default_size`). With a ``margin``, a start whose joint path breaks a joint limit with
+    that margin (:func:`~.limits.check_limits`) gives way to the next.
 
     Raises
     ------
@@ -320,12 +385,17 @@ def path_reference(
         )
     starts = [np.asarray(q0, dtype=float)] if q0 is not None else start_configurations(
         robot, frame, orientation=orientation)[:START_TRIES]  # fmt: skip
+    size = default_size(robot, frame) if size is None else size
     first = None
     for start in starts:
         c = center if center is not None else frame_positions(robot, start[None], frame)[0]
-        path = ToolPath(shape, tuple(float(x) for x in c), size, period)
+        u, v = path_plane(robot, start, frame)
+        path = ToolPath(shape, tuple(float(x) for x in c), size, period, u=u, v=v)
         try:
-            return tool_reference(robot, path, frame=frame, q0=start, orientation=orientation)
+            ref = tool_reference(robot, path, frame=frame, q0=start, orientation=orientation)
+            if margin is not None:
+                check_limits(ref, robot, margin=margin)
+            return ref
         except TrajectoryError as exc:
             first = first or exc
     if len(starts) > 1:

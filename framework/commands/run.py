@@ -241,8 +241,9 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--radius",
         type=positive_float,
-        default=0.1,
-        help="the circle's radius or the eight's half-width, m (default 0.1)",
+        default=None,
+        help="the circle's radius or the eight's half-width, m (default 0.1, at most 0.15 "
+        "times the length of the arm's chain)",
     )
     g.add_argument("--amplitude", type=positive_float, default=1.0, help="max excursion, rad")
     g.add_argument(
