@@ -214,19 +214,21 @@ def frame_positions(robot: Robot, angles: ArrayLike, frame: str | None = None) -
     numpy.ndarray, shape (K, 3)
         m, in the base frame.
     """
+    return _placements(robot, angles, frame)[0]
+
+
+def _placements(
+    robot: Robot, angles: ArrayLike, frame: str | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The frame's positions (K, 3) and rotations (K, 3, 3) at joint coordinates (K, nv)."""
     fid, _ = _frame_id(robot, frame)
     model, data = robot.model, robot.model.createData()
-    out = []
+    p, R = [], []
     for c in robot.configuration(np.atleast_2d(np.asarray(angles, dtype=float))):
         pin.framesForwardKinematics(model, data, c)
-        out.append(data.oMf[fid].translation.copy())
-    return np.array(out)
-
-
-def _jacobian(robot: Robot, data, fid: int, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The frame's position (3,) and position Jacobian (3, nv) at configuration ``c``."""
-    p, _, J = _pose_jacobian(robot, data, fid, c)
-    return p, J[:3]
+        p.append(data.oMf[fid].translation.copy())
+        R.append(data.oMf[fid].rotation.copy())
+    return np.array(p), np.array(R)
 
 
 def _pose_jacobian(
@@ -244,38 +246,13 @@ def _pose_jacobian(
 def frame_rotations(robot: Robot, angles: ArrayLike, frame: str | None = None) -> np.ndarray:
     """Rotations of ``frame`` (default the tool frame) at joint coordinates ``angles`` (K, nv):
     shape (K, 3, 3), in the base frame."""
-    fid, _ = _frame_id(robot, frame)
-    model, data = robot.model, robot.model.createData()
-    out = []
-    for c in robot.configuration(np.atleast_2d(np.asarray(angles, dtype=float))):
-        pin.framesForwardKinematics(model, data, c)
-        out.append(data.oMf[fid].rotation.copy())
-    return np.array(out)
+    return _placements(robot, angles, frame)[1]
 
 
-def start_configuration(
-    robot: Robot,
-    frame: str | None = None,
-    *,
-    orientation: str = "free",
-    candidates: int = 64,
-    seed: int = 0,
-) -> np.ndarray:
-    """The most manipulable of ``candidates`` seeded configurations inside the joint limits.
-
-    Each is drawn uniformly in the middle 60 % of every joint's range (``[-pi/2, pi/2]`` around
-    zero for a joint without one); the one with the largest ``sqrt(det(J J^T))`` of the frame's
-    position Jacobian (its whole Jacobian with ``orientation="hold"``) is kept, far from the
-    arm's singular postures.
-
-    Returns
-    -------
-    numpy.ndarray, shape (nv,)
-        Joint coordinates.
-    """
-    return start_configurations(
-        robot, frame, orientation=orientation, candidates=candidates, seed=seed
-    )[0]
+def start_configuration(robot: Robot, frame: str | None = None, **options: Any) -> np.ndarray:
+    """The first of :func:`start_configurations` (same ``options``): the most manipulable,
+    shape (nv,), joint coordinates."""
+    return start_configurations(robot, frame, **options)[0]
 
 
 def start_configurations(
@@ -286,8 +263,18 @@ def start_configurations(
     candidates: int = 64,
     seed: int = 0,
 ) -> np.ndarray:
-    """The ``candidates`` of :func:`start_configuration`, the most manipulable first:
-    shape (candidates, nv)."""
+    """``candidates`` seeded configurations inside the joint limits, the most manipulable first.
+
+    Each is drawn uniformly in the middle 60 % of every joint's range (``[-pi/2, pi/2]`` around
+    zero for a joint without one), and they are ordered by ``sqrt(det(J J^T))`` of the frame's
+    position Jacobian (its whole Jacobian with ``orientation="hold"``): far from the arm's
+    singular postures first.
+
+    Returns
+    -------
+    numpy.ndarray, shape (candidates, nv)
+        Joint coordinates.
+    """
     fid, _ = _frame_id(robot, frame)
     data = robot.model.createData()
     lo, hi = robot.angle_limits()
