@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 import rbfnn
+from rbfnn.bench.pages import rewrite_tables
 from rbfnn.commands.args import name_list
 from rbfnn.experiment import ExperimentConfig, build
 from rbfnn.io import jsonable, write_json, write_text
@@ -204,15 +205,6 @@ def tables(runs: list[dict], settings: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def rewrite_doc(path: Path, text: str) -> None:
-    """Put ``text`` between the two ``<!-- tables -->`` markers of the page at ``path``."""
-    page = path.read_text()
-    parts = page.split(MARK)
-    if len(parts) != 3:
-        raise SystemExit(f"{path}: expected two '{MARK}' markers around the tables")
-    write_text(path, parts[0] + MARK + "\n" + text + MARK + parts[2])
-
-
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--out", default="rbfnn-baselines", help="output folder")
@@ -259,7 +251,7 @@ def report(text: str, doc: str | None, runs: list[dict], wall: float, duration: 
     """Write the page's tables (``doc``), print them and what did not finish; exit code 1 if a
     run failed with an error (a run that diverged is a result)."""
     if doc:
-        rewrite_doc(Path(doc), text)
+        rewrite_tables(Path(doc), text, MARK)
     print(text)
     print(f"{len(runs)} runs of {duration:g} s on {jobs} worker(s) in {wall:.0f} s.")
     for r in runs:  # every run that did not finish, with its message

@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rbfnn.bench.pages import rewrite_tables
 from rbfnn.experiment import ExperimentConfig, build
 from rbfnn.io import jsonable, write_json, write_text
 from rbfnn.metrics import mate_by_period, settled_period
@@ -235,10 +236,7 @@ def main(argv: list[str] | None = None) -> int:
     write_text(out / "results.md", text)
     write_json(out / "results.json", {"duration": dur, "wall_s": wall, "runs": jsonable(r)})
     if args.doc:
-        page = Path(args.doc).read_text().split(MARK)
-        if len(page) != 3:
-            raise SystemExit(f"{args.doc}: expected two '{MARK}' markers around the tables")
-        write_text(args.doc, page[0] + MARK + "\n" + text + MARK + page[2])
+        rewrite_tables(args.doc, text, MARK)
     fig = figure(r, Path(args.figure) if args.figure else out / "knowledge.png")
     print(text)
     print(f"{sum(1 for _ in first) + len(second)} runs in {wall:.0f} s; figure {fig}")

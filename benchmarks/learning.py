@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rbfnn.bench.pages import rewrite_tables
 from rbfnn.commands.args import name_list
 from rbfnn.experiment import ExperimentConfig, build
 from rbfnn.io import jsonable, write_json, write_text
@@ -278,10 +279,7 @@ def main(argv: list[str] | None = None) -> int:
         {g: {str(k): v for k, v in d.items()} if isinstance(d, dict) else d
          for g, d in r.items()})})  # fmt: skip
     if args.doc:
-        page = Path(args.doc).read_text().split(MARK)
-        if len(page) != 3:
-            raise SystemExit(f"{args.doc}: expected two '{MARK}' markers around the tables")
-        write_text(args.doc, page[0] + MARK + "\n" + text + MARK + page[2])
+        rewrite_tables(args.doc, text, MARK)
     print(text)
     print(f"{len(cfgs)} runs in {wall:.0f} s")
     return 0

@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 import rbfnn
+from rbfnn.bench.pages import rewrite_tables
 from rbfnn.commands.args import name_list
 from rbfnn.engine.mjcf import mjcf_from_model
 from rbfnn.experiment import ExperimentConfig, build
@@ -184,15 +185,6 @@ def tables(runs: list[dict], settings: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def rewrite_doc(path: Path, text: str) -> None:
-    """Put ``text`` between the two ``<!-- tables -->`` markers of the page at ``path``."""
-    page = path.read_text()
-    parts = page.split(MARK)
-    if len(parts) != 3:
-        raise SystemExit(f"{path}: expected two '{MARK}' markers around the tables")
-    write_text(path, parts[0] + MARK + "\n" + text + MARK + parts[2])
-
-
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--out", default="rbfnn-plants", help="output folder")
@@ -257,7 +249,7 @@ def report(text: str, doc: str | None, runs: list[dict]) -> int:
     """Write the page's tables (``doc``), print them and what failed; exit code 1 if a run
     failed with an error (a run that diverged is a result)."""
     if doc:
-        rewrite_doc(Path(doc), text)
+        rewrite_tables(Path(doc), text, MARK)
     print(text)
     failed = [r for r in runs if r["status"] == "error"]
     for r in failed:

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from rbfnn.bench.pages import rewrite_tables
 from rbfnn.commands.args import name_list, positive_float
 from rbfnn.errors import RbfnnError
 from rbfnn.experiment import ExperimentConfig, build
@@ -283,10 +284,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.figure:
         figure(runs, Path(args.figure))
     if args.doc:
-        page = Path(args.doc).read_text()
-        head, _, rest = page.partition(MARK)
-        _, _, tail = rest.partition(MARK)
-        write_text(Path(args.doc), f"{head}{MARK}\n{text}{MARK}{tail}")
+        rewrite_tables(args.doc, text, MARK)
     return 0
 
 

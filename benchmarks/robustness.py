@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 import rbfnn
+from rbfnn.bench.pages import rewrite_tables
 from rbfnn.commands.args import name_list
 from rbfnn.engine.profiles import PROFILES, loop_lag
 from rbfnn.errors import RbfnnError
@@ -494,15 +495,6 @@ def figure(runs: list[dict], path: Path) -> Path:
     return save_figure(fig, path)
 
 
-def rewrite_doc(path: Path, text: str) -> None:
-    """Put ``text`` between the two ``<!-- tables -->`` markers of the page at ``path``."""
-    page = path.read_text()
-    parts = page.split(MARK)
-    if len(parts) != 3:
-        raise SystemExit(f"{path}: expected two '{MARK}' markers around the tables")
-    write_text(path, parts[0] + MARK + "\n" + text + MARK + parts[2])
-
-
 def plan(arms: list[str], loops: list[str] | None, rows_given: list[str] | None,
          duration: float, long_duration: float,
          long_arms: list[str]) -> list[tuple[float, Any]]:  # fmt: skip
@@ -602,7 +594,7 @@ def report(runs: list[dict], settings: dict, doc: str | None, fig: str | None,
     if out is not None:
         write_text(out / "results.md", text)
     if doc:
-        rewrite_doc(Path(doc), text)
+        rewrite_tables(Path(doc), text, MARK)
     long = [r for r in runs if r["duration"] != settings["duration"]]
     if fig and long:
         figure(long, Path(fig))
