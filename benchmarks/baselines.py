@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 import rbfnn
-from rbfnn.bench.pages import rewrite_tables
+from rbfnn.bench.pages import add_page_options, rewrite_tables
 from rbfnn.commands.args import name_list
 from rbfnn.experiment import ExperimentConfig, build
 from rbfnn.io import jsonable, write_json, write_text
@@ -210,14 +210,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="rbfnn-baselines", help="output folder")
     p.add_argument("--duration", type=float, default=300.0, help="simulated s per run")
     p.add_argument("--arms", type=name_list, default=",".join(ARMS), help="comma-separated arms")
-    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
-    p.add_argument("--doc", default=None, help="a page whose tables to rewrite")
-    p.add_argument(
-        "--from-json",
-        default=None,
-        metavar="FILE",
-        help="write the tables from an earlier run's results.json instead of running",
-    )
+    add_page_options(p, from_json=True)
     args = p.parse_args(argv)
     out = Path(args.out)
     jobs = args.jobs or min(2, default_jobs())

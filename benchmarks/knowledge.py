@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rbfnn.bench.pages import rewrite_tables
+from rbfnn.bench.pages import add_page_options, rewrite_tables
 from rbfnn.experiment import ExperimentConfig, build
 from rbfnn.io import jsonable, write_json, write_text
 from rbfnn.metrics import mate_by_period, settled_period
@@ -171,9 +171,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--out", default="rbfnn-knowledge", help="output folder")
     p.add_argument("--duration", type=float, default=300.0, help="simulated s of each learning")
-    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
-    p.add_argument("--doc", default=None, help="a page whose tables to rewrite")
-    p.add_argument("--figure", default=None, help="where to write the figure (PNG)")
+    add_page_options(p, figure=True)
     args = p.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 import rbfnn
-from rbfnn.bench.pages import rewrite_tables
+from rbfnn.bench.pages import add_page_options, rewrite_tables
 from rbfnn.commands.args import name_list
 from rbfnn.engine.profiles import PROFILES, loop_lag
 from rbfnn.errors import RbfnnError
@@ -542,15 +542,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="simulated s of the long runs (0: none)")  # fmt: skip
     p.add_argument("--long-arms", type=name_list, default=",".join(LONG_ARMS),
                    help="comma-separated arms of the long runs")  # fmt: skip
-    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
-    p.add_argument("--doc", default=None, help="a page whose tables to rewrite")
-    p.add_argument("--figure", default=None, help="where to write the figure (PNG)")
-    p.add_argument(
-        "--from-json",
-        default=None,
-        metavar="FILE",
-        help="write the tables from an earlier run's results.json instead of running",
-    )
+    add_page_options(p, figure=True, from_json=True)
     args = p.parse_args(argv)
     bad = sorted(set(args.loops or ()) - set(LOOP_KEYS))
     if bad:
