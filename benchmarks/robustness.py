@@ -10,10 +10,10 @@ per input, as in benchmarks/baselines.py: the paper arm's 729 nodes) and RBFNN-O
 alone (an encoder and a differenced velocity, position noise, a velocity sensor, a delay on
 either side, a rotor inertia, a slew limit, a motor's torque-speed envelope); the
 ``industrial`` and ``hobby`` profiles (:mod:`rbfnn.engine.profiles`) whole; and, where a target
-of docs/robustness.md is checked, a profile with a rotor inertia the controllers' model
-knows. Each run is the same run as ``rbfnn run --robot ARM
---controller CTRL`` with the loop's options (:func:`cli_options`, and the gains it records as
-``--param``); the controllers of one arm and loop are stepped together by
+of docs/robustness.md is checked, each profile with its rotor inertia moved: into the
+controllers' model (industrial) or out of it (hobby). Each run is the same run as
+``rbfnn run --robot ARM --controller CTRL`` with the loop's options (:func:`cli_options`, and
+the gains it records as ``--param``); the controllers of one arm and loop are stepped together by
 :func:`rbfnn.simulate_batch`, which equals the runs one by one to rounding.
 :data:`DEFAULT_LOOPS` and :data:`DEFAULT_ROWS` say which loops and controllers each arm runs.
 
@@ -87,13 +87,14 @@ LOOPS = (
      {"profile": "industrial", "armature": 0.0,
       "model_armature": PROFILES["industrial"]["armature"]}),
     ("hobby", "hobby profile", {"profile": "hobby"}),
-    ("hobby-model", "hobby, 0.012 kg m^2 rotor in the model",
-     {"profile": "hobby", "model_armature": 0.012}),
+    ("hobby-unknown", "hobby, the servos' rotor unknown to the model",
+     {"profile": "hobby", "model_armature": 0.0,
+      "armature": PROFILES["hobby"]["model_armature"]}),
 )  # fmt: skip
-#: The "-model" loops put a rotor inertia in the arm itself (``model_armature``,
-#: ``--model-armature``): in the plant, and in the controllers' model and default gains. The
-#: industrial profile's moves there from the plant alone; the hobby profile has none, and its
-#: servos' (a 1e-7 kg m^2 rotor through 1:345 gears, ``345^2 x 1e-7``) is added.
+#: The "-model" loop puts the industrial profile's rotor inertia in the arm itself
+#: (``model_armature``, ``--model-armature``): in the plant, and in the controllers' model and
+#: default gains. The hobby profile declares its servos' there already; "-unknown" moves it to
+#: the plant alone.
 LOOP_KEYS = tuple(k for k, _, _ in LOOPS)
 PROFILE_KEYS = ("ideal", "industrial", "hobby")
 #: The loops each arm runs by default, cut so that the whole run takes about 40 minutes of
@@ -104,11 +105,11 @@ _CONDITIONS = tuple(k for k in LOOP_KEYS if not k.startswith(PROFILE_KEYS))
 _BIG = tuple(k for k in _CONDITIONS if k not in ("vsensor", "slew", "envelope"))
 DEFAULT_LOOPS = {
     "paper_2dof": ("ideal", *_CONDITIONS, "industrial", "industrial-model", "hobby"),
-    "so101": ("ideal", *_CONDITIONS, "industrial", "hobby", "hobby-model"),
+    "so101": ("ideal", *_CONDITIONS, "industrial", "hobby", "hobby-unknown"),
     "ur5": ("ideal", *_BIG, "industrial", "industrial-model", "hobby"),
     "panda": ("ideal", *_BIG, "industrial", "industrial-model", "hobby"),
     "kinova": ("ideal", "industrial", "industrial-model", "hobby"),
-    "desktop_servo": ("ideal", "industrial", "hobby", "hobby-model"),
+    "desktop_servo": ("ideal", "industrial", "hobby", "hobby-unknown"),
 }
 #: The controllers each arm runs by default (every one where not listed).
 DEFAULT_ROWS = {"kinova": ("PD", "RBFNN-O"), "desktop_servo": ("PD", "RBFNN-O")}
@@ -210,9 +211,9 @@ def _run_group(arm, loop, rows, duration, long, progress) -> list[dict]:
     traj = build_trajectory(first, robot)
     settings = loop_settings(loop, robot, traj, first.control_dt)
     first = first.replace(**settings)
-    if first.model_armature is not None:  # the rotor inertia in the arm, and its reference
-        robot = build_robot(first)
-        traj = build_trajectory(first, robot)
+    # The rotor inertia a profile or a loop puts in the arm, and the arm's reference.
+    robot = build_robot(first)
+    traj = build_trajectory(first, robot)
     exps = []
     for _, name, params in rows:
         cfg = first.replace(controller=name, params=dict(params))

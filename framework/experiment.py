@@ -33,7 +33,7 @@ from .defaults import DEFAULT_M
 from .deprecation import DEPRECATED, renamed
 from .engine import Actuation, Sensing
 from .engine.plant import ENGINES, mujoco_steps
-from .engine.profiles import ACTUATION_KEYS, SENSING_KEYS, loop_links
+from .engine.profiles import ACTUATION_KEYS, SENSING_KEYS, loop_links, profile_model_armature
 from .errors import ParameterError, SimulationInterrupted
 from .simulator import Plant, simulate
 from .validation import check_choice, check_int, check_positive_scalar
@@ -177,10 +177,14 @@ class ExperimentConfig:
         each one value or one per joint.
     sensor_delay, noise_seed
         Ticks of measurement delay, and the seed of the noise.
+    align_reference : bool, optional
+        Whether the controller compares its measurement with the reference passed through the
+        same velocity estimate and delay (:class:`rbfnn.Sensing`; None: yes).
     model_armature : float or list of float, optional
         Rotor inertia reflected to each joint that the user knows (from the motors' data
         sheets) and the URDF lacks, kg m^2: added to the arm itself, so that the plant, the
-        controllers' model and their default gains all have it. ``armature`` below is rotor
+        controllers' model and their default gains all have it. None takes the profile's (the
+        ``hobby`` profile declares its servos', 0.012), 0 none. ``armature`` below is rotor
         inertia in the plant only, unknown to the controllers.
     command_delay, slew, armature, no_load_speed
         What the plant receives (:class:`rbfnn.Actuation`): ticks of command delay, the
@@ -234,6 +238,7 @@ class ExperimentConfig:
     velocity_noise: float | list[float] | None = None
     sensor_delay: int | None = None
     noise_seed: int | None = None
+    align_reference: bool | None = None
     command_delay: int | None = None
     slew: float | list[float] | None = None
     armature: float | list[float] | None = None
@@ -554,13 +559,16 @@ def build_robot(config: ExperimentConfig) -> Robot:
     if config.lock_joints is not None:
         kwargs["lock_joints"] = list(config.lock_joints)
     robot = load(config.robot, **kwargs)
-    if config.model_armature is None:
+    armature = config.model_armature
+    if armature is None:  # the profile's servos, if it declares them
+        armature = profile_model_armature(config.profile)
+    if armature is None:
         return robot
     from rbfnn.robots import with_armature
 
     from .validation import as_gain
 
-    known = as_gain(config.model_armature, "model_armature", "ExperimentConfig", robot.nv,
+    known = as_gain(armature, "model_armature", "ExperimentConfig", robot.nv,
                     allow_zero=True)  # fmt: skip
     return with_armature(robot, known)
 

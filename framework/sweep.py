@@ -326,6 +326,7 @@ BATCH_KEYS = (
     "lock_joints",
     "inertia",
     "model_armature",
+    "profile",  # a profile may put rotor inertia in the robot (hobby)
     "duration",
     "rate",
     "substeps",

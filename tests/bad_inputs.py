@@ -583,6 +583,13 @@ OTHER_CASES = [
         lambda: rbfnn.Sensing(velocity_noise=0.01),
     ),
     Case(
+        "align_reference: 'yes' in a config",
+        "a reference alignment that is not True or False",
+        "ParameterError",
+        "'align_reference' parameter of Sensing must be True or False",
+        lambda: rbfnn.experiment.ExperimentConfig(align_reference="yes"),
+    ),
+    Case(
         "--slew 0",
         "a slew limit of zero",
         "ParameterError",

@@ -199,12 +199,13 @@ def test_robustness_script_runs_rbfnn_runs_and_rewrites_its_page(tmp_path):
     spec.loader.exec_module(bench)
     rows = [c for c in bench.CONTROLLERS if c[0] in ("PD", "RBFNN-O")]
     got = bench.run_group("paper_2dof", "noise", rows, 0.2, False, lambda s: None)
-    # SO-101's gains under the hobby loop are lowered for its lag: a batch must be set up for
-    # it as rbfnn run's single run is.
-    got += bench.run_group("so101", "hobby", rows, 0.2, False, lambda s: None)
+    # SO-101's gains under the hobby loop, its servos unknown to the model, are lowered for its
+    # lag: a batch must be set up for it as rbfnn run's single run is.
+    got += bench.run_group("so101", "hobby-unknown", rows, 0.2, False, lambda s: None)
     got += bench.run_group("paper_2dof", "industrial-model", rows[:1], 0.2, False, lambda s: None)
     noise = {"position_noise": 1e-4, "velocity": "diff:100"}
-    loops = [("paper_2dof", noise)] * 2 + [("so101", {"profile": "hobby"})] * 2
+    unknown = {"profile": "hobby", "model_armature": 0.0, "armature": 0.012}
+    loops = [("paper_2dof", noise)] * 2 + [("so101", unknown)] * 2
     loops += [("paper_2dof", {"profile": "industrial", "armature": 0.0, "model_armature": 0.02})]
     for rec, (_, name, _), (arm, loop) in zip(got, rows * 2 + rows[:1], loops, strict=True):
         exp = build(ExperimentConfig(robot=arm, controller=name, duration=0.2, **loop))

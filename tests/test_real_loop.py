@@ -16,9 +16,10 @@ DT = 1e-3
 K1, K2 = np.array([8.0]), np.array([0.6])
 
 
-def hand_loop(robot, traj, n, sensor_delay=0, command_delay=0):
+def hand_loop(robot, traj, n, sensor_delay=0, command_delay=0, aligned=True):
     """PD on a one-joint arm, written out: semi-implicit Euler over pin.aba, the controller
-    seeing the state of tick max(k - sensor_delay, 0), the plant receiving the command of tick
+    seeing the state of tick max(k - sensor_delay, 0) and comparing it with the reference of
+    that tick (``aligned``) or of tick k, the plant receiving the command of tick
     k - command_delay (zero before)."""
     m, d = robot.model, robot.model.createData()
     qd, vd, _ = traj.evaluate(np.arange(n) * DT)
@@ -26,8 +27,10 @@ def hand_loop(robot, traj, n, sensor_delay=0, command_delay=0):
     states, cmds, applied = [], [], []
     for k in range(n):
         states.append((q.copy(), v.copy()))
-        qs, vs = states[max(k - sensor_delay, 0)]
-        cmds.append(K2 * ((vd[k] - vs) + K1 * (qd[k] - qs)))
+        seen = max(k - sensor_delay, 0)
+        qs, vs = states[seen]
+        r = seen if aligned else k
+        cmds.append(K2 * ((vd[r] - vs) + K1 * (qd[r] - qs)))
         tau = cmds[k - command_delay] if k >= command_delay else np.zeros(1)
         applied.append(tau)
         v = v + DT * pin.aba(m, d, q, v, tau)
@@ -35,12 +38,13 @@ def hand_loop(robot, traj, n, sensor_delay=0, command_delay=0):
     return np.array([s[0] for s in states]), np.array(cmds), np.array(applied)
 
 
+@pytest.mark.parametrize("aligned", [True, False])
 @pytest.mark.parametrize("sensor_delay, command_delay", [(0, 3), (2, 0), (1, 2)])
-def test_delays_are_the_undelayed_law_k_ticks_late(sensor_delay, command_delay):
+def test_delays_are_the_undelayed_law_k_ticks_late(sensor_delay, command_delay, aligned):
     robot = rbfnn.robots.chain(1, seed=0)
     traj = rbfnn.trajectories.FourierTrajectory.random(robot, seed=0)
     n = 400
-    q_hand, cmd_hand, applied_hand = hand_loop(robot, traj, n, sensor_delay, command_delay)
+    q_hand, cmd_hand, applied_hand = hand_loop(robot, traj, n, sensor_delay, command_delay, aligned)
     qd0, vd0, _ = traj.evaluate(np.zeros(1))
     res = rbfnn.simulate(
         robot,
@@ -50,7 +54,7 @@ def test_delays_are_the_undelayed_law_k_ticks_late(sensor_delay, command_delay):
         integrator="euler",
         q0=qd0[0] + 0.05,
         v0=vd0[0],
-        sensing=rbfnn.Sensing(delay=sensor_delay),
+        sensing=rbfnn.Sensing(delay=sensor_delay, align_reference=aligned),
         actuation=rbfnn.Actuation(delay=command_delay),
     )
     np.testing.assert_allclose(res.q, q_hand, rtol=0, atol=1e-12)

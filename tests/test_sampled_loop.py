@@ -112,8 +112,9 @@ def test_the_engine_hands_the_loop_to_the_gain_rule(so101):
 
 
 def test_no_stable_gains_is_a_warning_with_the_least_unstable():
-    """The desktop servo arm behind the hobby loop: slowing its wrist below the filter leaves
-    too little stiffness against gravity on its 5e-6 kg m^2 last link, so no limit works."""
+    """The desktop servo arm without its servos' rotor behind the hobby loop's lag: slowing its
+    wrist below the filter leaves too little stiffness against gravity on its 5e-6 kg m^2 last
+    link, so no limit works."""
     from pathlib import Path
 
     from rbfnn.experiment import build_robot

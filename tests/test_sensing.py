@@ -81,6 +81,35 @@ def test_a_continuous_joint_is_measured_on_its_angle_across_pi():
     assert abs(seen[1][1][cont] - res * np.round(0.002 / res) / DT) < 2 * res / DT
 
 
+@pytest.mark.parametrize("velocity", ["true", "diff", "diff:20"])
+def test_an_arm_on_its_reference_shows_no_error_through_the_chain(velocity):
+    """The reference through the chain's estimate and delay equals the measurement of an arm
+    exactly on it, to rounding (continuous joints across pi included); within half a count
+    with an encoder. Without alignment the same arm reads the reference's motion as error."""
+    robot = rbfnn.robots.load("kinova")
+    traj = rbfnn.trajectories.FourierTrajectory.random(robot, seed=1)
+    qd, vd, _ = traj.evaluate(np.arange(600) * DT)
+    qd = qd * 2.0  # the continuous joints cross pi
+    q_d = [robot.configuration(x) for x in qd]
+    seen = []
+    for counts in (None, 2**12):
+        for align in (True, False):
+            sens = Sensing(encoder_counts=counts, velocity=velocity, delay=2, align_reference=align)
+            b = bank(robot, sens, q_d[0], vd[0])
+            b.chunk(len(qd))
+            e, de = [], []
+            for k in range(len(qd)):
+                qm, vm = b.measure(q_d[k], vd[k], k, k)
+                qr, vr = b.reference(q_d[k], vd[k], k)
+                e.append(robot.difference(qm, qr))
+                de.append(vr - vm)
+            seen.append((np.abs(e).max(), np.abs(de).max()))
+    (e0, de0), (e_raw, _), (e_enc, _), _ = seen
+    assert e0 < 1e-12 and de0 < 1e-9
+    assert e_enc <= 0.5 * 2 * np.pi / 2**12 + 1e-12
+    assert e_raw > 1e-3  # two ticks of the reference's motion
+
+
 def test_the_envelope_falls_with_speed_driving_and_holds_the_peak_braking(paper_robot):
     peak = np.array([10.0, 4.0])
     acts = ActuatorBank([Actuation(no_load_speed=[2.0, 1.0])], paper_robot, DT, [peak], False)

@@ -428,6 +428,13 @@ def add_loop_arguments(pp: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--noise-seed", type=nonnegative_int, default=None, help="seed of the noise")
     g.add_argument(
+        "--align-reference",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="compare the measurement with the reference through the same velocity estimate "
+        "and delay (default), or (--no-align-reference) with the reference of the tick",
+    )
+    g.add_argument(
         "--command-delay", type=nonnegative_int, default=None, help="command delay, ticks"
     )
     g.add_argument(
@@ -484,6 +491,7 @@ LOOP_OPTIONS = (
     "velocity_noise",
     "sensor_delay",
     "noise_seed",
+    "align_reference",
     "command_delay",
     "slew",
     "armature",

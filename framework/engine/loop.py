@@ -123,17 +123,19 @@ def execute(run: RunSetup) -> list[Result]:
                 j = k - base
                 if sense is None:
                     qs, vs = q, v
+                    qd, vd = QD[j], VD[j]
                 else:  # the controller sees the measurement; the records keep the true state
                     if not vector_space:
                         E[k] = error(model, q, QD[j])
                     qs, vs = sense.measure(q, v, k, j)
+                    qd, vd = sense.reference(QD[j], VD[j], k)  # through the same chain
                     QM[k] = qs
                     VM[k] = vs
-                e = error(model, qs, QD[j])
+                e = error(model, qs, qd)
                 if k:
-                    fb, ff = step(e, VD[j] - vs, qs, vs, rows[j])
+                    fb, ff = step(e, vd - vs, qs, vs, rows[j])
                 else:  # the first tick checks what the controller returns
-                    fb, ff = check(step(e, VD[j] - vs, qs, vs, rows[j]))
+                    fb, ff = check(step(e, vd - vs, qs, vs, rows[j]))
                 tau = fb + ff
                 if act is not None:
                     tau = act.command(tau, k)  # delay and slew

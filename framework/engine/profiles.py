@@ -28,11 +28,15 @@ beside the profile (``rbfnn run --profile industrial --command-delay 2``) replac
     - a no-load speed of 4.7 rad/s (0.222 s per 60 degrees at 7.4 V, the servo's data sheet),
       with the URDF's effort limits as the stall torque.
 
-    It adds no rotor inertia. A coreless rotor of about 1e-7 kg m^2 through the servo's 1:345
-    gear train is 345^2 x 1e-7 = 0.012 kg m^2 at the joint, hundreds of times the inertia of an
-    SO-101 wrist link: unknown to the controller, that is not a disturbance but a wrong model
-    (PD and RBFNN-O alike lose the wrist). Declare it with ``--model-armature``, or study it
-    with ``--armature``.
+    - the servos' rotor inertia, 0.012 kg m^2 at each joint, in the arm itself: a coreless rotor
+      of about 1e-7 kg m^2 through the servo's 1:345 gear train, ``345^2 x 1e-7``. It is
+      hundreds of times an SO-101 wrist link's inertia and no URDF made from CAD carries it,
+      but it is the gear train's, on the servo's data sheet, and the arm's models in the field
+      declare it (MuJoCo Menagerie's SO-ARM100 puts ``armature="0.1"`` on every joint). So it
+      is in the plant, in the controllers' model and in their default gains
+      (``model_armature``, ``--model-armature``; 0 takes it out). Unknown to the controllers,
+      it is not a disturbance but a wrong model: PD and RBFNN-O alike lose the wrist
+      (``--model-armature 0 --armature 0.012``).
 
 A profile sets no control rate: pass ``--rate`` for a loop slower than 1 kHz. The default gains
 know the loop's delays and velocity estimate (:func:`loop_lag`): they are lowered until the
@@ -50,7 +54,15 @@ from ..sampled_loop import LoopLag
 from .actuation import Actuation
 from .sensing import Sensing
 
-__all__ = ["PROFILES", "SENSING_KEYS", "ACTUATION_KEYS", "loop_lag", "loop_links"]
+__all__ = [
+    "PROFILES",
+    "SENSING_KEYS",
+    "ACTUATION_KEYS",
+    "MODEL_KEYS",
+    "loop_lag",
+    "loop_links",
+    "profile_model_armature",
+]
 
 #: The settings of each profile, by the names of :class:`Sensing` and :class:`Actuation`.
 PROFILES: dict[str, dict[str, Any]] = {
@@ -67,6 +79,7 @@ PROFILES: dict[str, dict[str, Any]] = {
         "sensor_delay": 1,
         "command_delay": 1,
         "no_load_speed": 4.7,
+        "model_armature": 0.012,
     },
 }
 
@@ -79,7 +92,11 @@ SENSING_KEYS = {
     "velocity_noise": "velocity_noise",
     "sensor_delay": "delay",
     "noise_seed": "seed",
+    "align_reference": "align_reference",
 }
+#: Settings of a profile that belong to the arm, not to the loop: :func:`loop_links` leaves
+#: them to :func:`profile_model_armature`.
+MODEL_KEYS = ("model_armature",)
 #: ... and the parameter of Actuation they set.
 ACTUATION_KEYS = {
     "command_delay": "delay",
@@ -120,11 +137,28 @@ def loop_links(profile: str = "ideal", **overrides: Any) -> tuple[Sensing | None
             f"No loop setting(s) {unknown}; known: {sorted({**SENSING_KEYS, **ACTUATION_KEYS})}."
         )
     values = {**PROFILES[profile], **{k: v for k, v in overrides.items() if v is not None}}
+    values = {k: v for k, v in values.items() if k not in MODEL_KEYS}
     sensing = Sensing(**{SENSING_KEYS[k]: v for k, v in values.items() if k in SENSING_KEYS})
     actuation = Actuation(
         **{ACTUATION_KEYS[k]: v for k, v in values.items() if k in ACTUATION_KEYS}
     )
     return (None if sensing.ideal else sensing), (None if actuation.ideal else actuation)
+
+
+def profile_model_armature(profile: str) -> float | None:
+    """The rotor inertia that ``profile`` puts in the arm itself, kg m^2, or None.
+
+    It belongs in the plant and in the controllers' model alike
+    (``rbfnn.robots.with_armature(robot, value)``; ``ExperimentConfig`` and ``rbfnn run``
+    apply it unless ``model_armature`` is given).
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        An unknown profile.
+    """
+    loop_links(profile)  # checks the name
+    return PROFILES[profile].get("model_armature")
 
 
 def loop_lag(sensing: Sensing | None, actuation: Actuation | None) -> LoopLag | None:

@@ -18,7 +18,12 @@ continuous joint's angle in (-pi, pi]):
    exp(-2 pi f_c dt)`` when a cutoff ``f_c`` is given (``"diff:200"``): the exact sampling of
    ``1 / (1 + s / (2 pi f_c))`` for an input held over each tick. The estimate starts from the
    plant's initial velocity, as if it had run before the start;
-4. the controller of tick ``k`` sees the measurement of tick ``max(k - delay, 0)``.
+4. the controller of tick ``k`` sees the measurement of tick ``max(k - delay, 0)``;
+5. it compares that measurement with the reference as the same chain reports it
+   (``align_reference``, on by default): the reference's positions pass the velocity estimate
+   and the delay of steps 3 and 4, without the encoder and the noise, so an arm exactly on its
+   reference shows no error however long the chain's lag. The feedforward (``Z_d`` of the
+   RBFNN, the model's torque of MBFF) takes the reference of tick ``k``.
 
 The same bank measures one run's (nv,) state or a batch's (B, nv) states, each run with its own
 settings and its own noise streams (one per run and per signal, from its seed), so a batch
@@ -101,6 +106,14 @@ class Sensing:
         Ticks between a measurement and the controller's use of it.
     seed : int
         Seed of the noise; each signal draws from its own stream of it.
+    align_reference : bool
+        Whether the controller compares its measurement with the reference as the same chain
+        would report it (the default): delayed by ``delay`` and with its velocity estimated as
+        the measured one is, without the encoder and the noise. A controller knows its own
+        filter and its bus's delay, and a measurement ``delay`` ticks old compared with today's
+        reference reads ``q'_d delay dt`` of motion as error (a 20 Hz filter's 8 ms, ``q''_d
+        / (2 pi 20)`` of velocity). False compares it with the reference of the tick itself.
+        The feedforward always takes the reference of the tick.
     """
 
     def __init__(
@@ -113,6 +126,7 @@ class Sensing:
         velocity_noise: Any = 0.0,
         delay: int = 0,
         seed: int = 0,
+        align_reference: bool = True,
     ) -> None:
         for name, val in (
             ("encoder_counts", encoder_counts),
@@ -135,6 +149,12 @@ class Sensing:
         self.velocity_noise = velocity_noise
         self.delay = ticks(delay, "delay", "Sensing")
         self.seed = seed_value(seed, "Sensing")
+        if not isinstance(align_reference, (bool, np.bool_)):
+            raise ParameterError(
+                "The 'align_reference' parameter of Sensing must be True or False. "
+                f"Got {align_reference!r} instead."
+            )
+        self.align_reference = bool(align_reference)
 
     @property
     def ideal(self) -> bool:
@@ -157,6 +177,7 @@ class Sensing:
             "velocity_noise": jsonable(self.velocity_noise),
             "delay": self.delay,
             "seed": self.seed,
+            "align_reference": self.align_reference,
         }
 
     def resolution(self, robot: Robot) -> np.ndarray:
@@ -197,7 +218,12 @@ class Sensing:
         check_delay(self.delay, n_ticks, "Sensing", owner)
 
     def __repr__(self) -> str:
-        return settings_repr("Sensing", self.params(), (None, 0, 0.0, "true"))
+        params = self.params()
+        if params["align_reference"]:  # the default: not shown
+            del params["align_reference"]
+        else:
+            params["align_reference"] = "off"
+        return settings_repr("Sensing", params, (None, 0, 0.0, "true"))
 
 
 class SensorBank:
@@ -272,12 +298,10 @@ class SensorBank:
         self.p_rng = [np.random.default_rng(sq[0]) for sq in seqs]
         self.v_rng = [np.random.default_rng(sq[1]) for sq in seqs]
         self.P = self.Vn = None
-        # The previous measured position and velocity estimate, set at the first tick.
-        self.prev_y = self.prev_w = None
-        depth = self.delay + 1
-        self.hist_q = np.empty((depth, *np.shape(q0)))
-        self.hist_v = np.empty((depth, *np.shape(v0)))
-        self.filled = 0
+        self.aligned = per_run(lambda s: np.full(nv, s.align_reference)).astype(bool)
+        self.any_aligned = bool(self.aligned.any())
+        self.plant_chain = _Chain(self, q0, v0)
+        self.reference_chain = _Chain(self, q0, v0) if self.any_aligned else None
 
     def chunk(self, K: int) -> None:
         """Draw the noise of the next ``K`` ticks (run by run, from each run's own streams)."""
@@ -305,35 +329,72 @@ class SensorBank:
         ``q, v`` are the plant's state at the tick; the result has their shapes (``q_m`` on the
         configuration manifold).
         """
-        robot = self.robot
-        y = self._positions(robot.angles(q), j)
+        y = self._positions(self.robot.angles(q), j)
+        return self.plant_chain.step(y, v, k, self.Vn[j] if self.v_noisy else None)
+
+    def reference(self, q_d: np.ndarray, v_d: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """The reference the controller compares its measurement with at tick ``k``.
+
+        Where ``align_reference`` is on, ``(q_d, v_d)`` through the chain's velocity estimate
+        and delay, without the encoder and the noise: what the chain would report of an arm
+        exactly on the reference. Elsewhere ``(q_d, v_d)`` as they are. Call it once per tick,
+        after :meth:`measure`.
+        """
+        if self.reference_chain is None:
+            return q_d, v_d
+        qa, va = self.reference_chain.step(self.robot.angles(q_d), v_d, k, None)
+        if self.aligned.all():
+            return qa, va
+        if self.vector_space:
+            return np.where(self.aligned, qa, q_d), np.where(self.aligned, va, v_d)
+        # Per run on the configuration manifold: whole rows of a batch.
+        rows = self.aligned[:, 0]
+        return np.where(rows[:, None], qa, q_d), np.where(rows[:, None], va, v_d)
+
+
+class _Chain:
+    """The velocity estimate and the delay of a :class:`SensorBank`, on one signal.
+
+    The bank steps one for the plant's measured positions and, with ``align_reference``, a
+    second for the reference, so that both pass the same estimator and the same delay.
+    """
+
+    def __init__(self, bank: SensorBank, q0: np.ndarray, v0: np.ndarray) -> None:
+        self.bank = bank
+        # The previous position and velocity estimate, set at the first tick.
+        self.prev_y = self.prev_w = None
+        depth = bank.delay + 1
+        self.hist_q = np.empty((depth, *np.shape(q0)))
+        self.hist_v = np.empty((depth, *np.shape(v0)))
+
+    def step(
+        self, y: np.ndarray, v: np.ndarray, k: int, v_noise: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Positions ``y`` (joint coordinates) and velocity ``v`` of tick ``k`` -> what the
+        controller sees at ``k``: ``(q, v)``, ``q`` on the configuration manifold."""
+        b = self.bank
         w = v
-        if self.any_diff and self.prev_y is None:  # the first tick: the estimate is v0
+        if b.any_diff and self.prev_y is None:  # the first tick: the estimate is v
             self.prev_w = np.array(v, dtype=float)
-        elif self.any_diff:
+        elif b.any_diff:
             d = y - self.prev_y
-            if self.wrap.any():  # a continuous joint's angle crosses +-pi
-                d = np.where(self.wrap, np.remainder(d + np.pi, 2 * np.pi) - np.pi, d)
-            d = d / self.dt
-            est = self.prev_w + self.alpha * (d - self.prev_w) if self.filtered else d
+            if b.wrap.any():  # a continuous joint's angle crosses +-pi
+                d = np.where(b.wrap, np.remainder(d + np.pi, 2 * np.pi) - np.pi, d)
+            d = d / b.dt
+            est = self.prev_w + b.alpha * (d - self.prev_w) if b.filtered else d
             self.prev_w = est
-            w = np.where(self.diff_v, est, v) if self.mixed_v else est
-        if self.v_noisy:
-            w = np.where(self.sensor_v, v + self.Vn[j], w)
+            w = np.where(b.diff_v, est, v) if b.mixed_v else est
+        if v_noise is not None:
+            w = np.where(b.sensor_v, v + v_noise, w)
         self.prev_y = y
-        qm = robot.configuration(y)
-        if not self.delay:
+        qm = b.robot.configuration(y)
+        if not b.delay:
             return qm, w
-        slot = k % (self.delay + 1)
+        slot = k % (b.delay + 1)
         self.hist_q[slot], self.hist_v[slot] = qm, w
-        if self.batched and len(set(self.delays.tolist())) > 1:
-            back = np.maximum(k - self.delays, 0) % (self.delay + 1)
-            rows = np.arange(len(self.delays))
+        if b.batched and len(set(b.delays.tolist())) > 1:
+            back = np.maximum(k - b.delays, 0) % (b.delay + 1)
+            rows = np.arange(len(b.delays))
             return self.hist_q[back, rows], self.hist_v[back, rows]
-        back = max(k - self.delay, 0) % (self.delay + 1)
+        back = max(k - b.delay, 0) % (b.delay + 1)
         return self.hist_q[back], self.hist_v[back]
-
-
-def _alpha(cutoff: float | None, dt: float) -> float:
-    """The low-pass's step ``1 - exp(-2 pi f_c dt)``; 1 (no filter) without a cutoff."""
-    return 1.0 if cutoff is None else -math.expm1(-2 * math.pi * cutoff * dt)
