@@ -222,7 +222,8 @@ def _run_group(arm, loop, rows, duration, long, progress) -> list[dict]:
         results = [exps[0].run(progress=progress, on_divergence="return")]
     else:
         for e in exps:  # as simulate sets them up: for the loop's lag
-            e.controller.setup(robot, traj, first.control_dt, lag=loop_lag(e.sensing, e.actuation))
+            e.controller.setup(robot, traj, first.control_dt, lag=loop_lag(e.sensing, e.actuation),
+                               friction=e.plant.dry_friction)  # fmt: skip
         results = rbfnn.simulate_batch(
             robot,
             [e.controller for e in exps],

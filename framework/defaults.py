@@ -643,6 +643,7 @@ def auto_nodes(
     seed: int = 0,
     n_init: int = 10,
     target: np.ndarray | None = None,
+    friction: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float, Capacity]:
     """The fewest K-means nodes, with their width, whose predicted floor is below the target
     (``m="auto"``, ``sigma="auto"``).
@@ -676,6 +677,13 @@ def auto_nodes(
         K-means ``random_state`` and restarts.
     target : numpy.ndarray, shape (nv,), optional
         rad (m); default :func:`floor_target`.
+    friction : numpy.ndarray, shape (nv,), optional
+        The plant's dry friction, N m (:attr:`rbfnn.Plant.dry_friction`). The torque to learn
+        then has its step ``friction * sign(q'_d)`` at each reversal of a joint, which a sum of
+        Gaussians smooth in ``Z_d`` rounds off over about a node's spacing: the check counts
+        it, and takes more and narrower nodes where that rounding is what sets the floor. The
+        network still learns the friction from its own weights; nothing of it enters the
+        torque.
 
     Returns
     -------
@@ -687,6 +695,9 @@ def auto_nodes(
     target = floor_target(trajectory) if target is None else np.asarray(target, dtype=float)
     fit = fit_samples(robot, trajectory, dt)
     nv = robot.nv
+    if friction is not None:
+        Zf, tau = fit
+        fit = (Zf, tau + np.asarray(friction, dtype=float) * np.sign(Zf[:, nv : 2 * nv]))
     ms = [m for m in AUTO_M if m <= len(Z) and (m <= DEFAULT_M or m * 3 * nv <= AUTO_BUDGET)]
     best = None
     for m in ms or [len(Z)]:  # fewer samples than DEFAULT_M: a node on each

@@ -102,9 +102,10 @@ def simulate(
         often each joint saturated is in ``result.meta["saturation"]`` and logged.
     setup : bool
         Call ``controller.setup(robot, trajectory, control_dt, lag=loop_lag(sensing,
-        actuation))`` first (resetting it; :func:`rbfnn.engine.loop_lag`, so that the default
-        gains are made for the loop's delays and velocity filter). Pass False to continue from
-        a controller's current state.
+        actuation), friction=plant.dry_friction)`` first (resetting it;
+        :func:`rbfnn.engine.loop_lag`, so that the default gains are made for the loop's delays
+        and velocity filter, and an RBFNN's nodes for the plant's declared dry friction). Pass
+        False to continue from a controller's current state.
     chunk : int
         Ticks per precomputed block of reference and features (fewer when the controller's
         features would not fit in :data:`~rbfnn.engine.kernels.FEATURE_BUDGET` bytes, e.g. a

@@ -11,6 +11,7 @@ from test_robot import closed_form
 import rbfnn
 from rbfnn.capacity import capacity, fit_samples, learned_weights
 from rbfnn.controllers.knowledge import Knowledge
+from rbfnn.errors import ParameterError
 from rbfnn.nodes import kmeans_centers, sample_zd
 from rbfnn.rbf import GaussianRBF
 
@@ -263,3 +264,30 @@ def test_stiffness_share_must_be_below_one(setup):
     robot, traj, _, _ = setup
     with pytest.raises(ParameterError, match="'stiffness' parameter of default_gains"):
         default_gains(robot, traj, DT, stiffness=1.0)
+
+
+def test_declared_dry_friction_takes_more_and_narrower_nodes(paper_robot):
+    """The torque to learn steps by 2 F_c at each reversal: with the plant's dry friction
+    declared, m="auto" takes more, narrower nodes, the engine passes the plant's, and the
+    network tracks the friction it learns more closely than the nodes of the rule without it."""
+    from rbfnn.controllers.rbfnn import RBFNN
+
+    traj = rbfnn.trajectories.paper_trajectory()
+    plain = RBFNN().setup(paper_robot, traj, 1e-3)
+    none = RBFNN().setup(paper_robot, traj, 1e-3, friction=[0.0, 0.0])
+    assert none.friction_ is None
+    np.testing.assert_array_equal(none.centers_, plain.centers_)
+    dry = RBFNN().setup(paper_robot, traj, 1e-3, friction=[0.5, 0.5])
+    assert dry.rbf_.m > plain.rbf_.m and dry.sigma_ < plain.sigma_
+    with pytest.raises(ParameterError, match=r"'friction' parameter of RBFNN\.setup"):
+        RBFNN().setup(paper_robot, traj, 1e-3, friction=[-0.5, 0.0])
+
+    plant = rbfnn.Plant(paper_robot, coulomb=0.5)
+    assert list(plant.dry_friction) == [0.5, 0.5] and rbfnn.Plant(paper_robot).dry_friction is None
+    ruled = RBFNN()
+    res = rbfnn.simulate(paper_robot, ruled, traj, 60.0, plant=plant)
+    np.testing.assert_array_equal(ruled.centers_, dry.centers_)
+    fixed = rbfnn.simulate(paper_robot, RBFNN(m=plain.rbf_.m, sigma=plain.sigma_), traj, 60.0,
+                           plant=plant)  # fmt: skip
+    mate = max(res.metrics(window=traj.period)["MATE"])
+    assert mate < 0.5 * max(fixed.metrics(window=traj.period)["MATE"])

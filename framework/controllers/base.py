@@ -24,6 +24,8 @@ from ..validation import as_gain, check_positive_scalar, fmt
 from .law import pd_feedback
 
 if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
     from rbfnn.robots import Robot
     from rbfnn.trajectories import PeriodicTrajectory
 
@@ -105,11 +107,15 @@ class Controller:
     lag_ : rbfnn.sampled_loop.LoopLag or None
         The delays and velocity estimate of the loop it was set up for; None for the ideal
         loop.
+    friction_ : numpy.ndarray, shape (nv,), or None
+        The plant's dry friction it was set up for, N m; None for none.
     """
 
     name = "controller"
     #: The loop's lag given to :meth:`setup` (None: the ideal loop).
     lag_: LoopLag | None = None
+    #: The plant's dry friction given to :meth:`setup` (None: none).
+    friction_: np.ndarray | None = None
     #: Set-up attributes (arrays) that params() reports once they exist.
     _resolved: tuple[str, ...] = ()
 
@@ -120,6 +126,7 @@ class Controller:
         dt: float,
         *,
         lag: LoopLag | None = None,
+        friction: ArrayLike | None = None,
     ) -> Controller:
         """Bind the controller to a robot, a reference and a control period, then reset it.
 
@@ -136,6 +143,11 @@ class Controller:
             The delays and velocity estimate of the loop the controller will run in (the
             engine passes :func:`rbfnn.engine.loop_lag` of a run's sensing and actuation);
             the default gains keep that loop stable. None: the ideal loop.
+        friction : array_like, shape (nv,), optional
+            The dry friction on each joint that the arm's description declares, N m (the
+            engine passes :attr:`rbfnn.Plant.dry_friction`). Only rules that shape a
+            controller use it (an RBFNN's node count, :func:`rbfnn.defaults.auto_nodes`); no
+            controller adds it to its torque. None: none.
 
         Returns
         -------
@@ -156,6 +168,11 @@ class Controller:
         self.trajectory_ = trajectory
         self.dt_ = check_positive_scalar(dt, "dt", type(self).__name__)
         self.lag_ = None if lag is None or lag.ideal else lag
+        self.friction_ = None
+        if friction is not None:
+            dry = as_gain(friction, "friction", f"{type(self).__name__}.setup", robot.nv,
+                          allow_zero=True)  # fmt: skip
+            self.friction_ = dry if dry.any() else None
         self._setup(robot, trajectory, self.dt_)
         self.reset()
         return self

@@ -234,6 +234,7 @@ class RBFNN(PDController):
                 c, chosen, self.capacity_ = auto_nodes(
                     robot, trajectory, dt, Z, self.K1_, self.K2_, given,
                     rate=self.gamma_rate, sigma=width, seed=self.seed, n_init=self.n_init,
+                    friction=self.friction_,
                 )  # fmt: skip
             elif self.centers == "lattice":
                 lv = self.lattice_levels

@@ -64,7 +64,7 @@ def execute(run: RunSetup) -> list[Result]:
     nq, nv = robot.nq, robot.nv
     if run.setup:
         for b, (c, tr) in enumerate(zip(run.ctrls, run.trajectories, strict=True)):
-            c.setup(robot, tr, dt, lag=run_lag(run, b))
+            c.setup(robot, tr, dt, lag=run_lag(run, b), friction=run.plants[b].dry_friction)
     lims = [torque_limits(p.robot, run.torque_limit, run.owner) for p in run.plants]
     lim = None if lims[0] is None else (np.array(lims) if batched else lims[0])
     nlim = None if lim is None else -lim

@@ -138,6 +138,18 @@ class Plant:
     def has_friction(self) -> bool:
         return bool(self.viscous.any() or self.coulomb.any())
 
+    @property
+    def dry_friction(self) -> np.ndarray | None:
+        """Each joint's dry friction as the arm's description declares it, N m (N), shape (nv,):
+        ``coulomb``, plus the MJCF's ``frictionloss`` on the MuJoCo plant; None where there is
+        none. The engine gives it to :meth:`rbfnn.Controller.setup`."""
+        if self.mujoco is not None:
+            arm = self.mujoco
+            dry = np.asarray(arm.model.dof_frictionloss[arm.dof], dtype=float).copy()
+        else:
+            dry = self.coulomb.copy()
+        return dry if dry.any() else None
+
     def params(self) -> dict[str, Any]:
         out = {
             "robot": self.robot.name,
