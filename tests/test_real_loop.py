@@ -171,9 +171,12 @@ def test_rbfnn_run_takes_a_profile_and_its_overrides(tmp_path, capsys):
     argv = ["run", "--robot", "paper_2dof", "--controller", "pd", "--duration", "0.2", "--quiet",
             "--profile", "hobby", "--command-delay", "3", "--out", str(tmp_path)]  # fmt: skip
     assert main(argv) == 0
-    assert "Loop (hobby profile): Sensing(encoder_counts=4096.0" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "Loop (hobby profile): Sensing(encoder_counts=4096.0" in out
+    assert "Rotor inertia in the arm (plant and model): 0.012 kg m^2 per joint." in out
     doc = json.loads((tmp_path / "run.json").read_text())
     assert doc["actuation"]["delay"] == 3 and doc["sensing"]["velocity"] == "diff:20"
+    assert doc["model_armature"] == [0.012, 0.012]  # the profile's servos, in the arm
     assert doc["config"]["profile"] == "hobby" and doc["config"]["command_delay"] == 3
     res = rbfnn.Result.load(tmp_path / "result.npz")
     assert res.q_meas is not None and res.tau_applied is not None

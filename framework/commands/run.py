@@ -723,6 +723,8 @@ def execute(
             "controller": exp.controller.params(),
             "sensing": None if exp.sensing is None else exp.sensing.params(),
             "actuation": None if exp.actuation is None else exp.actuation.params(),
+            # The rotor inertia in the arm itself, kg m^2: --model-armature or the profile's.
+            "model_armature": [float(x) for x in exp.robot.model.armature],
         },
     )
     if interrupted is not None:
@@ -747,6 +749,10 @@ def report(outcome: RunOutcome) -> None:
     if exp.sensing is not None or exp.actuation is not None:
         links = [repr(x) for x in (exp.sensing, exp.actuation) if x is not None]
         print(f"Loop ({c.profile} profile): {', '.join(links)}; the metrics use the true state.")
+    armature = [float(x) for x in exp.robot.model.armature]
+    if any(armature):  # --model-armature, or a profile's servos
+        shown = f"{armature[0]:g}" if len(set(armature)) == 1 else str(armature)
+        print(f"Rotor inertia in the arm (plant and model): {shown} kg m^2 per joint.")
     if c.plant == "mujoco":
         print_mujoco(c, res.meta)
     window, full = exp.metrics_window(res)
