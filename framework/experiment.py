@@ -590,23 +590,22 @@ def build_trajectory(config: ExperimentConfig, robot: Robot) -> PeriodicTrajecto
     if kind in TOOL_PATHS:
         return tool_path_reference(config, robot)
     if kind == "path":
-        from rbfnn.trajectories import check_limits
         from rbfnn.trajectories.waypoints import waypoint_reference
 
         ref = waypoint_reference(robot, config.points, period=config.period,
                                  speed=config.speed, frame=config.frame)  # fmt: skip
-        check_limits(ref, robot, margin=config.margin)
-        return ref
-    if is_recorded(kind):
-        from rbfnn.trajectories import check_limits
+    elif is_recorded(kind):
         from rbfnn.trajectories.recorded import RecordedTrajectory
 
         ref = RecordedTrajectory.from_file(
             kind, robot, period=config.cycle, smoothing=config.smoothing
         )
-        check_limits(ref, robot, margin=config.margin)
-        return ref
-    return reference_of(config, robot, config.seed, kind)
+    else:
+        return reference_of(config, robot, config.seed, kind)
+    from rbfnn.trajectories import check_limits
+
+    check_limits(ref, robot, margin=config.margin)  # a user's samples or waypoints
+    return ref
 
 
 def is_recorded(trajectory: str) -> bool:

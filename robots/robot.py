@@ -307,6 +307,11 @@ class Robot:
                 return name
         raise IndexError(iv)
 
+    @property
+    def velocity_joint_names(self) -> list[str]:
+        """The joint of each velocity index, (nv,): the columns a file of joint values names."""
+        return [self.velocity_joint(i) for i in range(self.nv)]
+
     # ----------------------------------------------------------------------------- configuration
     def neutral(self) -> np.ndarray:
         """Neutral configuration, shape (nq,)."""

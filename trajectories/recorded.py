@@ -63,7 +63,7 @@ def load_samples(path: str | Path, robot: Robot) -> tuple[np.ndarray, np.ndarray
         )
     if p.suffix.lower() == ".npy" and not p.is_file():
         raise ParameterError(f"{p}: no such file (a recorded joint trajectory).")
-    names = [robot.velocity_joint(i) for i in range(robot.nv)]
+    names = robot.velocity_joint_names
     if p.suffix.lower() == ".npy":
         try:
             data = np.load(p, allow_pickle=False)

@@ -85,7 +85,7 @@ def read_waypoints(path: str | Path, robot: Robot) -> tuple[str, np.ndarray, np.
     """
     p = Path(path)
     header, rows = read_header(p, "waypoints for --trajectory path")
-    names = [robot.velocity_joint(i) for i in range(robot.nv)]
+    names = robot.velocity_joint_names
     timed = header[:1] == ["t"]
     columns = header[1:] if timed else header
     if columns == TOOL_COLUMNS:

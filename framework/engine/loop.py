@@ -116,26 +116,26 @@ def execute(run: RunSetup) -> list[Result]:
             tp = time.perf_counter()
             t, refs, QD, VD = rec.reference(robot, run.trajectories, base, stop, dt)
             rows = kernel.features(t, refs)
+            QR, VR = QD, VD  # the reference the controller compares its measurement with
             if sense is not None:
                 sense.chunk(stop - base)
+                QR, VR = sense.references(QD, VD, base)  # through the same chain
             precompute += time.perf_counter() - tp
             for k in range(base, stop):
                 j = k - base
                 if sense is None:
                     qs, vs = q, v
-                    qd, vd = QD[j], VD[j]
                 else:  # the controller sees the measurement; the records keep the true state
                     if not vector_space:
                         E[k] = error(model, q, QD[j])
                     qs, vs = sense.measure(q, v, k, j)
-                    qd, vd = sense.reference(QD[j], VD[j], k)  # through the same chain
                     QM[k] = qs
                     VM[k] = vs
-                e = error(model, qs, qd)
+                e = error(model, qs, QR[j])
                 if k:
-                    fb, ff = step(e, vd - vs, qs, vs, rows[j])
+                    fb, ff = step(e, VR[j] - vs, qs, vs, rows[j])
                 else:  # the first tick checks what the controller returns
-                    fb, ff = check(step(e, vd - vs, qs, vs, rows[j]))
+                    fb, ff = check(step(e, VR[j] - vs, qs, vs, rows[j]))
                 tau = fb + ff
                 if act is not None:
                     tau = act.command(tau, k)  # delay and slew

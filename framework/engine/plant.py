@@ -145,7 +145,7 @@ class Plant:
         none. The engine gives it to :meth:`rbfnn.Controller.setup`."""
         if self.mujoco is not None:
             arm = self.mujoco
-            dry = np.asarray(arm.model.dof_frictionloss[arm.dof], dtype=float).copy()
+            dry = np.asarray(arm.model.dof_frictionloss[arm.dof], dtype=float)  # a copy
         else:
             dry = self.coulomb.copy()
         return dry if dry.any() else None

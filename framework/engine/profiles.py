@@ -58,7 +58,6 @@ __all__ = [
     "PROFILES",
     "SENSING_KEYS",
     "ACTUATION_KEYS",
-    "MODEL_KEYS",
     "loop_lag",
     "loop_links",
     "profile_model_armature",
@@ -94,9 +93,6 @@ SENSING_KEYS = {
     "noise_seed": "seed",
     "align_reference": "align_reference",
 }
-#: Settings of a profile that belong to the arm, not to the loop: :func:`loop_links` leaves
-#: them to :func:`profile_model_armature`.
-MODEL_KEYS = ("model_armature",)
 #: ... and the parameter of Actuation they set.
 ACTUATION_KEYS = {
     "command_delay": "delay",
@@ -127,17 +123,14 @@ def loop_links(profile: str = "ideal", **overrides: Any) -> tuple[Sensing | None
     rbfnn.errors.ParameterError
         An unknown profile or setting, or a bad value (named by its setting).
     """
-    if profile not in PROFILES:
-        raise ParameterError(
-            f"The 'profile' setting must be one of {', '.join(PROFILES)}. Got {profile!r} instead."
-        )
+    _check_profile(profile)
     unknown = sorted(set(overrides) - set(SENSING_KEYS) - set(ACTUATION_KEYS))
     if unknown:
         raise ParameterError(
             f"No loop setting(s) {unknown}; known: {sorted({**SENSING_KEYS, **ACTUATION_KEYS})}."
         )
     values = {**PROFILES[profile], **{k: v for k, v in overrides.items() if v is not None}}
-    values = {k: v for k, v in values.items() if k not in MODEL_KEYS}
+    # A profile's model_armature belongs to the arm, not the loop (profile_model_armature).
     sensing = Sensing(**{SENSING_KEYS[k]: v for k, v in values.items() if k in SENSING_KEYS})
     actuation = Actuation(
         **{ACTUATION_KEYS[k]: v for k, v in values.items() if k in ACTUATION_KEYS}
@@ -157,8 +150,15 @@ def profile_model_armature(profile: str) -> float | None:
     rbfnn.errors.ParameterError
         An unknown profile.
     """
-    loop_links(profile)  # checks the name
+    _check_profile(profile)
     return PROFILES[profile].get("model_armature")
+
+
+def _check_profile(profile: str) -> None:
+    if profile not in PROFILES:
+        raise ParameterError(
+            f"The 'profile' setting must be one of {', '.join(PROFILES)}. Got {profile!r} instead."
+        )
 
 
 def loop_lag(sensing: Sensing | None, actuation: Actuation | None) -> LoopLag | None:

@@ -280,7 +280,6 @@ class SensorBank:
         self.p_noisy = bool(np.any(self.p_sigma > 0))
         self.v_noisy = bool(np.any(self.v_sigma > 0))
         sources = [s.source for s in sensings]
-        self.true_v = per_run(lambda s: np.full(nv, s.source == "true"))
         self.sensor_v = per_run(lambda s: np.full(nv, s.source == "sensor"))
         self.diff_v = per_run(lambda s: np.full(nv, s.source == "diff"))
         self.any_diff = "diff" in sources
@@ -298,10 +297,9 @@ class SensorBank:
         self.p_rng = [np.random.default_rng(sq[0]) for sq in seqs]
         self.v_rng = [np.random.default_rng(sq[1]) for sq in seqs]
         self.P = self.Vn = None
-        self.aligned = per_run(lambda s: np.full(nv, s.align_reference)).astype(bool)
-        self.any_aligned = bool(self.aligned.any())
+        self.aligned = np.array([s.align_reference for s in sensings])  # per run
         self.plant_chain = _Chain(self, q0, v0)
-        self.reference_chain = _Chain(self, q0, v0) if self.any_aligned else None
+        self.reference_chain = _Chain(self, q0, v0) if self.aligned.any() else None
 
     def chunk(self, K: int) -> None:
         """Draw the noise of the next ``K`` ticks (run by run, from each run's own streams)."""
@@ -332,31 +330,39 @@ class SensorBank:
         y = self._positions(self.robot.angles(q), j)
         return self.plant_chain.step(y, v, k, self.Vn[j] if self.v_noisy else None)
 
-    def reference(self, q_d: np.ndarray, v_d: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-        """The reference the controller compares its measurement with at tick ``k``.
+    def references(
+        self, QD: np.ndarray, VD: np.ndarray, base: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The reference the controller compares its measurement with at the ticks of a chunk.
 
-        Where ``align_reference`` is on, ``(q_d, v_d)`` through the chain's velocity estimate
-        and delay, without the encoder and the noise: what the chain would report of an arm
-        exactly on the reference. Elsewhere ``(q_d, v_d)`` as they are. Call it once per tick,
-        after :meth:`measure`.
+        ``QD, VD`` are the reference's configurations and velocities of ticks ``base``,
+        ``base + 1``, ... (as :meth:`rbfnn.engine.recording.Recorder.reference` gives them).
+        Where ``align_reference`` is on, they pass the chain's velocity estimate and delay,
+        without the encoder and the noise: what the chain would report of an arm exactly on the
+        reference. Elsewhere they are returned as they are. The reference does not depend on
+        the plant, so the whole chunk is done at once; call it once per chunk, in order.
         """
         if self.reference_chain is None:
-            return q_d, v_d
-        qa, va = self.reference_chain.step(self.robot.angles(q_d), v_d, k, None)
+            return QD, VD
+        qa, va = self.reference_chain.run(self.robot.angles(QD), VD, base)
         if self.aligned.all():
             return qa, va
-        if self.vector_space:
-            return np.where(self.aligned, qa, q_d), np.where(self.aligned, va, v_d)
-        # Per run on the configuration manifold: whole rows of a batch.
-        rows = self.aligned[:, 0]
-        return np.where(rows[:, None], qa, q_d), np.where(rows[:, None], va, v_d)
+        mask = self.aligned[None, :, None]  # a batch whose runs differ
+        return np.where(mask, qa, QD), np.where(mask, va, VD)
+
+    def reference(self, q_d: np.ndarray, v_d: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`references` of the one tick ``k``."""
+        qa, va = self.references(np.asarray(q_d)[None], np.asarray(v_d)[None], k)
+        return qa[0], va[0]
 
 
 class _Chain:
     """The velocity estimate and the delay of a :class:`SensorBank`, on one signal.
 
-    The bank steps one for the plant's measured positions and, with ``align_reference``, a
-    second for the reference, so that both pass the same estimator and the same delay.
+    The bank steps one tick by tick for the plant's measured positions (:meth:`step`) and, with
+    ``align_reference``, runs a second over each chunk of the reference (:meth:`run`), so that
+    both pass the same estimator and the same delay; ``tests/test_sensing.py`` holds the two to
+    each other.
     """
 
     def __init__(self, bank: SensorBank, q0: np.ndarray, v0: np.ndarray) -> None:
@@ -364,8 +370,10 @@ class _Chain:
         # The previous position and velocity estimate, set at the first tick.
         self.prev_y = self.prev_w = None
         depth = bank.delay + 1
+        # step's ring of the last delay + 1 ticks; run's last delay ticks before its chunk.
         self.hist_q = np.empty((depth, *np.shape(q0)))
         self.hist_v = np.empty((depth, *np.shape(v0)))
+        self.tail: tuple[np.ndarray, np.ndarray] | None = None
 
     def step(
         self, y: np.ndarray, v: np.ndarray, k: int, v_noise: np.ndarray | None
@@ -398,3 +406,46 @@ class _Chain:
             return self.hist_q[back, rows], self.hist_v[back, rows]
         back = max(k - b.delay, 0) % (b.delay + 1)
         return self.hist_q[back], self.hist_v[back]
+
+    def run(self, y: np.ndarray, v: np.ndarray, base: int) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`step` over the ticks ``base``, ``base + 1``, ... of a chunk at once: positions
+        ``y`` (K, ..., nv) in joint coordinates and velocities ``v`` -> what the controller sees
+        at those ticks, without noise. Only the low-pass's recursion goes tick by tick."""
+        b = self.bank
+        K = len(y)
+        if b.batched:  # a shared reference (K, 1, nv) becomes each run's
+            B = len(b.delays)
+            y, v = np.broadcast_to(y, (K, B, y.shape[-1])), np.broadcast_to(v, (K, B, v.shape[-1]))
+        w = v
+        if b.any_diff:
+            d = np.diff(y, axis=0, prepend=y[:1] if self.prev_y is None else self.prev_y[None])
+            if b.wrap.any():  # a continuous joint's angle crosses +-pi
+                d = np.where(b.wrap, np.remainder(d + np.pi, 2 * np.pi) - np.pi, d)
+            d = d / b.dt
+            est = np.empty(d.shape)
+            last = self.prev_w
+            for i in range(K):
+                if last is None:  # the first tick: the estimate is v
+                    last = np.array(v[i], dtype=float)
+                else:
+                    last = last + b.alpha * (d[i] - last) if b.filtered else d[i]
+                est[i] = last
+            self.prev_w = last
+            w = np.where(b.diff_v, est, v) if b.mixed_v else est
+        self.prev_y = y[-1]
+        q = b.robot.configuration(y)
+        if not b.delay:
+            return q, w
+        D = b.delay
+        tail_q, tail_w = (
+            self.tail if self.tail is not None else (q[:1].repeat(D, 0), w[:1].repeat(D, 0))
+        )
+        Q, W = np.concatenate([tail_q, q]), np.concatenate([tail_w, w])
+        self.tail = (Q[-D:].copy(), W[-D:].copy())
+        ks = base + np.arange(K)  # row i of Q is tick base - D + i
+        if b.batched and len(set(b.delays.tolist())) > 1:
+            rows = np.maximum(ks[:, None] - b.delays[None, :], 0) - base + D
+            runs = np.arange(len(b.delays))
+            return Q[rows, runs], W[rows, runs]
+        rows = np.maximum(ks - D, 0) - base + D
+        return Q[rows], W[rows]
