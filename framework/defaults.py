@@ -30,6 +30,36 @@ composite error obeys ``M(q) e2' = -K2 e2 + (model - ff)``:
   :mod:`rbfnn.capacity`);
 - the switching delta-modification must not act on weights of the size the task needs, so
   :func:`default_w0` puts its threshold well above them.
+
+The learning guard (:class:`rbfnn.controllers.guard.LearningGuard`). The rules above take the
+model's inertia for the arm's. A real arm moves more: its rotors, which no URDF carries, add
+``J`` to each joint's inertia, often many times a light wrist's own. Take one joint of true
+inertia ``I``, fed the learned torque ``u``: the error obeys ``I e1'' + K2 e1' + K2 K1 e1 = u``,
+and the learning error ``eps = e1' + lambda e1`` (``lambda = K1`` is the paper's ``e2``) answers
+``u`` through ``G(s) = (s + lambda) / (I s^2 + K2 s + K2 K1)``, whose real part at ``s = i w`` has
+the sign of ``lambda K1 K2 + w^2 (K2 - I lambda)``. A gradient law ``W' = Gamma S eps`` lowers
+the error at the frequencies where that is positive and pumps it up where it is negative. With
+``lambda = K1`` it is positive at every frequency only while ``I <= K2 / K1``: the default gains
+leave a factor of ``K2 / (K1 M) >= 2`` for that (``K1`` at most half the slowest feedback
+mode), so a true inertia more than twice the model's makes the higher harmonics of
+``S(Z_d(t))`` grow, slowly, until the run diverges: the rotor-unknown runs of
+``docs/robustness.md``, on the wrists first. A slower learning rate only slows that growth.
+What removes it is a smaller ``lambda``: with ``lambda <= K2 / I`` the real part is positive at
+every frequency, whatever the rate.
+
+So the guard watches each joint's measured error period by period, and where a period's MATE
+rises above :data:`GUARD_RISE` times the joint's best period plus :data:`GUARD_NOISE` times
+the measurement's own tick-to-tick scatter, it restores that joint's learning to its best
+period's and divides its ``lambda`` by :data:`GUARD_STEP`, down to the floor
+:func:`learning_corner_floor`, ``K2_i / (GUARD_RANGE max_t M_ii(q_d(t)))``, at which the real
+part above stays positive for a true inertia up to :data:`GUARD_RANGE` (100) times the
+model's on that joint. Past the floor it divides the joint's learning rate by
+:data:`GUARD_STEP`, at most :data:`GUARD_RATE_STEPS` times, and then, the last resort, stops
+that joint's learning. The guarantee: with a true inertia up to 100 times the model's on any
+joint, no joint's learned error stays above ``GUARD_RISE`` times its best period (which is at
+most its first period, the PD feedback's own) for longer than the periods the guard needs to
+act, and the learning goes on at the corner that the real part allows. On the ideal loop with
+the model's inertia the error never rises so, and the guard never acts.
 """
 
 from __future__ import annotations
@@ -77,6 +107,12 @@ __all__ = [
     "adaptation_excitation",
     "feedback_rate",
     "LAG_STEPS",
+    "GUARD_RISE",
+    "GUARD_NOISE",
+    "GUARD_RANGE",
+    "GUARD_STEP",
+    "GUARD_RATE_STEPS",
+    "learning_corner_floor",
 ]
 
 #: The fewest K-means nodes ``m="auto"`` gives: the desired trajectory is a closed curve in
@@ -278,6 +314,48 @@ def default_gains(
 
 #: The most times :func:`default_gains` lowers its sampled-loop limit for a loop's lag.
 LAG_STEPS = 30
+
+#: The learning guard acts on a joint whose period's measured MATE exceeds this many times its
+#: best period's (plus the noise allowance :data:`GUARD_NOISE`).
+GUARD_RISE = 1.5
+#: ... and this many times the RMS of the measured error's tick-to-tick change over the period:
+#: an encoder's quantization and a sensor's noise, which no learning removes.
+GUARD_NOISE = 3.0
+#: The range of true inertia the guard's floor is made for: up to this many times the model's,
+#: on any joint (:func:`learning_corner_floor`).
+GUARD_RANGE = 100.0
+#: The factor by which the guard lowers a joint's learning corner, then its learning rate.
+GUARD_STEP = 4.0
+#: How many times the guard lowers a joint's learning rate before it stops its learning.
+GUARD_RATE_STEPS = 3
+
+
+def learning_corner_floor(
+    robot: Robot, trajectory: PeriodicTrajectory, K2: np.ndarray, *, samples: int = 64
+) -> np.ndarray:
+    """The lowest learning corner the guard sets, per joint, 1/s.
+
+    ``K2_i / (GUARD_RANGE * max_t M_ii(q_d(t)))``: the largest ``lambda`` with which the
+    learning error ``e1' + lambda e1`` stays in phase with the learned torque at every
+    frequency on a joint whose true inertia is up to :data:`GUARD_RANGE` times the model's
+    largest along the reference (see the module's notes on the learning guard).
+
+    Parameters
+    ----------
+    robot : Robot
+        The model the controller was set up with.
+    trajectory : PeriodicTrajectory
+    K2 : numpy.ndarray, shape (nv,)
+        N m s/rad.
+    samples : int
+        Points per period.
+
+    Returns
+    -------
+    numpy.ndarray, shape (nv,)
+    """
+    peak = np.max([np.diag(M) for M in _inertias(robot, trajectory, samples)], axis=0)
+    return np.asarray(K2, dtype=float) / (GUARD_RANGE * np.maximum(peak, 1e-300))
 
 
 def _lag_rule(

@@ -29,6 +29,14 @@ DRIFT_FACTOR, DRIFT_SHARE = 1.2, 0.1
 #: A run is still learning while its worst joint fell by more than this share over its last
 #: ``LEARNING_SPAN`` of the periods.
 LEARNING_DROP, LEARNING_SPAN = 0.1, 0.2
+#: A rise counts as a drift only where it exceeds this many times the periods' own spread: the
+#: robust standard deviation of a period's MATE about the trend, from the period-to-period
+#: changes before the last periods (a run at its noise floor has a best period that is its
+#: luckiest draw, not a level it left).
+TREND_NOISE = 4.0
+#: The last periods compared with the best are a window of this many (fewer in a short run):
+#: their median against the lowest median of as many consecutive periods.
+TREND_WINDOW = 5
 
 
 def window_mask(t: np.ndarray, window: Any = None) -> np.ndarray:
@@ -142,6 +150,17 @@ def settled_period(
     return next((j + 1 for j, m in enumerate(by_period) if max(m) <= factor * final), None)
 
 
+def _spread(M: np.ndarray) -> np.ndarray:
+    """The robust standard deviation of one period's MATE about its trend, per joint (nv,):
+    ``1.4826 MAD / sqrt 2`` of the period-to-period changes of ``M`` (n, nv); 0 with fewer than
+    two changes."""
+    changes = np.diff(M, axis=0)
+    if len(changes) < 2:
+        return np.zeros(M.shape[1])
+    mad = np.median(np.abs(changes - np.median(changes, axis=0)), axis=0)
+    return 1.4826 * mad / np.sqrt(2.0)
+
+
 @dataclass(frozen=True)
 class Trend:
     """How a run's error evolved, period by period (see :func:`trend`).
@@ -163,25 +182,43 @@ class Trend:
 def trend(by_period: list[list[float]]) -> Trend:
     """The verdict on a run from its MATE per period (:func:`mate_by_period`).
 
-    - ``"drifting"``: some joint's last period is above :data:`DRIFT_FACTOR` times its best
-      period (a learned error that grows back), and at least :data:`DRIFT_SHARE` of the worst
-      joint's;
-    - ``"learning"``: otherwise, if the worst joint fell by more than :data:`LEARNING_DROP` of
-      its value over the last :data:`LEARNING_SPAN` of the periods (at least two): more time
-      would still help;
+    - ``"drifting"``: some joint's last periods are above :data:`DRIFT_FACTOR` times its best
+      (a learned error that grows back), at least :data:`DRIFT_SHARE` of the worst joint's,
+      and above its best by more than :data:`TREND_NOISE` times the periods' spread. With
+      ``w = min(TREND_WINDOW, max(1, n // 4))`` of ``n`` periods, "last" is the median of the
+      last ``w`` periods and "best" the lowest median of ``w`` consecutive ones; the spread
+      is ``1.4826 MAD / sqrt 2`` of the period-to-period changes of the second half of the run
+      before its last ``w`` periods, over ``sqrt w`` (a drift changes by about as much every
+      period, so its changes have a small MAD; noise does not);
+    - ``"learning"``: otherwise, if the worst joint (the median of its last ``w`` periods) fell
+      by more than :data:`LEARNING_DROP` of its value ``LEARNING_SPAN`` of the periods before
+      (at least two), and by more than the noise allowance above: more time would still help;
     - ``"converged"``: neither; ``"short"``: fewer than three periods to judge.
     """
     M = np.asarray(by_period, dtype=float)
     if M.ndim != 2 or len(M) < 3:
         return Trend("short", M.max(axis=1).tolist() if M.ndim == 2 else [], [])
     worst = M.max(axis=1)
-    rising = (M[-1] > DRIFT_FACTOR * M.min(axis=0)) & (M[-1] >= DRIFT_SHARE * worst[-1])
+    n = len(M)
+    w = min(TREND_WINDOW, max(1, n // 4))
+    tail = np.median(M[-w:], axis=0)
+    windows = np.lib.stride_tricks.sliding_window_view(M, w, axis=0)  # (n - w + 1, nv, w)
+    best = np.median(windows, axis=2).min(axis=0)
+    spread = _spread(M[n // 2 : n - w])
+    rising = (
+        (tail > DRIFT_FACTOR * best)
+        & (tail >= DRIFT_SHARE * np.median(worst[-w:]))
+        & (tail - best > TREND_NOISE * spread / np.sqrt(w))
+    )
     drifting = np.flatnonzero(rising).tolist()
-    back = max(2, int(np.ceil(LEARNING_SPAN * len(M))))
-    before = worst[max(0, len(M) - 1 - back)]
+    back = max(2, int(np.ceil(LEARNING_SPAN * n)))
+    end = max(1, n - back)  # the window of w periods that ends ``back`` periods before the last
+    before = float(np.median(worst[max(0, end - w) : end]))
+    now = float(np.median(worst[-w:]))
+    noise = TREND_NOISE * float(_spread(worst[n // 2 : n - w, None])[0]) / np.sqrt(w)
     if drifting:
         state = "drifting"
-    elif worst[-1] < (1.0 - LEARNING_DROP) * before:
+    elif now < (1.0 - LEARNING_DROP) * before and before - now > noise:
         state = "learning"
     else:
         state = "converged"

@@ -18,6 +18,7 @@ __all__ = [
     "check_interval",
     "check_int",
     "check_choice",
+    "check_flag",
     "fmt",
 ]
 
@@ -224,6 +225,15 @@ def check_int(value: object, name: str, owner: str, *, minimum: int = 1) -> int:
             f"Got {fmt(value)} instead."
         )
     return int(value)
+
+
+def check_flag(value: object, name: str, owner: str) -> bool:
+    """Validate a true-or-false parameter."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ParameterError(
+            f"The '{name}' parameter of {owner} must be true or false. Got {fmt(value)} instead."
+        )
+    return bool(value)
 
 
 def check_choice(

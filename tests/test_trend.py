@@ -41,3 +41,17 @@ def test_run_reports_its_trend(paper_robot, paper_traj):
     doc = exp.metrics_doc(exp.run())
     assert len(doc["MATE_by_period"]) == 3 and doc["period_s"] == exp.trajectory.period
     assert doc["trend"]["state"] in ("converged", "learning")  # PD: nothing to drift
+
+
+def test_a_run_at_its_noise_floor_is_not_drifting():
+    # 160 periods of a MATE at its floor: 5 % scatter from period to period and +1 % over the
+    # run (UR5 under 1e-4 rad of noise). Its best period is its luckiest draw, not a level.
+    n = 160
+    slope = 1e-4 * (1 + 0.01 * np.arange(n) / n)[:, None]
+    for seed in range(5):
+        scatter = 1 + 0.05 * np.random.default_rng(seed).standard_normal((n, 1))
+        assert trend((slope * scatter).tolist()).state == "converged"
+    # The same scatter about a rise to three times the start is a drift.
+    rise = 1e-4 * (1 + 2 * np.arange(n) / n)[:, None]
+    scatter = 1 + 0.05 * np.random.default_rng(0).standard_normal((n, 1))
+    assert trend((rise * scatter).tolist()).state == "drifting"

@@ -325,6 +325,13 @@ class PDController(Controller):
 
     name = "pd"
     _resolved = ("K1_", "K2_")
+    #: Whether it learns from its error (the learning guard, :mod:`.guard`, watches those).
+    learns = False
+    #: Whether the learning guard may act on it (a learning controller's ``guard`` parameter).
+    guard = True
+    #: Whether the guard has acted on it: its learning error is then
+    #: ``learn_scale_ * (e1' + lam_ e1)`` (:meth:`learning_error`), and a batch steps it alone.
+    guarded_ = False
 
     def __init__(self, K1: Any = "auto", K2: Any = "auto") -> None:
         owner = type(self).__name__
@@ -346,6 +353,23 @@ class PDController(Controller):
         # PD's feedforward: one read-only zero vector, not a fresh one every tick.
         self._no_ff = np.zeros(robot.nv)
         self._no_ff.flags.writeable = False
+        #: The learning corner and the learning rate's factor per joint, as the learning guard
+        #: leaves them (:mod:`.guard`): the paper's ``e2`` (``K1``) and 1 until it acts.
+        self.lam_ = np.array(self.K1_, dtype=float)
+        self.learn_scale_ = np.ones(robot.nv)
+        self.guarded_ = False
+
+    def learning_error(self, e2: np.ndarray, e: np.ndarray, de: np.ndarray) -> np.ndarray:
+        """The error a learning controller learns from: ``e2``, or once the learning guard has
+        acted, ``learn_scale_ * (de + lam_ e)`` (:mod:`.guard`), rad/s, shape (nv,)."""
+        if not self.guarded_:
+            return e2
+        return self.learn_scale_ * (de + self.lam_ * e)
+
+    def restore_learning(self, state: dict[str, np.ndarray], joints: list[int]) -> None:
+        """Restore what was learned to ``state`` (:meth:`state`) on ``joints``; here, where the
+        learned state is not split by joint, all of it (the learning guard, :mod:`.guard`)."""
+        self.set_state(state)
 
     def step(self, e, de, q, v, feat):
         return pd_feedback(e, de, self.K1_, self.K2_)[1], self._no_ff

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import ParameterError
-from ..validation import check_int, check_positive_scalar, fmt
+from ..validation import check_flag, check_int, check_positive_scalar, fmt
 from .base import PDController, check_state_keys, state_array
 from .law import pd_feedback
 
@@ -83,6 +83,9 @@ class ILC(PDController):
         teaches the table at this tick.
     order : int
         Order of the Butterworth magnitude of the Q-filter.
+    guard : bool
+        Let the learning guard act where a joint's measured error rises above its best period
+        (:mod:`rbfnn.controllers.guard`).
 
     Attributes
     ----------
@@ -107,6 +110,7 @@ class ILC(PDController):
     """
 
     name = "ilc"
+    learns = True
 
     def __init__(
         self,
@@ -117,9 +121,11 @@ class ILC(PDController):
         cutoff: Any = "auto",
         advance: int = 2,
         order: int = 2,
+        guard: bool = True,
     ) -> None:
         super().__init__(K1, K2)
         owner = "ILC"
+        self.guard = check_flag(guard, "guard", owner)
         g = check_positive_scalar(gain, "gain", owner)
         if g > 1:
             raise ParameterError(
@@ -182,13 +188,14 @@ class ILC(PDController):
         w = phase - i
         table = self.table_
         ff = (1.0 - w) * table[:, i % n] + w * table[:, (i + 1) % n]
-        fb = pd_feedback(e, de, self.K1_, self.K2_)[1]
+        e2, fb = pd_feedback(e, de, self.K1_, self.K2_)
+        taught = self.K2_ * self.learning_error(e2, e, de) if self.guarded_ else fb
         c = self._count
         if c == len(self._phases):  # more ticks in a period than it has (a loop of one's own)
             self._phases = np.resize(self._phases, 2 * c)
             self._torques = np.resize(self._torques, (2 * c, len(fb)))
         self._phases[c] = phase
-        self._torques[c] = fb
+        self._torques[c] = taught
         self._count = c + 1
         return fb, ff
 
@@ -212,6 +219,10 @@ class ILC(PDController):
         would be a period of torques each."""
         rms = np.sqrt(np.mean(self.table_**2, axis=1))
         return {"table_rms": rms, "periods": np.array(self.periods_)}
+
+    def restore_learning(self, state: dict[str, np.ndarray], joints: list[int]) -> None:
+        """Restore the table rows of ``joints`` to those of ``state`` (:meth:`state`)."""
+        self.table_[joints] = state["table"][joints]
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
         check_state_keys("ILC", state, ("table",))

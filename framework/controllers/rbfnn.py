@@ -35,6 +35,7 @@ from ..validation import (
     as_gain,
     check_choice,
     check_finite_scalar,
+    check_flag,
     check_int,
     check_positive_scalar,
     finite_array,
@@ -132,6 +133,10 @@ class RBFNN(PDController):
         :class:`~rbfnn.controllers.knowledge.Knowledge`; ``rbfnn run`` writes one as
         ``DIR/weights.npz``). Checked against the arm at setup. Not with an array of
         ``centers``.
+    guard : bool
+        Let the learning guard act where a joint's measured error rises above its best period
+        (:mod:`rbfnn.controllers.guard`; the rule is in :mod:`rbfnn.defaults`). False: the
+        plain law of the paper whatever happens.
     weights0, weights : deprecated
         The former names of ``initial_weight`` and ``start_from``.
 
@@ -153,6 +158,7 @@ class RBFNN(PDController):
     """
 
     name = "rbfnn"
+    learns = True
 
     def __init__(
         self,
@@ -173,11 +179,13 @@ class RBFNN(PDController):
         kmeans_samples: int | None = None,
         initial_weight: float = 0.0,
         start_from: Any = None,
+        guard: bool = True,
         weights0: float = DEPRECATED,
         weights: Any = DEPRECATED,
     ) -> None:
         super().__init__(K1, K2)
         owner = type(self).__name__
+        self.guard = check_flag(guard, "guard", owner)
         initial_weight = renamed(owner, "weights0", weights0, "initial_weight", initial_weight, 0.0)
         start_from = renamed(owner, "weights", weights, "start_from", start_from, None)
         if isinstance(centers, str):
@@ -306,6 +314,8 @@ class RBFNN(PDController):
 
     def step(self, e, de, q, v, feat):
         e2, fb = pd_feedback(e, de, self.K1_, self.K2_)
+        if self.guarded_:
+            e2 = self.learning_error(e2, e, de)
         return fb, self.learn(e2, feat)
 
     def __call__(self, t, q, v, q_d, v_d, a_d):
@@ -350,6 +360,12 @@ class RBFNN(PDController):
 
     def state(self) -> dict[str, np.ndarray]:
         return {"weights": self.weights_.copy(), "switched": self.switched_.copy()}
+
+    def restore_learning(self, state: dict[str, np.ndarray], joints: list[int]) -> None:
+        """Restore the weight columns of ``joints`` to those of ``state`` (:meth:`state`)."""
+        W = self.weights_.copy(order="F")
+        W[:, joints] = state["weights"][:, joints]
+        self.set_weights(W)
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
         """Restore ``"weights"`` (m, nv) and ``"switched"`` (nv,) (either or both)."""
@@ -414,6 +430,7 @@ class FrozenRBFNN(RBFNN):
     """
 
     name = "rbfnn-frozen"
+    learns = False
 
     def __init__(
         self,

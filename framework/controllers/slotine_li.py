@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ParameterError
-from ..validation import as_gain, check_choice, check_positive_scalar
+from ..validation import as_gain, check_choice, check_flag, check_positive_scalar
 from .base import (
     PDController,
     _is_auto,
@@ -210,6 +210,9 @@ class SlotineLi(PDController):
         1 rad error) the plain law's per-tick change grows with the square of the speeds and
         makes the sampled loop diverge within a fifth of a second at 100 Hz. None: the plain
         law everywhere.
+    guard : bool
+        Let the learning guard act where a joint's measured error rises above its best period
+        (:mod:`rbfnn.controllers.guard`).
 
     Attributes
     ----------
@@ -224,6 +227,7 @@ class SlotineLi(PDController):
     """
 
     name = "slotine-li"
+    learns = True
     _resolved = (*PDController._resolved, "gamma_")
 
     def __init__(
@@ -239,9 +243,11 @@ class SlotineLi(PDController):
         bound: float | None = 10.0,
         consistent: bool = False,
         normalize: float | None = 10.0,
+        guard: bool = True,
     ) -> None:
         super().__init__(K1, K2)
         owner = "SlotineLi"
+        self.guard = check_flag(guard, "guard", owner)
         self.gamma, self.gamma_rate = check_learning_rate(gamma, gamma_rate, owner)
         self.model = check_model(model, owner)
         self.friction = check_choice(friction, "friction", owner, FRICTION) if friction else None
@@ -334,7 +340,7 @@ class SlotineLi(PDController):
         ff = Y.dot(self.theta_) + self._armature * a_r
         # theta' = -Gamma Y^T s at the control rate, after this tick's torque; normalised where
         # the regressor's energy exceeds its cap (far from the reference, e.g. starting at rest).
-        step = self._gdt * Y.T.dot(e2)
+        step = self._gdt * Y.T.dot(self.learning_error(e2, e, de) if self.guarded_ else e2)
         if self._energy_cap is not None:
             energy = ((Y * Y).dot(self.gamma_) * self._inv_k2).sum()
             if energy > self._energy_cap:

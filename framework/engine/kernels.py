@@ -147,6 +147,8 @@ def joins_family(ctrl: Controller) -> PDTerms | None:
     Terms describe the ``step`` (and a network's ``learn``) of the class that declares them; a
     subclass that brings its own ``step`` or ``learn`` (and not its own ``pd_terms``) is looped.
     """
+    if getattr(ctrl, "guarded_", False):  # the guard changed its learning error: its own step
+        return None
     mro = type(ctrl).__mro__
     owner_terms = next(k for k in mro if "pd_terms" in k.__dict__)
     for method in ("step", "learn"):

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from ..controllers.guard import LearningGuard, make_guard
 from ..errors import SimulationDiverged, SimulationInterrupted
 from ..parallel import one_blas_thread
 from ..progress import progress_sink
@@ -93,6 +94,9 @@ def execute(run: RunSetup) -> list[Result]:
     error, model = plant.error, robot.model
     kernel = batch_kernel(run.ctrls) if batched else OneRun(run.ctrls[0])
     step, check, states = kernel.step, kernel.check, kernel.states
+    guards = [make_guard(c, tr, dt) for c, tr in zip(run.ctrls, run.trajectories, strict=True)]
+    watched = any(g is not None for g in guards)
+    guard_at = _next_due(guards)
     advance = plant.hold(run.integrator, dt, run.substeps, q, v)
     callback, cb_every = run.callback, run.callback_every
     bar = progress_sink(run.progress, n_ticks * dt, run.owner)
@@ -152,12 +156,20 @@ def execute(run: RunSetup) -> list[Result]:
                 FF[k] = ff
                 if k % every_state == 0:
                     snap.take(k, states)
+                if k == guard_at:  # a period ends: what it learned, for the guard
+                    guard_at = _keep_states(guards, kernel, run.ctrls, k, batched)
                 if callback is not None and k % cb_every == 0:
                     callback = _call_safely(callback, k * dt, q, np.broadcast_to(QD[j], q.shape))
                 q, v = advance(q, v, tau)  # the plant over the hold interval
             chunk_ran = True
             for b, tick, joint in rec.close_chunk(base, stop, run.velocity_bound, q, v, live):
                 done[b], bad_joint[b], live[b] = tick, joint, False
+            if watched:
+                measured = _measured_errors(rec, sense, QR, base, stop, error, model)
+                if _guard_chunk(guards, kernel, measured, base, live, batched):
+                    # The guard changed a run's learning: a batch steps that run on its own.
+                    kernel = batch_kernel(run.ctrls)
+                    step, check, states = kernel.step, kernel.check, kernel.states
             if bar is not None:
                 bar.update((stop - base) * dt)
             if not live.any():
@@ -182,6 +194,9 @@ def execute(run: RunSetup) -> list[Result]:
     )
     ends = _Ends(n_ran, done, bad_joint, interrupted, interrupt_message, wall, precompute)
     results = [_result(run, rec, snap, lims, ends, b, plant) for b in range(B)]
+    for res, guard in zip(results, guards, strict=True):
+        if guard is not None:
+            res.meta["guard"] = guard.summary()
     held: Any = results if batched else results[0]
     if interrupted:
         raise SimulationInterrupted(interrupt_message, held)
@@ -189,6 +204,57 @@ def execute(run: RunSetup) -> list[Result]:
     if diverged and run.on_divergence == "raise":
         raise SimulationDiverged(diverged[0].message, held)
     return results
+
+
+def _measured_errors(rec: Recorder, sense, QR, lo: int, hi: int, error, model) -> np.ndarray:
+    """The position errors the controllers measured over ticks ``[lo, hi)``: (K, nv) or
+    (K, B, nv). Without sensing they are the recorded errors; with it, the measured positions
+    against the reference through the same chain, as the tick computed them."""
+    if sense is None:
+        return rec.E[lo:hi]
+    QM = rec.QM[lo:hi]
+    if QM.shape[-1] == rec.E.shape[-1]:  # a vector space: q_d - q
+        return QR[: hi - lo] - QM
+    out = np.empty(QM.shape[:-1] + (rec.E.shape[-1],))
+    for j in range(hi - lo):
+        out[j] = error(model, QM[j], QR[j])
+    return out
+
+
+def _next_due(guards: list[LearningGuard | None]) -> int:
+    """The next tick at which a guard wants the learned state (-1: none)."""
+    due = [g.due for g in guards if g is not None]
+    return min(due) if due else -1
+
+
+def _keep_states(guards: list[LearningGuard | None], kernel: Any, ctrls, k: int, batched: bool):
+    """Give each guard due at tick ``k`` its controller's learned state; the next due tick."""
+    if batched:
+        kernel.finish()  # a batch's learned state lives in the kernel until then
+    for g, c in zip(guards, ctrls, strict=True):
+        if g is not None and g.due == k:
+            g.keep(c.state())
+    return _next_due(guards)
+
+
+def _guard_chunk(
+    guards: list[LearningGuard | None],
+    kernel: Any,
+    measured: np.ndarray,
+    base: int,
+    live: np.ndarray,
+    batched: bool,
+) -> bool:
+    """Feed each run's guard its measured errors of the chunk; whether any of them acted."""
+    if batched:
+        kernel.finish()  # the guards read (and restore) the controllers' own learned state
+    acted = False
+    for b, guard in enumerate(guards):
+        if guard is None or not live[b]:
+            continue
+        block = measured[:, b] if batched else measured
+        acted |= bool(guard.observe(block, base))
+    return acted and batched
 
 
 def _start(run: RunSetup) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,317 @@
+"""The guard of a learning controller: learning that cannot run away.
+
+A learning controller (RBFNN, ILC, Slotine-Li) adapts its feedforward from the error it
+measures. Where the arm's true inertia is many times its model's (a rotor the URDF does not
+carry), the feedback's answer to the learned torque lags by more than 90 degrees at the
+reference's higher harmonics, and the learning pumps the error up instead of down
+(:mod:`rbfnn.defaults`, "The learning guard"). :class:`LearningGuard` watches each joint's
+error period by period, as the controller measures it, and when a joint's error rises clearly
+above its best period it
+
+1. restores what the controller learned on that joint to its state at that best period;
+2. makes that joint's learning slower and safer: first its learning corner ``lambda`` (the
+   learning error is ``e1' + lambda e1``) down by :data:`~rbfnn.defaults.GUARD_STEP`, to at most
+   the floor of :func:`~rbfnn.defaults.learning_corner_floor`; once at the floor, its learning
+   rate; and as the last resort it stops that joint's learning.
+
+The guard is fed blocks of measured position errors (:meth:`LearningGuard.observe`), off the
+tick path: the simulation engine feeds it at the end of each chunk of ticks, and a wall-clock
+runtime may feed it from its own thread. It changes the controller only through
+:meth:`~rbfnn.controllers.base.PDController.restore_learning` and the controller's ``lam_`` and
+``learn_scale_`` arrays.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..defaults import (
+    GUARD_NOISE,
+    GUARD_RANGE,
+    GUARD_RATE_STEPS,
+    GUARD_RISE,
+    GUARD_STEP,
+    learning_corner_floor,
+)
+
+if TYPE_CHECKING:
+    from .base import PDController
+
+__all__ = ["GuardEvent", "LearningGuard", "make_guard"]
+
+
+@dataclass(frozen=True)
+class GuardEvent:
+    """One action of the guard.
+
+    Attributes
+    ----------
+    t : float
+        When it acted, s (the end of the block in which the rise was seen).
+    joint : str
+        The joint (its velocity DOF's joint name).
+    index : int
+        Its velocity index.
+    action : str
+        ``"corner"`` (the learning corner was lowered), ``"rate"`` (past the corner's floor:
+        the corner and the learning rate were lowered) or ``"stop"`` (what the joint learned
+        was dropped and its learning stopped); the first two first restore the joint's learned
+        state to its best period's.
+    mate : float
+        The measured MATE of the period that rose, rad (m).
+    best : float
+        The joint's best period's measured MATE, rad (m).
+    period : int
+        The period that rose (0-based).
+    corner : float
+        The learning corner after the action, 1/s.
+    scale : float
+        The learning rate's factor after the action (1: the controller's own rate).
+    """
+
+    t: float
+    joint: str
+    index: int
+    action: str
+    mate: float
+    best: float
+    period: int
+    corner: float
+    scale: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def describe(self) -> str:
+        """One line: when, which joint, what it did."""
+        what = {
+            "corner": f"learning corner lowered to {self.corner:.3g} 1/s",
+            "rate": f"learning corner lowered to {self.corner:.3g} 1/s and learning rate to "
+            f"{self.scale:.3g} of its own",
+            "stop": "dropped what it learned and stopped learning on this joint",
+        }[self.action]
+        return (
+            f"t = {self.t:.1f} s, {self.joint}: period {self.period + 1}'s measured MATE "
+            f"{self.mate:.3g} rose above {GUARD_RISE:g} times its best {self.best:.3g}; "
+            + ("" if self.action == "stop" else "restored its best period's learning, ")
+            + what
+        )
+
+
+class LearningGuard:
+    """Watches one learning controller's measured error, period by period (see module notes).
+
+    Parameters
+    ----------
+    ctrl : PDController
+        Set up (its ``lam_`` and ``learn_scale_`` exist), with ``learns = True``.
+    period_ticks : float
+        Control ticks per period of the reference (``T / dt``, not necessarily whole).
+    dt : float
+        Control period, s.
+    floor : numpy.ndarray, shape (nv,)
+        The lowest learning corner per joint, 1/s (:func:`rbfnn.defaults.learning_corner_floor`).
+    names : list of str
+        The joint of each velocity DOF, for the events.
+
+    Attributes
+    ----------
+    events_ : list of GuardEvent
+    by_period_ : list of numpy.ndarray, shape (nv,)
+        Each full period's measured MATE.
+    """
+
+    def __init__(
+        self,
+        ctrl: PDController,
+        period_ticks: float,
+        dt: float,
+        floor: np.ndarray,
+        names: list[str],
+    ) -> None:
+        self.ctrl = ctrl
+        self.period_ticks = float(period_ticks)
+        self.dt = float(dt)
+        self.floor = np.asarray(floor, dtype=float)
+        self.names = list(names)
+        nv = len(self.floor)
+        self.events_: list[GuardEvent] = []
+        self.by_period_: list[np.ndarray] = []
+        self._period = 0
+        self._next = int(round(self.period_ticks))  # first tick of the next period
+        self._max = np.zeros(nv)
+        self._sq = np.zeros(nv)  # sum of squared tick-to-tick changes of the error
+        self._n = 0
+        self._last: np.ndarray | None = None
+        self._best = np.full(nv, np.inf)
+        self._best_state: list[dict[str, np.ndarray] | None] = [None] * nv
+        self._hold = np.zeros(nv, dtype=int)  # periods to skip after an action
+        self._rate_steps = np.zeros(nv, dtype=int)
+        self._stopped = np.zeros(nv, dtype=bool)
+        self._initial = ctrl.state()  # what it knew before the run
+        # The learned state at each period's end, kept by the tick loop (:meth:`keep`) until
+        # :meth:`observe` closes that period.
+        self._kept: dict[int, dict[str, np.ndarray]] = {}
+        self.due = self._next
+        self._start_state: dict[str, np.ndarray] | None = self._initial
+
+    def keep(self, state: dict[str, np.ndarray]) -> None:
+        """The controller's learned state (:meth:`~rbfnn.controllers.Controller.state`) at tick
+        :attr:`due`, the first of a period: what the period just ended leaves, which the guard
+        restores if a later period rises above it. The tick loop calls this at that tick and
+        :attr:`due` moves to the next period's end."""
+        self._kept[self.due] = state
+        self.due = int(round((len(self._kept) + self._period + 1) * self.period_ticks))
+        if self.due <= max(self._kept):
+            self.due = max(self._kept) + 1
+
+    def observe(self, e: np.ndarray, k0: int) -> list[GuardEvent]:
+        """Take the measured position errors of ticks ``k0 .. k0 + len(e) - 1``.
+
+        Parameters
+        ----------
+        e : numpy.ndarray, shape (K, nv)
+            ``q_d - q`` as the controller measured it, rad (m), consecutive with the ticks
+            given before.
+        k0 : int
+            The first tick's index.
+
+        Returns
+        -------
+        list of GuardEvent
+            What the guard did on the periods that ended in this block (most blocks: none).
+        """
+        out: list[GuardEvent] = []
+        e = np.asarray(e, dtype=float)
+        lo, stop = 0, len(e)
+        while lo < stop:
+            hi = min(stop, self._next - k0)
+            if hi > lo:
+                self._take(e[lo:hi])
+            lo = max(lo, hi)
+            if k0 + lo >= self._next:
+                out.extend(self._close((k0 + stop) * self.dt))
+                self._start_state = self._kept.pop(self._next, None)
+                self._period += 1
+                self._next = int(round((self._period + 1) * self.period_ticks))
+        return out
+
+    def _take(self, block: np.ndarray) -> None:
+        if not np.isfinite(block).all():
+            return  # a diverged run: the engine stops it
+        np.maximum(self._max, np.abs(block).max(axis=0), out=self._max)
+        first = block[0] if self._last is None else self._last
+        diff = np.diff(block, axis=0, prepend=first[None])
+        self._sq += np.einsum("ij,ij->j", diff, diff)
+        self._n += len(block)
+        self._last = block[-1].copy()
+
+    def _close(self, t: float) -> list[GuardEvent]:
+        """The period just ended: compare each joint with its best, and act where it rose.
+
+        The state a best period is remembered by is the one it started from: the learned
+        state at a period's end already holds what the next period's error answers to."""
+        kept = self._start_state
+        mate = self._max.copy()
+        # The measurement's own tick-to-tick scatter (quantization, noise): a rise smaller
+        # than a few of it is not a rise.
+        noise = GUARD_NOISE * np.sqrt(self._sq / max(self._n, 1))
+        self._max[:] = 0.0
+        self._sq[:] = 0.0
+        self._n = 0
+        self.by_period_.append(mate)
+        events = []
+        ctrl = self.ctrl
+        for i in range(len(mate)):
+            if self._hold[i] > 0:
+                self._hold[i] -= 1
+                continue
+            if self._period == 0:
+                # The first period starts at the reference with no error and holds the
+                # feedback's settling: it is no period to compare with.
+                continue
+            if mate[i] < self._best[i]:
+                self._best[i] = mate[i]
+                self._best_state[i] = ctrl.state() if kept is None else kept
+                continue
+            if self._stopped[i] or mate[i] <= GUARD_RISE * self._best[i] + noise[i]:
+                continue
+            events.append(self._act(i, t, mate[i]))
+        return events
+
+    def _act(self, i: int, t: float, mate: float) -> GuardEvent:
+        ctrl = self.ctrl
+        state = self._best_state[i]
+        if state is not None:
+            ctrl.restore_learning(state, [i])
+        lam = ctrl.lam_
+        if lam[i] > self.floor[i] * (1.0 + 1e-9):
+            # A rise means the joint's true inertia is past what the corner allows, by an
+            # unknown factor: the corner goes to the floor of the guarantee's whole range at
+            # once, as each rise costs periods of error.
+            lam[i] = self.floor[i]
+            action = "corner"
+        elif self._rate_steps[i] < GUARD_RATE_STEPS:
+            # Past the range the floor is made for: a lower corner and a slower rate.
+            lam[i] /= GUARD_STEP
+            ctrl.learn_scale_[i] /= GUARD_STEP
+            self._rate_steps[i] += 1
+            action = "rate"
+        else:
+            # The last resort: what it learned on this joint is dropped (its feedback alone,
+            # as PD's), and it learns no more.
+            ctrl.restore_learning(self._initial, [i])
+            ctrl.learn_scale_[i] = 0.0
+            self._stopped[i] = True
+            action = "stop"
+        ctrl.guarded_ = True
+        # The period in which it acted holds the transient back to the restored learning.
+        self._hold[i] = 2
+        event = GuardEvent(
+            t=float(t),
+            joint=self.names[i],
+            index=i,
+            action=action,
+            mate=float(mate),
+            best=float(self._best[i]),
+            period=self._period,
+            corner=float(lam[i]),
+            scale=float(ctrl.learn_scale_[i]),
+        )
+        self.events_.append(event)
+        return event
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-able: the rule's constants and every event (``Result.meta["guard"]``)."""
+        return {
+            "rise": GUARD_RISE,
+            "range": GUARD_RANGE,
+            "step": GUARD_STEP,
+            "events": [ev.to_dict() for ev in self.events_],
+        }
+
+
+def make_guard(ctrl: Any, trajectory: Any, dt: float) -> LearningGuard | None:
+    """The guard of a set-up controller, or None where it has none: a controller that does not
+    learn, or one whose ``guard`` parameter is False.
+
+    Parameters
+    ----------
+    ctrl : Controller
+    trajectory : PeriodicTrajectory
+        Its reference: the guard's period is its period (for one that never repeats, its
+        metrics window).
+    dt : float
+        Control period, s.
+    """
+    if not getattr(ctrl, "learns", False) or not getattr(ctrl, "guard", True):
+        return None
+    robot = ctrl.robot_
+    span = trajectory.period if trajectory.repeats else trajectory.window
+    floor = learning_corner_floor(robot, trajectory, ctrl.K2_)
+    floor = np.minimum(floor, ctrl.lam_)
+    names = [robot.velocity_joint(i) for i in range(robot.nv)]
+    return LearningGuard(ctrl, span / dt, dt, floor, names)
