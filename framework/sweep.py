@@ -311,6 +311,7 @@ def run_point(config: dict[str, Any]) -> dict[str, Any]:
         record["status"] = res.status
         record["message"] = res.message
         record["metrics"] = point_metrics(exp, res)
+        record.update(guard_record(res))
     except RbfnnError as exc:
         record["status"] = "error"
         record["message"] = str(exc)
@@ -434,6 +435,7 @@ def run_points(configs: list[dict[str, Any]], threads: int = 1) -> list[dict[str
             status=res.status,
             message=res.message,
             metrics=point_metrics(exp, res),
+            **guard_record(res),
         )
     wall = time.perf_counter() - t0
     for rec in records:
@@ -651,9 +653,16 @@ def point_metrics(exp, res) -> dict[str, Any] | None:
     return m
 
 
+def guard_record(res: Any) -> dict[str, Any]:
+    """``{"guard": [events]}`` of a learning controller's run (what its learning guard did,
+    :mod:`rbfnn.controllers.guard`), or nothing for a controller that does not learn."""
+    guard = res.meta.get("guard")
+    return {} if guard is None else {"guard": guard["events"]}
+
+
 def summary_rows(spec: SweepSpec, records: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """One row per run: grid values, status, max/per-joint MATE, MAAE and RMS, and on a tool
-    path the tool's error in mm.
+    """One row per run: grid values, status, max/per-joint MATE, MAAE and RMS, on a tool
+    path the tool's error in mm, and for a learning controller how often its guard acted.
 
     Only a run that succeeded has metrics here: a diverged run's, taken over the few ticks
     before it blew up, would rank it among the best (its own record keeps them).
@@ -670,6 +679,8 @@ def summary_rows(spec: SweepSpec, records: list[dict[str, Any]]) -> list[dict[st
             row["tool_error_mm"] = m["tool_error_mm"]
         for j, val in enumerate(m.get("MATE") or []):
             row[f"mate_{j + 1}"] = val
+        if "guard" in rec:  # how often the learning guard acted
+            row["guard_actions"] = len(rec["guard"])
         rows.append(row)
     return rows
 

@@ -725,6 +725,8 @@ def execute(
             "actuation": None if exp.actuation is None else exp.actuation.params(),
             # The rotor inertia in the arm itself, kg m^2: --model-armature or the profile's.
             "model_armature": [float(x) for x in exp.robot.model.armature],
+            # What the learning guard did (rbfnn.controllers.guard), for a learning controller.
+            "guard": result.meta.get("guard"),
         },
     )
     if interrupted is not None:
@@ -788,6 +790,7 @@ def report(outcome: RunOutcome) -> None:
                 f"{max(m['MAAE'][i] for i in idx):>11.3e}  {max(m['RMS'][i] for i in idx):>11.3e}"
             )
         print_trend(m, exp.trajectory.repeats)
+        print_guard(res.meta.get("guard"))
         if m.get("tool_error_mm") is not None:
             print(
                 f"Tool ({exp.trajectory.frame}): {m['tool_error_mm']:.4g} mm at most from its "
@@ -795,6 +798,18 @@ def report(outcome: RunOutcome) -> None:
                 f"{m['reference_path_error_mm']:.2g} mm)."
             )
     print("Wrote " + ", ".join(str(p) for p in outcome.files.values()))
+
+
+def print_guard(guard: dict[str, Any] | None) -> None:
+    """What the learning guard did, one line per action (nothing when it did not act)."""
+    from ..controllers.guard import GuardEvent
+
+    events = [] if guard is None else guard.get("events", [])
+    if not events:
+        return
+    print(f"The learning guard acted {len(events)} time(s) on the measured error:")
+    for ev in events:
+        print("  " + GuardEvent(**ev).describe() + ".")
 
 
 def print_mujoco(config: ExperimentConfig, meta: dict[str, Any]) -> None:

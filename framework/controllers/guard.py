@@ -245,10 +245,11 @@ class LearningGuard:
     def _act(self, i: int, t: float, mate: float) -> GuardEvent:
         ctrl = self.ctrl
         state = self._best_state[i]
-        if state is not None:
+        last = self._rate_steps[i] >= GUARD_RATE_STEPS and lam_at_floor(ctrl.lam_[i], self.floor[i])
+        if state is not None and not last:
             ctrl.restore_learning(state, [i])
         lam = ctrl.lam_
-        if lam[i] > self.floor[i] * (1.0 + 1e-9):
+        if not lam_at_floor(lam[i], self.floor[i]):
             # A rise means the joint's true inertia is past what the corner allows, by an
             # unknown factor: the corner goes to the floor of the guarantee's whole range at
             # once, as each rise costs periods of error.
@@ -292,6 +293,11 @@ class LearningGuard:
             "step": GUARD_STEP,
             "events": [ev.to_dict() for ev in self.events_],
         }
+
+
+def lam_at_floor(lam: float, floor: float) -> bool:
+    """Whether a learning corner is at (or below) the guard's floor."""
+    return lam <= floor * (1.0 + 1e-9)
 
 
 def make_guard(ctrl: Any, trajectory: Any, dt: float) -> LearningGuard | None:

@@ -1,0 +1,130 @@
+"""The learning guard: learning that cannot run away on an arm heavier than its model."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rbfnn.controllers.guard import LearningGuard
+from rbfnn.defaults import GUARD_RATE_STEPS, GUARD_STEP, learning_corner_floor
+
+
+class _Learner:
+    """What the guard touches of a controller: its state, corner and rate factor."""
+
+    def __init__(self, nv: int) -> None:
+        self.lam_ = np.full(nv, 8.0)
+        self.learn_scale_ = np.ones(nv)
+        self.guarded_ = False
+        self.w = np.zeros(nv)
+        self.restored: list[tuple[float, list[int]]] = []
+
+    def state(self):
+        return {"w": self.w.copy()}
+
+    def restore_learning(self, state, joints):
+        self.w[joints] = state["w"][joints]
+        self.restored.append((float(state["w"][joints[0]]), list(joints)))
+
+
+def _feed(guard, ctrl, levels, n=100):
+    """Periods of ``n`` ticks whose error peaks at ``levels[p]`` (nv,), the learned state ``w``
+    counting the periods; the events."""
+    events = []
+    for p, level in enumerate(levels):
+        e = np.outer(np.sin(np.linspace(0, 2 * np.pi, n, endpoint=False)), level)
+        # The state period p leaves, kept by the tick loop at the next period's first tick,
+        # before the chunk's errors reach the guard.
+        ctrl.w[:] = p + 1
+        guard.keep(ctrl.state())
+        events += guard.observe(e, p * n)
+    return events
+
+
+def test_the_guard_acts_on_a_rise_and_climbs_its_ladder():
+    ctrl = _Learner(2)
+    floor = np.array([0.5, 0.5])
+    guard = LearningGuard(ctrl, 100, 1e-3, floor, ["a", "b"])
+    assert guard.due == 100
+    # Joint b learns (falls), joint a falls then rises again and again.
+    a = [1.0, 0.5, 0.4, 0.3, 0.3, 2.0, 0.3, 0.3, 2.0, 0.3, 0.3, 2.0, 0.3, 0.3, 2.0]
+    a += [0.3, 0.3, 2.0, 0.3, 0.3, 2.0]
+    b = np.geomspace(1.0, 1e-3, len(a))
+    events = _feed(guard, ctrl, np.c_[a, b])
+    assert [ev.joint for ev in events] == ["a"] * len(events)
+    actions = [ev.action for ev in events]
+    assert actions == ["corner"] + ["rate"] * GUARD_RATE_STEPS + ["stop"]
+    assert events[0].corner == pytest.approx(floor[0])  # to the floor at once
+    assert ctrl.learn_scale_[0] == 0.0 and ctrl.learn_scale_[1] == 1.0
+    assert ctrl.lam_[1] == 8.0 and ctrl.guarded_
+    assert events[1].scale == pytest.approx(1 / GUARD_STEP)
+    assert events[0].best == pytest.approx(0.3, rel=0.05)
+    # Each action but the last restores the state the best period started from (period 3,
+    # whose state counted 3); the last drops what was learned (the state before the run).
+    assert [r[0] for r in ctrl.restored] == [3.0] * (len(events) - 1) + [0.0]
+    assert "restored its best period's learning" in events[0].describe()
+
+
+def test_the_guard_leaves_learning_noise_and_the_first_period_alone():
+    ctrl = _Learner(1)
+    guard = LearningGuard(ctrl, 100, 1e-3, np.array([0.5]), ["a"])
+    rng = np.random.default_rng(0)
+    events = []
+    # A first period far below the rest (the start at zero error), then a floor whose
+    # measurement is a quantized signal: rises of a few counts are no rise.
+    for p in range(30):
+        guard.keep(ctrl.state())
+        level = 1e-3 if p == 0 else 0.5
+        e = level * np.sin(np.linspace(0, 2 * np.pi, 100, endpoint=False))
+        if p > 5:  # converged to a few counts of 1e-4 rad
+            e = np.round(rng.normal(0, 1.5e-4, 100) / 1e-4) * 1e-4
+        events += guard.observe(e[:, None], p * 100)
+    assert events == []
+    assert len(guard.by_period_) == 30
+
+
+def test_the_floor_is_the_corner_for_a_hundred_times_the_inertia():
+    from rbfnn.defaults import _inertias
+    from rbfnn.robots import load
+    from rbfnn.trajectories import FourierTrajectory
+
+    ur5 = load("ur5")
+    traj = FourierTrajectory.random(ur5, seed=0)
+    K2 = np.linspace(1.0, 6.0, ur5.nv)
+    floor = learning_corner_floor(ur5, traj, K2)
+    peak = np.max([np.diag(M) for M in _inertias(ur5, traj, 64)], axis=0)
+    np.testing.assert_allclose(floor * 100 * peak, K2)
+    # With lambda at the floor, the learning error answers the learned torque in phase at
+    # every frequency on a joint of 100 times the peak inertia: Re G(iw) > 0.
+    K1, I = 10.0, 100 * peak[0]
+    w = np.geomspace(1e-2, 1e3, 400)
+    lam = floor[0]
+    G = (1j * w + lam) / (I * (1j * w) ** 2 + K2[0] * 1j * w + K2[0] * K1)
+    assert (G.real > 0).all()
+    G = (1j * w + K1) / (I * (1j * w) ** 2 + K2[0] * 1j * w + K2[0] * K1)
+    assert (G.real < 0).any()  # the paper's e2 (lambda = K1) does not
+
+
+def test_without_the_guard_the_unknown_rotor_spins_the_wrist():
+    """Kinova's wrist with 0.1 kg m^2 of rotor the model lacks (130 times its inertia): the
+    plain law pumps the error up to pi within 30 s; with the guard it stays bounded."""
+    from rbfnn.experiment import ExperimentConfig, build
+    from rbfnn.metrics import mate_by_period
+
+    last = {}
+    for guard in (False, True):
+        config = ExperimentConfig(robot="kinova", controller="rbfnn-o", duration=60.0,
+                                  armature=0.1, params={"guard": guard})  # fmt: skip
+        exp = build(config)
+        res = exp.run(on_divergence="return")
+        by = np.array(mate_by_period(res.t, res.e, exp.trajectory.period))
+        last[guard] = by[-1].max()
+        if guard:
+            events = res.meta["guard"]["events"]
+            assert events and {ev["joint"] for ev in events} == {"j2s6s200_joint_6"}
+            assert events[0]["action"] == "corner"
+        else:
+            assert "guard" not in res.meta
+    assert last[False] > 3.0  # at pi: the wrist turns away from its reference
+    assert last[True] < 1.0  # still settling at 60 s; 0.3 rad after 300 s (PD: 0.58)
+    assert last[True] < last[False] / 3
