@@ -268,7 +268,7 @@ def test_stiffness_share_must_be_below_one(setup):
 
 def test_declared_dry_friction_takes_more_and_narrower_nodes(paper_robot):
     """The torque to learn steps by 2 F_c at each reversal: with the plant's dry friction
-    declared, m="auto" takes more, narrower nodes, the engine passes the plant's, and the
+    known (identified), m="auto" takes more, narrower nodes, the engine passes it, and the
     network tracks the friction it learns more closely than the nodes of the rule without it."""
     from rbfnn.controllers.rbfnn import RBFNN
 
@@ -282,7 +282,9 @@ def test_declared_dry_friction_takes_more_and_narrower_nodes(paper_robot):
     with pytest.raises(ParameterError, match=r"'friction' parameter of RBFNN\.setup"):
         RBFNN().setup(paper_robot, traj, 1e-3, friction=[-0.5, 0.0])
 
-    plant = rbfnn.Plant(paper_robot, coulomb=0.5)
+    # The plant's own coulomb is unknown to the controllers; an identified one is told.
+    assert rbfnn.Plant(paper_robot, coulomb=0.5).dry_friction is None
+    plant = rbfnn.Plant(paper_robot, coulomb=0.5, known_coulomb=0.5)
     assert list(plant.dry_friction) == [0.5, 0.5] and rbfnn.Plant(paper_robot).dry_friction is None
     ruled = RBFNN()
     res = rbfnn.simulate(paper_robot, ruled, traj, 60.0, plant=plant)

@@ -84,6 +84,10 @@ class Plant:
     mujoco_timestep : float, optional
         MuJoCo's step, s; it must divide the control period. Default: ``control_dt /
         substeps``, the Pinocchio plant's substep.
+    known_coulomb : float or array_like, shape (nv,), optional
+        The dry friction the controllers are told of, N m (N): an identification's estimate
+        (:mod:`rbfnn.identification`). It does not act on the plant; ``coulomb`` does, unknown
+        to the controllers. See :attr:`dry_friction`.
 
     Raises
     ------
@@ -103,8 +107,14 @@ class Plant:
         mjcf: str | os.PathLike | None = None,
         mujoco_integrator: str = "RK4",
         mujoco_timestep: float | None = None,
+        known_coulomb: Any = None,
     ) -> None:
         self.robot = robot
+        self.known_coulomb = (
+            None
+            if known_coulomb is None
+            else as_gain(known_coulomb, "known_coulomb", "Plant", robot.nv, allow_zero=True)
+        )
         self.viscous = as_gain(viscous, "viscous", "Plant", robot.nv, allow_zero=True)
         self.coulomb = as_gain(coulomb, "coulomb", "Plant", robot.nv, allow_zero=True)
         self.coulomb_eps = check_positive_scalar(coulomb_eps, "coulomb_eps", "Plant")
@@ -140,14 +150,19 @@ class Plant:
 
     @property
     def dry_friction(self) -> np.ndarray | None:
-        """Each joint's dry friction as the arm's description declares it, N m (N), shape (nv,):
-        ``coulomb``, plus the MJCF's ``frictionloss`` on the MuJoCo plant; None where there is
-        none. The engine gives it to :meth:`rbfnn.Controller.setup`."""
-        if self.mujoco is not None:
+        """Each joint's dry friction as far as the controllers may know it, N m (N), shape
+        (nv,): what the arm's description declares (a user's MJCF's ``frictionloss``) and
+        ``known_coulomb`` (an identification's); None where there is none. ``coulomb`` acts
+        on the plant unknown, and is not in it. The engine gives it to
+        :meth:`rbfnn.Controller.setup`."""
+        dry = np.zeros(self.robot.nv)
+        if self.mujoco is not None and self.mjcf is not None:
             arm = self.mujoco
-            dry = np.asarray(arm.model.dof_frictionloss[arm.dof], dtype=float)  # a copy
-        else:
-            dry = self.coulomb.copy()
+            # The file's own frictionloss: the compiled model's, less the coulomb added to it.
+            dry += np.asarray(arm.model.dof_frictionloss[arm.dof], dtype=float) - self.coulomb
+        if self.known_coulomb is not None:
+            dry += self.known_coulomb
+        dry = np.maximum(dry, 0.0)
         return dry if dry.any() else None
 
     def params(self) -> dict[str, Any]:
@@ -207,7 +222,8 @@ class Plant:
 
         robot = with_armature(self.robot, armature)
         if self.mujoco is None:
-            return Plant(robot, self.viscous, self.coulomb, self.coulomb_eps)
+            return Plant(robot, self.viscous, self.coulomb, self.coulomb_eps,
+                         known_coulomb=self.known_coulomb)  # fmt: skip
         out = copy.copy(self)
         out.robot = robot
         out.mujoco = self.mujoco.with_armature(armature)
