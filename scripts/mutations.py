@@ -66,6 +66,7 @@ T_ENGINE, T_SIM, T_CTRL = (
     "tests/test_controllers.py",
 )
 T_CLASSIC, T_METRICS = "tests/test_classic_learning.py", "tests/test_metrics.py"
+T_GUARD = "tests/test_guard.py"
 
 MUTATIONS = [
     Mutation(
@@ -187,6 +188,22 @@ MUTATIONS = [
         "np.abs(e).max(axis=0)",
         "np.abs(e).mean(axis=0)",
         (T_METRICS,),
+    ),
+    Mutation(
+        "learning guard: the learning corner left at K1 on a rise",
+        "framework/controllers/guard.py",
+        "LearningGuard._act",
+        "lam[i] = self.floor[i]",
+        "lam[i] = lam[i]",
+        (f"{T_GUARD}::test_the_guard_acts_on_a_rise_and_climbs_its_ladder",),
+    ),
+    Mutation(
+        "learning guard: the engine never feeds it",
+        "framework/engine/loop.py",
+        "execute",
+        "watched = any(g is not None for g in guards)",
+        "watched = False",
+        (f"{T_GUARD}::test_without_the_guard_the_unknown_rotor_spins_the_wrist",),
     ),
 ]
 
