@@ -112,6 +112,7 @@ __all__ = [
     "GUARD_RANGE",
     "GUARD_STEP",
     "GUARD_RATE_STEPS",
+    "GUARD_SIGMAS",
     "learning_corner_floor",
 ]
 
@@ -328,6 +329,9 @@ GUARD_RANGE = 100.0
 GUARD_STEP = 4.0
 #: How many times the guard lowers a joint's learning rate before it stops its learning.
 GUARD_RATE_STEPS = 3
+#: A rotor inertia the loop's response shows counts where it exceeds the model's by this many
+#: of its standard deviations.
+GUARD_SIGMAS = 3.0
 
 
 def learning_corner_floor(

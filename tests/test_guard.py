@@ -107,7 +107,8 @@ def test_the_floor_is_the_corner_for_a_hundred_times_the_inertia():
 
 def test_without_the_guard_the_unknown_rotor_spins_the_wrist():
     """Kinova's wrist with 0.1 kg m^2 of rotor the model lacks (130 times its inertia): the
-    plain law pumps the error up to pi within 30 s; with the guard it stays bounded."""
+    plain law pumps the error up to pi within 30 s. With the guard, the first period's
+    measured response shows the rotor, and the gains retuned to it track."""
     from rbfnn.experiment import ExperimentConfig, build
     from rbfnn.metrics import mate_by_period
 
@@ -121,10 +122,11 @@ def test_without_the_guard_the_unknown_rotor_spins_the_wrist():
         last[guard] = by[-1].max()
         if guard:
             events = res.meta["guard"]["events"]
-            assert events and {ev["joint"] for ev in events} == {"j2s6s200_joint_6"}
-            assert events[0]["action"] == "corner"
+            assert {ev["action"] for ev in events} == {"retune"}
+            wrist = next(ev for ev in events if ev["joint"] == "j2s6s200_joint_6")
+            assert wrist["armature"] == pytest.approx(0.1, rel=0.05)  # the plant's rotor
+            assert wrist["t"] < 2 * exp.trajectory.period  # after the first period
         else:
             assert "guard" not in res.meta
     assert last[False] > 3.0  # at pi: the wrist turns away from its reference
-    assert last[True] < 1.0  # still settling at 60 s; 0.3 rad after 300 s (PD: 0.58)
-    assert last[True] < last[False] / 3
+    assert last[True] < 1e-3  # PD on this loop: 0.58 rad

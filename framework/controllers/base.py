@@ -366,6 +366,20 @@ class PDController(Controller):
             return e2
         return self.learn_scale_ * (de + self.lam_ * e)
 
+    def retune(self, K1: np.ndarray, K2: np.ndarray, model: Robot) -> None:
+        """Take the gains ``K1``, ``K2`` (nv,) that the default rules give ``model``, the arm as
+        the loop's measured response shows it (the learning guard, :mod:`.guard`); the
+        learning corner follows ``K1`` and a learning controller keeps its pace
+        (:meth:`_retuned`)."""
+        old = self.K2_
+        self.K1_ = np.array(K1, dtype=float)
+        self.K2_ = np.array(K2, dtype=float)
+        self.lam_ = self.K1_.copy()
+        self._retuned(old, model)
+
+    def _retuned(self, old_K2: np.ndarray, model: Robot) -> None:
+        """What follows the gains when :meth:`retune` changed them (nothing here)."""
+
     def restore_learning(self, state: dict[str, np.ndarray], joints: list[int]) -> None:
         """Restore what was learned to ``state`` (:meth:`state`) on ``joints``; here, where the
         learned state is not split by joint, all of it (the learning guard, :mod:`.guard`)."""

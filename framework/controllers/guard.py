@@ -33,12 +33,21 @@ from ..defaults import (
     GUARD_RANGE,
     GUARD_RATE_STEPS,
     GUARD_RISE,
+    GUARD_SIGMAS,
     GUARD_STEP,
+    _inertias,
+    default_gains,
     learning_corner_floor,
 )
+from .base import _is_auto
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     from .base import PDController
+
+    #: ``estimator(k0, k1) -> (armature, std, excited)``, each (nv,), from ticks [k0, k1).
+    Estimator = Callable[[int, int], tuple[np.ndarray, np.ndarray, np.ndarray] | None]
 
 __all__ = ["GuardEvent", "LearningGuard", "make_guard"]
 
@@ -56,7 +65,9 @@ class GuardEvent:
     index : int
         Its velocity index.
     action : str
-        ``"corner"`` (the learning corner was lowered), ``"rate"`` (past the corner's floor:
+        ``"retune"`` (the loop's response showed more rotor inertia than the gains were made
+        for, and the gains were retuned to it), ``"corner"`` (the learning corner was
+        lowered), ``"rate"`` (past the corner's floor:
         the corner and the learning rate were lowered) or ``"stop"`` (what the joint learned
         was dropped and its learning stopped); the first two first restore the joint's learned
         state to its best period's.
@@ -70,6 +81,10 @@ class GuardEvent:
         The learning corner after the action, 1/s.
     scale : float
         The learning rate's factor after the action (1: the controller's own rate).
+    armature : float or None
+        ``"retune"``: the joint's rotor inertia as the loop's response shows it, kg m^2 (kg).
+    gain : float or None
+        ``"retune"``: the joint's ``K2`` after it, N m s/rad (N s/m).
     """
 
     t: float
@@ -81,12 +96,20 @@ class GuardEvent:
     period: int
     corner: float
     scale: float
+    armature: float | None = None
+    gain: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
     def describe(self) -> str:
         """One line: when, which joint, what it did."""
+        if self.action == "retune":
+            return (
+                f"t = {self.t:.1f} s, {self.joint}: the loop's response shows {self.armature:.3g} "
+                f"of rotor inertia, past what the gains were made for; gains retuned to it "
+                f"(K2 {self.gain:.3g}, K1 and learning corner {self.corner:.3g} 1/s)"
+            )
         what = {
             "corner": f"learning corner lowered to {self.corner:.3g} 1/s",
             "rate": f"learning corner lowered to {self.corner:.3g} 1/s and learning rate to "
@@ -131,8 +154,15 @@ class LearningGuard:
         dt: float,
         floor: np.ndarray,
         names: list[str],
+        *,
+        peak: np.ndarray | None = None,
+        estimator: Estimator | None = None,
     ) -> None:
         self.ctrl = ctrl
+        self.peak = None if peak is None else np.asarray(peak, dtype=float)
+        self.estimator = estimator
+        self._checks = 0  # of the loop's response (at most two: after period 0, at a rise)
+        self._retuned = False
         self.period_ticks = float(period_ticks)
         self.dt = float(dt)
         self.floor = np.asarray(floor, dtype=float)
@@ -225,6 +255,8 @@ class LearningGuard:
         self.by_period_.append(mate)
         events = []
         ctrl = self.ctrl
+        if self._period == 0:
+            events += self._check_response(t)
         for i in range(len(mate)):
             if self._hold[i] > 0:
                 self._hold[i] -= 1
@@ -239,7 +271,73 @@ class LearningGuard:
                 continue
             if self._stopped[i] or mate[i] <= GUARD_RISE * self._best[i] + noise[i]:
                 continue
+            if not self._retuned and self._checks < 2:
+                retuned = self._check_response(t)
+                if retuned:
+                    for j in {ev.index for ev in retuned} | {i}:
+                        if self._best_state[j] is not None:
+                            ctrl.restore_learning(self._best_state[j], [j])
+                    events += retuned
+                    break
             events.append(self._act(i, t, mate[i]))
+        return events
+
+    def _check_response(self, t: float) -> list[GuardEvent]:
+        """The joints' rotor inertia over the period just ended, from what the controller
+        measured and commanded (``estimator``); where it breaks the rule the gains were made
+        by, the controller's gains are retuned to the arm it shows (see
+        :mod:`rbfnn.defaults`, "The learning guard")."""
+        if self.estimator is None or self.peak is None:
+            return []
+        self._checks += 1
+        k1 = self._next
+        k0 = int(round(self._period * self.period_ticks))
+        est = self.estimator(k0, k1)
+        if est is None:
+            return []
+        armature, std, excited = (np.asarray(x) for x in est)
+        ctrl = self.ctrl
+        robot = ctrl.robot_
+        extra = armature - np.asarray(robot.model.armature, dtype=float)
+        sure = excited.astype(bool) & (extra > GUARD_SIGMAS * std) & (extra > 0)
+        extra = np.where(sure, extra, 0.0)
+        # The learning error e1' + K1 e1 stays in phase with the learned torque while
+        # K1 <= K2 / I (the module notes of rbfnn.defaults): broken where I is past it.
+        broken = sure & (ctrl.K2_ < ctrl.K1_ * (self.peak + extra))
+        if not broken.any():
+            return []
+        traj, dt = ctrl.trajectory_, self.dt
+        from rbfnn.robots import with_armature
+
+        model = with_armature(robot, extra)
+        if _is_auto(ctrl.K1) and _is_auto(ctrl.K2):
+            K1, K2 = default_gains(model, traj, dt, lag=ctrl.lag_)
+        else:  # the user's gains stay; the learning corner keeps the phase (K1 <= K2 / I)
+            K1 = ctrl.K1_
+            K2 = ctrl.K2_
+        corner = np.where(broken, np.minimum(K1, 0.5 * K2 / (self.peak + extra)), K1)
+        ctrl.retune(K1, K2, model)
+        ctrl.lam_[:] = corner
+        ctrl.guarded_ = bool((corner < ctrl.K1_).any())
+        self._retuned = True
+        self.peak = self.peak + extra
+        self.floor = np.minimum(learning_corner_floor(model, traj, ctrl.K2_), ctrl.lam_)
+        last = self.by_period_[-1]
+        before = np.where(np.isfinite(self._best), self._best, last)
+        # The error's level moves with the gains: every joint's best starts again.
+        self._best[:] = np.inf
+        self._hold[:] = 1
+        events = []
+        for i in np.flatnonzero(broken):
+            ev = GuardEvent(
+                t=float(t), joint=self.names[i], index=int(i), action="retune",
+                mate=float(last[i]), best=float(before[i]),
+                period=self._period, corner=float(ctrl.lam_[i]),
+                scale=float(ctrl.learn_scale_[i]), armature=float(armature[i]),
+                gain=float(ctrl.K2_[i]),
+            )  # fmt: skip
+            events.append(ev)
+        self.events_.extend(events)
         return events
 
     def _act(self, i: int, t: float, mate: float) -> GuardEvent:
@@ -300,7 +398,9 @@ def lam_at_floor(lam: float, floor: float) -> bool:
     return lam <= floor * (1.0 + 1e-9)
 
 
-def make_guard(ctrl: Any, trajectory: Any, dt: float) -> LearningGuard | None:
+def make_guard(
+    ctrl: Any, trajectory: Any, dt: float, estimator: Estimator | None = None
+) -> LearningGuard | None:
     """The guard of a set-up controller, or None where it has none: a controller that does not
     learn, or one whose ``guard`` parameter is False.
 
@@ -312,6 +412,10 @@ def make_guard(ctrl: Any, trajectory: Any, dt: float) -> LearningGuard | None:
         metrics window).
     dt : float
         Control period, s.
+    estimator : callable, optional
+        ``estimator(k0, k1) -> (armature, std, excited)`` (nv,) each: the joints' rotor inertia
+        from what the run measured and commanded over ticks ``[k0, k1)`` (the engine's, by
+        :func:`rbfnn.identification.fit`); None: the guard does not check the loop's response.
     """
     if not getattr(ctrl, "learns", False) or not getattr(ctrl, "guard", True):
         return None
@@ -320,4 +424,5 @@ def make_guard(ctrl: Any, trajectory: Any, dt: float) -> LearningGuard | None:
     floor = learning_corner_floor(robot, trajectory, ctrl.K2_)
     floor = np.minimum(floor, ctrl.lam_)
     names = [robot.velocity_joint(i) for i in range(robot.nv)]
-    return LearningGuard(ctrl, span / dt, dt, floor, names)
+    peak = np.max([np.diag(M) for M in _inertias(robot, trajectory, 64)], axis=0)
+    return LearningGuard(ctrl, span / dt, dt, floor, names, peak=peak, estimator=estimator)

@@ -220,6 +220,13 @@ class ILC(PDController):
         rms = np.sqrt(np.mean(self.table_**2, axis=1))
         return {"table_rms": rms, "periods": np.array(self.periods_)}
 
+    def _retuned(self, old_K2, model):
+        if isinstance(self.cutoff, str):  # the Q-filter follows the new feedback's rate
+            from ..defaults import feedback_rate
+
+            self.cutoff_ = feedback_rate(model, self.trajectory_, self.K2_) / (2 * np.pi)
+            self._q = q_filter(self.n_, self._period, self.cutoff_, self.order)
+
     def restore_learning(self, state: dict[str, np.ndarray], joints: list[int]) -> None:
         """Restore the table rows of ``joints`` to those of ``state`` (:meth:`state`)."""
         self.table_[joints] = state["table"][joints]

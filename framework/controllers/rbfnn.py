@@ -361,6 +361,13 @@ class RBFNN(PDController):
     def state(self) -> dict[str, np.ndarray]:
         return {"weights": self.weights_.copy(), "switched": self.switched_.copy()}
 
+    def _retuned(self, old_K2, model):
+        # Gamma = rho K2 (the rule's rho, or the user's gamma_rate): each joint keeps its pace.
+        if _is_auto(self.gamma):
+            self.gamma_ = self.gamma_ * (self.K2_ / old_K2)
+            self.law_ = SwitchingDelta(self.gamma_, self.delta0, self.w0_, self.dt_)
+            self.law_.reset(self.weights_)
+
     def restore_learning(self, state: dict[str, np.ndarray], joints: list[int]) -> None:
         """Restore the weight columns of ``joints`` to those of ``state`` (:meth:`state`)."""
         W = self.weights_.copy(order="F")

@@ -311,6 +311,14 @@ class SlotineLi(PDController):
             None if self.normalize is None else self.normalize * float(self.gamma_ @ np.diag(A))
         )
 
+    def _retuned(self, old_K2, model):
+        from ..defaults import adaptation_excitation
+
+        self._inv_k2 = 1.0 / self.K2_
+        if self.normalize is not None:  # the cap of the law's gain under the new K_D
+            A = adaptation_excitation(self, self.trajectory_)
+            self._energy_cap = self.normalize * float(self.gamma_ @ np.diag(A))
+
     def regressor(self, q, v, v_r, a_r) -> np.ndarray:
         """``Y`` (nv, P) of this controller: the bodies' columns, then the friction columns."""
         Y = slotine_li_regressor(self._model, self._data, q, v, v_r, a_r)

@@ -94,7 +94,10 @@ def execute(run: RunSetup) -> list[Result]:
     error, model = plant.error, robot.model
     kernel = batch_kernel(run.ctrls) if batched else OneRun(run.ctrls[0])
     step, check, states = kernel.step, kernel.check, kernel.states
-    guards = [make_guard(c, tr, dt) for c, tr in zip(run.ctrls, run.trajectories, strict=True)]
+    guards = [
+        make_guard(c, tr, dt, _estimator(run, rec, b, sense is not None))
+        for b, (c, tr) in enumerate(zip(run.ctrls, run.trajectories, strict=True))
+    ]
     watched = any(g is not None for g in guards)
     guard_at = _next_due(guards)
     advance = plant.hold(run.integrator, dt, run.substeps, q, v)
@@ -219,6 +222,25 @@ def _measured_errors(rec: Recorder, sense, QR, lo: int, hi: int, error, model) -
     for j in range(hi - lo):
         out[j] = error(model, QM[j], QR[j])
     return out
+
+
+def _estimator(run: RunSetup, rec: Recorder, b: int, measured: bool):
+    """Run ``b``'s estimate of its joints' rotor inertia for its guard (:mod:`.response`)."""
+    if not getattr(run.ctrls[b], "learns", False):
+        return None
+    from .response import response_estimator
+
+    sensing = None if run.sensing is None else run.sensing[b]
+    actuation = None if run.actuation is None else run.actuation[b]
+    return response_estimator(
+        run.robot,
+        rec,
+        b if run.batched else None,
+        run.control_dt,
+        0 if actuation is None else actuation.delay,
+        0 if sensing is None else sensing.delay,
+        measured,
+    )
 
 
 def _next_due(guards: list[LearningGuard | None]) -> int:

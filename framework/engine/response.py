@@ -1,0 +1,83 @@
+"""The loop's actual response: each joint's rotor inertia from what a run measured and commanded.
+
+The learning guard (:mod:`rbfnn.controllers.guard`) asks, after the first period and at a rise
+of the error, how much inertia each joint really moves. The answer comes from the same fit as
+``rbfnn identify --log`` (:func:`rbfnn.identification.fit`, links held at the model's values):
+the positions the controller measured over those ticks, zero-phase filtered into velocities
+and accelerations, and the torques it commanded, aligned by the loop's command delay. Nothing
+of the plant's true state enters it, as on a real arm.
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import RbfnnError
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from rbfnn.robots import Robot
+
+    from .recording import Recorder
+
+__all__ = ["response_estimator"]
+
+
+def response_estimator(
+    robot: Robot,
+    rec: Recorder,
+    b: int | None,
+    dt: float,
+    command_delay: int,
+    sensor_delay: int,
+    measured: bool,
+) -> Callable[[int, int], tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
+    """``estimator(k0, k1) -> (armature, std, excited)`` of run ``b`` (None: one run).
+
+    Parameters
+    ----------
+    robot : Robot
+        The controller's model (the links the fit holds, and the armature's prior).
+    rec : Recorder
+        The run's records: the measured positions (``QM``, or ``Q`` on an exact-state loop)
+        and the commanded torques (``FB + FF``).
+    b : int or None
+        The run's index in a batch.
+    dt : float
+        Control period, s.
+    command_delay, sensor_delay : int
+        Ticks of the loop's command and measurement delay.
+    measured : bool
+        Whether the records hold measured positions (a sensing chain).
+
+    Returns
+    -------
+    callable
+        Returns None where the ticks do not make a fit (too few, or a fit that fails).
+    """
+    from rbfnn.identification import fit, from_positions
+
+    def estimate(k0: int, k1: int):
+        Q = rec.QM if measured else rec.Q
+        sel = slice(k0, k1)
+        q = Q[sel] if b is None else Q[sel, b]
+        tau = (rec.FB[sel] + rec.FF[sel]) if b is None else (rec.FB[sel, b] + rec.FF[sel, b])
+        t = np.arange(k0, k1) * dt
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                data = from_positions(
+                    robot, t, robot.angles(q), tau,
+                    torque_delay=(command_delay + 0.5) * dt, position_delay=sensor_delay * dt,
+                    source={"kind": "response"}, owner="the learning guard",
+                )  # fmt: skip
+                ident = fit(robot, data, warn=False)
+        except (RbfnnError, ValueError, np.linalg.LinAlgError):
+            return None
+        return ident.armature, ident.armature_std, ident.excited["armature"]
+
+    return estimate
