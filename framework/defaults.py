@@ -47,19 +47,35 @@ mode), so a true inertia more than twice the model's makes the higher harmonics 
 What removes it is a smaller ``lambda``: with ``lambda <= K2 / I`` the real part is positive at
 every frequency, whatever the rate.
 
-So the guard watches each joint's measured error period by period, and where a period's MATE
-rises above :data:`GUARD_RISE` times the joint's best period plus :data:`GUARD_NOISE` times
-the measurement's own tick-to-tick scatter, it restores that joint's learning to its best
-period's and divides its ``lambda`` by :data:`GUARD_STEP`, down to the floor
-:func:`learning_corner_floor`, ``K2_i / (GUARD_RANGE max_t M_ii(q_d(t)))``, at which the real
-part above stays positive for a true inertia up to :data:`GUARD_RANGE` (100) times the
-model's on that joint. Past the floor it divides the joint's learning rate by
-:data:`GUARD_STEP`, at most :data:`GUARD_RATE_STEPS` times, and then, the last resort, stops
-that joint's learning. The guarantee: with a true inertia up to 100 times the model's on any
-joint, no joint's learned error stays above ``GUARD_RISE`` times its best period (which is at
-most its first period, the PD feedback's own) for longer than the periods the guard needs to
-act, and the learning goes on at the corner that the real part allows. On the ideal loop with
-the model's inertia the error never rises so, and the guard never acts.
+So the guard (:class:`rbfnn.controllers.guard.LearningGuard`) does two things, both on what
+the controller measures and commands, never on the plant's true state:
+
+1. **It checks the loop's response.** After the first period (and once more at the first
+   rise, below) it fits each joint's rotor inertia to the positions the controller measured
+   and the torques it commanded over that period, aligned by the loop's command delay, as
+   ``rbfnn identify --log`` does (:mod:`rbfnn.engine.response`). Where the inertia it shows
+   exceeds the model's by more than :data:`GUARD_SIGMAS` standard deviations and breaks the
+   rule above (``K2_i < K1_i (max_t M_ii + J_i)``), the controller's gains become the rules'
+   gains of the arm it shows (:func:`default_gains` on the model with that armature; the
+   learning rate keeps its ``rho``, :func:`default_gamma`). With gains a user gave, they
+   stay, and the learning corner of those joints drops to ``K2_i / (2 I_i)`` instead.
+2. **It watches each joint's error period by period.** Where a period's measured MATE rises
+   above :data:`GUARD_RISE` times the joint's best period plus :data:`GUARD_NOISE` times the
+   measurement's own tick-to-tick scatter, it restores that joint's learning to the state its
+   best period started from, and lowers its ``lambda`` to the floor
+   :func:`learning_corner_floor`, ``K2_i / (GUARD_RANGE max_t M_ii(q_d(t)))``, at which the
+   real part above stays positive for a true inertia up to :data:`GUARD_RANGE` (100) times the
+   model's on that joint. Past the floor it divides the joint's corner and learning rate by
+   :data:`GUARD_STEP`, at most :data:`GUARD_RATE_STEPS` times, and then, the last resort,
+   drops what that joint learned (its feedback alone, as PD's) and stops its learning.
+
+The guarantee: with a true inertia up to :data:`GUARD_RANGE` times the model's on any joint,
+the learning error stays in phase with the learned torque once the guard has acted (by the
+gains of 1., or the corner of 2.), and no joint's error stays above ``GUARD_RISE`` times its
+best period for longer than the periods the guard needs to act; past every step of the
+ladder, a joint is left on its feedback alone. On the ideal loop with the model's inertia the
+response shows no rotor to speak of and the error never rises so: the guard never acts, and
+every table of an ideal run is what the paper's law gives.
 """
 
 from __future__ import annotations

@@ -29,11 +29,15 @@ DRIFT_FACTOR, DRIFT_SHARE = 1.2, 0.1
 #: A run is still learning while its worst joint fell by more than this share over its last
 #: ``LEARNING_SPAN`` of the periods.
 LEARNING_DROP, LEARNING_SPAN = 0.1, 0.2
-#: A rise counts as a drift only where it exceeds this many times the periods' own spread: the
-#: robust standard deviation of a period's MATE about the trend, from the period-to-period
-#: changes before the last periods (a run at its noise floor has a best period that is its
-#: luckiest draw, not a level it left).
-TREND_NOISE = 4.0
+#: A rise counts as a drift only where it exceeds this many times the periods' own spread over
+#: ``sqrt w``: the robust standard deviation of a period's MATE about the trend, from the
+#: period-to-period changes before the last periods (a run at its noise floor has a best
+#: window that is its luckiest draw, not a level it left). Over 47 to 320 periods of white
+#: scatter the rise so measured has its 99.9th percentile at 7.8 to 11 of them.
+TREND_NOISE = 10.0
+#: A fall counts as learning where it exceeds this many times the same spread: a verdict of
+#: "still learning" asks for more time, not for a change, so it is less guarded.
+LEARNING_NOISE = 2.5
 #: The last periods compared with the best are a window of this many (fewer in a short run):
 #: their median against the lowest median of as many consecutive periods.
 TREND_WINDOW = 5
@@ -192,7 +196,8 @@ def trend(by_period: list[list[float]]) -> Trend:
       period, so its changes have a small MAD; noise does not);
     - ``"learning"``: otherwise, if the worst joint (the median of its last ``w`` periods) fell
       by more than :data:`LEARNING_DROP` of its value ``LEARNING_SPAN`` of the periods before
-      (at least two), and by more than the noise allowance above: more time would still help;
+      (at least two), and by more than :data:`LEARNING_NOISE` times the spread above over
+      ``sqrt w``: more time would still help;
     - ``"converged"``: neither; ``"short"``: fewer than three periods to judge.
     """
     M = np.asarray(by_period, dtype=float)
@@ -215,7 +220,7 @@ def trend(by_period: list[list[float]]) -> Trend:
     end = max(1, n - back)  # the window of w periods that ends ``back`` periods before the last
     before = float(np.median(worst[max(0, end - w) : end]))
     now = float(np.median(worst[-w:]))
-    noise = TREND_NOISE * float(_spread(worst[n // 2 : n - w, None])[0]) / np.sqrt(w)
+    noise = LEARNING_NOISE * float(_spread(worst[n // 2 : n - w, None])[0]) / np.sqrt(w)
     if drifting:
         state = "drifting"
     elif now < (1.0 - LEARNING_DROP) * before and before - now > noise:

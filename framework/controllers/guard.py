@@ -4,15 +4,18 @@ A learning controller (RBFNN, ILC, Slotine-Li) adapts its feedforward from the e
 measures. Where the arm's true inertia is many times its model's (a rotor the URDF does not
 carry), the feedback's answer to the learned torque lags by more than 90 degrees at the
 reference's higher harmonics, and the learning pumps the error up instead of down
-(:mod:`rbfnn.defaults`, "The learning guard"). :class:`LearningGuard` watches each joint's
-error period by period, as the controller measures it, and when a joint's error rises clearly
-above its best period it
+(:mod:`rbfnn.defaults`, "The learning guard"). :class:`LearningGuard`
 
-1. restores what the controller learned on that joint to its state at that best period;
-2. makes that joint's learning slower and safer: first its learning corner ``lambda`` (the
-   learning error is ``e1' + lambda e1``) down by :data:`~rbfnn.defaults.GUARD_STEP`, to at most
-   the floor of :func:`~rbfnn.defaults.learning_corner_floor`; once at the floor, its learning
-   rate; and as the last resort it stops that joint's learning.
+1. checks, after the first period, the joints' rotor inertia that the loop's response shows
+   (an ``estimator`` the engine gives it, :mod:`rbfnn.engine.response`), and where it breaks
+   the rule the gains were made by, retunes the controller's gains to that arm
+   (:meth:`~rbfnn.controllers.base.PDController.retune`);
+2. watches each joint's error period by period, as the controller measures it, and when a
+   joint's error rises clearly above its best period, restores what the controller learned on
+   that joint to the state that best period started from and makes that joint's learning
+   safer: its learning corner ``lambda`` (the learning error is ``e1' + lambda e1``) to the
+   floor of :func:`~rbfnn.defaults.learning_corner_floor`; then lower corners and rates by
+   :data:`~rbfnn.defaults.GUARD_STEP`; and as the last resort it drops that joint's learning.
 
 The guard is fed blocks of measured position errors (:meth:`LearningGuard.observe`), off the
 tick path: the simulation engine feeds it at the end of each chunk of ticks, and a wall-clock
