@@ -42,6 +42,7 @@ if TYPE_CHECKING:
     from rbfnn.robots import Robot
     from rbfnn.trajectories import PeriodicTrajectory
 
+    from .identification import Identification
     from .result import Result
 
 __all__ = [
@@ -54,6 +55,8 @@ __all__ = [
     "build_nominal",
     "build_controller",
     "TRAJECTORIES",
+    "identify",
+    "Identified",
 ]
 
 #: Reference kinds: ``"auto"`` is the paper's ``[sin t, cos t]`` on the paper arm and a random
@@ -190,6 +193,17 @@ class ExperimentConfig:
         What the plant receives (:class:`rbfnn.Actuation`): ticks of command delay, the
         torque's largest rate (N m/s), a rotor inertia in the plant only (kg m^2) and a motor's
         no-load speed (rad/s); each one value or one per joint.
+    model : str, optional
+        An identification file (``rbfnn identify --out``, :class:`rbfnn.identification.
+        Identification`): its values go into the arm the controllers and their default gains
+        see (:meth:`~rbfnn.identification.Identification.apply`). Its armature is each joint's
+        whole rotor inertia there: it replaces ``model_armature`` and a profile's declared
+        rotor, it is not added to them. The plant keeps its own truth.
+    identify : bool
+        Identify the arm first, on this plant and loop (:func:`identify`: an excitation of
+        :data:`~rbfnn.identification.EXCITATION_DURATION` s under PD, then the fit, links held
+        at the URDF's values), and give the controllers the result as ``model`` would. The
+        excitation is not counted in ``duration``, nor kept in the run's result.
     """
 
     robot: str = "ur5"
@@ -243,6 +257,8 @@ class ExperimentConfig:
     slew: float | list[float] | None = None
     armature: float | list[float] | None = None
     no_load_speed: float | list[float] | None = None
+    model: str | None = None
+    identify: bool = False
 
     def __post_init__(self) -> None:
         owner = "ExperimentConfig"
@@ -300,6 +316,7 @@ class ExperimentConfig:
             )
         self.loop()  # the profile and loop settings, checked now
         self._check_plant()
+        self._check_model()
         locks = self.lock_joints
         if locks is not None and not (
             isinstance(locks, (list, tuple)) and all(isinstance(j, str) for j in locks)
@@ -308,6 +325,28 @@ class ExperimentConfig:
                 "The 'lock_joints' parameter of ExperimentConfig must be a list of joint names. "
                 f"Got {locks!r} instead."
             )
+
+    def _check_model(self) -> None:
+        """``model`` a readable identification file, ``identify`` a flag, not both."""
+        from .validation import check_flag
+
+        check_flag(self.identify, "identify", "ExperimentConfig")
+        if self.model is None:
+            return
+        if not isinstance(self.model, str):
+            raise ParameterError(
+                "The 'model' parameter of ExperimentConfig must be the path of an "
+                f"identification file (rbfnn identify --out). Got {self.model!r} instead."
+            )
+        if self.identify:
+            raise ParameterError(
+                "The 'model' and 'identify' settings of ExperimentConfig both give the "
+                "controllers an identified arm; expected one of them. Got model="
+                f"{self.model!r} with identify=True."
+            )
+        from .identification import Identification
+
+        Identification.load(self.model)  # a bad file fails here, before any run
 
     def _check_plant(self) -> None:
         """The engine and its settings; MuJoCo's are refused for the Pinocchio plant."""
@@ -381,11 +420,12 @@ class Experiment:
     ----------
     config : ExperimentConfig
     robot : Robot
-        The nominal robot, as its URDF describes it (what the controllers are set up with).
+        The robot the controllers are set up with: as its URDF describes it (with any declared
+        rotor, ``model_armature``), or with the values of ``model`` or ``identify`` in it.
     trajectory : PeriodicTrajectory
     plant : Plant
-        What is simulated: ``robot`` with the payload, and the friction, by Pinocchio or
-        MuJoCo.
+        What is simulated: the arm as its URDF describes it, with the declared rotor, the
+        payload and the friction, by Pinocchio or MuJoCo; never the identified values.
     nominal : Robot
         The model given to model-based controllers (``robot`` unless perturbed).
     controller : Controller
@@ -393,6 +433,8 @@ class Experiment:
         What the controller measures (None: the exact state).
     actuation : Actuation or None
         What the plant receives (None: the command as it is).
+    identified : Identification or None
+        What ``model`` or ``identify`` put in ``robot`` (None: neither).
     """
 
     config: ExperimentConfig
@@ -403,6 +445,7 @@ class Experiment:
     controller: Controller
     sensing: Sensing | None = None
     actuation: Actuation | None = None
+    identified: Identification | None = None
 
     @property
     def window(self) -> float:
@@ -703,28 +746,139 @@ def build(
     *,
     robot: Robot | None = None,
     trajectory: PeriodicTrajectory | None = None,
+    identified: Identification | None = None,
 ) -> Experiment:
     """Robot, reference, plant, nominal model and controller of ``config``.
+
+    The reference and the plant are built on the arm as declared (:func:`build_robot`); the
+    controllers get that arm with the values of ``config.model`` or ``config.identify`` in it
+    (:meth:`~rbfnn.identification.Identification.apply`), so that the same reference is
+    tracked with or without them.
 
     Parameters
     ----------
     config : ExperimentConfig
     robot, trajectory : optional
         Already built for this configuration (runs that share them, e.g. a sweep's batch).
+    identified : Identification, optional
+        With ``config.identify``: its result, already found (:func:`identify`); default:
+        found here.
 
     Raises
     ------
     rbfnn.errors.RbfnnError
-        Unknown robot or controller, a bad parameter, a reference that cannot fit the limits.
+        Unknown robot or controller, a bad parameter, a reference that cannot fit the limits,
+        an identification file of another arm.
     """
     robot = build_robot(config) if robot is None else robot
     trajectory = build_trajectory(config, robot) if trajectory is None else trajectory
     plant = build_plant(config, robot)
-    nominal = build_nominal(config, robot)
+    if config.model is not None:
+        from .identification import Identification
+
+        identified = Identification.load(config.model, robot)
+    elif config.identify and identified is None:
+        identified = identify(config, robot=robot).identification
+    elif not config.identify:
+        identified = None
+    arm = robot if identified is None else identified.apply(robot)
+    nominal = build_nominal(config, arm)
     setup = config.replace(params=family_params(config, robot)) if config.family else config
     controller = build_controller(setup, nominal)
     sensing, actuation = config.loop()
-    return Experiment(config, robot, trajectory, plant, nominal, controller, sensing, actuation)
+    return Experiment(config, arm, trajectory, plant, nominal, controller, sensing, actuation,
+                      identified)  # fmt: skip
+
+
+@dataclass
+class Identified:
+    """What :func:`identify` found, and the runs it found it on.
+
+    Attributes
+    ----------
+    identification : Identification
+    excitation : rbfnn.identification.closed_loop.Excitation
+        The probe's and the main run's results, their samples, gains and models.
+    trajectory : rbfnn.trajectories.FourierTrajectory
+        The excitation.
+    """
+
+    identification: Identification
+    excitation: Any
+    trajectory: PeriodicTrajectory
+
+
+def identify(
+    config: ExperimentConfig,
+    *,
+    robot: Robot | None = None,
+    duration: float | None = None,
+    links: bool = False,
+    cutoff: float | str = "auto",
+    progress: bool | str = False,
+) -> Identified:
+    """Identify the arm of ``config`` on its plant and loop: excite it in closed loop, fit.
+
+    The arm as declared (:func:`build_robot`: the URDF and any declared rotor, the prior of
+    the fit) runs :func:`rbfnn.identification.excitation_reference` (an optimized Fourier
+    series within its limits, seeded by ``config.seed``, with ``config.margin`` and
+    ``config.amplitude``) under PD with the default gains, on the plant of
+    :func:`build_plant` and the loop of :meth:`ExperimentConfig.loop`: the same plant, rate,
+    integrator, sensing and actuation as the run of ``config`` (:func:`rbfnn.identification.
+    closed_loop.run_excitation`: a probe period, then the rest). Its controller, reference,
+    duration, ``model`` and ``identify`` settings play no part. The commanded torques and the
+    measured positions are then fitted (:func:`rbfnn.identification.fit`).
+
+    Parameters
+    ----------
+    config : ExperimentConfig
+    robot : Robot, optional
+        :func:`build_robot` of ``config``, already built.
+    duration : float, optional
+        Seconds of excitation (default :data:`~rbfnn.identification.EXCITATION_DURATION`).
+    links : bool
+        Fit the link parameters too (see :func:`rbfnn.identification.fit`).
+    cutoff : float or "auto"
+        The data's filter cutoff, Hz.
+    progress : bool or str
+        Progress bars of the excitation's runs.
+
+    Returns
+    -------
+    Identified
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        An excitation that diverged or left the arm's position limits.
+    """
+    from .identification import EXCITATION_DURATION, excitation_reference, fit
+    from .identification.closed_loop import run_excitation
+
+    robot = build_robot(config) if robot is None else robot
+    duration = EXCITATION_DURATION if duration is None else duration
+    check_positive_scalar(duration, "duration", "identify")
+    plant = build_plant(config, robot)
+    sensing, actuation = config.loop()
+    traj = excitation_reference(robot, seed=config.seed, links=links, margin=config.margin,
+                                amplitude=config.amplitude,
+                                coulomb_eps=plant.coulomb_eps)  # fmt: skip
+    exc = run_excitation(robot, plant, traj, duration, control_dt=config.control_dt,
+                         substeps=config.substeps, integrator=config.integrator,
+                         sensing=sensing, actuation=actuation, cutoff=cutoff,
+                         progress=progress)  # fmt: skip
+    ident = fit(robot, exc.data, links=links, coulomb_eps=plant.coulomb_eps)
+    ident.source.update(
+        kind="excitation",
+        arm=robot.name,
+        duration_s=duration,
+        profile=config.profile,
+        plant=config.plant,
+        rate_hz=config.rate,
+        excitation=repr(traj),
+        seed=config.seed,
+    )
+    return Identified(ident, exc, traj)
 
 
 def family_params(config: ExperimentConfig, robot: Robot) -> dict[str, Any]:

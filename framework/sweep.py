@@ -402,8 +402,12 @@ def run_points(configs: list[dict[str, Any]], threads: int = 1) -> list[dict[str
             if key not in trajectories:
                 trajectories[key] = build_trajectory(cfg, robot)
             exp = build(cfg, robot=robot, trajectory=trajectories[key])
+            # exp.robot: the arm with an identified model's values, where the run has one.
             exp.controller.setup(
-                robot, exp.trajectory, cfg.control_dt, lag=loop_lag(exp.sensing, exp.actuation)
+                exp.robot,
+                exp.trajectory,
+                cfg.control_dt,
+                lag=loop_lag(exp.sensing, exp.actuation),
             )
             runs.append((i, exp))
         except RbfnnError as exc:  # as run_point records it

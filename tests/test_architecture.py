@@ -24,7 +24,7 @@ LAYERS = [
     ("robots and trajectories", ["rbfnn.robots", "rbfnn.trajectories"]),
     ("nodes", ["rbfnn.rbf", "rbfnn.nodes", "rbfnn.capacity", "rbfnn.sampled_loop"]),
     ("controllers", ["rbfnn.controllers", "rbfnn.defaults"]),
-    ("engine", ["rbfnn.engine", "rbfnn.simulator", "rbfnn.batch"]),
+    ("engine", ["rbfnn.engine", "rbfnn.simulator", "rbfnn.batch", "rbfnn.identification"]),
     ("experiment, paper and sweep", ["rbfnn.experiment", "rbfnn.paper", "rbfnn.published",
                                      "rbfnn.sweep", "rbfnn.bench"]),
     ("plots and viz", ["rbfnn.plots", "rbfnn.viz"]),

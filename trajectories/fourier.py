@@ -106,9 +106,29 @@ class FourierTrajectory(PeriodicTrajectory):
         phase = np.mod(t[:, None] * (kw / self.omega)[None, :], self.period) * self.omega
         return sinusoid_sum(phase, kw, self.offset, self.sin_coeffs, self.cos_coeffs)
 
-    def scaled(self, s: float) -> FourierTrajectory:
-        """This series with its excursion about ``offset`` times ``s`` (0: the centre alone)."""
-        return type(self)(self.offset, s * self.sin_coeffs, s * self.cos_coeffs, self.period)
+    def scaled(self, s: float, about: str = "offset") -> FourierTrajectory:
+        """This series with its excursion times ``s`` (0: a point).
+
+        ``about="offset"`` scales it about its centre ``c``; ``about="start"`` about its value
+        at ``t = 0``, ``q(0) + s (q(t) - q(0))``, which starts and ends each period where this
+        series does and stays between ``q(0)`` and ``q(t)`` (so within any limits it keeps).
+        """
+        if about not in ("offset", "start"):
+            raise ParameterError(
+                "The 'about' parameter of FourierTrajectory.scaled must be 'offset' or 'start'. "
+                f"Got {about!r} instead."
+            )
+        offset = self.offset
+        if about == "start":  # q(0) = c + sum_k b_k
+            offset = self.offset + (1.0 - s) * self.cos_coeffs.sum(axis=0)
+        return type(self)(offset, s * self.sin_coeffs, s * self.cos_coeffs, self.period)
+
+    def shifted(self, t0: float) -> FourierTrajectory:
+        """This series started ``t0`` s later: ``q'(t) = q(t + t0)``, the same curve."""
+        phase = self._kw * float(t0)  # harmonic k: k w t0
+        c, s = np.cos(phase)[:, None], np.sin(phase)[:, None]
+        a, b = self.sin_coeffs, self.cos_coeffs
+        return type(self)(self.offset, a * c - b * s, a * s + b * c, self.period)
 
     def __repr__(self) -> str:
         return f"FourierTrajectory(n={self.n}, period={self.period:g}, harmonics={self.harmonics})"

@@ -1,0 +1,219 @@
+"""Identification: the regressor against the plant, the fit against a run whose truth is known,
+and the files and logs a user hands it."""
+
+from __future__ import annotations
+
+import json
+import warnings
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import rbfnn
+from rbfnn.engine.plant import friction_torque
+from rbfnn.errors import ParameterError
+from rbfnn.identification import (
+    Identification,
+    IdentificationData,
+    excitation_condition,
+    excitation_reference,
+    fit,
+    from_csv,
+    from_positions,
+    parameter_vector,
+    regressor,
+)
+from rbfnn.robots import with_armature
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return rbfnn.robots.load("paper_2dof")
+
+
+@pytest.mark.parametrize("name", ["paper_2dof", "ur5"])
+def test_regressor_reproduces_the_plants_torque(name):
+    """``Y(q, v, a) theta`` against the plant's own torque: RNEA with ``model.armature``, plus
+    what the plant's friction law takes away (``-friction_torque``), on random states."""
+    robot = rbfnn.robots.load(name)
+    rng = np.random.default_rng(3)
+    plant = with_armature(robot, rng.uniform(0.0, 0.1, robot.nv))
+    viscous, coulomb, eps = rng.uniform(0, 2, robot.nv), rng.uniform(0, 3, robot.nv), 1e-2
+    K = 20
+    q = np.array([robot.random_configuration(rng) for _ in range(K)])
+    v, a = rng.normal(0, 2, (K, robot.nv)), rng.normal(0, 5, (K, robot.nv))
+    v[0, 0] = 1e-3  # inside the Coulomb law's smooth zone
+    Y = regressor(robot, q, v, a, coulomb_eps=eps)
+    theta = parameter_vector(plant, viscous, coulomb)
+    model, data = plant.model, plant.model.createData()
+    want = np.array(
+        [
+            pin.rnea(model, data, q[k], v[k], a[k]) - friction_torque(viscous, coulomb, eps, v[k])
+            for k in range(K)
+        ]
+    )
+    got = Y @ theta
+    assert np.max(np.abs(got - want)) <= 1e-9 * max(1.0, np.max(np.abs(want)))
+
+
+def _exact_run(robot, armature, viscous, coulomb, duration=6.0, *, hold_joint=None):
+    """A simulated run on the ideal loop whose data are exactly what the discrete plant did.
+
+    The plant integrates ``pin.aba`` by RK4 under a zero-order hold, so the continuous-time
+    regressor at sampled states is not exact between ticks; at a tick's instant it is. Each
+    sample is the plant's true state at tick ``k``, the torque held from that tick (``tau_fb +
+    tau_ff``, no delay), and the acceleration the plant itself has at that instant under that
+    torque: ``pin.aba`` of the plant's model (armature included) at ``(q_k, v_k)`` with the
+    held torque plus the plant's own friction law. ``tau = Y(q_k, v_k, a_k) theta`` then holds
+    to rounding, and the fit must give ``theta`` back.
+    """
+    truth = with_armature(robot, armature)
+    plant = rbfnn.Plant(truth, viscous=viscous, coulomb=coulomb)
+    traj = rbfnn.trajectories.FourierTrajectory.random(robot, period=3.0, harmonics=3, seed=2)
+    if hold_joint is not None:  # a joint that the reference keeps still
+        traj.sin_coeffs[:, hold_joint] = 0.0
+        traj.cos_coeffs[:, hold_joint] = 0.0
+    res = rbfnn.simulate(robot, "pd", traj, duration, plant=plant)
+    tau = res.tau_fb + res.tau_ff
+    m, d = truth.model, truth.model.createData()
+    acc = np.array(
+        [
+            pin.aba(m, d, q, v, u + friction_torque(plant.viscous, plant.coulomb, 1e-2, v))
+            for q, v, u in zip(res.q, res.v, tau, strict=True)
+        ]
+    )
+    return IdentificationData(res.t, res.q, res.v, acc, tau, source={"kind": "states"})
+
+
+def test_noiseless_run_recovers_the_truth(paper):
+    truth = {"armature": [0.05, 0.02], "viscous": [0.5, 0.3], "coulomb": [1.0, 0.4]}
+    data = _exact_run(paper, np.array(truth["armature"]), truth["viscous"], truth["coulomb"])
+    ident = fit(paper, data)
+    for name, want in truth.items():
+        np.testing.assert_allclose(ident.value(name), want, rtol=1e-4)
+        assert ident.excited[name].all()
+        assert np.all(np.isfinite(ident.std(name)))
+
+
+def test_a_joint_held_still_is_not_excited_and_keeps_its_prior(paper):
+    declared = with_armature(paper, np.array([0.0, 0.03]))
+    data = _exact_run(paper, np.array([0.05, 0.03]), 0.5, 1.0, hold_joint=1)
+    with pytest.warns(UserWarning, match=r"do not excite the armature of joint2.*kept at 0.03"):
+        ident = fit(declared, data)
+    assert not ident.excited["armature"][1]
+    assert ident.armature[1] == pytest.approx(0.03)  # the declared prior
+    assert ident.viscous[1] == 0.0 and ident.coulomb[1] == 0.0
+    np.testing.assert_allclose(ident.armature[0], 0.05, rtol=1e-3)
+
+
+def test_filtered_positions_on_uneven_times(paper):
+    """Positions and a torque sampled unevenly: resampled, filtered, differenced."""
+    rng = np.random.default_rng(0)
+    t = np.sort(rng.uniform(0, 20, 18000))
+    w = 2 * np.pi / 4
+
+    def acc(t):
+        return np.column_stack([-(w**2) * np.sin(w * t), -0.5 * (2 * w) ** 2 * np.cos(2 * w * t)])
+
+    x = np.column_stack([np.sin(w * t), 0.5 * np.cos(2 * w * t)])
+    data = from_positions(paper, t, x, acc(t), cutoff=5.0)  # the torque: the acceleration
+    want = acc(data.t)
+    assert np.max(np.abs(data.a - want)) < 1e-2 * np.max(np.abs(want))
+    np.testing.assert_allclose(data.tau, want, atol=1e-2 * np.max(np.abs(want)))
+
+
+def test_csv_whose_columns_are_not_the_arms_is_one_line(paper, tmp_path):
+    f = tmp_path / "log.csv"
+    f.write_text("t,joint1,elbow,tau_joint1,tau_joint2\n0,0,0,0,0\n0.001,0,0,0,0\n")
+    with pytest.raises(ParameterError, match=r"missing joint2; not the arm's: elbow\)") as err:
+        from_csv(f, paper)
+    assert "\n" not in str(err.value)
+
+
+def test_csv_log_round_trip(paper, tmp_path):
+    data = _exact_run(paper, np.array([0.05, 0.02]), 0.5, 1.0, duration=12.0)
+    f = tmp_path / "log.csv"
+    cols = np.column_stack([data.t, paper.angles(data.q), data.tau])
+    header = "t,joint1,joint2,tau_joint1,tau_joint2"
+    np.savetxt(f, cols, delimiter=",", header=header, comments="")
+    ident = fit(paper, from_csv(f, paper, torque_delay=0.5e-3))
+    np.testing.assert_allclose(ident.armature, [0.05, 0.02], rtol=0.05)
+    np.testing.assert_allclose(ident.viscous, [0.5, 0.5], rtol=0.05)
+
+
+def test_model_file_round_trip_and_apply(paper, tmp_path):
+    data = _exact_run(paper, np.array([0.05, 0.02]), 0.5, 1.0)
+    ident = fit(paper, data)
+    path = ident.save(tmp_path / "m.json")
+    doc = json.loads(path.read_text())
+    assert set(doc["joints"]) == {"joint1", "joint2"}
+    assert {"armature", "viscous", "coulomb", "armature_std", "viscous_std", "coulomb_std"} <= set(
+        doc["joints"]["joint1"]
+    )
+    back = Identification.load(path, paper)
+    # The file's armature is the joint's whole rotor inertia: it replaces a declared one.
+    declared = with_armature(paper, np.array([0.5, 0.5]))
+    arm = back.apply(declared)
+    np.testing.assert_allclose(arm.model.armature, ident.armature)
+    np.testing.assert_allclose(declared.model.armature, [0.5, 0.5])  # left as it was
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("{not json", r"is not JSON"),
+        ('{"joints": []}', r"has no 'joints' object"),
+        ('{"joints": {"joint1": {"armature": -1, "viscous": 0, "coulomb": 0}}}', r"armature = -1"),
+        ('{"joints": {"joint1": {"armature": 0.1, "viscous": "x", "coulomb": 0}}}', r"viscous"),
+    ],
+)
+def test_malformed_model_file_is_a_clear_error(tmp_path, text, match):
+    f = tmp_path / "bad.json"
+    f.write_text(text)
+    with pytest.raises(ParameterError, match=match) as err:
+        Identification.load(f)
+    assert str(f) in str(err.value) and "\n" not in str(err.value)
+
+
+def test_model_file_of_another_arm(paper, tmp_path):
+    f = tmp_path / "m.json"
+    entry = {"armature": 0.1, "viscous": 0, "coulomb": 0}
+    f.write_text(json.dumps({"joints": {"shoulder": entry}}))
+    with pytest.raises(ParameterError, match=r"missing joint1, joint2; not joints of the arm: sho"):
+        Identification.load(f, paper)
+
+
+def test_excitation_within_limits_and_conditioned(paper):
+    traj = excitation_reference(paper, candidates=4)
+    rbfnn.trajectories.check_limits(traj, paper, margin=0.1)
+    assert excitation_condition(paper, traj) < 20
+    assert np.isfinite(excitation_condition(paper, traj, links=True))
+
+
+def test_links_fit_absorbs_a_payload(paper):
+    """With the links fitted, a mass at the tool that the URDF lacks is taken up by the links'
+    parameters (the paper arm's mass alone is not identifiable, its combinations are): the
+    identified arm predicts the torque where the URDF cannot, and stays physical."""
+    heavy = rbfnn.robots.with_payload(paper, 1.0)
+    plant = rbfnn.Plant(heavy)
+    traj = excitation_reference(paper, candidates=2)
+    res = rbfnn.simulate(paper, "mbff", traj, 3.0, plant=plant)
+    tau = res.tau_fb + res.tau_ff
+    m, d = heavy.model, heavy.model.createData()
+    acc = np.array([pin.aba(m, d, q, v, u) for q, v, u in zip(res.q, res.v, tau, strict=True)])
+    rows = slice(None, None, 5)
+    data = IdentificationData(res.t[rows], res.q[rows], res.v[rows], acc[rows], tau[rows])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ident = fit(paper, data, links=True)
+    arm = ident.apply(paper)
+
+    def rms(robot):
+        return np.sqrt(np.mean((robot.rnea_batch(data.q, data.v, data.a) - data.tau) ** 2))
+
+    assert rms(arm) < 0.05 * rms(paper)
+    assert np.all(ident.armature >= 0) and np.all(ident.viscous >= 0)
+    for i in range(1, arm.model.njoints):
+        J = arm.model.inertias[i].toPseudoInertia().toMatrix()
+        assert np.linalg.eigvalsh(J).min() > 0  # physically consistent
