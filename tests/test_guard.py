@@ -130,3 +130,14 @@ def test_without_the_guard_the_unknown_rotor_spins_the_wrist():
             assert "guard" not in res.meta
     assert last[False] > 3.0  # at pi: the wrist turns away from its reference
     assert last[True] < 1e-3  # PD on this loop: 0.58 rad
+
+
+def test_on_the_model_the_guard_never_acts():
+    """The arm is its model: the response shows no rotor and the error never rises."""
+    import rbfnn
+
+    robot = rbfnn.robots.load("ur5")
+    traj = rbfnn.trajectories.FourierTrajectory.random(robot, seed=0)
+    res = rbfnn.simulate(robot, "rbfnn-o", traj, 3.2 * traj.period)
+    assert res.meta["guard"]["events"] == []
+    assert res.meta["controller"]["guard"] is True
