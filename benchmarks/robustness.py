@@ -255,6 +255,11 @@ def _run_group(arm, loop, rows, duration, long, progress) -> list[dict]:
             "mate_by_period": [max(m) for m in by],
             "trend": trend(by).state,
             "shaped_share": shaped_share(res),
+            # What the learning guard did (rbfnn.controllers.guard), for a learning controller.
+            "guard": [
+                {"t": ev["t"], "joint": ev["joint"], "action": ev["action"]}
+                for ev in (res.meta.get("guard") or {}).get("events", [])
+            ],
         }
         if long and res.extras:
             rec["t_state"] = res.extras["t_state"].tolist()
@@ -338,9 +343,28 @@ def tables(runs: list[dict], settings: dict) -> str:
             lines.append(f"| {labels[k]} | " + " | ".join(cells) + " |")
         lines.append("")
     lines += rules_table(short, settings)
+    lines += guard_table(short, labels)
     lines += targets_table(by, settings)
     lines += long_table([r for r in runs if r["duration"] != settings["duration"]], settings)
     return "\n".join(lines) + "\n"
+
+
+def guard_table(runs: list[dict], labels: dict[str, str]) -> list[str]:
+    """The runs in which the learning guard acted, and what it did (none: one line)."""
+    acted = [r for r in runs if r.get("guard")]
+    if not acted:
+        return ["The learning guard acted in none of these runs.", ""]
+    lines = [
+        "### Where the learning guard acted",
+        "",
+        "| arm | loop | controller | actions (s: joint, action) |",
+        "|---|---|---|---|",
+    ]
+    for r in acted:
+        what = "; ".join(f"{ev['t']:.1f}: {ev['joint']}, {ev['action']}" for ev in r["guard"])
+        lines.append(f"| {r['arm']} | {labels[r['loop']]} | {r['row']} | {what} |")
+    quiet = len(runs) - len(acted)
+    return lines + ["", f"In the other {quiet} runs it did not act.", ""]
 
 
 def rules_table(runs: list[dict], settings: dict) -> list[str]:

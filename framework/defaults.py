@@ -130,6 +130,7 @@ __all__ = [
     "GUARD_RATE_STEPS",
     "GUARD_SIGMAS",
     "learning_corner_floor",
+    "peak_inertia",
 ]
 
 #: The fewest K-means nodes ``m="auto"`` gives: the desired trajectory is a closed curve in
@@ -374,8 +375,14 @@ def learning_corner_floor(
     -------
     numpy.ndarray, shape (nv,)
     """
-    peak = np.max([np.diag(M) for M in _inertias(robot, trajectory, samples)], axis=0)
+    peak = peak_inertia(robot, trajectory, samples=samples)
     return np.asarray(K2, dtype=float) / (GUARD_RANGE * np.maximum(peak, 1e-300))
+
+
+def peak_inertia(robot: Robot, trajectory: PeriodicTrajectory, *, samples: int = 64) -> np.ndarray:
+    """``max_t M_ii(q_d(t))`` per joint: the largest inertia each joint moves along the
+    reference, kg m^2 (kg), shape (nv,)."""
+    return np.max([np.diag(M) for M in _inertias(robot, trajectory, samples)], axis=0)
 
 
 def _lag_rule(

@@ -84,7 +84,7 @@ def test_the_guard_leaves_learning_noise_and_the_first_period_alone():
 
 
 def test_the_floor_is_the_corner_for_a_hundred_times_the_inertia():
-    from rbfnn.defaults import _inertias
+    from rbfnn.defaults import peak_inertia
     from rbfnn.robots import load
     from rbfnn.trajectories import FourierTrajectory
 
@@ -92,7 +92,7 @@ def test_the_floor_is_the_corner_for_a_hundred_times_the_inertia():
     traj = FourierTrajectory.random(ur5, seed=0)
     K2 = np.linspace(1.0, 6.0, ur5.nv)
     floor = learning_corner_floor(ur5, traj, K2)
-    peak = np.max([np.diag(M) for M in _inertias(ur5, traj, 64)], axis=0)
+    peak = peak_inertia(ur5, traj)
     np.testing.assert_allclose(floor * 100 * peak, K2)
     # With lambda at the floor, the learning error answers the learned torque in phase at
     # every frequency on a joint of 100 times the peak inertia: Re G(iw) > 0.

@@ -38,9 +38,9 @@ from ..defaults import (
     GUARD_RISE,
     GUARD_SIGMAS,
     GUARD_STEP,
-    _inertias,
     default_gains,
     learning_corner_floor,
+    peak_inertia,
 )
 from .base import _is_auto
 
@@ -427,5 +427,5 @@ def make_guard(
     floor = learning_corner_floor(robot, trajectory, ctrl.K2_)
     floor = np.minimum(floor, ctrl.lam_)
     names = [robot.velocity_joint(i) for i in range(robot.nv)]
-    peak = np.max([np.diag(M) for M in _inertias(robot, trajectory, 64)], axis=0)
+    peak = peak_inertia(robot, trajectory)
     return LearningGuard(ctrl, span / dt, dt, floor, names, peak=peak, estimator=estimator)
