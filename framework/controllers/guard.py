@@ -109,8 +109,9 @@ class GuardEvent:
         """One line: when, which joint, what it did."""
         if self.action == "retune":
             return (
-                f"t = {self.t:.1f} s, {self.joint}: the loop's response shows {self.armature:.3g} "
-                f"of rotor inertia, past what the gains were made for; gains retuned to it "
+                f"t = {self.t:.1f} s, {self.joint}: the loop's response shows "
+                f"{self.armature:.3g} kg m^2 of rotor inertia, past what the gains were made for; "
+                "gains retuned to it "
                 f"(K2 {self.gain:.3g}, K1 and learning corner {self.corner:.3g} 1/s)"
             )
         what = {
