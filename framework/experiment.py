@@ -815,6 +815,8 @@ def identify(
     duration: float | None = None,
     links: bool = False,
     cutoff: float | str = "auto",
+    period: float | None = None,
+    harmonics: int | None = None,
     progress: bool | str = False,
 ) -> Identified:
     """Identify the arm of ``config`` on its plant and loop: excite it in closed loop, fit.
@@ -840,6 +842,9 @@ def identify(
         Fit the link parameters too (see :func:`rbfnn.identification.fit`).
     cutoff : float or "auto"
         The data's filter cutoff, Hz.
+    period, harmonics : optional
+        The excitation's period, s, and harmonics (default
+        :data:`~rbfnn.identification.EXCITATION_PERIOD` and ``EXCITATION_HARMONICS``).
     progress : bool or str
         Progress bars of the excitation's runs.
 
@@ -852,7 +857,13 @@ def identify(
     rbfnn.errors.ParameterError
         An excitation that diverged or left the arm's position limits.
     """
-    from .identification import EXCITATION_DURATION, excitation_reference, fit
+    from .identification import (
+        EXCITATION_DURATION,
+        EXCITATION_HARMONICS,
+        EXCITATION_PERIOD,
+        excitation_reference,
+        fit,
+    )
     from .identification.closed_loop import run_excitation
 
     robot = build_robot(config) if robot is None else robot
@@ -860,9 +871,16 @@ def identify(
     check_positive_scalar(duration, "duration", "identify")
     plant = build_plant(config, robot)
     sensing, actuation = config.loop()
-    traj = excitation_reference(robot, seed=config.seed, links=links, margin=config.margin,
-                                amplitude=config.amplitude,
-                                coulomb_eps=plant.coulomb_eps)  # fmt: skip
+    traj = excitation_reference(
+        robot,
+        period=EXCITATION_PERIOD if period is None else period,
+        harmonics=EXCITATION_HARMONICS if harmonics is None else harmonics,
+        seed=config.seed,
+        links=links,
+        margin=config.margin,
+        amplitude=config.amplitude,
+        coulomb_eps=plant.coulomb_eps,
+    )
     exc = run_excitation(robot, plant, traj, duration, control_dt=config.control_dt,
                          substeps=config.substeps, integrator=config.integrator,
                          sensing=sensing, actuation=actuation, cutoff=cutoff,

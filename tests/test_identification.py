@@ -217,3 +217,52 @@ def test_links_fit_absorbs_a_payload(paper):
     for i in range(1, arm.model.njoints):
         J = arm.model.inertias[i].toPseudoInertia().toMatrix()
         assert np.linalg.eigvalsh(J).min() > 0  # physically consistent
+
+
+def test_cli_identify_then_run_with_the_model(tmp_path, capsys):
+    """``rbfnn identify`` on the industrial loop, then ``rbfnn run --model`` with its file."""
+    from rbfnn.cli import main
+
+    out = tmp_path / "arm.json"
+    loop = ["--profile", "industrial", "--friction", "0.5", "--coulomb", "1"]
+    argv = ["identify", "--robot", "paper_2dof", "--duration", "20", *loop, "--quiet"]
+    assert main([*argv, "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "condition number" in printed and "joint2" in printed
+    ident = Identification.load(out)
+    np.testing.assert_allclose(ident.armature, 0.02, rtol=0.05)  # the profile's rotor
+    np.testing.assert_allclose(ident.viscous, 0.5, rtol=0.05)
+    np.testing.assert_allclose(ident.coulomb, 1.0, rtol=0.05)
+    assert ident.source["kind"] == "excitation" and ident.source["profile"] == "industrial"
+    run = tmp_path / "run"
+    argv = ["run", "--robot", "paper_2dof", "--controller", "pd", "--duration", "0.5", *loop]
+    assert main([*argv, "--model", str(out), "--out", str(run), "--quiet"]) == 0
+    assert "Model of the controllers" in capsys.readouterr().out
+    doc = json.loads((run / "run.json").read_text())
+    assert doc["identified"]["file"] == str(out)
+    assert doc["config"]["model"] == str(out)
+    assert doc["model_armature"] == [0.0, 0.0]  # the plant's own arm: no declared rotor
+
+
+def test_cli_takes_no_abbreviation(tmp_path, capsys):
+    """``--model 0.02`` is the model file ``0.02``, not ``--model-armature 0.02``."""
+    from rbfnn.cli import main
+
+    argv = ["run", "--robot", "paper_2dof", "--duration", "0.1", "--out", str(tmp_path)]
+    assert main([*argv, "--model", "0.02"]) == 2
+    assert "0.02: no such file (an identification" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as stop:
+        main([*argv, "--model-arm", "0.02"])
+    assert stop.value.code == 2
+    assert "unrecognized arguments: --model-arm" in capsys.readouterr().err
+
+
+def test_cli_log_with_wrong_columns(paper, tmp_path, capsys):
+    from rbfnn.cli import main
+
+    f = tmp_path / "log.csv"
+    f.write_text("t,joint1,joint2,tau_joint1,torque2\n0,0,0,0,0\n")
+    assert main(["identify", "--robot", "paper_2dof", "--log", str(f)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0
+    assert "missing tau_joint2" in err and "not the arm's: torque2" in err

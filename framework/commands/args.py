@@ -54,11 +54,14 @@ class Parser(argparse.ArgumentParser):
 
     ``rbfnn run: error: argument --duration: ... (see rbfnn run --help)`` rather than the
     whole usage block first. Sub-command parsers are of this class too, and show their
-    options' defaults (:class:`HelpFormatter`).
+    options' defaults (:class:`HelpFormatter`). An option is matched by its whole name only:
+    with argparse's abbreviations, ``rbfnn run --model 0.02`` was read as ``--model-armature
+    0.02``, and every new option could change what an old command line meant.
     """
 
     def __init__(self, *args, **kwargs) -> None:
         kwargs.setdefault("formatter_class", HelpFormatter)
+        kwargs.setdefault("allow_abbrev", False)
         super().__init__(*args, **kwargs)
 
     def error(self, message: str):

@@ -6,14 +6,18 @@ metrics of the last period and writes ``DIR/result.npz`` (:class:`rbfnn.Result`)
 ``DIR/metrics.json`` (``{"robot", "controller", "nv", "MATE", "MAAE", "RMS",
 "MATE_by_period", "trend"}``, see :meth:`rbfnn.experiment.Experiment.metrics_doc`),
 ``DIR/run.json`` (the configuration, status and timing) and, for an RBFNN, ``DIR/weights.npz``
-(what it learned, :class:`rbfnn.Knowledge`; ``--weights`` starts another run from it).
+(what it learned, :class:`rbfnn.Knowledge`; ``--weights`` starts another run from it). With
+``--identify`` it first identifies the arm on the same plant and loop and writes
+``DIR/identified.json`` (:func:`rbfnn.experiment.identify`); ``--model FILE`` takes such a file.
 
 The work is split so that more outputs are a few lines each: :func:`add_arguments` (options),
 :func:`config_from_args`, :func:`execute` (run, save; returns a :class:`RunOutcome` with the
 experiment and result at hand, and takes a simulation ``callback``) and :func:`report`
 (printing). :func:`add_reference_arguments` and :func:`reference_changes` are the options that
 choose the arm and its reference, shared with ``rbfnn nodes`` so that the same options give the
-same reference there.
+same reference there. :func:`add_arm_arguments`, :func:`add_plant_arguments`,
+:func:`add_loop_arguments` and :func:`arm_changes` / :func:`loop_changes` are the options of
+the arm, its plant and its loop, shared with ``rbfnn identify``.
 """
 
 from __future__ import annotations
@@ -49,12 +53,18 @@ __all__ = [
     "add_arguments",
     "add_reference_arguments",
     "reference_changes",
+    "add_arm_arguments",
+    "add_plant_arguments",
+    "add_loop_arguments",
+    "arm_changes",
+    "loop_changes",
     "config_from_args",
     "execute",
     "report",
     "run",
     "RunOutcome",
     "output_dir",
+    "print_identification",
 ]
 
 
@@ -99,7 +109,13 @@ def _controller(text: str) -> str:
     return text.lower()
 
 
-def add_reference_arguments(pp, *, rate_help: str = "control rate, Hz") -> None:
+def add_reference_arguments(
+    pp,
+    *,
+    rate_help: str = "control rate, Hz",
+    what: str = "Fourier reference",
+    defaults: tuple[float, int] | None = None,
+) -> None:
     """Add the options that choose the arm and its reference to a parser or argument group.
 
     Parameters
@@ -107,28 +123,34 @@ def add_reference_arguments(pp, *, rate_help: str = "control rate, Hz") -> None:
     pp : argparse.ArgumentParser or argument group
     rate_help : str
         Help of ``--rate`` (``rbfnn nodes`` samples the reference at it rather than controls).
+    what : str
+        What ``--seed``, ``--period`` and ``--harmonics`` shape, for their help.
+    defaults : (float, int), optional
+        The period and harmonics their help names as defaults (the Fourier reference's).
 
     Notes
     -----
     ``--robot``, ``--rate``, ``--seed``, ``--period`` and ``--harmonics``; see
     :func:`reference_changes`.
     """
-    pp.add_argument("--robot", default="ur5", help="registry name (rbfnn robots), chain<N>, URDF")
-    pp.add_argument("--rate", type=positive_float, default=1000.0, help=rate_help)
-    pp.add_argument("--seed", type=int, default=0, help="seed of the Fourier reference")
     from rbfnn.trajectories.fourier import DEFAULT_HARMONICS, DEFAULT_PERIOD
 
+    period, harmonics = defaults or (DEFAULT_PERIOD, DEFAULT_HARMONICS)
+    shown = f"{period:.4g}, 2 pi" if period == DEFAULT_PERIOD else f"{period:g}"
+    pp.add_argument("--robot", default="ur5", help="registry name (rbfnn robots), chain<N>, URDF")
+    pp.add_argument("--rate", type=positive_float, default=1000.0, help=rate_help)
+    pp.add_argument("--seed", type=int, default=0, help=f"seed of the {what}")
     pp.add_argument(
         "--period",
         type=positive_float,
         default=None,
-        help=f"Fourier reference period, s (default {DEFAULT_PERIOD:.4g}, 2 pi)",
+        help=f"{what} period, s (default {shown})",
     )
     pp.add_argument(
         "--harmonics",
         type=positive_int,
         default=None,
-        help=f"Fourier reference harmonics (default {DEFAULT_HARMONICS})",
+        help=f"{what} harmonics (default {harmonics})",
     )
 
 
@@ -151,26 +173,11 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
     """The options of ``rbfnn run``."""
     from ..controllers import CONTROLLERS
     from ..defaults import DEFAULT_M
-    from ..engine.mujoco_plant import MUJOCO_INTEGRATORS
-    from ..engine.plant import ENGINES
     from ..experiment import TRAJECTORIES
-    from ..simulator import INTEGRATORS
 
     g = pp.add_argument_group("robot, rate and reference")
     add_reference_arguments(g)
-    g.add_argument(
-        "--lock",
-        type=name_list,
-        default=None,
-        help="joints to lock, comma-separated, in addition to the registered arm's own locks",
-    )
-    g.add_argument(
-        "--inertia",
-        choices=("repair", "strict"),
-        default="repair",
-        help="a link inertia slightly off physical (CAD rounding): repair it to the nearest "
-        "consistent one with a warning, or refuse the URDF",
-    )
+    add_arm_arguments(g)
     g.add_argument(
         "--trajectory",
         type=_reference,
@@ -296,6 +303,75 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
     )
     g = pp.add_argument_group("simulation")
     g.add_argument("--duration", type=positive_float, default=300.0, help="simulated s")
+    add_plant_arguments(pp, g)
+    g = pp.add_argument_group("nominal and identified model (the controllers' only)")
+    g.add_argument(
+        "--nominal-scale",
+        type=positive_float,
+        default=1.0,
+        help="MBFF/CTC nominal model: link masses and inertias times this",
+    )
+    g.add_argument(
+        "--nominal-spread",
+        type=fraction,
+        default=0.0,
+        help="MBFF/CTC nominal model: each link's mass and inertia also times a random factor "
+        "in [1 - spread, 1 + spread], spread in [0, 1)",
+    )
+    g.add_argument("--nominal-seed", type=int, default=0, help="seed of the per-link factors")
+    g.add_argument(
+        "--model",
+        metavar="FILE",
+        type=_existing_file,
+        default=None,
+        help="an identification (rbfnn identify --out FILE): its armature (each joint's whole "
+        "rotor inertia, replacing --model-armature and a profile's) and links go into the arm "
+        "the controllers and their default gains see; the plant keeps its own",
+    )
+    g.add_argument(
+        "--identify",
+        action="store_true",
+        help="identify the arm first on the same plant and loop (60 s of excitation under PD, "
+        "not counted in --duration nor kept in the result), write DIR/identified.json and "
+        "give the controllers the result as --model does",
+    )
+    add_loop_arguments(pp)
+    g = pp.add_argument_group("output")
+    g.add_argument("--out", default=None, help="output folder (default ./rbfnn-run/ROBOT-CTRL)")
+    g.add_argument(
+        "--full",
+        action="store_true",
+        help="keep every tick of result.npz in float64 (default: compact, every tick of the "
+        "first and last 20 s or two periods, at least 25 per second between them, float32)",
+    )
+    g.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def add_arm_arguments(g) -> None:
+    """``--lock`` and ``--inertia``: how the arm is loaded (:func:`arm_changes`)."""
+    g.add_argument(
+        "--lock",
+        type=name_list,
+        default=None,
+        help="joints to lock, comma-separated, in addition to the registered arm's own locks",
+    )
+    g.add_argument(
+        "--inertia",
+        choices=("repair", "strict"),
+        default="repair",
+        help="a link inertia slightly off physical (CAD rounding): repair it to the nearest "
+        "consistent one with a warning, or refuse the URDF",
+    )
+
+
+def add_plant_arguments(pp: argparse.ArgumentParser, g=None) -> None:
+    """The options of the simulated arm: its engine and integration (into the group ``g``, or
+    a new one) and what the plant has that the URDF does not (:func:`arm_changes`)."""
+    from ..engine.mujoco_plant import MUJOCO_INTEGRATORS
+    from ..engine.plant import ENGINES
+    from ..simulator import INTEGRATORS
+
+    g = pp.add_argument_group("simulation") if g is None else g
     g.add_argument("--substeps", type=positive_int, default=1, help="plant steps per tick")
     g.add_argument(
         "--integrator", choices=INTEGRATORS, default="rk4", help="plant integration scheme"
@@ -328,7 +404,7 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         default=None,
         help="MuJoCo's step, s, dividing the control period (default 1 / --rate / --substeps)",
     )
-    g = pp.add_argument_group("unknown dynamics (plant only) and nominal model")
+    g = pp.add_argument_group("unknown dynamics (plant only)")
     g.add_argument(
         "--friction",
         type=nonnegative_float_list,
@@ -344,36 +420,38 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
     g.add_argument("--payload", type=nonnegative_float, default=0.0, help="mass at the tool, kg")
     g.add_argument("--payload-offset", type=float_list, default=[0.0, 0.0, 0.0], help="x,y,z in m")
     g.add_argument(
-        "--nominal-scale",
-        type=positive_float,
-        default=1.0,
-        help="MBFF/CTC nominal model: link masses and inertias times this",
-    )
-    g.add_argument(
-        "--nominal-spread",
-        type=fraction,
-        default=0.0,
-        help="MBFF/CTC nominal model: each link's mass and inertia also times a random factor "
-        "in [1 - spread, 1 + spread], spread in [0, 1)",
-    )
-    g.add_argument("--nominal-seed", type=int, default=0, help="seed of the per-link factors")
-    g.add_argument(
         "--model-armature",
         type=nonnegative_float_list,
         default=None,
         help="rotor inertia reflected to each joint that the URDF lacks and you know (motor "
         "data sheets), kg m^2: in the plant and in the controllers' model and gains",
     )
-    add_loop_arguments(pp)
-    g = pp.add_argument_group("output")
-    g.add_argument("--out", default=None, help="output folder (default ./rbfnn-run/ROBOT-CTRL)")
-    g.add_argument(
-        "--full",
-        action="store_true",
-        help="keep every tick of result.npz in float64 (default: compact, every tick of the "
-        "first and last 20 s or two periods, at least 25 per second between them, float32)",
-    )
-    g.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def arm_changes(args: argparse.Namespace) -> dict[str, Any]:
+    """The :class:`~rbfnn.experiment.ExperimentConfig` settings of :func:`add_arm_arguments`
+    and :func:`add_plant_arguments`' options."""
+    from ..errors import ParameterError
+
+    if len(args.payload_offset) != 3:
+        raise ParameterError(
+            f"The '--payload-offset' option needs 3 numbers (x, y, z in m). Got "
+            f"{args.payload_offset} instead."
+        )
+    return {
+        "lock_joints": args.lock or None,  # '--lock ""': the arm's own locks
+        "inertia": args.inertia,
+        "substeps": args.substeps,
+        "integrator": args.integrator,
+        **plant_changes(args),
+        "viscous": _scalar_or_list(args.friction),
+        "coulomb": _scalar_or_list(args.coulomb),
+        "payload": args.payload,
+        "payload_offset": list(args.payload_offset),
+        "model_armature": None
+        if args.model_armature is None
+        else _scalar_or_list(args.model_armature),
+    }
 
 
 def add_loop_arguments(pp: argparse.ArgumentParser) -> None:
@@ -511,6 +589,11 @@ def _takes(factory: Callable[..., Any], name: str) -> bool:
         return True
 
 
+def _existing_file(text: str) -> str:
+    """argparse type of ``--model``: the absolute path of a file (run.json rebuilds from it)."""
+    return str(Path(text).resolve())
+
+
 def _existing_csv(text: str) -> str:
     """argparse type of ``--points``: the absolute path of a CSV (run.json rebuilds from it)."""
     return str(Path(text).resolve())
@@ -564,21 +647,12 @@ def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
             f"The '--duration' option must be at least one control period (1 / --rate = "
             f"{1 / args.rate:g} s). Got {args.duration:g} s instead."
         )
-    if len(args.payload_offset) != 3:
-        raise ParameterError(
-            f"The '--payload-offset' option needs 3 numbers (x, y, z in m). Got "
-            f"{args.payload_offset} instead."
-        )
     changes: dict[str, Any] = {
         **reference_changes(args),
-        "lock_joints": args.lock or None,  # '--lock ""': the arm's own locks
-        "inertia": args.inertia,
+        **arm_changes(args),
         "controller": args.controller,
         "params": params,
         "duration": args.duration,
-        "substeps": args.substeps,
-        "integrator": args.integrator,
-        **plant_changes(args),
         "trajectory": args.trajectory,
         "frame": args.frame,
         "center": args.center,
@@ -592,16 +666,11 @@ def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
         "family": args.family,
         "family_seed": args.family_seed,
         "amplitude": args.amplitude,
-        "viscous": _scalar_or_list(args.friction),
-        "coulomb": _scalar_or_list(args.coulomb),
-        "payload": args.payload,
-        "payload_offset": list(args.payload_offset),
         "nominal_scale": args.nominal_scale,
         "nominal_spread": args.nominal_spread,
         "nominal_seed": args.nominal_seed,
-        "model_armature": None
-        if args.model_armature is None
-        else _scalar_or_list(args.model_armature),
+        "model": args.model,
+        "identify": args.identify,
         **loop_changes(args),
     }
     return ExperimentConfig(**changes)
@@ -724,7 +793,14 @@ def execute(
             "sensing": None if exp.sensing is None else exp.sensing.params(),
             "actuation": None if exp.actuation is None else exp.actuation.params(),
             # The rotor inertia in the arm itself, kg m^2: --model-armature or the profile's.
-            "model_armature": [float(x) for x in exp.robot.model.armature],
+            "model_armature": [float(x) for x in exp.plant.robot.model.armature],
+            # What --model or --identify put in the controllers' arm (their file's content).
+            "identified": None
+            if exp.identified is None
+            else {
+                "file": config.model or str(out / "identified.json"),
+                **exp.identified.to_dict(),
+            },
             # What the learning guard did (rbfnn.controllers.guard), for a learning controller.
             "guard": result.meta.get("guard"),
         },
@@ -751,10 +827,13 @@ def report(outcome: RunOutcome) -> None:
     if exp.sensing is not None or exp.actuation is not None:
         links = [repr(x) for x in (exp.sensing, exp.actuation) if x is not None]
         print(f"Loop ({c.profile} profile): {', '.join(links)}; the metrics use the true state.")
-    armature = [float(x) for x in exp.robot.model.armature]
+    armature = [float(x) for x in exp.plant.robot.model.armature]
     if any(armature):  # --model-armature, or a profile's servos
         shown = f"{armature[0]:g}" if len(set(armature)) == 1 else str(armature)
-        print(f"Rotor inertia in the arm (plant and model): {shown} kg m^2 per joint.")
+        where = "plant" if exp.identified is not None else "plant and model"
+        print(f"Rotor inertia in the arm ({where}): {shown} kg m^2 per joint.")
+    if exp.identified is not None:
+        print_model(exp)
     if c.plant == "mujoco":
         print_mujoco(c, res.meta)
     window, full = exp.metrics_window(res)
@@ -812,6 +891,29 @@ def print_guard(guard: dict[str, Any] | None) -> None:
         print("  " + GuardEvent(**ev).describe() + ".")
 
 
+def print_model(exp: Experiment) -> None:
+    """The identified values the controllers' arm carries, and where they came from."""
+    ident, c = exp.identified, exp.config
+    src = ident.source
+    where = c.model if c.model is not None else "--identify"
+    origin = ", ".join(
+        [str(x) for x in (src.get("kind"), src.get("file")) if x is not None]
+        + ([f"{src['profile']} profile"] if src.get("profile") else [])
+        + ([f"{src['duration_s']:.3g} s"] if src.get("duration_s") else [])
+    )
+
+    def cells(values):
+        return ", ".join(f"{x:.3g}" for x in values)
+
+    print(
+        f"Model of the controllers: {where} ({origin}): armature [{cells(ident.armature)}] kg "
+        f"m^2 (each joint's whole rotor inertia), viscous [{cells(ident.viscous)}] N m s/rad, "
+        f"Coulomb [{cells(ident.coulomb)}] N m"
+        + (f", {len(ident.links)} links" if ident.links else "")
+        + "; the plant keeps its own."
+    )
+
+
 def print_mujoco(config: ExperimentConfig, meta: dict[str, Any]) -> None:
     """The MuJoCo plant's line: its integrator and model, and the joint limits it reached."""
     model = config.mjcf if config.mjcf is not None else "an MJCF written from the URDF"
@@ -857,13 +959,45 @@ def print_trend(metrics: dict, repeats: bool = True) -> None:
         )
 
 
+def identify_first(
+    args: argparse.Namespace, config: ExperimentConfig, exp: Experiment, out: Path
+) -> Experiment:
+    """``--identify``: identify the arm of ``exp`` (built without it) on its plant and loop,
+    print the estimates, write ``out/identified.json``, and return the experiment whose
+    controllers get them."""
+    from ..experiment import build, identify
+
+    label = False if args.quiet else f"{exp.plant.robot.name} identify"
+    found = identify(config, robot=exp.plant.robot, progress=label)
+    path = found.identification.save(out / "identified.json")
+    print_identification(found.identification, f"Identified on the run's plant and loop ({path}):")
+    return build(config, robot=exp.plant.robot, trajectory=exp.trajectory,
+                 identified=found.identification)  # fmt: skip
+
+
+def print_identification(ident: Any, title: str) -> None:
+    """An identification's per-joint table, its residual and condition, under ``title``."""
+    print(title)
+    for line in ident.table():
+        print(line)
+    src = ident.source
+    cutoff = f", filtered at {src['cutoff_hz']:.3g} Hz" if "cutoff_hz" in src else ""
+    print(
+        f"  condition number {ident.condition:.3g}; residual RMS in N m (N) per joint; "
+        f"{src.get('fitted_s', 0):.3g} s of samples fitted{cutoff}."
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     from ..experiment import build
     from ..plots import run_figures
     from . import viewer
 
-    exp = build(config_from_args(args))
+    config = config_from_args(args)
+    exp = build(config.replace(identify=False))
     out = output_dir(args, exp)  # before the run: a bad --out must not cost a simulation
+    if config.identify:  # the arm as declared, identified on the same plant and loop first
+        exp = identify_first(args, config, exp, out)
     with viewer.Session(args, exp.robot, trajectory=exp.trajectory) as viz:
         outcome = execute(args, exp, callback=viz.callback, out=out)
         report(outcome)

@@ -121,7 +121,7 @@ def concatenate(parts: list[IdentificationData]) -> IdentificationData:
         span=max(p.span for p in parts),
         noise_v=np.max([p.noise_v for p in parts], axis=0),
         noise_a=np.max([p.noise_a for p in parts], axis=0),
-        source={**first.source, "duration_s": sum(p.source.get("duration_s", 0) for p in parts)},
+        source={**first.source, "fitted_s": sum(p.source.get("fitted_s", 0) for p in parts)},
         alternate=None if any(a is None for a in alternates) else concatenate(alternates),
     )
 

@@ -106,7 +106,8 @@ class IdentificationData:
         positions' noise above the cutoff through the filter (0: exact data).
     source : dict
         Where the data came from (JSON-able): ``kind`` ("excitation", "result", "csv",
-        "states"), ``file``, ``duration_s``, ``cutoff_hz``, ``torque_delay_s``, ...
+        "states"), ``file``, ``duration_s`` (the log's), ``fitted_s`` (the seconds of it
+        kept), ``cutoff_hz``, ``torque_delay_s``, ...
     alternate : IdentificationData, optional
         The same samples through a filter of a cutoff :data:`SENSITIVITY` times lower: the fit
         adds how much the estimates move between the two to their uncertainty.
@@ -330,7 +331,7 @@ def _assemble(robot, grids, cutoff: float, dt: float, info: dict, owner: str):
         span=2.0 / cutoff,
         noise_v=noise * g1,
         noise_a=noise * g2,
-        source={**info, "duration_s": kept_s},
+        source={**info, "fitted_s": kept_s},
     )
 
 
@@ -457,7 +458,7 @@ def from_result(
         "arm": meta.get("robot", robot.name),
         "controller": (meta.get("controller") or {}).get("controller"),
         "profile": experiment.get("profile"),
-        "run_duration_s": float(result.t[-1] - result.t[0] + dt),
+        "duration_s": float(result.t[-1] - result.t[0] + dt),
         "positions": "q_meas" if result.q_meas is not None else "q",
         "torques": "tau_fb + tau_ff",
         "command_delay_ticks": d_c,
@@ -535,7 +536,7 @@ def from_csv(
     x = data[:, [col[j] for j in joints]]
     tau = data[:, [col[f"tau_{j}"] for j in joints]]
     source = {"kind": "csv", "file": str(p), "arm": robot.name,
-              "log_duration_s": float(t.max() - t.min())}  # fmt: skip
+              "duration_s": float(t.max() - t.min())}  # fmt: skip
     return from_positions(robot, data[:, col["t"]], x, tau, cutoff=cutoff,
                           torque_delay=torque_delay, source=source, owner=str(p))  # fmt: skip
 

@@ -20,6 +20,7 @@ import numpy as np
 from ..controllers.base import PDController, check_state_keys
 from ..controllers.law import pd_feedback
 from ..errors import ParameterError
+from ..parallel import one_blas_thread
 from ..validation import as_gain, check_positive_scalar
 from .regressor import COULOMB_EPS, base_parameters, joint_columns, link_regressor
 
@@ -112,6 +113,7 @@ def _unit_singular(A: np.ndarray) -> np.ndarray:
     return np.linalg.svd(A / norms, compute_uv=False)
 
 
+@one_blas_thread  # small matrices: BLAS threads only spin
 def excitation_reference(
     robot: Robot,
     *,

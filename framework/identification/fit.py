@@ -43,9 +43,11 @@ noise) are not used for that joint.
   every sample as independent would understate the uncertainty several times. Unfiltered
   data use lag 0, ``S = A^T diag(r^2) A``;
 - the method's: how far the estimate moves when the same log is filtered with a cutoff
-  :data:`~.data.SENSITIVITY` times lower (:attr:`~.data.IdentificationData.alternate`). The
-  filter is the method's one free choice; what it does to the motion and the torque (and to
-  the samples kept near reversals) is an error no residual shows.
+  :data:`~.data.SENSITIVITY` times lower (:attr:`~.data.IdentificationData.alternate`), and
+  when the speed below which samples are left out is :data:`SLOW_SENSITIVITY` times higher
+  (with the links held). The filter and that threshold are the method's free choices; what
+  they do to the motion, the torque and the samples kept near reversals is an error no
+  residual shows.
 
 **What the data do not excite** keeps its prior (0 for friction, the model's own
 ``model.armature`` for the armature) with one warning naming it:
@@ -70,6 +72,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ParameterError
+from ..parallel import one_blas_thread
 from .model import Identification, link_entries, unit_names
 from .regressor import (
     COULOMB_EPS,
@@ -92,6 +95,8 @@ __all__ = ["fit", "DEFAULT_PRIOR", "V_SLOW", "RHO_MIN", "hac_covariance", "log_c
 DEFAULT_PRIOR = 0.2
 #: A joint's samples slower than this many ``coulomb_eps`` (and their filter span) are not used.
 V_SLOW = 5.0
+#: The speed threshold is raised this many times to see what it does to the estimates.
+SLOW_SENSITIVITY = 2.0
 #: The least relative singular value of an excited column.
 RHO_MIN = 0.02
 #: An excited column's RMS is at least this many times its noise.
@@ -104,6 +109,7 @@ DATA_TOL = 1e-4
 REWEIGHT = 2
 
 
+@one_blas_thread  # small matrices: BLAS threads only spin (300 times slower on two cores)
 def fit(
     robot: Robot,
     data: IdentificationData,
@@ -202,6 +208,16 @@ def fit(
         other = np.stack([alt.value(p) for p in JOINT_PARAMETERS], axis=1)
         std = np.sqrt(std**2 + (theta - other) ** 2)
         source["cutoff_sensitivity_hz"] = data.alternate.source.get("cutoff_hz")
+    # The rows kept with the speed threshold doubled: the method's other free choice.
+    keep2 = _kept_rows(data, eps, SLOW_SENSITIVITY)
+    slower = np.array([
+        _fit_joint(cols[:, i], data.tau[:, i] - known[:, i], keep2[:, i], priors[i], data, i,
+                   lag).theta
+        for i in range(robot.nv)
+    ])  # fmt: skip
+    held = np.array([j.theta for j in joints])  # the links-held fit on the rows kept
+    moved = np.where(np.array([j.excited for j in joints]), held - slower, 0.0)
+    std = np.sqrt(std**2 + moved**2)
     if warn:
         _warn_unexcited(robot, notes, priors, data.source)
     return Identification(
@@ -223,11 +239,11 @@ def fit(
     )
 
 
-def _kept_rows(data: IdentificationData, eps: float) -> np.ndarray:
+def _kept_rows(data: IdentificationData, eps: float, factor: float = 1.0) -> np.ndarray:
     """(K, nv) bool: the samples each joint's fit uses (see the module's notes)."""
     from scipy.ndimage import binary_dilation
 
-    slow = np.abs(data.v) < np.maximum(V_SLOW * eps, 3.0 * data.noise_v)[None, :]
+    slow = np.abs(data.v) < factor * np.maximum(V_SLOW * eps, 3.0 * data.noise_v)[None, :]
     width = int(math.ceil(data.span / data.dt)) if data.span > 0 else 0
     if width:
         structure = np.ones((2 * width + 1, 1), dtype=bool)
