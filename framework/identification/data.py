@@ -16,14 +16,18 @@ does it:
 4. positions and torques pass the same zero-phase low-pass (a Butterworth of order 4 run
    forward and back, ``scipy.signal.filtfilt``), so that what it does to the torque's content
    near its cutoff it does to the motion's too; velocities and accelerations are central
-   differences of the filtered positions;
+   differences of the filtered positions. The cutoff by default (``"auto"``) is the highest,
+   from 20 Hz down to 1 Hz, at which every moving joint's acceleration noise is at most 3 % of
+   its RMS (:func:`_auto_cutoff`);
 5. the first and last ``3 / cutoff`` s of each stretch, where the filter has no data on one
    side, are dropped, and the rest is kept at a rate of about ``5 cutoff`` (the filtered
    signals have no content above the cutoff, so nothing is lost, and neighbouring samples are
    not near copies of each other).
 
-:class:`IdentificationData` is the result; it can also be built directly from exact states
-(a simulation's), with no filter.
+The same samples are also kept through a cutoff :data:`SENSITIVITY` times lower
+(:attr:`IdentificationData.alternate`), so that the fit can say what the filter does to its
+estimates. :class:`IdentificationData` is the result; it can also be built directly from
+exact states (a simulation's), with no filter.
 """
 
 from __future__ import annotations

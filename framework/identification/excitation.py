@@ -209,11 +209,11 @@ class ExcitationPD(PDController):
     ``breakaway`` N m/s while joint ``i`` sticks: its measured speed has stayed below ``v_slow``
     for ``stick`` s while the reference's is above it. Once the joint moves it holds. This is a
     breakaway test run inside the excitation: the default gains scale with the model's inertia,
-    and where the model lacks a rotor and the joint has dry friction (Kinova's wrist: the URDF's
-    7.5e-4 kg m^2 gives ``K2`` = 0.13 N m s/rad against 1 N m), no error the reference can make
-    drives it past the friction. The push is feedforward, so it leaves the loop's stability as
-    the gains make it. The torque it adds is part of the command (``tau_ff``), which is what the
-    fit uses.
+    and where the model lacks a rotor and the joint has dry friction (Kinova's wrist behind the
+    industrial loop: the URDF's 7.5e-4 kg m^2 gives ``K2`` = 0.037 N m s/rad and ``K1 K2`` =
+    0.17 N m/rad against 1 N m), no error the reference can make drives it past the friction.
+    The push is feedforward, so it leaves the loop's stability as the gains make it. The torque
+    it adds is part of the command (``tau_ff``), which is what the fit uses.
 
     Parameters
     ----------
