@@ -18,6 +18,7 @@ import numpy as np
 
 import rbfnn
 import rbfnn.experiment
+import rbfnn.identification
 import rbfnn.io
 import rbfnn.paper
 import rbfnn.published
@@ -730,6 +731,35 @@ OTHER_CASES = [
         "add the payload to the file",
         lambda: rbfnn.experiment.ExperimentConfig(
             plant="mujoco", mjcf=str(MJCF / "paper_2dof.xml"), payload=1.0
+        ),
+    ),
+    Case(
+        "identify --log paper_2dof_log_wrong_columns.csv",
+        "a log whose columns are not the arm's joints and torques",
+        "ParameterError",
+        r"the header must be t, the joints of paper_2dof .*missing joint2; not the arm's: elbow",
+        lambda: rbfnn.identification.from_csv(
+            REFERENCES / "paper_2dof_log_wrong_columns.csv", _paper()[0]
+        ),
+    ),
+    Case(
+        "--model model_negative_armature.json",
+        "an identification file with a negative armature",
+        "ParameterError",
+        r"joint 'joint1' has armature = -0.02; expected a number >= 0",
+        lambda: rbfnn.experiment.ExperimentConfig(
+            robot="paper_2dof", model=str(REFERENCES / "model_negative_armature.json")
+        ),
+    ),
+    Case(
+        "--model FILE --identify",
+        "an identification file and an identification run at once",
+        "ParameterError",
+        "'model' and 'identify' settings of ExperimentConfig both give the controllers",
+        lambda: rbfnn.experiment.ExperimentConfig(
+            robot="paper_2dof",
+            model=str(REFERENCES / "model_negative_armature.json"),
+            identify=True,
         ),
     ),
 ]
