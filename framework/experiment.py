@@ -198,7 +198,9 @@ class ExperimentConfig:
         Identification`): its values go into the arm the controllers and their default gains
         see (:meth:`~rbfnn.identification.Identification.apply`). Its armature is each joint's
         whole rotor inertia there: it replaces ``model_armature`` and a profile's declared
-        rotor, it is not added to them. The plant keeps its own truth.
+        rotor, it is not added to them. Its Coulomb friction is the dry friction the
+        controllers are told of (:attr:`rbfnn.Plant.dry_friction`). The plant keeps its own
+        truth.
     identify : bool
         Identify the arm first, on this plant and loop (:func:`identify`: an excitation of
         :data:`~rbfnn.identification.EXCITATION_DURATION` s under PD, then the fit, links held
@@ -782,6 +784,9 @@ def build(
     elif not config.identify:
         identified = None
     arm = robot if identified is None else identified.apply(robot)
+    if identified is not None:
+        # What the controllers may know of dry friction: the identified, where excited.
+        plant.known_coulomb = np.where(identified.excited["coulomb"], identified.coulomb, 0.0)
     nominal = build_nominal(config, arm)
     setup = config.replace(params=family_params(config, robot)) if config.family else config
     controller = build_controller(setup, nominal)

@@ -159,6 +159,20 @@ def test_model_file_round_trip_and_apply(paper, tmp_path):
     np.testing.assert_allclose(declared.model.armature, [0.5, 0.5])  # left as it was
 
 
+def test_controllers_know_the_identified_dry_friction_not_the_plants(paper, tmp_path):
+    """The plant's --coulomb acts unknown; a model file's Coulomb friction is what the
+    controllers are told (Controller.setup(friction=...), through Plant.dry_friction)."""
+    from rbfnn.experiment import ExperimentConfig, build
+
+    data = _exact_run(paper, np.array([0.05, 0.02]), 0.5, 1.0)
+    path = fit(paper, data).save(tmp_path / "m.json")
+    plain = build(ExperimentConfig(robot="paper_2dof", coulomb=1.0, duration=1.0))
+    assert plain.plant.dry_friction is None
+    told = build(ExperimentConfig(robot="paper_2dof", coulomb=1.0, duration=1.0, model=str(path)))
+    np.testing.assert_allclose(told.plant.dry_friction, [1.0, 1.0], rtol=1e-4)
+    np.testing.assert_allclose(told.plant.coulomb, [1.0, 1.0])  # the plant's own, acting
+
+
 @pytest.mark.parametrize(
     ("text", "match"),
     [
