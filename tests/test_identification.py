@@ -280,3 +280,24 @@ def test_cli_log_with_wrong_columns(paper, tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0
     assert "missing tau_joint2" in err and "not the arm's: torque2" in err
+
+
+def test_cli_holds_out_the_end_of_a_log(paper, tmp_path, capsys):
+    """--holdout F fits the first 1 - F of a log in time and judges the rest: on a run whose
+    rotor and friction the URDF lacks, the fit predicts the held-out torques far better."""
+    from rbfnn.cli import main
+
+    data = _exact_run(paper, np.array([0.05, 0.02]), 0.5, 1.0, duration=12.0)
+    f = tmp_path / "log.csv"
+    cols = np.column_stack([data.t, paper.angles(data.q), data.tau])
+    np.savetxt(f, cols, delimiter=",", header="t,joint1,joint2,tau_joint1,tau_joint2",
+               comments="")  # fmt: skip
+    out = tmp_path / "m.json"
+    argv = ["identify", "--robot", "paper_2dof", "--log", str(f), "--torque-delay", "0.0005"]
+    assert main([*argv, "--holdout", "0.3", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "identified from the first 70%" in text and "Held out, the last 30%" in text
+    ratio = float(text.split("predicts them ")[1].split(" times")[0])
+    assert ratio > 10
+    assert main(["identify", "--robot", "paper_2dof", "--holdout", "0.3"]) == 2
+    assert "'--holdout' option holds out the end of a log" in capsys.readouterr().err

@@ -103,6 +103,14 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         "to 20 Hz, at which the accelerations' noise is at most 3 percent of their RMS)",
     )
     g.add_argument(
+        "--holdout",
+        type=_fraction_below_half,
+        default=0.0,
+        metavar="F",
+        help="with --log: fit on the first 1 - F of the log in time, and print how well the "
+        "fit and the URDF alone predict the torques of the last F (RMS); F in [0, 0.5)",
+    )
+    g.add_argument(
         "--links",
         action="store_true",
         help="fit the links' inertial parameters too (their identifiable base set, pulled "
@@ -118,6 +126,24 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         help="the JSON file written (default ./rbfnn-identify/ROBOT.json)",
     )
     g.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def print_holdout(robot, ident, held, share: float) -> None:
+    """How the fit and the URDF alone predict the held-out torques: RMS per joint and in all."""
+    import numpy as np
+    import pinocchio as pin
+
+    data = robot.model.createData()
+    urdf = np.array([pin.rnea(robot.model, data, *x) for x in zip(held.q, held.v, held.a,
+                                                                    strict=True)])  # fmt: skip
+    rows = {"the URDF alone": held.tau - urdf,
+            "identified": held.tau - ident.torque(robot, held.q, held.v, held.a)}  # fmt: skip
+    print(f"Held out, the last {share:.0%} of the log ({held.duration:.1f} s), torque RMS (N m):")
+    for label, r in rows.items():
+        per = ", ".join(f"{x:.3g}" for x in np.sqrt(np.mean(r**2, axis=0)))
+        print(f"  {label:<15} {float(np.sqrt(np.mean(r**2))):.4g} in all ({per})")
+    ratio = np.sqrt(np.mean(rows["the URDF alone"] ** 2) / np.mean(rows["identified"] ** 2))
+    print(f"  the identification predicts them {ratio:.3g} times better than the URDF alone.")
 
 
 def _fraction_below_half(text: str) -> float:
@@ -148,13 +174,26 @@ def run(args: argparse.Namespace) -> int:
             "The '--torque-delay' option is a CSV log's (--log); the excitation knows its own "
             "command delay."
         )
+    if args.log is None and args.holdout:
+        raise ParameterError(
+            "The '--holdout' option holds out the end of a log (--log); an excitation is "
+            "judged by its standard deviations."
+        )
     robot = build_robot(config)
     default = Path("rbfnn-identify") / f"{robot.name}.json"
     out = prepare_output_file(args.out or default, "--out")
     if args.log is not None:
         data = load_log(args.log, robot, cutoff=args.cutoff, torque_delay=args.torque_delay)
+        held = None
+        if args.holdout:
+            data, held = data.split(1.0 - args.holdout)
         ident = fit(robot, data, links=args.links)
         title = f"{robot.name} ({robot.nv} joints), identified from {args.log}:"
+        if held is not None:
+            title = (
+                f"{robot.name} ({robot.nv} joints), identified from the first "
+                f"{1 - args.holdout:.0%} of {args.log} ({data.duration:.1f} s):"
+            )
     else:
         if round(args.duration * args.rate) < 2:
             raise ParameterError(
@@ -180,5 +219,7 @@ def run(args: argparse.Namespace) -> int:
         )
     if not math.isfinite(ident.condition):
         print("  (a parameter's column is empty: see the warning above)")
+    if args.log is not None and held is not None:
+        print_holdout(robot, ident, held, args.holdout)
     print(f"Wrote {ident.save(out)}")
     return 0

@@ -174,10 +174,13 @@ class IdentificationData:
             t0, t1 = self.t[rows].min(initial=np.inf), self.t[rows].max(initial=-np.inf)
             keep = (self.alternate.t >= t0) & (self.alternate.t <= t1)
             alt = self.alternate._rows(keep)
+        source = dict(self.source)
+        if "fitted_s" in source and len(self.t):  # the samples are evenly strided
+            source["fitted_s"] = source["fitted_s"] * int(np.count_nonzero(rows)) / len(self.t)
         return IdentificationData(
             self.t[rows], self.q[rows], self.v[rows], self.a[rows], self.tau[rows],
             self.segment[rows], self.dt, self.span, self.noise_v, self.noise_a,
-            dict(self.source), alt,
+            source, alt,
         )  # fmt: skip
 
 

@@ -189,6 +189,16 @@ class Identification:
         out.data = out.model.createData()
         return out
 
+    def torque(self, robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """The torque the arm needs at the states ``q`` (K, nq), ``v``, ``a`` (K, nv) by these
+        estimates: RNEA of :meth:`apply` (``robot``), plus the viscous and Coulomb friction
+        (the law they were fitted with), N m (N), shape (K, nv)."""
+        model = self.apply(robot).model
+        data = model.createData()
+        out = np.array([pin.rnea(model, data, *x) for x in zip(q, v, a, strict=True)])
+        v = np.asarray(v, dtype=float)
+        return out + self.viscous * v + self.coulomb * np.tanh(v / self.coulomb_eps)
+
     # ------------------------------------------------------------------ the file
     def to_dict(self) -> dict[str, Any]:
         """The file's content (see the module's notes)."""
