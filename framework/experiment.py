@@ -785,8 +785,10 @@ def build(
         identified = None
     arm = robot if identified is None else identified.apply(robot)
     if identified is not None:
-        # What the controllers may know of dry friction: the identified, where excited.
-        plant.known_coulomb = np.where(identified.excited["coulomb"], identified.coulomb, 0.0)
+        # What the controllers may know of dry friction: the identified, where the data tell
+        # it from none (excited, and above three of its standard deviations).
+        c, std = identified.coulomb, np.nan_to_num(identified.coulomb_std, nan=np.inf)
+        plant.known_coulomb = np.where(identified.excited["coulomb"] & (c > 3.0 * std), c, 0.0)
     nominal = build_nominal(config, arm)
     setup = config.replace(params=family_params(config, robot)) if config.family else config
     controller = build_controller(setup, nominal)
