@@ -304,8 +304,14 @@ def tables(runs: list[dict], settings: dict) -> str:
         "",
     ]
     for inv in settings["invocations"]:
-        lines.append(f"- `{inv['command']}` on {inv['date']}, {inv['machine']}: "
-                     f"{inv['runs']} runs in {inv['wall_s'] / 60:.1f} min")  # fmt: skip
+        lines.append(f"- `{inv['command']}` on {inv['date']}, {inv['machine']}, "
+                     f"{describe_code(inv.get('code'))}: {inv['runs']} runs in "
+                     f"{inv['wall_s'] / 60:.1f} min")  # fmt: skip
+    codes = list(dict.fromkeys(describe_code(r.get("code")) for r in by.values()))
+    if len(codes) > 1:
+        lines += ["", f"These runs span {len(codes)} versions of the code (above): where the "
+                  "learning guard changed between them, rows of one arm may compare runs of "
+                  "different guards. Each run's version is in the JSON (`code`)."]  # fmt: skip
     lines += [
         "",
         "### Overview",
@@ -440,6 +446,33 @@ def machine() -> str:
     return f"{os.cpu_count()} cores ({platform.machine()}, {platform.system()})"
 
 
+def code_state() -> dict:
+    """The commit of the working tree and the files of ``framework/`` and ``robots/`` that
+    differ from it (other developers may be editing them while the study runs)."""
+    import subprocess
+
+    def git(*cmd: str) -> str:
+        try:
+            out = subprocess.run(["git", *cmd], cwd=ROOT, capture_output=True, text=True)
+        except OSError:
+            return ""
+        return out.stdout.strip() if out.returncode == 0 else ""
+
+    status = git("status", "--porcelain", "--", "framework", "robots")
+    return {"commit": git("rev-parse", "--short", "HEAD") or None,
+            "dirty": [line.split(maxsplit=1)[-1] for line in status.splitlines()]}  # fmt: skip
+
+
+def describe_code(code: dict | None) -> str:
+    if not code or not code.get("commit"):
+        return "code version not recorded"
+    if code.get("dirty") is None:
+        return f"at commit {code['commit']} (uncommitted changes not recorded)"
+    if not code["dirty"]:
+        return f"at commit {code['commit']}"
+    return f"at commit {code['commit']} with uncommitted changes to {', '.join(code['dirty'])}"
+
+
 def report(data: dict, duration: float, seed: int, doc: str | None) -> str:
     settings = {**data["settings"], "duration": duration, "seed": seed}
     text = tables(data["runs"], settings)
@@ -494,6 +527,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{len(todo)} runs to do, {len(data['runs'])} in {path}.", file=sys.stderr)
     warnings.simplefilter("ignore")  # missing meshes: irrelevant here
     t0 = time.perf_counter()
+    code = code_state()
     count = 0
     progress = bar(len(todo), "unknown inertia", unit="run")
     try:
@@ -502,7 +536,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"\nBudget of {args.budget:g} min spent; stopping.", file=sys.stderr)
                 break
             progress.set_postfix_str(f"{arm} {loop} {ctrl}")
-            rec = run_one(arm, loop, ctrl, args.duration, args.seed)
+            rec = {**run_one(arm, loop, ctrl, args.duration, args.seed), "code": code}
             k = run_key(rec)
             if k in done:
                 data["runs"][done[k]] = rec
@@ -523,6 +557,7 @@ def main(argv: list[str] | None = None) -> int:
                 "runs": count,
                 "wall_s": time.perf_counter() - t0,
                 "rbfnn": rbfnn.__version__,
+                "code": code,
             })  # fmt: skip
             save(path, data)
     text = report(data, args.duration, args.seed, args.doc)
