@@ -50,12 +50,15 @@ every frequency, whatever the rate.
 So the guard (:class:`rbfnn.controllers.guard.LearningGuard`) does two things, both on what
 the controller measures and commands, never on the plant's true state:
 
-1. **It checks the loop's response.** After the first period (and once more at the first
-   rise, below) it fits each joint's rotor inertia to the positions the controller measured
-   and the torques it commanded over that period, aligned by the loop's command delay, as
+1. **It checks the loop's response.** Every :data:`GUARD_EARLY` s of the first period while
+   some joint's rotor is not yet known, at the first period's end and at the first rise
+   (below), at most :data:`GUARD_CHECKS` times, it fits each joint's rotor inertia to the
+   positions the controller measured and the torques it commanded over those ticks (at most
+   a period), aligned by the loop's command delay, as
    ``rbfnn identify --log`` does (:mod:`rbfnn.engine.response`). Where the inertia it shows
-   exceeds the model's by more than :data:`GUARD_SIGMAS` standard deviations and breaks the
-   rule above (``K2_i < K1_i (max_t M_ii + J_i)``), the controller's gains become the rules'
+   exceeds the model's by more than :data:`GUARD_SIGMAS` standard deviations and by
+   :data:`GUARD_SHARE` of the joint's own, and breaks the rule above (``K2_i < K1_i (max_t
+   M_ii + J_i)``) that the gains kept on the model, the controller's gains become the rules'
    gains of the arm it shows (:func:`default_gains` on the model with that armature; the
    learning rate keeps its ``rho``, :func:`default_gamma`). With gains a user gave, they
    stay, and the learning corner of those joints drops to ``K2_i / (2 I_i)`` instead.
@@ -129,6 +132,9 @@ __all__ = [
     "GUARD_STEP",
     "GUARD_RATE_STEPS",
     "GUARD_SIGMAS",
+    "GUARD_SHARE",
+    "GUARD_EARLY",
+    "GUARD_CHECKS",
     "learning_corner_floor",
     "peak_inertia",
 ]
@@ -349,6 +355,16 @@ GUARD_RATE_STEPS = 3
 #: A rotor inertia the loop's response shows counts where it exceeds the model's by this many
 #: of its standard deviations.
 GUARD_SIGMAS = 3.0
+#: ... and this share of the model's largest inertia on that joint: the default gains keep a
+#: factor of 2 on the joint's inertia, so a smaller rotor cannot break their rule.
+GUARD_SHARE = 0.25
+#: Seconds between the early checks of the loop's response in the first period (while some
+#: joint's rotor is not yet known): a second of a reference's motion determines a joint's
+#: inertia to a fraction of a percent where it moves.
+GUARD_EARLY = 1.0
+#: The most checks of the loop's response in a run (the early ones, the first period's end,
+#: and the first rise).
+GUARD_CHECKS = 8
 
 
 def learning_corner_floor(

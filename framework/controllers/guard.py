@@ -32,10 +32,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..defaults import (
+    GUARD_CHECKS,
+    GUARD_EARLY,
     GUARD_NOISE,
     GUARD_RANGE,
     GUARD_RATE_STEPS,
     GUARD_RISE,
+    GUARD_SHARE,
     GUARD_SIGMAS,
     GUARD_STEP,
     default_gains,
@@ -163,12 +166,24 @@ class LearningGuard:
         estimator: Estimator | None = None,
     ) -> None:
         self.ctrl = ctrl
-        self.peak = None if peak is None else np.asarray(peak, dtype=float)
+        #: The model's largest inertia per joint along the reference, and the arm's as the
+        #: response checks found it (their rotor inertia beyond the model's, ``extra``).
+        self.model_peak = None if peak is None else np.asarray(peak, dtype=float)
+        self.peak = self.model_peak
+        self.extra = np.zeros(len(floor))
         self.estimator = estimator
-        self._checks = 0  # of the loop's response (at most two: after period 0, at a rise)
-        self._retuned = False
+        self._checks = 0  # of the loop's response (at most GUARD_CHECKS)
+        self._unsure = np.ones(len(floor), dtype=bool)  # joints whose rotor no check knows
         self.period_ticks = float(period_ticks)
         self.dt = float(dt)
+        #: The tick of the next early check of the loop's response (None: none left): every
+        #: :data:`~rbfnn.defaults.GUARD_EARLY` s of the first period, while some joint's rotor
+        #: is not yet known (on a light arm a wide lattice's learning pumps a rotor 1000
+        #: times its inertia up within the first period). The engine ends a chunk there.
+        self._spacing = max(1, int(round(GUARD_EARLY / self.dt)))
+        self.early: int | None = None
+        if estimator is not None and self._spacing < period_ticks:
+            self.early = self._spacing
         self.floor = np.asarray(floor, dtype=float)
         self.names = list(names)
         nv = len(self.floor)
@@ -223,9 +238,16 @@ class LearningGuard:
         lo, stop = 0, len(e)
         while lo < stop:
             hi = min(stop, self._next - k0)
+            if self.early is not None:
+                hi = min(hi, max(self.early - k0, lo))
             if hi > lo:
                 self._take(e[lo:hi])
             lo = max(lo, hi)
+            if self.early is not None and k0 + lo >= self.early:
+                t = (k0 + stop) * self.dt
+                out.extend(self._check_response(t, 0, self.early, self._max.copy()))
+                nxt = self.early + self._spacing
+                self.early = nxt if self._unsure.any() and nxt < self._next else None
             if k0 + lo >= self._next:
                 out.extend(self._close((k0 + stop) * self.dt))
                 self._start_state = self._kept.pop(self._next, None)
@@ -260,7 +282,7 @@ class LearningGuard:
         events = []
         ctrl = self.ctrl
         if self._period == 0:
-            events += self._check_response(t)
+            events += self._check_response(t, 0, self._next, mate)
         for i in range(len(mate)):
             if self._hold[i] > 0:
                 self._hold[i] -= 1
@@ -275,8 +297,9 @@ class LearningGuard:
                 continue
             if self._stopped[i] or mate[i] <= GUARD_RISE * self._best[i] + noise[i]:
                 continue
-            if not self._retuned and self._checks < 2:
-                retuned = self._check_response(t)
+            if self._checks < GUARD_CHECKS:
+                k0 = int(round(self._period * self.period_ticks))
+                retuned = self._check_response(t, k0, self._next, mate)
                 if retuned:
                     for j in {ev.index for ev in retuned} | {i}:
                         if self._best_state[j] is not None:
@@ -286,48 +309,60 @@ class LearningGuard:
             events.append(self._act(i, t, mate[i]))
         return events
 
-    def _check_response(self, t: float) -> list[GuardEvent]:
-        """The joints' rotor inertia over the period just ended, from what the controller
+    def _check_response(self, t: float, k0: int, k1: int, mate: np.ndarray) -> list[GuardEvent]:
+        """The joints' rotor inertia over ticks ``[k0, k1)`` (whose measured MATE is ``mate``,
+        per joint), from what the controller
         measured and commanded (``estimator``); where it breaks the rule the gains were made
         by, the controller's gains are retuned to the arm it shows (see
         :mod:`rbfnn.defaults`, "The learning guard")."""
-        if self.estimator is None or self.peak is None:
+        if self.estimator is None or self.model_peak is None:
             return []
         self._checks += 1
-        k1 = self._next
-        k0 = int(round(self._period * self.period_ticks))
         est = self.estimator(k0, k1)
         if est is None:
             return []
         armature, std, excited = (np.asarray(x) for x in est)
+        # Known: excited, and to a tenth of the model's inertia (or better).
+        self._unsure &= ~(excited.astype(bool) & (std < 0.1 * self.model_peak))
         ctrl = self.ctrl
         robot = ctrl.robot_
         extra = armature - np.asarray(robot.model.armature, dtype=float)
-        sure = excited.astype(bool) & (extra > GUARD_SIGMAS * std) & (extra > 0)
-        extra = np.where(sure, extra, 0.0)
+        # A rotor that matters: clear of its uncertainty, and a share of the joint's inertia
+        # (the default gains keep a factor of 2 on it; a sampled run's fit has a small bias).
+        sure = (
+            excited.astype(bool)
+            & (extra > GUARD_SIGMAS * std)
+            & (extra > GUARD_SHARE * self.model_peak)
+        )
+        # A joint an earlier check found keeps its estimate where this one is less sure.
+        extra = np.where(sure, extra, self.extra)
+        sure |= self.extra > 0
         # The learning error e1' + K1 e1 stays in phase with the learned torque while
         # K1 <= K2 / I (the module notes of rbfnn.defaults): broken where I is past it.
-        broken = sure & (ctrl.K2_ < ctrl.K1_ * (self.peak + extra))
+        inertia = self.model_peak + extra
+        # Broken by the rotor: gains that kept the rule on the model (a user's gains that
+        # break it on the model itself, the paper's on its arm among them, are the user's).
+        kept = ctrl.K2_ >= ctrl.K1_ * self.model_peak
+        broken = sure & kept & (ctrl.K2_ < ctrl.K1_ * inertia)
         if not broken.any():
             return []
         traj, dt = ctrl.trajectory_, self.dt
         from rbfnn.robots import with_armature
 
         model = with_armature(robot, extra)
+        self.extra = extra
         if _is_auto(ctrl.K1) and _is_auto(ctrl.K2):
             K1, K2 = default_gains(model, traj, dt, lag=ctrl.lag_)
         else:  # the user's gains stay; the learning corner keeps the phase (K1 <= K2 / I)
             K1 = ctrl.K1_
             K2 = ctrl.K2_
-        corner = np.where(broken, np.minimum(K1, 0.5 * K2 / (self.peak + extra)), K1)
+        corner = np.where(broken, np.minimum(K1, 0.5 * K2 / inertia), K1)
         ctrl.retune(K1, K2, model)
         ctrl.lam_[:] = corner
         ctrl.guarded_ = bool((corner < ctrl.K1_).any())
-        self._retuned = True
-        self.peak = self.peak + extra
+        self.peak = inertia
         self.floor = np.minimum(learning_corner_floor(model, traj, ctrl.K2_), ctrl.lam_)
-        last = self.by_period_[-1]
-        before = np.where(np.isfinite(self._best), self._best, last)
+        before = np.where(np.isfinite(self._best), self._best, mate)
         # The error's level moves with the gains: every joint's best starts again.
         self._best[:] = np.inf
         self._hold[:] = 1
@@ -335,7 +370,7 @@ class LearningGuard:
         for i in np.flatnonzero(broken):
             ev = GuardEvent(
                 t=float(t), joint=self.names[i], index=int(i), action="retune",
-                mate=float(last[i]), best=float(before[i]),
+                mate=float(mate[i]), best=float(before[i]),
                 period=self._period, corner=float(ctrl.lam_[i]),
                 scale=float(ctrl.learn_scale_[i]), armature=float(armature[i]),
                 gain=float(ctrl.K2_[i]),

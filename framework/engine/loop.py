@@ -117,9 +117,9 @@ def execute(run: RunSetup) -> list[Result]:
     with np.errstate(all="ignore"), plant.quiet(), suppress(KeyboardInterrupt):
         # divergence is detected per chunk below, not by warnings
         chunk = chunk_for(run.ctrls, run.chunk)
-        for base in range(0, n_ticks, chunk):
+        # A guard's early check of the loop's response ends a chunk, so that it acts there.
+        for base, stop in _chunks(n_ticks, chunk, guards):
             chunk_ran = False  # first, so that an interrupt in the precompute counts no tick
-            stop = min(n_ticks, base + chunk)
             tp = time.perf_counter()
             t, refs, QD, VD = rec.reference(robot, run.trajectories, base, stop, dt)
             rows = kernel.features(t, refs)
@@ -207,6 +207,19 @@ def execute(run: RunSetup) -> list[Result]:
     if diverged and run.on_divergence == "raise":
         raise SimulationDiverged(diverged[0].message, held)
     return results
+
+
+def _chunks(n: int, chunk: int, guards: list[LearningGuard | None]):
+    """``(base, stop)`` of each chunk of ``n`` ticks: ``chunk`` ticks, ended early at a guard's
+    next early check (read as each chunk starts: a check schedules the next)."""
+    base = 0
+    while base < n:
+        stop = min(n, base + chunk)
+        for g in guards:
+            if g is not None and g.early is not None and base < g.early < stop:
+                stop = g.early
+        yield base, stop
+        base = stop
 
 
 def _measured_errors(rec: Recorder, sense, QR, lo: int, hi: int, error, model) -> np.ndarray:
