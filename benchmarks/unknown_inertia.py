@@ -27,10 +27,12 @@ on arms of more than 4 joints: such a run is recorded as "n/a (lattice too large
 failure.
 
 The results go to ``--json`` after every run, and a run already there (same arm, loop,
-controller, duration and seed) is not run again: the study is resumable, and a later call with
-other arms or controllers adds to the same file. ``--doc`` rewrites the tables of the page
-(between its ``<!-- tables -->`` markers) from everything in the file; ``--from-json`` does only
-that. ``--budget`` stops starting new runs after that many minutes of wall time.
+controller, duration and seed) is not run again unless ``--redo`` is given: the study is
+resumable, and a later call with other arms or controllers adds to the same file. Each run
+records the commit it ran at and the files of ``framework/`` and ``robots/`` that differed.
+``--doc`` rewrites the tables of the page (between its ``<!-- tables -->`` markers) from
+everything in the file; ``--from-json`` does only that. ``--budget`` stops starting new runs
+after that many minutes of wall time.
 """
 
 from __future__ import annotations
@@ -500,6 +502,9 @@ def main(argv: list[str] | None = None) -> int:
                    "(default: docs/unknown_inertia.json)")  # fmt: skip
     p.add_argument("--budget", type=float, default=None, metavar="MIN",
                    help="start no new run after this many minutes of wall time")  # fmt: skip
+    p.add_argument("--redo", action="store_true",
+                   help="run the selected runs again even where the JSON has them (after a "
+                   "change of the code), replacing them")  # fmt: skip
     add_page_options(p, from_json=True)
     args = p.parse_args(argv)
     if args.jobs not in (None, 1):
@@ -520,7 +525,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def pending(a: str, k: str, c: str) -> bool:  # not yet run, or an error to try again
         i = done.get(key_of(a, k, c, args.duration, args.seed))
-        return i is None or data["runs"][i]["status"] == "error"
+        return args.redo or i is None or data["runs"][i]["status"] == "error"
 
     todo = [(a, k, c) for a in arms for k in LOOP_KEYS if k in args.loops
             for c, _ in CONTROLLERS if c in args.controllers and pending(a, k, c)]  # fmt: skip
