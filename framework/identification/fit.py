@@ -205,18 +205,23 @@ def fit(
         # The same samples through a lower cutoff: how far the filter alone moves each
         # estimate is part of its uncertainty.
         alt = fit(robot, data.alternate, links=links, coulomb_eps=eps, prior=prior, warn=False)
-        other = np.stack([alt.value(p) for p in JOINT_PARAMETERS], axis=1)
+        # Where the lower cutoff leaves a parameter undetermined (a short log), it says
+        # nothing of the filter's effect: the estimate stands for it.
+        other = np.stack([np.where(alt.excited[p], alt.value(p), theta[:, j])
+                          for j, p in enumerate(JOINT_PARAMETERS)], axis=1)  # fmt: skip
         std = np.sqrt(std**2 + (theta - other) ** 2)
         source["cutoff_sensitivity_hz"] = data.alternate.source.get("cutoff_hz")
     # The rows kept with the speed threshold doubled: the method's other free choice.
     keep2 = _kept_rows(data, eps, SLOW_SENSITIVITY)
-    slower = np.array([
+    slow = [
         _fit_joint(cols[:, i], data.tau[:, i] - known[:, i], keep2[:, i], priors[i], data, i,
-                   lag).theta
+                   lag)
         for i in range(robot.nv)
-    ])  # fmt: skip
+    ]  # fmt: skip
+    slower = np.array([j.theta for j in slow])
     held = np.array([j.theta for j in joints])  # the links-held fit on the rows kept
-    moved = np.where(np.array([j.excited for j in joints]), held - slower, 0.0)
+    both = np.array([j.excited for j in joints]) & np.array([j.excited for j in slow])
+    moved = np.where(both, held - slower, 0.0)
     std = np.sqrt(std**2 + moved**2)
     if warn:
         _warn_unexcited(robot, notes, priors, data.source)
