@@ -173,7 +173,9 @@ def test_the_registry_and_sweeps_take_the_old_names_and_list_the_new():
     assert "weights0" not in names and "weights" not in names
     with pytest.warns(DeprecationWarning, match="'weights0' parameter of RBFNN"):
         rbfnn.make_controller("rbfnn-o", weights0=0.0)
-    with pytest.raises(rbfnn.ParameterError, match=r"'foo'; its parameters are K1, .*start_from\."):
+    with pytest.raises(
+        rbfnn.ParameterError, match=r"'foo'; its parameters are K1, .*start_from, guard\."
+    ):
         rbfnn.make_controller("rbfnn-o", foo=1)
     with pytest.warns(DeprecationWarning, match="'weights0' parameter of RBFNN"):
         spec_from_dict(
