@@ -6,9 +6,10 @@ carry), the feedback's answer to the learned torque lags by more than 90 degrees
 reference's higher harmonics, and the learning pumps the error up instead of down
 (:mod:`rbfnn.defaults`, "The learning guard"). :class:`LearningGuard`
 
-1. checks, after the first period, the joints' rotor inertia that the loop's response shows
-   (an ``estimator`` the engine gives it, :mod:`rbfnn.engine.response`), and where it breaks
-   the rule the gains were made by, retunes the controller's gains to that arm
+1. checks, every second of the first period and at its end, the joints' rotor inertia that the
+   loop's response shows (an ``estimator`` the engine gives it, :mod:`rbfnn.engine.response`),
+   and where it breaks the rule the gains were made by, retunes the controller's gains to that
+   arm
    (:meth:`~rbfnn.controllers.base.PDController.retune`);
 2. watches each joint's error period by period, as the controller measures it, and when a
    joint's error rises clearly above its best period, restores what the controller learned on

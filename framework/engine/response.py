@@ -1,6 +1,6 @@
 """The loop's actual response: each joint's rotor inertia from what a run measured and commanded.
 
-The learning guard (:mod:`rbfnn.controllers.guard`) asks, after the first period and at a rise
+The learning guard (:mod:`rbfnn.controllers.guard`) asks, within the first period and at a rise
 of the error, how much inertia each joint really moves. The answer comes from the same fit as
 ``rbfnn identify --log`` (:func:`rbfnn.identification.fit`, links held at the model's values):
 the positions the controller measured over those ticks, zero-phase filtered into velocities
