@@ -70,15 +70,15 @@ the controller measures and commands, never on the plant's true state:
    real part above stays positive for a true inertia up to :data:`GUARD_RANGE` (100) times the
    model's on that joint. Past the floor it divides the joint's corner and learning rate by
    :data:`GUARD_STEP`, at most :data:`GUARD_RATE_STEPS` times, and then, the last resort,
-   drops what that joint learned (its feedback alone, as PD's) and stops its learning.
+   stops that joint's learning where its best period left it.
 
 The guarantee: with a true inertia up to :data:`GUARD_RANGE` times the model's on any joint,
 the learning error stays in phase with the learned torque once the guard has acted (by the
 gains of 1., or the corner of 2.), and no joint's error stays above ``GUARD_RISE`` times its
 best period for longer than the periods the guard needs to act; past every step of the
-ladder, a joint is left on its feedback alone. On the ideal loop with the model's inertia the
-response shows no rotor to speak of and the error never rises so: the guard never acts, and
-every table of an ideal run is what the paper's law gives.
+ladder, a joint keeps the learning its best period started from. On the ideal loop with the
+model's inertia the response shows no rotor to speak of and the error never rises so: the
+guard never acts, and every table of an ideal run is what the paper's law gives.
 """
 
 from __future__ import annotations
@@ -341,7 +341,7 @@ LAG_STEPS = 30
 
 #: The learning guard acts on a joint whose period's measured MATE exceeds this many times its
 #: best period's (plus the noise allowance :data:`GUARD_NOISE`).
-GUARD_RISE = 1.5
+GUARD_RISE = 2.0
 #: ... and this many times the RMS of the measured error's tick-to-tick change over the period:
 #: an encoder's quantization and a sensor's noise, which no learning removes.
 GUARD_NOISE = 3.0

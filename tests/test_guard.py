@@ -59,9 +59,9 @@ def test_the_guard_acts_on_a_rise_and_climbs_its_ladder():
     assert ctrl.lam_[1] == 8.0 and ctrl.guarded_
     assert events[1].scale == pytest.approx(1 / GUARD_STEP)
     assert events[0].best == pytest.approx(0.3, rel=0.05)
-    # Each action but the last restores the state the best period started from (period 3,
-    # whose state counted 3); the last drops what was learned (the state before the run).
-    assert [r[0] for r in ctrl.restored] == [3.0] * (len(events) - 1) + [0.0]
+    # Each action restores the state the best period started from (period 3, whose state
+    # counted 3); the last one then stops the joint's learning there.
+    assert [r[0] for r in ctrl.restored] == [3.0] * len(events)
     assert "restored its best period's learning" in events[0].describe()
 
 

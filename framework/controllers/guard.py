@@ -16,7 +16,8 @@ reference's higher harmonics, and the learning pumps the error up instead of dow
    that joint to the state that best period started from and makes that joint's learning
    safer: its learning corner ``lambda`` (the learning error is ``e1' + lambda e1``) to the
    floor of :func:`~rbfnn.defaults.learning_corner_floor`; then lower corners and rates by
-   :data:`~rbfnn.defaults.GUARD_STEP`; and as the last resort it drops that joint's learning.
+   :data:`~rbfnn.defaults.GUARD_STEP`; and as the last resort it stops that joint's learning
+   where its best period left it.
 
 The guard is fed blocks of measured position errors (:meth:`LearningGuard.observe`), off the
 tick path: the simulation engine feeds it at the end of each chunk of ticks, and a wall-clock
@@ -74,10 +75,9 @@ class GuardEvent:
     action : str
         ``"retune"`` (the loop's response showed more rotor inertia than the gains were made
         for, and the gains were retuned to it), ``"corner"`` (the learning corner was
-        lowered), ``"rate"`` (past the corner's floor:
-        the corner and the learning rate were lowered) or ``"stop"`` (what the joint learned
-        was dropped and its learning stopped); the first two first restore the joint's learned
-        state to its best period's.
+        lowered), ``"rate"`` (past the corner's floor: the corner and the learning rate were
+        lowered) or ``"stop"`` (its learning stopped); the last three first restore the
+        joint's learned state to the one its best period started from.
     mate : float
         The measured MATE of the period that rose, rad (m).
     best : float
@@ -122,12 +122,12 @@ class GuardEvent:
             "corner": f"learning corner lowered to {self.corner:.3g} 1/s",
             "rate": f"learning corner lowered to {self.corner:.3g} 1/s and learning rate to "
             f"{self.scale:.3g} of its own",
-            "stop": "dropped what it learned and stopped learning on this joint",
+            "stop": "stopped learning on this joint",
         }[self.action]
         return (
             f"t = {self.t:.1f} s, {self.joint}: period {self.period + 1}'s measured MATE "
             f"{self.mate:.3g} rose above {GUARD_RISE:g} times its best {self.best:.3g}; "
-            + ("" if self.action == "stop" else "restored its best period's learning, ")
+            + "restored its best period's learning, "
             + what
         )
 
@@ -383,8 +383,7 @@ class LearningGuard:
     def _act(self, i: int, t: float, mate: float) -> GuardEvent:
         ctrl = self.ctrl
         state = self._best_state[i]
-        last = self._rate_steps[i] >= GUARD_RATE_STEPS and lam_at_floor(ctrl.lam_[i], self.floor[i])
-        if state is not None and not last:
+        if state is not None:
             ctrl.restore_learning(state, [i])
         lam = ctrl.lam_
         if not lam_at_floor(lam[i], self.floor[i]):
@@ -400,9 +399,8 @@ class LearningGuard:
             self._rate_steps[i] += 1
             action = "rate"
         else:
-            # The last resort: what it learned on this joint is dropped (its feedback alone,
-            # as PD's), and it learns no more.
-            ctrl.restore_learning(self._initial, [i])
+            # The last resort: the joint keeps what its best period started from, and learns
+            # no more.
             ctrl.learn_scale_[i] = 0.0
             self._stopped[i] = True
             action = "stop"
