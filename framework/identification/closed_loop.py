@@ -46,6 +46,9 @@ __all__ = ["PROBE_SCALE", "Excitation", "run_excitation", "check_within_limits",
 
 #: The probe's excursion, as a fraction of the excitation's.
 PROBE_SCALE = 0.5
+#: A main run that left the arm's limits runs again at this fraction of its excursion, at
+#: most ``MAIN_TRIES`` runs in all.
+MAIN_SHRINK, MAIN_TRIES = 0.8, 3
 
 
 @dataclass
@@ -175,7 +178,8 @@ def run_excitation(
     Raises
     ------
     rbfnn.errors.ParameterError
-        A stage that diverged, or left the arm's position limits.
+        A stage that diverged, or left the arm's position limits (the main run: at each of
+        its ``MAIN_TRIES`` excursions).
     """
     from rbfnn.robots import with_armature
 
@@ -213,8 +217,18 @@ def run_excitation(
         prior,
     )
     model = with_armature(robot, low - prior) if np.any(low > prior) else robot
-    r2, g2 = stage(model, trajectory, (n_ticks - probe_ticks) * control_dt,
-                   q0=r1.q[-1], v0=r1.v[-1], label="main")  # fmt: skip
+    # The main run at full amplitude; where its tracking error carries a joint past its
+    # limits (soft gains behind a slow chain), again at MAIN_SHRINK of it, a few times.
+    main = trajectory
+    for attempt in range(MAIN_TRIES):
+        try:
+            r2, g2 = stage(model, main, (n_ticks - probe_ticks) * control_dt,
+                           q0=r1.q[-1], v0=r1.v[-1], label="main")  # fmt: skip
+            break
+        except ParameterError:
+            if attempt == MAIN_TRIES - 1:
+                raise
+            main = main.scaled(MAIN_SHRINK, about="start")
     # One filter for both stages: the main run's (its "auto" cutoff judges the full motion).
     d2 = from_result(r2, robot, cutoff=cutoff)
     d1 = from_result(r1, robot, cutoff=d2.source["cutoff_hz"])
@@ -223,6 +237,7 @@ def run_excitation(
     data.source["stages"] = [
         {"name": "probe", "duration_s": T1, "scale": PROBE_SCALE},
         {"name": "main", "duration_s": (n_ticks - probe_ticks) * control_dt,
-         "model_armature": model.model.armature.tolist()},
+         "model_armature": model.model.armature.tolist(),
+         "scale": MAIN_SHRINK**attempt},
     ]  # fmt: skip
     return Excitation([r1, r2], data, [robot, model], [g1, g2])
