@@ -46,8 +46,8 @@ __all__ = ["PROBE_SCALE", "Excitation", "run_excitation", "check_within_limits",
 
 #: The probe's excursion, as a fraction of the excitation's.
 PROBE_SCALE = 0.5
-#: A main run that left the arm's limits runs again at this fraction of its excursion, at
-#: most ``MAIN_TRIES`` runs in all.
+#: A main run that left the arm's limits runs again at this fraction of its excursion (a
+#: probe at its square), at most ``MAIN_TRIES`` runs in all.
 MAIN_SHRINK, MAIN_TRIES = 0.8, 3
 
 
@@ -204,9 +204,19 @@ def run_excitation(
         res, gains = stage(robot, trajectory, duration, label="excitation")
         return Excitation([res], from_result(res, robot, cutoff=cutoff), [robot], [gains])
     T1 = probe_ticks * control_dt
-    probe = trajectory.scaled(PROBE_SCALE, about="start")
-    # One tick past the period, so that the main run starts from the state at its end.
-    r1, g1 = stage(robot, probe, T1 + control_dt, label="probe")
+    # The probe at PROBE_SCALE of the excursion; where the model's gains are too soft for the
+    # arm's rotor to keep even that within the limits, again at MAIN_SHRINK**2 of it. One tick
+    # past the period, so that the main run starts from the state at its end.
+    scale = PROBE_SCALE
+    for attempt in range(MAIN_TRIES):
+        try:
+            probe = trajectory.scaled(scale, about="start")
+            r1, g1 = stage(robot, probe, T1 + control_dt, label="probe")
+            break
+        except ParameterError:
+            if attempt == MAIN_TRIES - 1:
+                raise
+            scale *= MAIN_SHRINK**2
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the probe's fit is only for the gains
         i1 = fit(robot, from_result(r1, robot, cutoff=cutoff), warn=False)
@@ -235,7 +245,7 @@ def run_excitation(
     _shift(d2, T1)
     data = concatenate([d1, d2])
     data.source["stages"] = [
-        {"name": "probe", "duration_s": T1, "scale": PROBE_SCALE},
+        {"name": "probe", "duration_s": T1, "scale": scale},
         {"name": "main", "duration_s": (n_ticks - probe_ticks) * control_dt,
          "model_armature": model.model.armature.tolist(),
          "scale": MAIN_SHRINK**attempt},
