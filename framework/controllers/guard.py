@@ -182,6 +182,9 @@ class LearningGuard:
         #: is not yet known (on a light arm a wide lattice's learning pumps a rotor 1000
         #: times its inertia up within the first period). The engine ends a chunk there.
         self._spacing = max(1, int(round(GUARD_EARLY / self.dt)))
+        #: The run's tick count, where the engine knows it: a check at its end has no tick
+        #: left to act on, and is not made.
+        self.end: float = np.inf
         self.early: int | None = None
         if estimator is not None and self._spacing < period_ticks:
             self.early = self._spacing
@@ -244,6 +247,8 @@ class LearningGuard:
             if hi > lo:
                 self._take(e[lo:hi])
             lo = max(lo, hi)
+            if self.early is not None and self.early >= self.end:
+                self.early = None  # no tick left to act on
             if self.early is not None and k0 + lo >= self.early:
                 t = (k0 + stop) * self.dt
                 out.extend(self._check_response(t, 0, self.early, self._max.copy()))
@@ -282,7 +287,7 @@ class LearningGuard:
         self.by_period_.append(mate)
         events = []
         ctrl = self.ctrl
-        if self._period == 0:
+        if self._period == 0 and self._next < self.end:  # with ticks left to act on
             events += self._check_response(t, 0, self._next, mate)
         for i in range(len(mate)):
             if self._hold[i] > 0:

@@ -99,6 +99,9 @@ def execute(run: RunSetup) -> list[Result]:
         for b, (c, tr) in enumerate(zip(run.ctrls, run.trajectories, strict=True))
     ]
     watched = any(g is not None for g in guards)
+    for g in guards:
+        if g is not None:
+            g.end = n_ticks
     guard_at = _next_due(guards)
     advance = plant.hold(run.integrator, dt, run.substeps, q, v)
     callback, cb_every = run.callback, run.callback_every
