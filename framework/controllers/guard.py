@@ -165,6 +165,7 @@ class LearningGuard:
         *,
         peak: np.ndarray | None = None,
         estimator: Estimator | None = None,
+        end: float = np.inf,
     ) -> None:
         self.ctrl = ctrl
         #: The model's largest inertia per joint along the reference, and the arm's as the
@@ -182,9 +183,9 @@ class LearningGuard:
         #: is not yet known (on a light arm a wide lattice's learning pumps a rotor 1000
         #: times its inertia up within the first period). The engine ends a chunk there.
         self._spacing = max(1, int(round(GUARD_EARLY / self.dt)))
-        #: The run's tick count, where the engine knows it: a check at its end has no tick
-        #: left to act on, and is not made.
-        self.end: float = np.inf
+        #: The run's tick count, where it is known: a check at its end has no tick left to act
+        #: on, and is not made.
+        self.end = end
         self.early: int | None = None
         if estimator is not None and self._spacing < period_ticks:
             self.early = self._spacing
@@ -442,7 +443,12 @@ def lam_at_floor(lam: float, floor: float) -> bool:
 
 
 def make_guard(
-    ctrl: Any, trajectory: Any, dt: float, estimator: Estimator | None = None
+    ctrl: Any,
+    trajectory: Any,
+    dt: float,
+    estimator: Estimator | None = None,
+    *,
+    end: float = np.inf,
 ) -> LearningGuard | None:
     """The guard of a set-up controller, or None where it has none: a controller that does not
     learn, or one whose ``guard`` parameter is False.
@@ -459,6 +465,8 @@ def make_guard(
         ``estimator(k0, k1) -> (armature, std, excited)`` (nv,) each: the joints' rotor inertia
         from what the run measured and commanded over ticks ``[k0, k1)`` (the engine's, by
         :func:`rbfnn.identification.fit`); None: the guard does not check the loop's response.
+    end : float
+        The run's tick count (no check is made at its end).
     """
     if not getattr(ctrl, "learns", False) or not getattr(ctrl, "guard", True):
         return None
@@ -468,4 +476,5 @@ def make_guard(
     floor = np.minimum(floor, ctrl.lam_)
     names = [robot.velocity_joint(i) for i in range(robot.nv)]
     peak = peak_inertia(robot, trajectory)
-    return LearningGuard(ctrl, span / dt, dt, floor, names, peak=peak, estimator=estimator)
+    return LearningGuard(ctrl, span / dt, dt, floor, names, peak=peak, estimator=estimator,
+                         end=end)  # fmt: skip

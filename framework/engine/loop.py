@@ -95,13 +95,10 @@ def execute(run: RunSetup) -> list[Result]:
     kernel = batch_kernel(run.ctrls) if batched else OneRun(run.ctrls[0])
     step, check, states = kernel.step, kernel.check, kernel.states
     guards = [
-        make_guard(c, tr, dt, _estimator(run, rec, b, sense is not None))
+        make_guard(c, tr, dt, _estimator(run, rec, b, sense is not None), end=n_ticks)
         for b, (c, tr) in enumerate(zip(run.ctrls, run.trajectories, strict=True))
     ]
     watched = any(g is not None for g in guards)
-    for g in guards:
-        if g is not None:
-            g.end = n_ticks
     guard_at = _next_due(guards)
     advance = plant.hold(run.integrator, dt, run.substeps, q, v)
     callback, cb_every = run.callback, run.callback_every
