@@ -24,7 +24,9 @@ composite error obeys ``M(q) e2' = -K2 e2 + (model - ff)``:
   ``(Gamma_i / K2_i)`` times the eigenvalues of the period-averaged ``S S^T``;
   :func:`default_gamma` makes ``Gamma`` proportional to ``K2`` so that every joint learns at
   the same rate, whatever its inertia, and scales it with ``m / trace(mean S S^T)`` so that every
-  node learns at the same rate, whatever the node count;
+  node learns at the same rate, whatever the node count; behind a loop's delays and velocity
+  estimate, :func:`learning_step` lowers it where the learned torque, fed back through the
+  arm, would ring (a wide lattice);
 - the node count follows from the capacity check: ``m="auto"`` takes the fewest nodes, with
   their width, whose predicted floor is below a target (:func:`auto_nodes`,
   :mod:`rbfnn.capacity`);
@@ -118,6 +120,7 @@ __all__ = [
     "slowest_mode",
     "feature_energy",
     "default_rate",
+    "learning_step",
     "NODE_RATE",
     "default_w0",
     "default_sigma",
@@ -615,7 +618,9 @@ def default_gamma(
     and grows. With ``dt``, the default ``rho`` is capped at ``STEP_SHARE / (dt max_t |S|^2)``,
     a quarter of that edge. K-means nodes at their width have ``|S|^2`` near 1.5 (the cap is
     300 1/s at 1 kHz and never binds); a wide lattice does not: the 4-joint chain's 531,441
-    nodes at width 3.4 have ``|S|^2`` = 1.3e4, where ``rho = 2`` diverged in 55 ticks.
+    nodes at width 3.4 have ``|S|^2`` = 1.3e4, where ``rho = 2`` diverged in 55 ticks. That
+    edge is the ideal loop's; behind delays the controller (:class:`rbfnn.controllers.RBFNN`)
+    lowers the rule's rate further by :func:`learning_step`.
 
     A rate normalized by the fastest mode, ``lambda_max(R)``, instead of the mean one slowed
     wide, overlapping node sets a hundredfold (the 2-joint chain's 729-node lattice at width 2,
@@ -647,6 +652,90 @@ def default_gamma(
     else:
         rho = DEFAULT_RATE
     return rho * np.asarray(K2, dtype=float)
+
+
+#: The factor on the learning step at which the loop behind a lag must still be stable
+#: (:func:`learning_step`), the gain margin of :func:`default_gains`.
+LEARNING_MARGIN = 2.0
+
+
+def learning_step(
+    robot: Robot,
+    trajectory: PeriodicTrajectory,
+    K1: np.ndarray,
+    K2: np.ndarray,
+    dt: float,
+    lag: LoopLag | None,
+    step: float,
+    *,
+    samples: int = 64,
+    margin: float = LEARNING_MARGIN,
+) -> float:
+    """The largest learning step ``g = rho dt max_t |S|^2``, at most ``step``, that the loop
+    behind ``lag`` keeps stable.
+
+    The sampled law's bound of :func:`default_gamma` (``g`` at most :data:`STEP_SHARE`) holds
+    where the controller sees its error at once. Behind a delay or a differenced velocity the
+    learned torque, fed back through the arm, answers late: with ``u`` the network's output,
+    ``u_{k+1} = u_k + g K2 e2_k`` closes a second loop around the feedback, and where ``g``
+    is large against the feedback's own rate (a wide lattice, whose ``|S|^2`` is in the
+    hundreds) a tick of delay makes it ring and grow. The 3-joint finger's 19,683-node lattice
+    at ``g`` = 0.5 diverged within 5 s behind the industrial profile's tick and differenced
+    velocity, and holds at ``g`` = 0.125.
+
+    The check steps that loop, linearized at each sample of the reference
+    (:func:`rbfnn.sampled_loop.loop_matrix` with ``learning=g``); while it is unstable at
+    ``g`` or ``margin * g`` somewhere, ``g`` is lowered by a fifth (at most :data:`LAG_STEPS`
+    times). The ideal loop (no ``lag``) keeps ``step``; so does a loop whose feedback alone is
+    already unstable there, which no learning rate mends. K-means nodes, whose ``|S|^2`` is
+    near 1.5, have ``g`` = 0.003 at 1 kHz and keep it on every loop checked.
+
+    Parameters
+    ----------
+    robot : Robot
+        The controller's model.
+    trajectory : PeriodicTrajectory
+    K1 : numpy.ndarray, shape (nv,)
+        1/s.
+    K2 : numpy.ndarray, shape (nv,)
+        N m s/rad.
+    dt : float
+        Control period, s.
+    lag : rbfnn.sampled_loop.LoopLag or None
+    step : float
+        The step before the check, ``rho dt max_t |S|^2``.
+    samples : int
+        Points per period.
+    margin : float
+        The factor on ``g`` at which the loop must still be stable.
+
+    Returns
+    -------
+    float
+    """
+    if lag is None or lag.ideal or step <= 0:
+        return step
+    Ms = _inertias(robot, trajectory, samples)
+    H = _symmetric_stiffness(robot, trajectory, samples)
+    holds = [zoh_step(M, h, dt) for M, h in zip(Ms, H, strict=True)]
+
+    def radius(g: float) -> float:
+        worst = 0.0
+        for M, h, hold in zip(Ms, H, holds, strict=True):
+            worst = max(worst, spectral_radius(loop_matrix(M, h, K1, K2, dt, lag, hold=hold,
+                                                           learning=g)))  # fmt: skip
+            if worst >= 1.0:
+                break
+        return worst
+
+    if radius(0.0) >= 1.0:
+        return step
+    g = step
+    for _ in range(LAG_STEPS):
+        if radius(g) < 1.0 and radius(margin * g) < 1.0:
+            return g
+        g *= 0.8
+    return g
 
 
 def default_w0(

@@ -107,6 +107,7 @@ def loop_matrix(
     lag: LoopLag,
     *,
     hold: tuple[np.ndarray, np.ndarray] | None = None,
+    learning: float = 0.0,
 ) -> np.ndarray:
     """One tick of the linearized loop ``tau = K2 (e' + K1 e)`` behind ``lag``.
 
@@ -133,16 +134,22 @@ def loop_matrix(
     lag : LoopLag
     hold : (numpy.ndarray, numpy.ndarray), optional
         :func:`zoh_step` of ``M`` and ``H`` at ``dt``, when already computed.
+    learning : float
+        With ``g > 0``, a learned torque ``u`` joins the command, ``c_k = -K2 (w_k + K1 y_k) +
+        u_k``, and learns from the feedback it sees, ``u_{k+1} = u_k + g K2 e2_k``: an RBFNN's
+        law ``W' = Gamma S e2`` with ``Gamma = rho K2`` and ``S`` frozen, ``g = rho dt |S|^2``
+        (the worst case, where every node's answer adds up). The state then ends with ``u_k``.
 
     Returns
     -------
     numpy.ndarray, shape (N, N)
-        ``N = n (sensor_delay + 2 + sensor_delay + 1 + 1 + command_delay)``.
+        ``N = n (sensor_delay + 2 + sensor_delay + 1 + 1 + command_delay)``, plus ``n`` with
+        ``learning``.
     """
     n = len(K2)
     ds, dc = lag.sensor_delay, lag.command_delay
     D = ds + 1
-    blocks = (D + 1) + (ds + 1) + 1 + dc
+    blocks = (D + 1) + (ds + 1) + 1 + dc + (learning > 0)
     N = blocks * n
     eye = np.eye(N)
 
@@ -165,9 +172,13 @@ def loop_matrix(
     filtered[:, W] += (1.0 - alpha) * np.eye(n)
     seen = np.zeros((n, N))
     seen[:, X[ds]] = np.eye(n)
-    command = -np.asarray(K2, dtype=float)[:, None] * (
+    feedback = -np.asarray(K2, dtype=float)[:, None] * (
         filtered + np.asarray(K1, dtype=float)[:, None] * seen
     )
+    command = feedback
+    if learning > 0:
+        U = block(blocks - 1)
+        command = feedback + eye[U]
     applied = command if dc == 0 else eye[C[dc]]
     A = np.zeros((N, N))
     state = np.vstack([eye[X[0]], eye[V[0]]])
@@ -182,6 +193,8 @@ def loop_matrix(
         A[C[1]] = command
         for i in range(2, dc + 1):
             A[C[i]] = eye[C[i - 1]]
+    if learning > 0:
+        A[U] = eye[U] + learning * feedback
     return A
 
 

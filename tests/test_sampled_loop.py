@@ -11,7 +11,7 @@ import rbfnn
 from rbfnn.controllers import PID
 from rbfnn.defaults import default_gains
 from rbfnn.engine import loop_lag
-from rbfnn.errors import ParameterError
+from rbfnn.errors import ParameterError, SimulationDiverged
 from rbfnn.experiment import ExperimentConfig, build_trajectory
 from rbfnn.robots import load
 from rbfnn.sampled_loop import LoopLag, loop_matrix, spectral_radius
@@ -128,3 +128,48 @@ def test_no_stable_gains_is_a_warning_with_the_least_unstable():
         K1, K2 = default_gains(robot, traj, DT, lag=HOBBY)
     assert any("no gains of the sampled-loop rule" in str(w.message) for w in caught)
     assert np.all(K2 > 0) and np.all(K1 > 0)
+
+
+def test_the_learned_torque_joins_the_loop_as_written_by_hand():
+    """One joint, no gravity, the true velocity: the hold of ``x'' = (c + u) / m`` with ``u``
+    learning ``u <- u + g c`` from the feedback ``c = -k2 (x' + k1 x)``."""
+    m, k1, k2, g = 2.0, 5.0, 400.0, 0.3
+    A = loop_matrix(np.array([[m]]), np.zeros((1, 1)), np.array([k1]), np.array([k2]), DT,
+                    LoopLag(velocity="sensor"), learning=g)  # fmt: skip
+    h = DT
+    c = np.array([-k2 * k1, -k2])  # the feedback's row over (x, x')
+    Ad = np.array([[1.0, h], [0.0, 1.0]])
+    Bd = np.array([h**2 / (2 * m), h / m])
+    # The state is (x_k, x_{k-1}, x'_k, w_{k-1}, u_k): the sensor-velocity loop carries the
+    # difference's and the filter's blocks unused.
+    x, xp, u = 0, 2, 4
+    for col, by_hand in ((x, Ad[:, 0] + Bd * c[0]), (xp, Ad[:, 1] + Bd * c[1]), (u, Bd)):
+        np.testing.assert_allclose(A[[x, xp], col], by_hand, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(A[u, [x, xp, u]], [g * c[0], g * c[1], 1.0], rtol=1e-12)
+
+
+def test_a_lattice_behind_the_industrial_loop_learns_at_a_rate_it_keeps():
+    """The finger's 19,683-node lattice: the sampled-law cap alone (``rho dt max |S|^2`` =
+    0.5) diverges within 5 s behind a tick of command delay and a differenced velocity; the
+    lag's check lowers the rate, and the same run holds. K-means nodes keep their rate."""
+    from rbfnn.defaults import learning_step
+    from rbfnn.experiment import build
+
+    cfg = ExperimentConfig(robot="finger_edu", controller="rbfnn-l", duration=5.0,
+                           profile="industrial", armature=0.0)  # fmt: skip
+    ex = build(cfg)
+    res = ex.run(progress=False)
+    ctrl = ex.controller
+    rule = rbfnn.defaults.default_gamma(ctrl.K2_, m=ctrl.rbf_.m, energy=ctrl.energy_, dt=DT)
+    share = float(np.max(ctrl.gamma_ / rule))
+    assert share < 0.5
+    assert np.isfinite(res.q).all() and max(res.metrics()["MATE"]) < 0.05
+    fast = build(cfg.replace(params={"gamma_rate": float(np.max(rule / ctrl.K2_))}))
+    with pytest.raises(SimulationDiverged):
+        fast.run()
+    # The ideal loop, and K-means nodes behind the hobby loop's lag, keep the step they have.
+    robot = load("so101")
+    traj = build_trajectory(ExperimentConfig(robot="so101", controller="pd"), robot)
+    K1, K2 = default_gains(robot, traj, DT, lag=HOBBY)
+    assert learning_step(robot, traj, K1, K2, DT, None, 0.5) == 0.5
+    assert learning_step(robot, traj, K1, K2, DT, HOBBY, 0.003) == 0.003

@@ -17,7 +17,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..defaults import DEFAULT_M, auto_nodes, default_gamma, default_w0, feature_energy
+from ..defaults import (
+    DEFAULT_M,
+    auto_nodes,
+    default_gamma,
+    default_w0,
+    feature_energy,
+    learning_step,
+)
 from ..deprecation import DEPRECATED, renamed
 from ..errors import ParameterError
 from ..nodes import (
@@ -290,8 +297,18 @@ class RBFNN(PDController):
             return as_gain(self.gamma, "gamma", "RBFNN", robot.nv, allow_zero=True)
         if self.gamma_rate is not None or Z is None:
             return default_gamma(self.K2_, self.gamma_rate)
-        energy = feature_energy(self.centers_, self.sigma_, Z)
-        return default_gamma(self.K2_, m=len(self.centers_), energy=energy, dt=dt)
+        self.energy_ = feature_energy(self.centers_, self.sigma_, Z)
+        gamma = default_gamma(self.K2_, m=len(self.centers_), energy=self.energy_, dt=dt)
+        return gamma * self._lag_share(robot, gamma, dt)
+
+    def _lag_share(self, robot, gamma: np.ndarray, dt: float) -> float:
+        """The share of the rule's ``Gamma`` that the loop's lag leaves the learning
+        (:func:`rbfnn.defaults.learning_step`); 1 on the ideal loop."""
+        if self.lag_ is None:
+            return 1.0
+        step = float(np.max(gamma / self.K2_)) * dt * self.energy_[1]
+        capped = learning_step(robot, self.trajectory_, self.K1_, self.K2_, dt, self.lag_, step)
+        return capped / step if step > 0 else 1.0
 
     @property
     def feature_bytes(self) -> int:
@@ -365,6 +382,10 @@ class RBFNN(PDController):
         # Gamma = rho K2 (the rule's rho, or the user's gamma_rate): each joint keeps its pace.
         if _is_auto(self.gamma):
             self.gamma_ = self.gamma_ * (self.K2_ / old_K2)
+            if self.gamma_rate is None and hasattr(self, "energy_"):
+                # The lag's check again, on the arm the response shows, from the rule's rate.
+                rule = default_gamma(self.K2_, m=self.rbf_.m, energy=self.energy_, dt=self.dt_)
+                self.gamma_ = np.minimum(self.gamma_, rule * self._lag_share(model, rule, self.dt_))
             self.law_ = SwitchingDelta(self.gamma_, self.delta0, self.w0_, self.dt_)
             self.law_.reset(self.weights_)
 
