@@ -21,7 +21,7 @@ from ..controllers.base import PDController, check_state_keys
 from ..controllers.law import pd_feedback
 from ..errors import ParameterError
 from ..parallel import one_blas_thread
-from ..validation import as_gain, check_positive_scalar
+from ..validation import as_gain, check_flag, check_positive_scalar
 from .regressor import COULOMB_EPS, base_parameters, joint_columns, link_regressor
 
 if TYPE_CHECKING:
@@ -201,19 +201,26 @@ def _slowest_start(traj: FourierTrajectory, samples: int = 2000) -> FourierTraje
 
 
 class ExcitationPD(PDController):
-    """PD with the default gains, and a breakaway push where a joint sticks.
+    """PD with the default gains and the model's gravity, and a breakaway push where a joint
+    sticks.
 
-    ``tau = K2 e2 + c_i sign(q'_d,i)``: the PD family's feedback with the gains of
-    :func:`rbfnn.defaults.default_gains` on the model it is set up with, plus, per joint, a
-    push ``c_i`` in the direction the reference moves. ``c_i`` starts at 0 and rises at
+    ``tau = K2 e2 + G(q_d) + c_i sign(q'_d,i)``: the PD family's feedback with the gains of
+    :func:`rbfnn.defaults.default_gains` on the model it is set up with, the model's gravity at
+    the desired configuration (as an identification run on hardware holds the arm up; the
+    links are the URDF's, so their gravity is known, and a rotor does not change it), plus, per
+    joint, a push ``c_i`` in the direction the reference moves. Without the gravity, the
+    feedback's stiffness alone holds the links: a light hobby link whose gains the model's
+    rotor-less inertia keeps small sags by radians (the desktop servo arm's third joint, 2.5
+    rad under the hobby profile's loop). ``c_i`` starts at 0 and rises at
     ``breakaway`` N m/s while joint ``i`` sticks: its measured speed has stayed below ``v_slow``
     for ``stick`` s while the reference's is above it. Once the joint moves it holds. This is a
     breakaway test run inside the excitation: the default gains scale with the model's inertia,
     and where the model lacks a rotor and the joint has dry friction (Kinova's wrist behind the
     industrial loop: the URDF's 7.5e-4 kg m^2 gives ``K2`` = 0.037 N m s/rad and ``K1 K2`` =
     0.17 N m/rad against 1 N m), no error the reference can make drives it past the friction.
-    The push is feedforward, so it leaves the loop's stability as the gains make it. The torque
-    it adds is part of the command (``tau_ff``), which is what the fit uses.
+    The gravity and the push are feedforward, so they leave the loop's stability as the gains
+    make it. The torque they add is part of the command (``tau_ff``), which is what the fit
+    uses.
 
     Parameters
     ----------
@@ -225,6 +232,8 @@ class ExcitationPD(PDController):
         rad/s (m/s).
     stick : float
         s.
+    gravity : bool
+        Add the model's gravity at the desired configuration.
     """
 
     name = "excitation-pd"
@@ -238,8 +247,10 @@ class ExcitationPD(PDController):
         breakaway: Any = None,
         v_slow: float = 0.05,
         stick: float = 0.5,
+        gravity: bool = True,
     ) -> None:
         super().__init__(K1, K2)
+        self.gravity = check_flag(gravity, "gravity", "ExcitationPD")
         if breakaway is not None:
             as_gain(breakaway, "breakaway", "ExcitationPD")
         self.breakaway = breakaway
@@ -261,15 +272,22 @@ class ExcitationPD(PDController):
         self.still_ = np.zeros(nv, dtype=int)
 
     def features(self, t, q_d, v_d, a_d):
-        return np.asarray(v_d, dtype=float)
+        v_d = np.asarray(v_d, dtype=float)
+        robot = self.robot_
+        if not self.gravity:
+            return np.hstack([v_d, np.zeros_like(v_d)])
+        g = np.array([robot.gravity(c) for c in robot.configuration(np.asarray(q_d))])
+        return np.hstack([v_d, g.reshape(v_d.shape)])
 
     def step(self, e, de, q, v, feat):
         _, fb = pd_feedback(e, de, self.K1_, self.K2_)
+        nv = len(fb)
+        feat, gravity = feat[:nv], feat[nv:]
         moving_ref = np.abs(feat) > self.v_slow
         still = (np.abs(v) < self.v_slow) & moving_ref
         self.still_ = np.where(still, self.still_ + 1, 0)
         self.push_ = self.push_ + np.where(self.still_ > self.ticks_, self.rate_ * self.dt_, 0.0)
-        return fb, self.push_ * np.sign(feat) * moving_ref
+        return fb, gravity + self.push_ * np.sign(feat) * moving_ref
 
     def state(self) -> dict[str, np.ndarray]:
         return {"push": self.push_.copy()}
