@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import argparse
 
-from . import bench, identify, nodes, paper, robots, run, sweep, view
+from . import bench, identify, nodes, paper, realtime, robots, run, sweep, view
 
 __all__ = ["register_all"]
 
-MODULES = (paper, run, identify, robots, nodes, view, bench, sweep)
+MODULES = (paper, run, identify, robots, nodes, view, bench, sweep, realtime)
 
 
 def register_all(sub: argparse._SubParsersAction) -> None:

@@ -1,0 +1,535 @@
+"""A simulated arm on the wall clock, in its own process, behind the packets of :mod:`.protocol`.
+
+It behaves as a real arm's controller box does (libfranka's 1 kHz loop, FRI, RTDE's servo
+loop): each tick it sends the measured state, and applies the newest command it received in
+time. It does not wait for the controller.
+
+**Start-up.** The arm waits for a HELLO that names it (:func:`~.protocol.arm_identity`) and
+gives the reference's start configuration. It then stands there at rest, as brakes hold a real
+arm, answers with a WELCOME (its control period and its loop: the delays, counting the link's
+tick, and the velocity estimate, so that the controller's default gains are made for them) and
+sends HOLDING states. Its clock starts at the first valid command.
+
+**Timing.** State ``k`` goes out at tick ``k``; the command that answers it is applied from tick
+``k + 1`` on. That tick is the transport every real link has; it is the loop's command delay,
+so a profile's one-tick command delay is this tick, and only a longer one adds ticks in the
+arm's actuation chain.
+
+**Faults.** A command not in by its tick is a miss: up to :data:`MAX_MISSES` in a row the arm
+applies the last command again (libfranka's reflex comes after about 20 at 1 kHz); past that it
+brakes (:func:`brake_torque`: damping, with gravity compensated by its own model, then holding
+where it came to rest) and is FAULTED until a RECOVER. A command that is not finite, of another
+arm, session or version, of the wrong size, or not newer than the last one taken is refused and
+counted, never applied. With no controller (none yet, or none heard for :data:`EXIT_AFTER` s)
+the arm exits.
+
+**Clocks.** ``clock="real"`` paces by sleeping on the socket to each tick's deadline (a
+spinning loop would starve the controller on a 2-core machine); ``clock="virtual"`` waits for
+each command instead, so a test of the state machines does not depend on jitter.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import math
+import secrets
+import socket
+import time
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..errors import ParameterError
+from .protocol import (
+    BRAKING,
+    BYE,
+    COMMAND,
+    FAULTED,
+    HELLO,
+    HOLDING,
+    MODES,
+    RECOVER,
+    RUNNING,
+    STATE,
+    VELOCITIES,
+    WELCOME,
+    Endpoint,
+    Packets,
+    Refused,
+    arm_identity,
+)
+
+if TYPE_CHECKING:
+    from rbfnn.robots import Robot
+
+    from ..engine import Actuation, Plant, Sensing
+
+__all__ = [
+    "MAX_MISSES",
+    "EXIT_AFTER",
+    "BRAKE_RATE",
+    "REST_SPEED",
+    "SimulatedArm",
+    "ArmLog",
+    "brake_torque",
+    "bind_socket",
+]
+
+#: Misses in a row that the arm bridges by applying the last command again; one more brakes.
+MAX_MISSES = 20
+#: Seconds an arm waits for a controller (at the start, or after the last packet) before exiting.
+EXIT_AFTER = 10.0
+#: The braking law's damping rate, 1/s: ``D_i = BRAKE_RATE * M_ii(q)``.
+BRAKE_RATE = 20.0
+#: Below this speed on every joint (rad/s, m/s) a braking arm holds where it is.
+REST_SPEED = 1e-3
+
+
+def bind_socket(host: str, port: int, *, allow_remote: bool = False) -> socket.socket:
+    """A UDP socket bound to ``host:port``.
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        A host that is not a loopback address without ``allow_remote``, a bad address, or a
+        port that is taken.
+    """
+    try:
+        ip = ipaddress.ip_address(socket.gethostbyname(host))
+    except (OSError, ValueError) as exc:
+        raise ParameterError(f"The address {host!r} does not resolve ({exc}).") from None
+    if not ip.is_loopback and not allow_remote:
+        raise ParameterError(
+            f"The address {host} is not a loopback one; the link listens on 127.0.0.1 unless "
+            "--allow-remote is given (then on the address given)."
+        )
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        sock.bind((str(ip), int(port)))
+    except OSError as exc:
+        sock.close()
+        raise ParameterError(f"Cannot listen on {ip}:{port}: {exc.strerror or exc}.") from None
+    return sock
+
+
+def brake_torque(robot: Robot, q: np.ndarray, v: np.ndarray, hold: np.ndarray | None,
+                 limit: np.ndarray | None) -> np.ndarray:  # fmt: skip
+    """The braking law: ``g(q) - D v``, then ``g(q) + K (hold - q) - D v`` once at rest.
+
+    ``D_i = BRAKE_RATE * M_ii(q)`` stops each joint's own motion in about ``3 / BRAKE_RATE`` s;
+    ``K_i = D_i^2 / (4 M_ii)`` holds the rest position critically damped. Saturated at the
+    effort ``limit`` (nv,) where given.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm's own model.
+    q, v : numpy.ndarray, shapes (nq,), (nv,)
+        Its true state.
+    hold : numpy.ndarray, shape (nq,), or None
+        Where it came to rest (None while still braking).
+    limit : numpy.ndarray, shape (nv,), or None
+    """
+    inertia = np.diag(robot.mass_matrix(q))
+    D = BRAKE_RATE * inertia
+    tau = robot.gravity(q) - D * v
+    if hold is not None:
+        tau = tau + (D * D / (4.0 * inertia)) * robot.difference(q, hold)
+    if limit is not None:
+        tau = np.clip(tau, -limit, limit)
+    return tau
+
+
+@dataclass
+class ArmLog:
+    """What a :class:`SimulatedArm` ran: its true state per tick from its clock's start, and
+    its events.
+
+    Attributes
+    ----------
+    t : numpy.ndarray, shape (N,)
+        Arm time of each tick, s.
+    q, v : numpy.ndarray, shapes (N, nq), (N, nv)
+        True state at each tick.
+    tau : numpy.ndarray, shape (N, nv)
+        Torque the plant received over each tick, N m.
+    mode : numpy.ndarray of uint8, shape (N,)
+        The mode at each tick (:data:`~.protocol.MODES`).
+    seq : numpy.ndarray of int, shape (N,)
+        The state packet's sequence number of each tick.
+    round_trip : numpy.ndarray, shape (N,)
+        From the state's send to its command's arrival, s (NaN where none arrived in time).
+    events : list of dict
+        Every hold, brake, fault, recovery and refused packet: ``t`` (arm time, s),
+        ``wall`` (s since the arm started), ``event`` and ``detail``.
+    counters : dict
+        ``missed``, ``late``, ``refused`` (by reason) and ``ticks``.
+    scheduling : dict
+        What the OS granted: ``policy``, ``priority``, ``cpu``.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    tau: np.ndarray
+    mode: np.ndarray
+    seq: np.ndarray
+    round_trip: np.ndarray
+    events: list[dict[str, Any]] = field(default_factory=list)
+    counters: dict[str, Any] = field(default_factory=dict)
+    scheduling: dict[str, Any] = field(default_factory=dict)
+
+
+def realtime_scheduling(priority: int = 80, cpu: int | None = None) -> dict[str, Any]:
+    """Ask the OS for ``SCHED_FIFO`` at ``priority`` and, given ``cpu``, one core; what was
+    granted (a user without the right keeps the default scheduling, and it says so)."""
+    import os
+
+    out: dict[str, Any] = {"policy": "default", "priority": 0, "cpu": None}
+    if cpu is not None and hasattr(os, "sched_setaffinity"):
+        try:
+            os.sched_setaffinity(0, {int(cpu)})
+            out["cpu"] = int(cpu)
+        except OSError:
+            pass
+    if hasattr(os, "sched_setscheduler"):
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(int(priority)))
+            out["policy"], out["priority"] = "SCHED_FIFO", int(priority)
+        except (OSError, PermissionError):
+            pass
+    return out
+
+
+class SimulatedArm:
+    """The plant, stepped at the control rate on the wall clock (or in lockstep), behind a
+    UDP socket (see the module notes).
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm as declared: its identity, limits and braking model.
+    plant : Plant
+        Its truth (an actuation's armature is added to it, as in any run).
+    dt : float
+        Control period, s.
+    sock : socket.socket
+        Bound (:func:`bind_socket`).
+    sensing, actuation : optional
+        The loop's chains, as :func:`rbfnn.simulate` takes them. The actuation's delay counts
+        the link's own tick: a delay of 1 adds none.
+    substeps, integrator
+        The plant's integration over a tick, as :func:`rbfnn.simulate` takes them.
+    clock : {"real", "virtual"}
+    duration : float, optional
+        Seconds of arm time to run; None: until the controller leaves or Ctrl-C.
+    max_misses : int
+    exit_after : float
+        s.
+    torque_limit : optional
+        As :func:`rbfnn.simulate` takes it (default the URDF's effort limits).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        plant: Plant,
+        dt: float,
+        sock: socket.socket,
+        *,
+        sensing: Sensing | None = None,
+        actuation: Actuation | None = None,
+        substeps: int = 1,
+        integrator: str = "rk4",
+        clock: str = "real",
+        duration: float | None = None,
+        max_misses: int = MAX_MISSES,
+        exit_after: float = EXIT_AFTER,
+        torque_limit: Any = None,
+    ) -> None:
+        from ..engine.actuation import Actuation
+        from ..engine.plant import torque_limits
+
+        if clock not in ("real", "virtual"):
+            raise ParameterError(
+                f"The 'clock' parameter of SimulatedArm must be 'real' or 'virtual'. Got "
+                f"{clock!r} instead."
+            )
+        self.robot, self.dt, self.sock = robot, float(dt), sock
+        self.clock, self.duration = clock, duration
+        self.max_misses, self.exit_after = int(max_misses), float(exit_after)
+        self.sensing = sensing
+        self.identity = arm_identity(robot)
+        self.packets = Packets(robot.nq, robot.nv)
+        self.endpoint = Endpoint(self.packets, self.identity)
+        arm_delay = 0 if actuation is None else max(0, actuation.delay - 1)
+        self.link_delay = 1 + arm_delay  # the loop's command delay, in ticks
+        if actuation is not None:
+            rotor = actuation.rotor_inertia(robot)
+            if np.any(rotor > 0):
+                plant = plant.with_armature(rotor)
+            actuation = Actuation(delay=arm_delay, slew=actuation.slew, armature=0.0,
+                                  no_load_speed=actuation.no_load_speed)  # fmt: skip
+        self.plant, self.actuation = plant, actuation
+        self.limit = torque_limits(plant.robot, torque_limit, "rbfnn arm")
+        self.substeps, self.integrator = int(substeps), integrator
+        self._late = 0  # answers that came after their tick
+
+    @property
+    def address(self) -> tuple[str, int]:
+        """Where it listens: ``(host, port)``."""
+        host, port = self.sock.getsockname()[:2]
+        return host, port
+
+    def welcome_fields(self) -> dict[str, Any]:
+        """The WELCOME's payload: the loop the controller's gains must be made for."""
+        s = self.sensing
+        velocity = "true" if s is None else s.source
+        return {
+            "dt": self.dt,
+            "command_delay": self.link_delay,
+            "sensor_delay": 0 if s is None else s.delay,
+            "velocity": VELOCITIES.index(velocity),
+            "cutoff": 0.0 if s is None or s.cutoff is None else float(s.cutoff),
+            "max_misses": self.max_misses,
+            "exit_after": self.exit_after,
+        }
+
+    # ------------------------------------------------------------------------------------
+    def serve(self, *, progress: Any = None) -> ArmLog:
+        """Wait for a controller, then run until the duration, the controller's leaving or
+        Ctrl-C; the log of what it ran.
+
+        Parameters
+        ----------
+        progress : callable, optional
+            ``progress(t)`` now and then, with the arm time in s.
+        """
+        from ..engine.actuation import ActuatorBank
+        from ..engine.plant import plant_step
+        from ..engine.sensing import SensorBank
+
+        robot, dt, pk, ep = self.robot, self.dt, self.packets, self.endpoint
+        sock = self.sock
+        wall0 = time.perf_counter()
+        events: list[dict[str, Any]] = []
+        t_arm = 0.0
+
+        def event(name: str, detail: str = "") -> None:
+            events.append({"t": t_arm, "wall": time.perf_counter() - wall0, "event": name,
+                           "detail": detail})  # fmt: skip
+
+        # --- start-up: a HELLO naming this arm
+        peer, q0 = self._handshake(event)
+        session = ep.session
+        q = robot.configuration(np.asarray(q0, dtype=float)[None])[0]
+        v = np.zeros(robot.nv)
+        sock.sendto(pk.pack(WELCOME, self.identity, session, 0, 0.0, **self.welcome_fields()),
+                    peer)  # fmt: skip
+        event("hello", f"start at {np.round(np.asarray(q0), 4).tolist()}")
+        sense = None if self.sensing is None else SensorBank([self.sensing], robot, dt, q, v,
+                                                             False)  # fmt: skip
+        act = None
+        if self.actuation is not None and self.actuation.shapes_torque:
+            act = ActuatorBank([self.actuation], robot, dt, [self.limit], False)
+        advance = plant_step([self.plant], False).hold(self.integrator, dt, self.substeps, q, v)
+        lim = self.limit
+
+        cap = 1 << 16
+        T, Q, V = np.zeros(cap), np.zeros((cap, robot.nq)), np.zeros((cap, robot.nv))
+        TAU = np.zeros((cap, robot.nv))
+        MODE = np.zeros(cap, dtype=np.uint8)
+        SEQ = np.zeros(cap, dtype=np.int64)
+        RT = np.full(cap, np.nan)
+        n = 0
+
+        mode = HOLDING
+        last_cmd = np.zeros(robot.nv)  # what was applied, for a miss
+        hold_at: np.ndarray | None = None
+        misses = missed = 0
+        k_run = 0  # ticks of arm time
+        seq = 0
+        chunk_left = 0
+        # The command that answered the state before, received in its tick's window: it goes
+        # over this tick (the link's one tick of transport).
+        pending: np.ndarray | None = None
+        bye = recover = False
+        last_heard = time.perf_counter()
+        next_tick = time.perf_counter()
+        stop_reason = "duration"
+        state_rec = pk.record(STATE)
+        state_rec["arm"] = self.identity
+        state_rec["session"] = session
+        try:
+            while True:
+                now = time.perf_counter()
+                if pending is not None or bye or recover:
+                    last_heard = now
+                if bye:
+                    stop_reason = "the controller left"
+                    event("bye")
+                    break
+                if recover and mode == FAULTED:
+                    mode, misses = HOLDING, 0
+                    event("recover", "back to holding")
+                    pending = None
+                if now - last_heard > self.exit_after:
+                    stop_reason = f"no controller for {self.exit_after:g} s"
+                    event("exit", stop_reason)
+                    break
+                # --- this tick's mode and command, from what answered the state before
+                if mode == HOLDING and pending is not None:
+                    mode = RUNNING
+                    event("run", "the first valid command: the clock starts")
+                if mode == RUNNING:
+                    if self.duration is not None and t_arm >= self.duration - 1e-9:
+                        break
+                    if pending is not None:
+                        last_cmd, misses = pending, 0
+                    else:
+                        misses += 1
+                        missed += 1
+                        if misses > self.max_misses:
+                            mode, hold_at = BRAKING, None
+                            event("brake", f"{misses} commands missed in a row")
+                        elif misses == 1:
+                            event("hold", "a command missed: the last one again")
+                if mode == BRAKING and np.all(np.abs(v) < REST_SPEED):
+                    mode, hold_at = FAULTED, q.copy()
+                    event("fault", "at rest, holding; a recovery request clears it")
+                # --- send state `seq` at this tick
+                if sense is not None and mode != HOLDING:
+                    if chunk_left == 0:
+                        sense.chunk(1024)
+                        chunk_left = 1024
+                    qs, vs = sense.measure(q, v, k_run, 1024 - chunk_left)
+                    chunk_left -= 1
+                else:
+                    qs, vs = q, v
+                state_rec["seq"] = seq
+                state_rec["t"] = t_arm
+                state_rec["mode"] = mode
+                state_rec["misses"] = misses
+                state_rec["missed"] = missed
+                state_rec["late"] = self._late
+                state_rec["refused"] = ep.refused_total
+                state_rec["q"] = qs
+                state_rec["v"] = vs
+                sent_at = time.perf_counter()
+                sock.sendto(state_rec.tobytes(), peer)
+                # --- the plant over this tick, before the wait: its next state is ready to go
+                stepped = mode != HOLDING  # the brakes hold it: no time passes for the arm
+                if stepped:
+                    if mode in (BRAKING, FAULTED):
+                        tau = brake_torque(self.plant.robot, q, v, hold_at, lim)
+                    else:
+                        tau = last_cmd
+                        if act is not None:
+                            tau = act.command(tau, k_run)
+                        if lim is not None:
+                            tau = np.minimum(np.maximum(tau, -lim), lim)
+                        if act is not None:
+                            tau = act.envelope(tau, v)
+                    if n == len(T):  # grow the records
+                        T, Q, V, TAU, MODE, SEQ, RT = (
+                            np.concatenate([a, np.zeros_like(a)])
+                            for a in (T, Q, V, TAU, MODE, SEQ, RT)
+                        )
+                        RT[n:] = np.nan
+                    T[n], Q[n], V[n], TAU[n], MODE[n], SEQ[n] = t_arm, q, v, tau, mode, seq
+                    n += 1
+                    q, v = advance(q, v, tau)
+                # --- wait for the answer to this state until the next tick's deadline
+                next_tick += dt
+                pending, rt, bye, recover = self._wait(seq, sent_at, next_tick, event)
+                if stepped:
+                    RT[n - 1] = rt
+                    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+                        stop_reason = "the plant diverged"
+                        event("diverged")
+                        break
+                    k_run += 1
+                    t_arm = k_run * dt
+                    if progress is not None and k_run % 1000 == 0:
+                        progress(t_arm)
+                seq += 1
+        except KeyboardInterrupt:
+            stop_reason = "interrupted"
+            event("interrupted")
+        counters = {"ticks": n, "missed": missed, "late": self._late,
+                    "refused": dict(ep.refused), "stop": stop_reason}  # fmt: skip
+        return ArmLog(T[:n].copy(), Q[:n].copy(), V[:n].copy(), TAU[:n].copy(),
+                      MODE[:n].copy(), SEQ[:n].copy(), RT[:n].copy(), events, counters)  # fmt: skip
+
+    # ------------------------------------------------------------------------------------
+
+    def _handshake(self, event) -> tuple[Any, np.ndarray]:
+        """Wait for a HELLO naming this arm (at most ``exit_after`` s); its sender and start."""
+        ep, sock = self.endpoint, self.sock
+        end = time.perf_counter() + self.exit_after
+        while True:
+            left = end - time.perf_counter()
+            if left <= 0:
+                raise ParameterError(
+                    f"rbfnn arm: no controller said hello within {self.exit_after:g} s."
+                )
+            sock.settimeout(left)
+            try:
+                data, peer = sock.recvfrom(65536)
+            except TimeoutError:
+                continue
+            try:
+                rec = ep.check(data, (HELLO,), newer=False)
+            except Refused as exc:
+                event("refused", f"{exc} (waiting for a hello)")
+                continue
+            ep.session = secrets.randbits(31) + 1
+            return peer, np.array(rec["q0"], dtype=float)
+
+    def _wait(self, seq: int, sent_at: float, deadline: float, event):
+        """Receive until ``deadline`` (real clock) or the answer to state ``seq`` (virtual).
+
+        Returns ``(command or None, round trip s or NaN, bye, recover)``."""
+        sock, ep = self.sock, self.endpoint
+        command, rt, bye, recover = None, math.nan, False, False
+        virtual = self.clock == "virtual"
+        give_up = time.perf_counter() + self.exit_after
+        while True:
+            now = time.perf_counter()
+            if virtual:
+                if command is not None or bye or recover:
+                    return command, rt, bye, recover
+                left = give_up - now
+                if left <= 0:
+                    return command, rt, bye, recover
+            else:
+                left = deadline - now
+                if left <= 0:
+                    return command, rt, bye, recover
+            sock.settimeout(left)
+            try:
+                data, _ = sock.recvfrom(65536)
+            except TimeoutError:
+                continue
+            arrived = time.perf_counter()
+            try:
+                rec = ep.check(data, (COMMAND, RECOVER, BYE), newer=True)
+            except Refused as exc:
+                event("refused", str(exc))
+                continue
+            kind = int(rec["kind"])
+            if kind == BYE:
+                bye = True
+            elif kind == RECOVER:
+                recover = True
+            elif int(rec["seq"]) == seq:
+                command = np.array(rec["tau"], dtype=float)
+                rt = arrived - sent_at
+            else:  # the answer to an earlier state, after its tick: never applied
+                self._late += 1
+
+
+def mode_name(mode: int) -> str:
+    """The name of a mode code."""
+    return MODES.get(int(mode), str(mode))

@@ -1,0 +1,189 @@
+"""A controller for a user's own driver loop: ``update(t, q, v) -> tau``, with no I/O.
+
+A libfranka torque callback, UR RTDE's servo loop and a ros2_control controller's ``update``
+each hand the controller one measured state per tick and want one command back within the
+period. :class:`Driver` is that call for any rbfnn controller: it holds the controller, the
+reference's clock (``t``, s since the start) and the features of the ticks ahead, which a
+worker thread computes a chunk at a time before they are needed, so that the tick's own work is
+the controller's law alone.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..errors import ParameterError
+
+if TYPE_CHECKING:
+    from rbfnn.robots import Robot
+    from rbfnn.trajectories import PeriodicTrajectory
+
+    from ..controllers import Controller
+    from ..sampled_loop import LoopLag
+
+__all__ = ["Driver", "DRIVER_CHUNK"]
+
+#: Ticks of features a chunk holds (its precompute, about 2 ms on UR5 with RBFNN-O, runs on the
+#: worker thread while the previous chunk is used).
+DRIVER_CHUNK = 1000
+
+
+class _Chunk:
+    """The reference and features of ticks ``[base, base + n)``."""
+
+    __slots__ = ("ad", "base", "feat", "qd", "vd")
+
+    def __init__(self, base, qd, vd, ad, feat):
+        self.base, self.qd, self.vd, self.ad, self.feat = base, qd, vd, ad, feat
+
+
+class Driver:
+    """One controller on a reference, stepped once per tick of a loop that is not rbfnn's.
+
+    Parameters
+    ----------
+    robot : Robot
+        The controller's model of the arm.
+    controller : Controller
+        Not yet set up (it is, here, for ``robot``, ``trajectory``, ``dt`` and ``lag``).
+    trajectory : PeriodicTrajectory
+    dt : float
+        The loop's control period, s: ``t`` is expected on its ticks.
+    lag : rbfnn.sampled_loop.LoopLag, optional
+        The loop's delays and velocity estimate, for the default gains.
+    chunk : int
+        Ticks per precomputed chunk.
+
+    Attributes
+    ----------
+    late_chunks : int
+        Ticks whose chunk the worker had not finished in time (computed on the tick then).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        controller: Controller,
+        trajectory: PeriodicTrajectory,
+        dt: float,
+        *,
+        lag: LoopLag | None = None,
+        chunk: int = DRIVER_CHUNK,
+    ) -> None:
+        if chunk < 1:
+            raise ParameterError(f"The 'chunk' parameter of Driver must be >= 1. Got {chunk}.")
+        self.robot, self.ctrl, self.trajectory = robot, controller, trajectory
+        self.dt, self.chunk = float(dt), int(chunk)
+        controller.setup(robot, trajectory, self.dt, lag=lag)
+        self.late_chunks = 0
+        self._chunks: dict[int, _Chunk] = {}
+        self._lock = threading.Lock()
+        self._wanted: set[int] = set()
+        self._wake = threading.Condition(self._lock)
+        self._closed = False
+        self._worker = threading.Thread(target=self._work, name="rbfnn-features", daemon=True)
+        self._worker.start()
+        self._request(0)
+        self._request(1)
+
+    # ----------------------------------------------------------------------- features
+    def _compute(self, c: int) -> _Chunk:
+        base = c * self.chunk
+        t = (base + np.arange(self.chunk)) * self.dt
+        qd, vd, ad = self.trajectory.evaluate(t)
+        feat = self.ctrl.features(t, qd, vd, ad)
+        return _Chunk(base, self.robot.configuration(qd), vd, ad, feat)
+
+    def _request(self, c: int) -> None:
+        with self._wake:
+            if c not in self._chunks and c not in self._wanted:
+                self._wanted.add(c)
+                self._wake.notify()
+
+    def _work(self) -> None:
+        while True:
+            with self._wake:
+                while not self._wanted and not self._closed:
+                    self._wake.wait()
+                if self._closed:
+                    return
+                c = min(self._wanted)
+            made = self._compute(c)
+            with self._wake:
+                self._chunks[c] = made
+                self._wanted.discard(c)
+                for old in [k for k in self._chunks if k < c - 1]:
+                    del self._chunks[old]
+
+    def _row(self, k: int) -> tuple[_Chunk, int]:
+        c = k // self.chunk
+        got = self._chunks.get(c)
+        if got is None:  # the worker is behind: compute it here (a late chunk)
+            self.late_chunks += 1
+            got = self._compute(c)
+            with self._wake:
+                self._chunks[c] = got
+                self._wanted.discard(c)
+        if (k - got.base) == 0 or c + 1 not in self._chunks:
+            self._request(c + 1)
+        return got, k - got.base
+
+    # ----------------------------------------------------------------------- the tick
+    def update(self, t: float, q: np.ndarray, v: np.ndarray, *, learn: bool = True) -> np.ndarray:
+        """The torque for the measured state ``q`` (nq,), ``v`` (nv,) at ``t`` s.
+
+        ``t`` is rounded to the nearest tick of ``dt``. With ``learn=False`` the controller's
+        learned state is left as it was (an arm holding before its clock starts).
+
+        Returns
+        -------
+        numpy.ndarray, shape (nv,)
+            N m (N on a prismatic joint).
+        """
+        fb, ff = self.terms(t, q, v, learn=learn)
+        return fb + ff
+
+    def terms(self, t: float, q: np.ndarray, v: np.ndarray, *, learn: bool = True):
+        """``(tau_fb, tau_ff, q_d, v_d)`` of :meth:`update`, for a loop that records them."""
+        k = int(round(t / self.dt))
+        if k < 0:
+            raise ParameterError(f"Driver.update needs t >= 0. Got {t!r} instead.")
+        ch, j = self._row(k)
+        qd, vd = ch.qd[j], ch.vd[j]
+        e = self.robot.difference(q, qd)
+        feat = None if ch.feat is None else ch.feat[j]
+        if learn:
+            fb, ff = self.ctrl.step(e, vd - v, q, v, feat)
+        else:
+            state = self.ctrl.state()
+            fb, ff = self.ctrl.step(e, vd - v, q, v, feat)
+            self.ctrl.set_state(state)
+        self.last_ = (qd, vd)
+        return fb, ff
+
+    def close(self) -> None:
+        """Stop the worker thread."""
+        with self._wake:
+            self._closed = True
+            self._wake.notify()
+        self._worker.join(timeout=1.0)
+
+    def __enter__(self) -> Driver:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+def time_update(driver: Driver, q: np.ndarray, v: np.ndarray, ticks: int) -> np.ndarray:
+    """The wall time of ``ticks`` calls of ``driver.update`` at consecutive ticks, s (ticks,)."""
+    out = np.empty(ticks)
+    for k in range(ticks):
+        t0 = time.perf_counter()
+        driver.update(k * driver.dt, q, v)
+        out[k] = time.perf_counter() - t0
+    return out

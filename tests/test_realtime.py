@@ -1,0 +1,234 @@
+"""The arm and its controller on the wall clock: packets, the arm's state machine, the loop."""
+
+from __future__ import annotations
+
+import json
+import socket
+import subprocess
+import sys
+import threading
+
+import numpy as np
+import pytest
+
+from rbfnn.errors import ParameterError
+from rbfnn.experiment import ExperimentConfig, build_plant, build_robot
+from rbfnn.realtime.arm import MAX_MISSES, SimulatedArm, bind_socket, brake_torque
+from rbfnn.realtime.control import ArmLink, parse_address
+from rbfnn.realtime.protocol import (
+    BRAKING,
+    COMMAND,
+    FAULTED,
+    HOLDING,
+    RUNNING,
+    STATE,
+    VERSION,
+    Endpoint,
+    Packets,
+    Refused,
+    arm_identity,
+)
+
+
+@pytest.fixture(scope="module")
+def paper():
+    cfg = ExperimentConfig(robot="paper_2dof", controller="pd", duration=1.0)
+    robot = build_robot(cfg)
+    return cfg, robot
+
+
+def test_packets_go_and_come_back_and_bad_ones_are_refused(paper):
+    _, robot = paper
+    ident = arm_identity(robot)
+    pk = Packets(robot.nq, robot.nv)
+    ep = Endpoint(pk, ident, session=7)
+    good = pk.pack(COMMAND, ident, 7, 5, 0.005, tau=[1.0, -2.0])
+    rec = ep.check(good, (COMMAND,))
+    assert rec["seq"] == 5 and list(rec["tau"]) == [1.0, -2.0]
+    assert ep.last_seq == 5
+    bad = {
+        "stale": pk.pack(COMMAND, ident, 7, 5, 0.005, tau=[0.0, 0.0]),
+        "arm": pk.pack(COMMAND, ident ^ 1, 7, 6, 0.006, tau=[0.0, 0.0]),
+        "session": pk.pack(COMMAND, ident, 8, 6, 0.006, tau=[0.0, 0.0]),
+        "size": good[:-1],
+        "nonfinite": pk.pack(COMMAND, ident, 7, 6, 0.006, tau=[np.nan, 0.0]),
+    }
+    wrong_version = bytearray(pk.pack(COMMAND, ident, 7, 6, 0.006, tau=[0.0, 0.0]))
+    wrong_version[4:6] = (VERSION + 1).to_bytes(2, "little")
+    bad["version"] = bytes(wrong_version)
+    inf = pk.pack(COMMAND, ident, 7, 6, 0.006, tau=[0.0, np.inf])
+    for reason, data in bad.items():
+        with pytest.raises(Refused) as info:
+            ep.check(data, (COMMAND,))
+        assert info.value.reason == reason
+    with pytest.raises(Refused, match="nonfinite"):
+        ep.check(inf, (COMMAND,))
+    # A state where a command is expected is of the wrong kind for that end.
+    state = pk.pack(STATE, ident, 7, 9, 0.0, mode=RUNNING, q=[0, 0], v=[0, 0])
+    with pytest.raises(Refused, match="kind"):
+        ep.check(state, (COMMAND,))
+    assert ep.refused == {"stale": 1, "arm": 1, "session": 1, "size": 1, "nonfinite": 2,
+                          "version": 1, "kind": 1}  # fmt: skip
+    assert ep.last_seq == 5  # nothing refused moved it
+
+
+def test_an_arm_of_other_limits_has_another_identity(paper):
+    _, robot = paper
+    other = build_robot(ExperimentConfig(robot="chain2", controller="pd"))
+    assert arm_identity(robot) != arm_identity(other)
+    assert arm_identity(robot) == arm_identity(
+        build_robot(ExperimentConfig(robot="paper_2dof", controller="pd"))
+    )
+
+
+def test_addresses_and_ports_are_one_line_errors():
+    assert parse_address("127.0.0.1:7000") == ("127.0.0.1", 7000)
+    with pytest.raises(ParameterError, match="HOST:PORT"):
+        parse_address("localhost")
+    with pytest.raises(ParameterError, match="not a loopback"):
+        bind_socket("8.8.8.8", 0)
+    s = bind_socket("127.0.0.1", 0)
+    try:
+        with pytest.raises(ParameterError, match=r"Cannot listen on 127\.0\.0\.1"):
+            bind_socket("127.0.0.1", s.getsockname()[1])
+    finally:
+        s.close()
+
+
+class _Arm:
+    """A virtual-clock arm on its own thread, and a raw socket to it."""
+
+    def __init__(self, cfg, robot, duration=0.05):
+        self.sock = bind_socket("127.0.0.1", 0)
+        plant = build_plant(cfg, robot)
+        self.arm = SimulatedArm(robot, plant, cfg.control_dt, self.sock, clock="virtual",
+                                duration=duration, exit_after=2.0)  # fmt: skip
+        self.log = None
+        self.thread = threading.Thread(target=self._serve, daemon=True)
+        self.thread.start()
+
+    def _serve(self):
+        self.log = self.arm.serve()
+
+    def join(self):
+        self.thread.join(timeout=10.0)
+        self.sock.close()
+        return self.log
+
+
+def test_the_arm_applies_no_bad_packet_and_counts_each(paper):
+    cfg, robot = paper
+    arm = _Arm(cfg, robot)
+    link = ArmLink(robot, arm.arm.address)
+    welcome = link.hello(np.array([0.0, 1.0]))
+    assert welcome.lag.command_delay == 1 and welcome.max_misses == MAX_MISSES
+    pk, ident, session = link.packets, link.identity, welcome.session
+    raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    raw.connect(arm.arm.address)
+    rec = link.receive(2.0)
+    assert int(rec["mode"]) == HOLDING
+    hold = brake_torque(robot, robot.configuration(np.array([[0.0, 1.0]]))[0], np.zeros(2),
+                        None, None)  # fmt: skip
+    seen, applied = [], []
+    while rec is not None:
+        seq = int(rec["seq"])
+        seen.append(int(rec["mode"]))
+        # Before each good command: one of every bad kind, all for this very tick.
+        wrong = bytearray(pk.pack(COMMAND, ident, session, seq, 0.0, tau=[99.0, 99.0]))
+        wrong[4:6] = (VERSION + 1).to_bytes(2, "little")
+        raw.send(bytes(wrong))
+        raw.send(pk.pack(COMMAND, ident, session, seq, 0.0, tau=[99.0, 99.0])[:-8])
+        raw.send(pk.pack(COMMAND, ident ^ 5, session, seq, 0.0, tau=[99.0, 99.0]))
+        raw.send(pk.pack(COMMAND, ident, session, seq, 0.0, tau=[np.nan, 99.0]))
+        raw.send(pk.pack(COMMAND, ident, session, seq, 0.0, tau=[np.inf, 99.0]))
+        if seq > 1:
+            raw.send(pk.pack(COMMAND, ident, session, seq - 2, 0.0, tau=[99.0, 99.0]))
+        link.command(seq, float(rec["t"]), hold)
+        applied.append(hold)
+        rec = link.receive(1.0)
+    link.bye(10**6)
+    log = arm.join()
+    raw.close()
+    assert seen[0] == HOLDING and RUNNING in seen
+    n = len(log.t)
+    assert n == 50
+    # Every tick applied the good command: the same holding torque throughout.
+    np.testing.assert_allclose(log.tau, np.broadcast_to(hold, log.tau.shape))
+    refused = log.counters["refused"]
+    assert refused["version"] >= n and refused["size"] >= n and refused["arm"] >= n
+    assert refused["nonfinite"] >= 2 * n and refused["stale"] >= n - 2
+    assert log.counters["missed"] == 0
+
+
+def test_missed_commands_are_bridged_then_the_arm_brakes_and_stays_faulted(paper):
+    cfg, robot = paper
+    sock = bind_socket("127.0.0.1", 0)
+    arm = SimulatedArm(robot, build_plant(cfg, robot), cfg.control_dt, sock, clock="real",
+                       duration=1.5, exit_after=3.0)  # fmt: skip
+    out = {}
+    th = threading.Thread(target=lambda: out.setdefault("log", arm.serve()), daemon=True)
+    th.start()
+    link = ArmLink(robot, arm.address)
+    link.hello(np.array([0.0, 1.0]))
+    # Answer 100 states with a push on the first joint, then fall silent: the arm re-applies
+    # the last command MAX_MISSES times, brakes, comes to rest and is faulted.
+    q0 = robot.configuration(np.array([[0.0, 1.0]]))[0]
+    answered = 0
+    modes = []
+    while True:
+        rec = link.receive(1.0)
+        if rec is None:
+            break
+        modes.append(int(rec["mode"]))
+        if answered < 100:
+            push = brake_torque(robot, rec["q"], rec["v"], q0, None) + [5.0, 0.0]
+            link.command(int(rec["seq"]), float(rec["t"]), push)
+            answered += int(int(rec["mode"]) == RUNNING)
+    th.join(timeout=10.0)
+    sock.close()
+    log = out["log"]
+    names = [e["event"] for e in log.events]
+    assert "brake" in names and "fault" in names
+    brake = next(e for e in log.events if e["event"] == "brake")
+    assert f"{MAX_MISSES + 1} commands missed" in brake["detail"]
+    assert BRAKING in modes and FAULTED in modes
+    # Moving when it braked; at rest, within its limits, within a second.
+    k = int(np.searchsorted(log.t, brake["t"]))
+    assert np.max(np.abs(log.v[k])) > 0.05
+    assert np.all(np.abs(log.v[k + 1000 :]) < 1e-3)
+    lo, hi = robot.angle_limits()
+    x = robot.angles(log.q)
+    assert np.all(x >= lo - 1e-9) and np.all(x <= hi + 1e-9)
+
+
+def test_the_whole_loop_in_lockstep_is_the_simulation_with_a_tick_of_delay(tmp_path):
+    """``rbfnn control --clock virtual`` spawns ``rbfnn arm``; with the arm waiting for each
+    command, the merged run is the simulation from rest with one tick of command delay: apart
+    from the first tick's torque (the answer to the holding state there, none in the
+    simulation), the same law on the same plant, and far from a run with none or two."""
+    import rbfnn
+    from rbfnn import Result
+    from rbfnn.experiment import build
+
+    out = tmp_path / "ctl"
+    cmd = [sys.executable, "-m", "rbfnn.cli", "control", "--robot", "paper_2dof",
+           "--controller", "rbfnn-o", "--duration", "1", "--clock", "virtual", "--quiet",
+           "--out", str(out)]  # fmt: skip
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
+    assert done.returncode == 0, done.stderr
+    assert "100.000 % answered in time" in done.stdout
+    timing = json.loads((out / "timing.json").read_text())
+    assert timing["ticks"] == 1000 and timing["missed"] == 0
+    wall = Result.load(out / "result.npz")
+    assert len(wall.t) == 1000 and np.all(wall.v[0] == 0.0)
+    gap = {}
+    for delay in (0, 1, 2):
+        ex = build(ExperimentConfig(robot="paper_2dof", controller="rbfnn-o", duration=1.0))
+        sim = rbfnn.simulate(ex.robot, ex.controller, ex.trajectory, 1.0, control_dt=1e-3,
+                             plant=ex.plant, actuation=rbfnn.Actuation(delay=delay),
+                             q0=wall.q[0], v0=np.zeros(2))  # fmt: skip
+        gap[delay] = float(np.abs(wall.q - sim.q)[200:].max())
+        if delay == 1:
+            mate = max(sim.metrics()["MATE"])
+    assert gap[1] < 2e-4 and gap[1] < gap[0] / 2 and gap[1] < gap[2] / 2, gap
+    assert max(wall.metrics()["MATE"]) == pytest.approx(mate, rel=0.02)
