@@ -28,6 +28,7 @@ from .controllers import (
     Knowledge,
     PDController,
     SlotineLi,
+    Supervisor,
     make_controller,
 )
 from .engine import Actuation, Sensing
@@ -68,6 +69,7 @@ __all__ = [
     "FrozenRBFNN",
     "Knowledge",
     "SlotineLi",
+    "Supervisor",
     "ILC",
     "CONTROLLERS",
     "make_controller",

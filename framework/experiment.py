@@ -206,6 +206,9 @@ class ExperimentConfig:
         :data:`~rbfnn.identification.EXCITATION_DURATION` s under PD, then the fit, links held
         at the URDF's values), and give the controllers the result as ``model`` would. The
         excitation is not counted in ``duration``, nor kept in the run's result.
+    supervise : bool
+        Run the controller under a :class:`~rbfnn.controllers.Supervisor`: position,
+        velocity and tracking-error bounds on what it measures, and a safe law on a breach.
     """
 
     robot: str = "ur5"
@@ -261,6 +264,7 @@ class ExperimentConfig:
     no_load_speed: float | list[float] | None = None
     model: str | None = None
     identify: bool = False
+    supervise: bool = False
 
     def __post_init__(self) -> None:
         owner = "ExperimentConfig"
@@ -740,7 +744,12 @@ def build_controller(config: ExperimentConfig, nominal: Robot) -> Controller:
         takes_model = False
     if takes_model and "model" not in params:
         params["model"] = nominal
-    return make_controller(name, **params)
+    ctrl = make_controller(name, **params)
+    if config.supervise:
+        from .controllers import Supervisor
+
+        return Supervisor(ctrl)
+    return ctrl
 
 
 def build(

@@ -335,6 +335,13 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         "not counted in --duration nor kept in the result), write DIR/identified.json and "
         "give the controllers the result as --model does",
     )
+    g.add_argument(
+        "--supervise",
+        action="store_true",
+        help="run the controller under a supervisor: position, velocity and tracking-error "
+        "bounds on what it measures (their rule: rbfnn.controllers.supervisor), and on a "
+        "breach a safe law (PD holding where it tripped, gravity compensated), learning stopped",
+    )
     add_loop_arguments(pp)
     g = pp.add_argument_group("output")
     g.add_argument("--out", default=None, help="output folder (default ./rbfnn-run/ROBOT-CTRL)")
@@ -671,6 +678,7 @@ def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
         "nominal_seed": args.nominal_seed,
         "model": args.model,
         "identify": args.identify,
+        "supervise": getattr(args, "supervise", False),
         **loop_changes(args),
     }
     return ExperimentConfig(**changes)
@@ -803,6 +811,7 @@ def execute(
             },
             # What the learning guard did (rbfnn.controllers.guard), for a learning controller.
             "guard": result.meta.get("guard"),
+            "supervisor": result.meta.get("supervisor"),
         },
     )
     if interrupted is not None:
@@ -870,6 +879,7 @@ def report(outcome: RunOutcome) -> None:
             )
         print_trend(m, exp.trajectory.repeats)
         print_guard(res.meta.get("guard"))
+        print_supervisor(res.meta.get("supervisor"))
         if m.get("tool_error_mm") is not None:
             print(
                 f"Tool ({exp.trajectory.frame}): {m['tool_error_mm']:.4g} mm at most from its "
@@ -889,6 +899,20 @@ def print_guard(guard: dict[str, Any] | None) -> None:
     print(f"The learning guard acted {len(events)} time(s) on the measured error:")
     for ev in events:
         print("  " + GuardEvent(**ev).describe() + ".")
+
+
+def print_supervisor(summary: dict[str, Any] | None) -> None:
+    """The supervisor's trips (``Result.meta["supervisor"]``), one line each."""
+    if not summary:
+        return
+    trips = summary.get("trips", [])
+    if not trips:
+        print("The supervisor did not trip.")
+        return
+    from ..controllers.supervisor import Trip
+
+    for tr in trips:
+        print("The supervisor tripped: " + Trip(**tr).describe() + ".")
 
 
 def print_model(exp: Experiment) -> None:

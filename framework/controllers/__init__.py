@@ -24,6 +24,7 @@ from .mbff import MBFF
 from .pid import PID
 from .rbfnn import RBFNN, FrozenRBFNN
 from .slotine_li import SlotineLi
+from .supervisor import Supervisor
 
 __all__ = [
     "Controller",
@@ -39,6 +40,7 @@ __all__ = [
     "Knowledge",
     "SlotineLi",
     "ILC",
+    "Supervisor",
     "CONTROLLERS",
     "make_controller",
     "parameter_names",

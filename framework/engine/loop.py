@@ -94,8 +94,12 @@ def execute(run: RunSetup) -> list[Result]:
     error, model = plant.error, robot.model
     kernel = batch_kernel(run.ctrls) if batched else OneRun(run.ctrls[0])
     step, check, states = kernel.step, kernel.check, kernel.states
+    # A supervised controller's guard watches the controller inside (the supervisor is the
+    # outer layer, for what the guard does not catch).
     guards = [
-        make_guard(c, tr, dt, _estimator(run, rec, b, sense is not None), end=n_ticks)
+        make_guard(
+            getattr(c, "inner", c), tr, dt, _estimator(run, rec, b, sense is not None), end=n_ticks
+        )
         for b, (c, tr) in enumerate(zip(run.ctrls, run.trajectories, strict=True))
     ]
     watched = any(g is not None for g in guards)
@@ -197,9 +201,11 @@ def execute(run: RunSetup) -> list[Result]:
     )
     ends = _Ends(n_ran, done, bad_joint, interrupted, interrupt_message, wall, precompute)
     results = [_result(run, rec, snap, lims, ends, b, plant) for b in range(B)]
-    for res, guard in zip(results, guards, strict=True):
+    for res, guard, c in zip(results, guards, run.ctrls, strict=True):
         if guard is not None:
             res.meta["guard"] = guard.summary()
+        if hasattr(c, "trips_"):
+            res.meta["supervisor"] = c.summary()
     held: Any = results if batched else results[0]
     if interrupted:
         raise SimulationInterrupted(interrupt_message, held)
