@@ -232,3 +232,110 @@ def test_the_whole_loop_in_lockstep_is_the_simulation_with_a_tick_of_delay(tmp_p
             mate = max(sim.metrics()["MATE"])
     assert gap[1] < 2e-4 and gap[1] < gap[0] / 2 and gap[1] < gap[2] / 2, gap
     assert max(wall.metrics()["MATE"]) == pytest.approx(mate, rel=0.02)
+
+
+def _start_arm(tmp_path, *extra):
+    """``rbfnn arm`` on a free port, started here; the process and its address."""
+    cmd = [sys.executable, "-m", "rbfnn.cli", "arm", "--robot", "paper_2dof", "--listen",
+           "127.0.0.1:0", "--duration", "20", "--exit-after", "1.5", "--quiet",
+           "--out", str(tmp_path / "arm"), *extra]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    line = proc.stdout.readline()
+    assert line.startswith("rbfnn arm: listening on "), proc.stderr.read()
+    return proc, line.rsplit(" ", 1)[1].strip()
+
+
+def _start_control(tmp_path, address, *extra):
+    cmd = [sys.executable, "-m", "rbfnn.cli", "control", "--robot", "paper_2dof",
+           "--controller", "rbfnn-o", "--duration", "20", "--arm", address, "--quiet",
+           "--out", str(tmp_path / "ctl"), *extra]  # fmt: skip
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_running(arm_dir_proc, ctl, seconds):
+    import time
+
+    time.sleep(seconds)
+    assert ctl.poll() is None, ctl.stderr.read()
+
+
+def _stop(*procs):
+    for p in procs:
+        if p.poll() is None:
+            p.kill()
+        p.wait(timeout=10)
+
+
+def test_a_killed_controller_leaves_the_arm_braked_within_its_limits(tmp_path, paper):
+    """SIGKILL at 1.5 s: the arm bridges 20 misses, brakes, is at rest within a second and
+    within its limits, then exits on its own; the checkpoints stay readable."""
+    import signal
+
+    from rbfnn.realtime.checkpoint import load_checkpoint
+    from rbfnn.realtime.session import load_arm_log
+
+    _, robot = paper
+    arm, address = _start_arm(tmp_path)
+    ctl = _start_control(tmp_path, address, "--trajectory", "fourier", "--period", "1", "--recover")
+    try:
+        _wait_running(arm, ctl, 8.0)
+        ctl.send_signal(signal.SIGKILL)
+        ctl.wait(timeout=10)
+        arm.wait(timeout=30)  # it exits once no controller was heard for 1.5 s
+    finally:
+        _stop(ctl, arm)
+    log = load_arm_log(tmp_path / "arm")
+    names = [e["event"] for e in log.events]
+    assert "brake" in names and "fault" in names, log.events[-5:]
+    brake = next(e for e in log.events if e["event"] == "brake")
+    assert f"{MAX_MISSES + 1} commands missed" in brake["detail"]
+    k = int(np.searchsorted(log.t, brake["t"]))
+    assert np.all(np.abs(log.v[k + 1000 :]) < 1e-2 * np.where(np.isfinite(
+        robot.velocity_limit), robot.velocity_limit, 1.0))  # fmt: skip
+    lo, hi = robot.angle_limits()
+    x = robot.angles(log.q)
+    assert np.all(x >= lo - 1e-9) and np.all(x <= hi + 1e-9)
+    ckpt = load_checkpoint(tmp_path / "ctl" / "checkpoints")  # periods of 1 s were done
+    assert ckpt.period >= 1 and "weights" in ckpt.state
+
+
+def test_a_stalled_controller_is_bridged_then_braked_and_recovered(tmp_path):
+    """SIGSTOP for 10 ms: misses re-apply the last command, no brake. For 0.3 s: the arm brakes
+    and is faulted; after SIGCONT the controller sees it, stops learning, and its recovery
+    request brings the arm back to holding, then running."""
+    import signal
+    import time
+
+    from rbfnn.realtime.session import load_arm_log
+
+    arm, address = _start_arm(tmp_path)
+    ctl = _start_control(tmp_path, address, "--recover")
+    try:
+        _wait_running(arm, ctl, 4.0)
+        short = time.monotonic()
+        ctl.send_signal(signal.SIGSTOP)
+        time.sleep(0.01)
+        ctl.send_signal(signal.SIGCONT)
+        time.sleep(1.0)
+        long = time.monotonic()
+        ctl.send_signal(signal.SIGSTOP)
+        time.sleep(0.3)
+        ctl.send_signal(signal.SIGCONT)
+        time.sleep(2.0)
+        ctl.send_signal(signal.SIGINT)  # ends the controller's run; the arm then exits
+        ctl.wait(timeout=20)
+        arm.wait(timeout=30)
+    finally:
+        _stop(ctl, arm)
+    log = load_arm_log(tmp_path / "arm")
+
+    def within(name, t0, t1):
+        return [e for e in log.events if e["event"] == name and t0 <= e["monotonic"] <= t1]
+
+    assert within("hold", short, short + 0.1)  # the 10 ms stall: misses bridged...
+    assert not within("brake", short, short + 0.1)  # ... and no brake
+    assert within("brake", long, long + 0.35) and within("fault", long, long + 1.0)
+    assert within("recover", long, long + 2.0) and within("run", long, long + 2.0)
+    doc = json.loads((tmp_path / "ctl" / "run.json").read_text())
+    seen = [e["event"] for e in doc["events"]]
+    assert "fault" in seen and "recover" in seen

@@ -31,7 +31,9 @@ def _listen(text: str) -> tuple[str, int]:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from ..realtime.arm import EXIT_AFTER
     from . import run as run_cmd
+    from .args import positive_float
 
     pa = sub.add_parser(
         "arm",
@@ -55,6 +57,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         choices=("real", "virtual"),
         default="real",
         help="real: the wall clock; virtual: wait for each command (lockstep)",
+    )
+    g.add_argument(
+        "--exit-after",
+        type=positive_float,
+        default=EXIT_AFTER,
+        metavar="S",
+        help=f"exit when no controller was heard for S s (default {EXIT_AFTER:g})",
     )
     g.add_argument("--from-config", default=None, metavar="FILE",
                    help="the configuration as JSON (a run.json's 'config', as rbfnn control "
@@ -87,6 +96,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="ask a faulted arm to recover and go on (else the run ends there)",
     )
+    g.add_argument(
+        "--resume",
+        default=None,
+        metavar="DIR",
+        help="start from the newest good checkpoint in DIR (an earlier run's "
+        "OUT/checkpoints), on a spawned arm at the reference's phase there",
+    )
     g.add_argument("--check", action="store_true",
                    help="a communication test: 10 s of exchanges, no controller; prints the "
                    "success rate and the latencies")  # fmt: skip
@@ -118,7 +134,7 @@ def arm(args: argparse.Namespace) -> int:
 
     out = Path(args.out) if args.out else None
     log = serve_arm(config, args.listen, clock=args.clock, allow_remote=args.allow_remote,
-                    out=out, announce=announce)  # fmt: skip
+                    out=out, announce=announce, exit_after=args.exit_after)  # fmt: skip
     c = log.counters
     print(f"rbfnn arm: {c['ticks']} ticks, {c['missed']} missed, {c['late']} late, "
           f"{sum(c['refused'].values())} refused; stopped: {c['stop']}", flush=True)  # fmt: skip
@@ -151,8 +167,9 @@ def control(args: argparse.Namespace) -> int:
     name = f"{Path(str(config.robot)).stem}-{config.controller}"
     out = Path(args.out) if args.out else Path("rbfnn-control") / name
     live = None if args.quiet else _live(sys.stderr)
+    resume = None if args.resume is None else Path(args.resume)
     outcome = run_control(config, arm=where, clock=args.clock, out=out, recover=args.recover,
-                          live=live)  # fmt: skip
+                          live=live, resume=resume)  # fmt: skip
     if live is not None:
         print(file=sys.stderr)
     print_timing(outcome.timing)
@@ -162,6 +179,9 @@ def control(args: argparse.Namespace) -> int:
               f"(trend: {m['trend']['state']})")  # fmt: skip
     for ev in outcome.control.events:
         print(f"  t = {ev['t']:.3f} s: {ev['event']}: {ev['detail']}")
+    from .run import print_supervisor
+
+    print_supervisor(outcome.supervisor)
     print(
         f"Wrote {out}/timing.json, run.json"
         + (", result.npz, metrics.json" if outcome.result is not None else "")
@@ -179,6 +199,7 @@ def print_timing(timing: dict[str, Any]) -> None:
         print(f"  round trip (us): p50 {rt['p50']:.0f}, p99 {rt['p99']:.0f}, p99.9 "
               f"{rt['p999']:.0f}, max {rt['max']:.0f}; arm scheduling "
               f"{timing['scheduling'].get('policy', 'default')}")  # fmt: skip
+    print(f"  stopped: {timing.get('stop', '')}")
     c = timing["compute_us"]
     print(
         f"  controller compute (us): p50 {c['p50']:.0f}, p99 {c['p99']:.0f}, p99.9 "

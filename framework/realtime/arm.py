@@ -20,8 +20,8 @@ applies the last command again (libfranka's reflex comes after about 20 at 1 kHz
 brakes (:func:`brake_torque`: damping, with gravity compensated by its own model, then holding
 where it came to rest) and is FAULTED until a RECOVER. A command that is not finite, of another
 arm, session or version, of the wrong size, or not newer than the last one taken is refused and
-counted, never applied. With no controller (none yet, or none heard for :data:`EXIT_AFTER` s)
-the arm exits.
+counted, never applied. With no controller (no HELLO within :data:`HELLO_WAIT` s of the start,
+or none heard for :data:`EXIT_AFTER` s) the arm exits.
 
 **Clocks.** ``clock="real"`` paces by sleeping on the socket to each tick's deadline (a
 spinning loop would starve the controller on a 2-core machine); ``clock="virtual"`` waits for
@@ -68,6 +68,7 @@ if TYPE_CHECKING:
 __all__ = [
     "MAX_MISSES",
     "EXIT_AFTER",
+    "HELLO_WAIT",
     "BRAKE_RATE",
     "REST_SPEED",
     "SimulatedArm",
@@ -78,8 +79,11 @@ __all__ = [
 
 #: Misses in a row that the arm bridges by applying the last command again; one more brakes.
 MAX_MISSES = 20
-#: Seconds an arm waits for a controller (at the start, or after the last packet) before exiting.
+#: Seconds an arm goes on without hearing from its controller before it exits.
 EXIT_AFTER = 10.0
+#: Seconds an arm waits at its start for a controller's HELLO (the controller may spend
+#: seconds setting up its nodes first).
+HELLO_WAIT = 60.0
 #: The braking law's damping rate, 1/s: ``D_i = BRAKE_RATE * M_ii(q)``.
 BRAKE_RATE = 20.0
 #: Below this speed on every joint (rad/s, m/s) a braking arm holds where it is.
@@ -317,7 +321,9 @@ class SimulatedArm:
         t_arm = 0.0
 
         def event(name: str, detail: str = "") -> None:
-            events.append({"t": t_arm, "wall": time.perf_counter() - wall0, "event": name,
+            # "monotonic": the system's clock, the same in every process of the machine.
+            events.append({"t": t_arm, "wall": time.perf_counter() - wall0,
+                           "monotonic": time.monotonic(), "event": name,
                            "detail": detail})  # fmt: skip
 
         # --- start-up: a HELLO naming this arm
@@ -374,8 +380,11 @@ class SimulatedArm:
                     mode, misses = HOLDING, 0
                     event("recover", "back to holding")
                     pending = None
-                if now - last_heard > self.exit_after:
-                    stop_reason = f"no controller for {self.exit_after:g} s"
+                # Until its first command the controller may still be setting up (its gains
+                # wait for the WELCOME's loop): the start-up's patience, not exit_after.
+                patience = self.exit_after if k_run or mode != HOLDING else HELLO_WAIT
+                if now - last_heard > patience:
+                    stop_reason = f"no controller for {patience:g} s"
                     event("exit", stop_reason)
                     break
                 # --- this tick's mode and command, from what answered the state before
@@ -465,14 +474,15 @@ class SimulatedArm:
     # ------------------------------------------------------------------------------------
 
     def _handshake(self, event) -> tuple[Any, np.ndarray]:
-        """Wait for a HELLO naming this arm (at most ``exit_after`` s); its sender and start."""
+        """Wait for a HELLO naming this arm (at most :data:`HELLO_WAIT` s); its sender and
+        start."""
         ep, sock = self.endpoint, self.sock
-        end = time.perf_counter() + self.exit_after
+        end = time.perf_counter() + HELLO_WAIT
         while True:
             left = end - time.perf_counter()
             if left <= 0:
                 raise ParameterError(
-                    f"rbfnn arm: no controller said hello within {self.exit_after:g} s."
+                    f"rbfnn arm: no controller said hello within {HELLO_WAIT:g} s."
                 )
             sock.settimeout(left)
             try:

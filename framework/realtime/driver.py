@@ -57,11 +57,19 @@ class Driver:
         The loop's delays and velocity estimate, for the default gains.
     chunk : int
         Ticks per precomputed chunk.
+    checkpoint : pathlib.Path, optional
+        A folder for a checkpoint at every period (:class:`~.checkpoint.CheckpointWriter`,
+        written on its own thread).
+    resume : Checkpoint, optional
+        Start from it: its learned state, and the reference at its phase (``t = 0`` is the
+        reference's ``tick * dt``).
 
     Attributes
     ----------
     late_chunks : int
         Ticks whose chunk the worker had not finished in time (computed on the tick then).
+    offset : int
+        The reference's tick at ``t = 0``.
     """
 
     def __init__(
@@ -73,12 +81,28 @@ class Driver:
         *,
         lag: LoopLag | None = None,
         chunk: int = DRIVER_CHUNK,
+        checkpoint: Any = None,
+        resume: Any = None,
     ) -> None:
         if chunk < 1:
             raise ParameterError(f"The 'chunk' parameter of Driver must be >= 1. Got {chunk}.")
         self.robot, self.ctrl, self.trajectory = robot, controller, trajectory
         self.dt, self.chunk = float(dt), int(chunk)
         controller.setup(robot, trajectory, self.dt, lag=lag)
+        self.offset = 0
+        self.period = 0  # periods completed
+        if resume is not None:
+            controller.set_state(resume.state)
+            self.offset, self.period = int(resume.tick), int(resume.period)
+        span = trajectory.period if trajectory.repeats else trajectory.window
+        self.period_ticks = max(1, int(round(span / self.dt)))
+        self.writer = None
+        if checkpoint is not None:
+            from .checkpoint import CheckpointWriter
+
+            self.writer = CheckpointWriter(
+                checkpoint, {"controller": controller.params(), "robot": robot.name, "dt": self.dt}
+            )
         self.late_chunks = 0
         self._chunks: dict[int, _Chunk] = {}
         self._lock = threading.Lock()
@@ -87,8 +111,9 @@ class Driver:
         self._closed = False
         self._worker = threading.Thread(target=self._work, name="rbfnn-features", daemon=True)
         self._worker.start()
-        self._request(0)
-        self._request(1)
+        first = self.offset // self.chunk
+        self._request(first)
+        self._request(first + 1)
 
     # ----------------------------------------------------------------------- features
     def _compute(self, c: int) -> _Chunk:
@@ -152,12 +177,18 @@ class Driver:
         k = int(round(t / self.dt))
         if k < 0:
             raise ParameterError(f"Driver.update needs t >= 0. Got {t!r} instead.")
+        k += self.offset
         ch, j = self._row(k)
         qd, vd = ch.qd[j], ch.vd[j]
         e = self.robot.difference(q, qd)
         feat = None if ch.feat is None else ch.feat[j]
         if learn:
             fb, ff = self.ctrl.step(e, vd - v, q, v, feat)
+            if (k + 1) % self.period_ticks == 0:  # a period ends with this tick
+                self.period += 1
+                if self.writer is not None:
+                    good = getattr(self.ctrl, "tripped_", None) is None
+                    self.writer.submit(self.period, k + 1, t + self.dt, good, self.ctrl.state())
         else:
             state = self.ctrl.state()
             fb, ff = self.ctrl.step(e, vd - v, q, v, feat)
@@ -166,11 +197,13 @@ class Driver:
         return fb, ff
 
     def close(self) -> None:
-        """Stop the worker thread."""
+        """Stop the worker thread, and the checkpoint writer's after what it has queued."""
         with self._wake:
             self._closed = True
             self._wake.notify()
         self._worker.join(timeout=1.0)
+        if self.writer is not None:
+            self.writer.close()
 
     def __enter__(self) -> Driver:
         return self

@@ -19,7 +19,7 @@ field         type    meaning
 
 Then, by kind (``nq``, ``nv``: the arm's configuration and velocity sizes), little-endian:
 
-- ``HELLO`` (controller to arm): ``q0`` (nq,), the reference's start configuration;
+- ``HELLO`` (controller to arm): ``q0`` (nv,), the reference's start, in joint coordinates;
 - ``WELCOME`` (arm to controller): ``dt`` (f8, s), ``command_delay`` and ``sensor_delay`` (u2,
   ticks, the one tick of transport included), ``velocity`` (u1: 0 true, 1 sensor, 2 diff),
   ``cutoff`` (f8, Hz, 0 for none), ``max_misses`` (u2) and ``exit_after`` (f8, s);
@@ -132,7 +132,7 @@ class Packets:
             raise ParameterError(f"Packets need nq, nv >= 1. Got {nq}, {nv} instead.")
         self.nq, self.nv = int(nq), int(nv)
         payload = {
-            HELLO: [("q0", "<f8", (nq,))],
+            HELLO: [("q0", "<f8", (nv,))],
             WELCOME: [("dt", "<f8"), ("command_delay", "<u2"), ("sensor_delay", "<u2"),
                       ("velocity", "u1"), ("cutoff", "<f8"), ("max_misses", "<u2"),
                       ("exit_after", "<f8")],

@@ -22,8 +22,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import ParameterError
-from ..io import write_json
-from .arm import ArmLog, SimulatedArm, bind_socket, realtime_scheduling
+from ..io import jsonable, write_json
+from .arm import EXIT_AFTER, ArmLog, SimulatedArm, bind_socket, realtime_scheduling
 from .control import ArmLink, ControlLog, run_control
 from .driver import Driver
 
@@ -56,6 +56,7 @@ def serve_arm(
     out: Path | None = None,
     announce: Any = None,
     realtime: bool = True,
+    exit_after: float = EXIT_AFTER,
 ) -> ArmLog:
     """Run the configuration's arm behind ``listen`` until its duration (see :mod:`.arm`).
 
@@ -73,6 +74,8 @@ def serve_arm(
         ``announce(host, port)`` once bound (a spawning controller reads it).
     realtime : bool
         Ask for ``SCHED_FIFO`` (what was granted is in the log).
+    exit_after : float
+        s without a controller before the arm exits.
     """
     from ..experiment import build_plant, build_robot
 
@@ -83,7 +86,7 @@ def serve_arm(
     arm = SimulatedArm(robot, plant, config.control_dt, sock, sensing=sensing,
                        actuation=actuation, substeps=config.substeps,
                        integrator=config.integrator, clock=clock, duration=config.duration,
-                       )  # fmt: skip
+                       exit_after=exit_after)  # fmt: skip
     if announce is not None:
         announce(*arm.address)
     sched = realtime_scheduling() if realtime and clock == "real" else {"policy": "default"}
@@ -179,6 +182,7 @@ class ControlOutcome:
     result: Result | None
     timing: dict[str, Any]
     welcome: Any
+    supervisor: dict[str, Any] | None = None
 
 
 def control(
@@ -189,6 +193,7 @@ def control(
     out: Path | None = None,
     recover: bool = False,
     live: Any = None,
+    resume: Path | None = None,
 ) -> ControlOutcome:
     """The configuration's controller against an arm (``arm``), or against one it spawns.
 
@@ -206,9 +211,20 @@ def control(
         Ask a faulted arm to recover and go on.
     live : callable, optional
         As :func:`~.control.run_control` takes it.
+    resume : pathlib.Path, optional
+        A folder of checkpoints (an earlier run's ``out/checkpoints``): start from the newest
+        one the supervisor marked good, on a spawned arm standing at the reference's phase.
+        With ``out``, this run's checkpoints go to ``out/checkpoints``.
     """
     from ..experiment import build
+    from .checkpoint import load_checkpoint
 
+    ckpt = None if resume is None else load_checkpoint(resume)
+    if ckpt is not None and arm is not None:
+        raise ParameterError(
+            "--resume starts a spawned arm at the checkpoint's phase; reattaching to a running "
+            "arm (--arm HOST:PORT) is not supported. Give --arm spawn."
+        )
     exp = build(config)
     proc = None
     arm_dir = None
@@ -217,7 +233,8 @@ def control(
         proc, arm = spawn_arm(config, arm_dir, clock=clock)
     link = ArmLink(exp.robot, arm)
     try:
-        q0 = exp.robot.configuration(exp.trajectory.evaluate([0.0])[0])[0]
+        phase = 0.0 if ckpt is None else ckpt.tick * config.control_dt
+        q0 = exp.trajectory.evaluate([phase])[0][0]
         welcome = link.hello(q0)
         if abs(welcome.dt - config.control_dt) > 1e-12:
             raise ParameterError(
@@ -225,11 +242,26 @@ def control(
                 f"{1 / config.control_dt:g} Hz (--rate)."
             )
         driver = Driver(exp.nominal, exp.controller, exp.trajectory, welcome.dt,
-                        lag=None if welcome.lag.ideal else welcome.lag)  # fmt: skip
+                        lag=None if welcome.lag.ideal else welcome.lag,
+                        checkpoint=None if out is None else out / "checkpoints",
+                        resume=ckpt)  # fmt: skip
+        import gc
+
+        # The field's real-time practice where the OS grants it: a FIFO priority, and no
+        # garbage collection on the tick path.
+        sched = realtime_scheduling(priority=70) if clock == "real" else {"policy": "default"}
+        # The feature worker's thread must hand the interpreter back to the tick within a
+        # fraction of a tick, not the default 5 ms.
+        switch = sys.getswitchinterval()
+        sys.setswitchinterval(min(switch, 0.05 * config.control_dt))
+        gc.disable()
         try:
             log = run_control(link, driver, config.duration, recover=recover, live=live)
         finally:
+            gc.enable()
+            sys.setswitchinterval(switch)
             driver.close()
+        log.counters["scheduling"] = sched
     finally:
         link.close()
     arm_log = None
@@ -241,10 +273,13 @@ def control(
         if (arm_dir / "link.npz").exists():
             arm_log = load_arm_log(arm_dir)
     result = None if arm_log is None else merge(arm_log, log, exp)
+    sup = exp.controller.summary() if hasattr(exp.controller, "trips_") else None
+    if result is not None and sup is not None:
+        result.meta["supervisor"] = sup
     timing = timing_report(log, arm_log)
     if out is not None:
-        _write(out, exp, result, timing, log, arm_log)
-    return ControlOutcome(log, arm_log, result, timing, welcome)
+        _write(out, exp, result, timing, log, arm_log, sup, driver)
+    return ControlOutcome(log, arm_log, result, timing, welcome, sup)
 
 
 def merge(arm_log: ArmLog, log: ControlLog, exp) -> Result:
@@ -288,7 +323,8 @@ def quantiles_us(x: np.ndarray) -> dict[str, float]:
 def timing_report(log: ControlLog, arm_log: ArmLog | None) -> dict[str, Any]:
     """``success_rate`` (the running ticks whose command arrived in time), ``round_trip_us``,
     ``compute_us``, and the missed, late and refused counts of both ends."""
-    out: dict[str, Any] = {"compute_us": quantiles_us(log.compute),
+    out: dict[str, Any] = {"compute_us": quantiles_us(log.compute), "stop": log.counters["stop"],
+                           "controller_scheduling": log.counters.get("scheduling", {}),
                            "controller_refused": dict(log.counters.get("refused", {})),
                            "late_chunks": log.counters.get("late_chunks", 0)}  # fmt: skip
     if arm_log is not None:
@@ -311,9 +347,9 @@ def timing_report(log: ControlLog, arm_log: ArmLog | None) -> dict[str, Any]:
     return out
 
 
-def _write(out: Path, exp, result, timing, log: ControlLog, arm_log) -> None:
+def _write(out: Path, exp, result, timing, log: ControlLog, arm_log, sup, driver) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    write_json(out / "timing.json", timing)
+    write_json(out / "timing.json", jsonable(timing))
     files = {"timing": str(out / "timing.json")}
     if result is not None:
         files["result"] = str(result.save(out / "result.npz"))
@@ -323,4 +359,7 @@ def _write(out: Path, exp, result, timing, log: ControlLog, arm_log) -> None:
     write_json(out / "run.json", {"config": exp.config.to_dict(), "source": "wall clock",
                                   "events": log.events, "counters": log.counters,
                                   "arm_events": None if arm_log is None else arm_log.events,
+                                  "supervisor": sup, "periods": driver.period,
+                                  "checkpoints": None if driver.writer is None
+                                  else driver.writer.written,
                                   "files": files})  # fmt: skip
