@@ -165,6 +165,73 @@ def controller_latency(
     return lat / 1e3
 
 
+def update_latency(robot, *, calls: int = 20000, dt: float = 1e-3, warmup_s: float = 10.0,
+                   fifo: bool = False) -> tuple[np.ndarray, str]:  # fmt: skip
+    """Latencies of :meth:`rbfnn.realtime.driver.Driver.update` with RBFNN-O in a closed loop,
+    as a user's own driver loop (a libfranka callback) makes them, microseconds (calls,).
+
+    The controller first learns for ``warmup_s`` s in :func:`rbfnn.simulate`; a
+    :class:`~rbfnn.realtime.driver.Driver` then takes its learned state and is called every
+    ``dt`` of a semi-implicit Euler plant, the call alone timed. With ``fifo`` the calls run
+    under ``SCHED_FIFO`` where the OS grants it (the policy used is returned beside the
+    times), with the collector off, as ``rbfnn control`` runs them.
+    """
+    import gc
+    import os
+
+    from ..controllers import RBFNN
+    from ..engine.integrators import hold_step
+    from ..engine.plant import Plant, PlantStep
+    from ..realtime.arm import realtime_scheduling
+    from ..realtime.driver import Driver
+    from ..simulator import simulate
+
+    traj = reference_for(robot)
+    ctrl = RBFNN(centers="kmeans")
+    res = simulate(robot, ctrl, traj, warmup_s, control_dt=dt)
+    learned = ctrl.state()
+    driver = Driver(robot, RBFNN(centers="kmeans"), traj, dt)
+    driver.ctrl.set_state(learned)
+    q, v = res.q[-1].copy(), res.v[-1].copy()
+    plant = PlantStep([Plant(robot)], batched=False)
+    plant_step = hold_step("euler", plant.accel, plant.add, dt, 1, v.shape)
+    policy = "default"
+    before = os.sched_getscheduler(0) if hasattr(os, "sched_getscheduler") else None
+    if fifo:
+        policy = realtime_scheduling(priority=70)["policy"]
+    lat = np.empty(calls)
+    clock = time.perf_counter_ns
+    gc.disable()
+    try:
+        for k in range(calls):
+            t0 = clock()
+            tau = driver.update(k * dt, q, v)
+            lat[k] = clock() - t0
+            q, v = plant_step(q, v, tau)
+    finally:
+        gc.enable()
+        driver.close()
+        if fifo and before is not None and policy != "default":
+            os.sched_setscheduler(0, before, os.sched_param(0))
+    return lat / 1e3, policy
+
+
+def update_figures(robot: Robot, calls: int = 20000) -> dict[str, Any]:
+    """p50 and p99.9 of ``Driver.update`` (RBFNN-O) under the default scheduling and under
+    ``SCHED_FIFO`` (None where the OS refuses it), microseconds, one pass each."""
+    out: dict[str, Any] = {"robot": robot.name, "calls": calls}
+    for key, fifo in (("default", False), ("fifo", True)):
+        lat, policy = update_latency(robot, calls=calls, fifo=fifo)
+        granted = (policy != "default") == fifo
+        out[key] = {
+            "policy": policy,
+            "p50_us": float(np.percentile(lat, 50)) if granted else None,
+            "p999_us": float(np.percentile(lat, 99.9)) if granted else None,
+            "max_us": float(lat.max()) if granted else None,
+        }
+    return out
+
+
 def batch_controllers(B: int) -> list[Controller]:
     """The B RBFNN-O runs of the batch figure: K-means seeds and widths differ, so each run has
     its own centres; run 0 is also the sequential run the batch is compared with."""
@@ -395,8 +462,9 @@ def measure_speed(
     -------
     dict
         The JSON figures (``aba_us``, ``step_rk4_us``, ``step_ratio_rk4``, ``step_euler_us``,
-        ``controller_p50_us``, ``controller_p99_us``, ``batch_speedup_64``, ``paper_s``) and a
-        ``details`` dict with the rest.
+        ``controller_p50_us``, ``controller_p99_us``, ``update_p50_us``, ``update_p999_us``,
+        ``update_fifo_p50_us``, ``update_fifo_p999_us`` (None where ``SCHED_FIFO`` is not
+        granted), ``batch_speedup_64``, ``paper_s``) and a ``details`` dict with the rest.
     """
     from rbfnn.robots import load
 
@@ -428,6 +496,14 @@ def measure_speed(
     lat = latency_figures(robots[controller_robot], rounds)
     out["controller_p50_us"], out["controller_p99_us"] = lat["p50_us"], lat["p99_us"]
     details["controller"] = lat["details"]
+
+    log(f"{step_robot}: Driver.update (RBFNN-O) in a closed loop, default and SCHED_FIFO")
+    upd = update_figures(robots[step_robot])
+    out["update_p50_us"] = upd["default"]["p50_us"]
+    out["update_p999_us"] = upd["default"]["p999_us"]
+    out["update_fifo_p50_us"] = upd["fifo"]["p50_us"]
+    out["update_fifo_p999_us"] = upd["fifo"]["p999_us"]
+    details["update"] = upd
 
     log(f"{step_robot}: batched simulation, B = {batch}, against one run at a time")
     bat = batch_figures(
@@ -477,6 +553,16 @@ def format_speed(fig: dict[str, Any]) -> str:
         f"1 ms period; p99 by round {min(c['p99_us_by_round']):.1f}-"
         f"{max(c['p99_us_by_round']):.1f} us, max {c['max_us']:.0f} us)"
     )
+    u = d.get("update")
+    if u:
+        fifo = u["fifo"]
+        shown = (f"p50 {fifo['p50_us']:.1f} us, p99.9 {fifo['p999_us']:.1f} us"
+                 if fifo["p50_us"] is not None else "not granted")  # fmt: skip
+        lines.append(
+            f"Driver.update ({u['robot']}, RBFNN-O, {u['calls']} calls in a closed loop): "
+            f"default scheduling p50 {u['default']['p50_us']:.1f} us, p99.9 "
+            f"{u['default']['p999_us']:.1f} us; SCHED_FIFO {shown}"
+        )
     b = d["batch"]
     key = f"batch_speedup_{b['B']}"
     lines.append(
