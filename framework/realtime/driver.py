@@ -10,6 +10,7 @@ the controller's law alone.
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 from typing import TYPE_CHECKING, Any
@@ -30,6 +31,8 @@ __all__ = ["Driver", "DRIVER_CHUNK"]
 #: Ticks of features a chunk holds (its precompute, about 2 ms on UR5 with RBFNN-O, runs on the
 #: worker thread while the previous chunk is used).
 DRIVER_CHUNK = 1000
+#: The interpreter's thread switch interval while a driver runs, as a share of its tick.
+SWITCH_SHARE = 0.05
 
 
 class _Chunk:
@@ -109,6 +112,10 @@ class Driver:
         self._wanted: set[int] = set()
         self._wake = threading.Condition(self._lock)
         self._closed = False
+        # The worker must hand the interpreter back to the tick within a fraction of a tick,
+        # not Python's default 5 ms: the interval is lowered while the driver lives.
+        self._switch = sys.getswitchinterval()
+        sys.setswitchinterval(min(self._switch, SWITCH_SHARE * self.dt))
         self._worker = threading.Thread(target=self._work, name="rbfnn-features", daemon=True)
         self._worker.start()
         first = self.offset // self.chunk
@@ -202,6 +209,7 @@ class Driver:
             self._closed = True
             self._wake.notify()
         self._worker.join(timeout=1.0)
+        sys.setswitchinterval(self._switch)
         if self.writer is not None:
             self.writer.close()
 

@@ -250,16 +250,11 @@ def control(
         # The field's real-time practice where the OS grants it: a FIFO priority, and no
         # garbage collection on the tick path.
         sched = realtime_scheduling(priority=70) if clock == "real" else {"policy": "default"}
-        # The feature worker's thread must hand the interpreter back to the tick within a
-        # fraction of a tick, not the default 5 ms.
-        switch = sys.getswitchinterval()
-        sys.setswitchinterval(min(switch, 0.05 * config.control_dt))
         gc.disable()
         try:
             log = run_control(link, driver, config.duration, recover=recover, live=live)
         finally:
             gc.enable()
-            sys.setswitchinterval(switch)
             driver.close()
         log.counters["scheduling"] = sched
     finally:
