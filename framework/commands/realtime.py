@@ -173,6 +173,16 @@ def control(args: argparse.Namespace) -> int:
     if live is not None:
         print(file=sys.stderr)
     print_timing(outcome.timing)
+    figure = None
+    if outcome.arm is not None:
+        from ..plots import timing_figure
+        from ..realtime.protocol import RUNNING
+
+        a = outcome.arm
+        last = int(outcome.control.seq[-1]) if len(outcome.control.seq) else -1
+        keep = (a.mode == RUNNING) & (a.seq <= last)
+        figure = timing_figure(a.t[keep], a.round_trip[keep], outcome.control.compute,
+                               config.control_dt, out / "timing.png")  # fmt: skip
     if outcome.result is not None and len(outcome.result.t):
         m = json.loads((out / "metrics.json").read_text())
         print(f"  worst joint's MATE over the last period: {max(m['MATE']):.3e} rad "
@@ -185,6 +195,7 @@ def control(args: argparse.Namespace) -> int:
     print(
         f"Wrote {out}/timing.json, run.json"
         + (", result.npz, metrics.json" if outcome.result is not None else "")
+        + (", timing.png" if figure is not None else "")
     )
     return 0
 

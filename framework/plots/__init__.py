@@ -4,7 +4,8 @@
 - :mod:`.paper`: the paper's Figs. 1 and 3-7;
 - :mod:`.runs`: one run's tracking error, torques and weights;
 - :mod:`.scaling`: ``rbfnn bench scaling``'s figures;
-- :mod:`.sweeps`: a sweep's heatmap.
+- :mod:`.sweeps`: a sweep's heatmap;
+- :mod:`.timing`: the wall-clock loop's round trips.
 
 Imported lazily: ``import rbfnn`` does not import matplotlib.
 """
@@ -16,6 +17,7 @@ from .paper import paper_figures, tracking_figure
 from .runs import run_figures
 from .scaling import scaling_figures
 from .sweeps import sweep_heatmap
+from .timing import timing_figure
 
 __all__ = [
     "COLORS",
@@ -26,4 +28,5 @@ __all__ = [
     "run_figures",
     "scaling_figures",
     "sweep_heatmap",
+    "timing_figure",
 ]

@@ -33,6 +33,7 @@ from __future__ import annotations
 import ipaddress
 import math
 import secrets
+import select
 import socket
 import time
 from dataclasses import dataclass, field
@@ -495,6 +496,7 @@ class SimulatedArm:
                 event("refused", f"{exc} (waiting for a hello)")
                 continue
             ep.session = secrets.randbits(31) + 1
+            sock.setblocking(False)  # the tick loop waits by select()
             return peer, np.array(rec["q0"], dtype=float)
 
     def _wait(self, seq: int, sent_at: float, deadline: float, event):
@@ -517,10 +519,13 @@ class SimulatedArm:
                 left = deadline - now
                 if left <= 0:
                     return command, rt, bye, recover
-            sock.settimeout(left)
+            # select() waits to the microsecond; a socket timeout rounds up to the millisecond,
+            # which would overshoot every deadline by up to a tick.
+            if not select.select((sock,), (), (), left)[0]:
+                continue
             try:
                 data, _ = sock.recvfrom(65536)
-            except TimeoutError:
+            except BlockingIOError:
                 continue
             arrived = time.perf_counter()
             try:

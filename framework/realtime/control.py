@@ -105,6 +105,8 @@ class ArmLink:
         self.sock.connect(address)
         self._cmd = self.packets.record(COMMAND)
         self._cmd["arm"] = self.identity
+        #: States read past because a newer one had already arrived.
+        self.skipped = 0
 
     def hello(self, q0: np.ndarray) -> Welcome:
         """Name the arm, give the start configuration ``q0`` (nq,); the arm's WELCOME.
@@ -144,10 +146,16 @@ class ArmLink:
                            float(rec["exit_after"]), self.endpoint.session)  # fmt: skip
 
     def receive(self, timeout: float, *, kinds=(STATE,), newer: bool = True):
-        """The next packet of ``kinds`` that passes the checks, or None at ``timeout`` s (a
-        refused packet is counted in ``endpoint.refused`` and skipped)."""
+        """The newest packet of ``kinds`` that passes the checks, or None at ``timeout`` s (a
+        refused packet is counted in ``endpoint.refused`` and skipped).
+
+        Packets that queued up while the controller was busy are read through to the last:
+        answering an older state would make every answer after it late by as many ticks (a
+        standing queue that a loop answering one state per state never drains).
+        """
         end = time.perf_counter() + timeout
-        while True:
+        rec = None
+        while rec is None:
             left = end - time.perf_counter()
             if left <= 0:
                 return None
@@ -157,9 +165,24 @@ class ArmLink:
             except (TimeoutError, ConnectionRefusedError):
                 continue
             try:
-                return self.endpoint.check(data, kinds, newer=newer)
+                rec = self.endpoint.check(data, kinds, newer=newer)
             except Refused:
                 continue
+        self.sock.setblocking(False)
+        try:
+            while True:
+                try:
+                    data = self.sock.recv(65536)
+                except (BlockingIOError, ConnectionRefusedError):
+                    break
+                try:
+                    rec = self.endpoint.check(data, kinds, newer=newer)
+                    self.skipped += 1
+                except Refused:
+                    continue
+        finally:
+            self.sock.setblocking(True)
+        return rec
 
     def command(self, seq: int, t: float, tau: np.ndarray) -> None:
         """Send the torque ``tau`` (nv,) that answers state ``seq`` (at arm time ``t``)."""
@@ -300,13 +323,13 @@ def run_control(
                 SEQ[n], T[n], QM[n], VM[n], QD[n], VD[n] = seq, t, q, v, qd, vd
                 FB[n], FF[n], CT[n] = fb, ff, dt_c
                 n += 1
-            if live is not None and n % 100 == 0:
-                live(t, SEQ[max(0, n - 100) : n], CT[max(0, n - 100) : n])
+                if live is not None and n % 100 == 0:
+                    live(t, SEQ[max(0, n - 100) : n], CT[max(0, n - 100) : n])
     except KeyboardInterrupt:
         stop = "interrupted"
     finally:
         link.bye(int(SEQ[n - 1]) + 1 if n else 0)
-    counters = {"states": n, "refused": dict(link.endpoint.refused),
+    counters = {"states": n, "refused": dict(link.endpoint.refused), "skipped": link.skipped,
                 "late_chunks": driver.late_chunks, "stop": stop}  # fmt: skip
     return ControlLog(SEQ[:n].copy(), T[:n].copy(), QM[:n].copy(), VM[:n].copy(),
                       QD[:n].copy(), VD[:n].copy(), FB[:n].copy(), FF[:n].copy(),
