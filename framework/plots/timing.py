@@ -41,7 +41,8 @@ def timing_figure(t: np.ndarray, round_trip: np.ndarray, compute: np.ndarray, dt
     ax1.hist(np.asarray(compute) * 1e6, bins=bins, color="tab:orange", alpha=0.6,
              label="controller compute")  # fmt: skip
     ax1.axvline(period, color="k", lw=1, ls="--", label=f"period ({period:.0f} us)")
-    ax1.set_yscale("log")
+    if ok.any():
+        ax1.set_yscale("log")
     ax1.set_xlabel("us")
     ax1.set_ylabel("ticks")
     ax1.legend(fontsize=8)

@@ -168,6 +168,8 @@ class ArmLink:
                 rec = self.endpoint.check(data, kinds, newer=newer)
             except Refused:
                 continue
+        if kinds != (STATE,):
+            return rec  # the handshake: what follows the WELCOME is the tick's to read
         self.sock.setblocking(False)
         try:
             while True:
