@@ -234,6 +234,12 @@ def _check(args: argparse.Namespace) -> int:
         proc, where = spawn_arm(config, out / "arm", clock="real", extra=0.0)
     else:
         where = parse_address(args.arm)
+    import gc
+
+    from ..realtime.arm import realtime_scheduling
+
+    sched = realtime_scheduling(priority=70)
+    gc.disable()
     link = ArmLink(robot, where)
     start = robot.neutral()
     link.hello(robot.angles(start[None])[0])
@@ -261,6 +267,7 @@ def _check(args: argparse.Namespace) -> int:
     )
     print(
         f"  round trip (us): p50 {q['p50']:.0f}, p99 {q['p99']:.0f}, p99.9 {q['p999']:.0f}, "
-        f"max {q['max']:.0f}; arm scheduling {log.scheduling.get('policy', 'default')}"
+        f"max {q['max']:.0f}; scheduling: arm {log.scheduling.get('policy', 'default')}, "
+        f"this end {sched['policy']}"
     )
     return 0
