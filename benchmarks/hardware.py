@@ -19,6 +19,12 @@ Parts (``--parts``, comma-separated):
   the misses each stall cost, whether the first faulted the arm, and that the second braked it
   and that the controller's recovery request brought it back.
 
+- ``guard``: ``rbfnn control --robot ur5 --controller rbfnn-o --armature 0.1 --duration 20``
+  (a rotor the model lacks) beside ``rbfnn run`` of the same with ``--command-delay 1``.
+  Reported: each one's learning guard events (time, joint, action, the rotor it found), the
+  wall clock's controller compute p99.9 and max and its misses, and the last period's MATE
+  of each.
+
 Every process is started here and stopped by its id. The machine's load moves the timing
 figures: run it on an otherwise idle machine and quote the figures with the date it ran.
 """
@@ -41,7 +47,7 @@ import rbfnn
 from rbfnn.bench.pages import rewrite_tables
 from rbfnn.io import write_json
 
-PARTS = ("loop", "crash", "stall")
+PARTS = ("loop", "crash", "stall", "guard")
 MARK = "<!-- hardware -->"
 PERIOD = 2 * np.pi
 
@@ -214,6 +220,39 @@ def stall_part(out: Path) -> dict:
     return row
 
 
+def guard_part(out: Path, duration: float = 20.0) -> dict:
+    """The learning guard on the wall clock against the simulation's, on a rotor the model
+    lacks."""
+    ctl, sim = out / "guard-control", out / "guard-run"
+    args = ("--robot", "ur5", "--controller", "rbfnn-o", "--armature", "0.1", "--duration",
+            str(duration), "--quiet")  # fmt: skip
+    subprocess.run(cli("control", *args, "--out", str(ctl)), check=True, capture_output=True,
+                   text=True)  # fmt: skip
+    subprocess.run(cli("run", *args, "--command-delay", "1", "--out", str(sim)), check=True,
+                   capture_output=True, text=True)  # fmt: skip
+    timing = json.loads((ctl / "timing.json").read_text())
+    wall = json.loads((ctl / "run.json").read_text())["guard"]["events"]
+    from rbfnn.result import Result
+
+    ref = Result.load(sim / "result.npz").meta["guard"]["events"]
+
+    def brief(events):
+        return [{k: ev.get(k) for k in ("t", "joint", "action", "armature")} for ev in events]
+
+    row = {"wall": brief(wall), "run": brief(ref), "compute_us": timing["compute_us"],
+           "missed": timing["missed"], "ticks": timing["ticks"], "mate_wall": worst_mate(ctl),
+           "mate_run": worst_mate(sim)}  # fmt: skip
+    print(f"guard: wall clock {row['wall']}, rbfnn run {row['run']}, compute max "
+          f"{timing['compute_us']['max']:.0f} us", flush=True)  # fmt: skip
+    return row
+
+
+def _events(events: list[dict]) -> str:
+    return "; ".join(f"t = {e['t']:g} s {e['joint']} {e['action']}"
+                     + (f" ({e['armature']:.3g} kg m^2)" if e.get("armature") else "")
+                     for e in events) or "none"  # fmt: skip
+
+
 def table(doc: dict) -> str:
     """The page's section."""
     lines = [f"Measured by `python benchmarks/hardware.py` on {doc['date']}, {doc['machine']}."]
@@ -224,9 +263,11 @@ def table(doc: dict) -> str:
                   "|---|---|---|---|---|---|---|"]  # fmt: skip
         for name, r in loop.items():
             rt, c = r["round_trip_us"], r["compute_us"]
-            lines.append(f"| {name} | {100 * r['success_rate']:.3f} % of {r['ticks']} | "
-                         f"{rt['p50']:.0f} / {rt['p999']:.0f} | {c['p999']:.0f} | "
-                         f"{r['mate_wall']:.3e} | {r['mate_run']:.3e} | {r['ratio']:.2f} |")
+            lines.append(
+                f"| {name} | {100 * r['success_rate']:.3f} % of {r['ticks']} | "
+                f"{rt['p50']:.0f} / {rt['p999']:.0f} | {c['p999']:.0f} | "
+                f"{r['mate_wall']:.3e} | {r['mate_run']:.3e} | {r['ratio']:.2f} |"
+            )
     crash = doc.get("crash")
     if crash:
         lines += ["", f"Crash: SIGKILL at 60 s; the arm braked at t = {crash['brake_t']:.3f} s "
@@ -240,8 +281,19 @@ def table(doc: dict) -> str:
     stall = doc.get("stall")
     if stall:
         for name, r in stall.items():
-            lines.append(f"- Stall of {name}: {r['misses']} misses; braked: {r['braked']}; "
-                         f"recovered: {r['recovered']}.")
+            lines.append(
+                f"- Stall of {name}: {r['misses']} misses; braked: {r['braked']}; "
+                f"recovered: {r['recovered']}."
+            )
+    guard = doc.get("guard")
+    if guard:
+        c = guard["compute_us"]
+        lines += ["", f"Guard (ur5, rotor 0.1 kg m^2 the model lacks): wall clock "
+                  f"{_events(guard['wall'])}; `rbfnn run` {_events(guard['run'])}. Controller "
+                  f"compute p99.9 {c['p999']:.0f} us, max {c['max']:.0f} us; {guard['missed']} "
+                  f"of {guard['ticks']} ticks missed. Last period's MATE "
+                  f"{guard['mate_wall']:.3e} rad (wall clock), {guard['mate_run']:.3e} rad "
+                  "(`rbfnn run`)."]  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
@@ -260,14 +312,19 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="rbfnn-hardware-"))
     import platform
 
-    doc = {"date": time.strftime("%Y-%m-%d"), "rbfnn": rbfnn.__version__,
-           "machine": f"{os.cpu_count()} cores ({platform.machine()}, {platform.system()})"}
+    doc = {
+        "date": time.strftime("%Y-%m-%d"),
+        "rbfnn": rbfnn.__version__,
+        "machine": f"{os.cpu_count()} cores ({platform.machine()}, {platform.system()})",
+    }
     if "loop" in parts:
         doc["loop"] = loop_part(out, args.duration)
     if "crash" in parts:
         doc["crash"] = crash_part(out)
     if "stall" in parts:
         doc["stall"] = stall_part(out)
+    if "guard" in parts:
+        doc["guard"] = guard_part(out)
     text = table(doc)
     print(text)
     if args.json:

@@ -141,3 +141,70 @@ def test_on_the_model_the_guard_never_acts():
     res = rbfnn.simulate(robot, "rbfnn-o", traj, 3.2 * traj.period)
     assert res.meta["guard"]["events"] == []
     assert res.meta["controller"]["guard"] is True
+
+
+def test_on_the_wall_clock_the_guard_acts_as_in_the_simulation():
+    """The Driver's guard (its own thread, fed from the tick's records) on a loop stepped in
+    lockstep: the events and errors of the simulation of the same run."""
+    from rbfnn.engine.checks import initial_state
+    from rbfnn.engine.plant import plant_step
+    from rbfnn.experiment import ExperimentConfig, build
+    from rbfnn.realtime.driver import Driver
+
+    cfg = ExperimentConfig(robot="asr_twodof", controller="rbfnn-o", duration=1.5, armature=0.1)
+    res = build(cfg).run(on_divergence="return")
+    sim = [(ev["t"], ev["joint"], ev["action"]) for ev in res.meta["guard"]["events"]]
+    assert [a for _, _, a in sim] == ["retune", "retune"]  # the rotor, found at t = 1 s
+
+    exp = build(cfg)
+    dt, robot = cfg.control_dt, exp.robot
+    plant = exp.plant.with_armature(exp.actuation.rotor_inertia(robot))
+    q, v = initial_state(robot, exp.trajectory, None, None)
+    advance = plant_step([plant], False).hold("rk4", dt, 1, q, v)
+    n = len(res.t)
+    err = np.zeros((n, robot.nv))
+    with Driver(robot, exp.controller, exp.trajectory, dt, guard_block=0.1) as drv:
+        for k in range(n):
+            fb, ff = drv.terms(k * dt, q, v)
+            err[k] = robot.difference(q, drv.last_[0])
+            q, v = advance(q, v, fb + ff)
+            if (k + 1) % drv.watch.block == 0:
+                drv.watch.drain()
+    wall = [(ev["t"], ev["joint"], ev["action"]) for ev in drv.watch.summary()["events"]]
+    assert wall == sim
+    arm = [ev["armature"] for ev in drv.watch.summary()["events"]]
+    np.testing.assert_allclose(arm, 0.1, rtol=1e-2)
+    np.testing.assert_allclose(err, res.e, atol=1e-9)
+
+
+def test_on_the_wall_clock_the_guard_bridges_missed_states_and_no_braked_gap():
+    """States the loop read through (30 % of the ticks) leave the rotor found as before; a gap
+    of more ticks than the arm bridges leaves no fit across it."""
+    from rbfnn.engine.checks import initial_state
+    from rbfnn.engine.plant import plant_step
+    from rbfnn.experiment import ExperimentConfig, build
+    from rbfnn.realtime.driver import Driver
+
+    cfg = ExperimentConfig(robot="asr_twodof", controller="rbfnn-o", duration=1.5, armature=0.1)
+    found = {}
+    for case in ("dropped", "braked"):
+        exp = build(cfg)
+        dt, robot = cfg.control_dt, exp.robot
+        plant = exp.plant.with_armature(exp.actuation.rotor_inertia(robot))
+        q, v = initial_state(robot, exp.trajectory, None, None)
+        advance = plant_step([plant], False).hold("rk4", dt, 1, q, v)
+        rng = np.random.default_rng(0)
+        tau = np.zeros(robot.nv)
+        with Driver(robot, exp.controller, exp.trajectory, dt, max_misses=20) as drv:
+            for k in range(1500):
+                seen = rng.random() >= 0.3 if case == "dropped" else not 500 <= k < 530
+                if k == 0 or seen:
+                    fb, ff = drv.terms(k * dt, q, v)
+                    tau = fb + ff
+                q, v = advance(q, v, tau)
+                if (k + 1) % drv.watch.block == 0:
+                    drv.watch.drain()
+        found[case] = drv.watch.summary()["events"]
+    assert [(ev["t"], ev["action"]) for ev in found["dropped"]] == [(1.0, "retune")] * 2
+    np.testing.assert_allclose([ev["armature"] for ev in found["dropped"]], 0.1, rtol=0.02)
+    assert found["braked"] == []

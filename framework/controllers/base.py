@@ -366,18 +366,27 @@ class PDController(Controller):
             return e2
         return self.learn_scale_ * (de + self.lam_ * e)
 
-    def retune(self, K1: np.ndarray, K2: np.ndarray, model: Robot) -> None:
+    def retune(self, K1: np.ndarray, K2: np.ndarray, model: Robot, plan: Any = None) -> None:
         """Take the gains ``K1``, ``K2`` (nv,) that the default rules give ``model``, the arm as
         the loop's measured response shows it (the learning guard, :mod:`.guard`); the
         learning corner follows ``K1`` and a learning controller keeps its pace
-        (:meth:`_retuned`)."""
+        (:meth:`_retuned`). ``plan``: :meth:`plan_retune` of the same arguments, computed
+        beforehand (None: computed here)."""
+        if plan is None:
+            plan = self.plan_retune(K1, K2, model)
         old = self.K2_
         self.K1_ = np.array(K1, dtype=float)
         self.K2_ = np.array(K2, dtype=float)
         self.lam_ = self.K1_.copy()
-        self._retuned(old, model)
+        self._retuned(old, model, plan)
 
-    def _retuned(self, old_K2: np.ndarray, model: Robot) -> None:
+    def plan_retune(self, K1: np.ndarray, K2: np.ndarray, model: Robot) -> Any:
+        """What :meth:`retune` to these gains needs that takes long to compute, computed
+        without changing the controller: a wall-clock loop's guard runs it outside the lock
+        its tick holds (:mod:`rbfnn.realtime.watch`). Nothing here."""
+        return {}
+
+    def _retuned(self, old_K2: np.ndarray, model: Robot, plan: Any) -> None:
         """What follows the gains when :meth:`retune` changed them (nothing here)."""
 
     def restore_learning(self, state: dict[str, np.ndarray], joints: list[int]) -> None:

@@ -28,6 +28,7 @@ runtime may feed it from its own thread. It changes the controller only through
 
 from __future__ import annotations
 
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -147,6 +148,17 @@ class LearningGuard:
         The lowest learning corner per joint, 1/s (:func:`rbfnn.defaults.learning_corner_floor`).
     names : list of str
         The joint of each velocity DOF, for the events.
+    peak : numpy.ndarray, shape (nv,), optional
+        The model's largest inertia per joint along the reference (None: no response checks).
+    estimator : callable, optional
+        The loop's response fit (:func:`make_guard`).
+    end : float
+        The run's tick count.
+    unlocked : callable
+        A context for the work of a response check that reads the records and plans a retune
+        but changes nothing of the controller: the fit and the default gains take tenths of a
+        second, and a wall-clock loop (:mod:`rbfnn.realtime.watch`) runs them outside the lock
+        its tick holds around the controller's step.
 
     Attributes
     ----------
@@ -166,8 +178,10 @@ class LearningGuard:
         peak: np.ndarray | None = None,
         estimator: Estimator | None = None,
         end: float = np.inf,
+        unlocked: Callable[[], AbstractContextManager] = nullcontext,
     ) -> None:
         self.ctrl = ctrl
+        self.unlocked = unlocked
         #: The model's largest inertia per joint along the reference, and the arm's as the
         #: response checks found it (their rotor inertia beyond the model's, ``extra``).
         self.model_peak = None if peak is None else np.asarray(peak, dtype=float)
@@ -325,9 +339,42 @@ class LearningGuard:
         if self.estimator is None or self.model_peak is None:
             return []
         self._checks += 1
+        with self.unlocked():
+            planned = self._plan_retune(k0, k1)
+        if planned is None:
+            return []
+        broken, armature, extra, model, K1, K2, corner, inertia, floor, plan = planned
+        ctrl = self.ctrl
+        ctrl.retune(K1, K2, model, plan)
+        ctrl.lam_[:] = corner
+        ctrl.guarded_ = bool((corner < ctrl.K1_).any())
+        self.extra = extra
+        self.peak = inertia
+        self.floor = floor
+        before = np.where(np.isfinite(self._best), self._best, mate)
+        # The error's level moves with the gains: every joint's best starts again.
+        self._best[:] = np.inf
+        self._hold[:] = 1
+        events = []
+        for i in np.flatnonzero(broken):
+            ev = GuardEvent(
+                t=float(t), joint=self.names[i], index=int(i), action="retune",
+                mate=float(mate[i]), best=float(before[i]),
+                period=self._period, corner=float(ctrl.lam_[i]),
+                scale=float(ctrl.learn_scale_[i]), armature=float(armature[i]),
+                gain=float(ctrl.K2_[i]),
+            )  # fmt: skip
+            events.append(ev)
+        self.events_.extend(events)
+        return events
+
+    def _plan_retune(self, k0: int, k1: int):
+        """What :meth:`_check_response` does to the controller, computed without changing it
+        (the fit and the default gains take tenths of a second: a wall-clock loop runs this
+        outside the controller's lock); None where the response breaks no rule."""
         est = self.estimator(k0, k1)
         if est is None:
-            return []
+            return None
         armature, std, excited = (np.asarray(x) for x in est)
         # Known: excited, and to a tenth of the model's inertia (or better).
         self._unsure &= ~(excited.astype(bool) & (std < 0.1 * self.model_peak))
@@ -352,39 +399,21 @@ class LearningGuard:
         kept = ctrl.K2_ >= ctrl.K1_ * self.model_peak
         broken = sure & kept & (ctrl.K2_ < ctrl.K1_ * inertia)
         if not broken.any():
-            return []
+            return None
         traj, dt = ctrl.trajectory_, self.dt
         from rbfnn.robots import with_armature
 
         model = with_armature(robot, extra)
-        self.extra = extra
         if _is_auto(ctrl.K1) and _is_auto(ctrl.K2):
             K1, K2 = default_gains(model, traj, dt, lag=ctrl.lag_)
         else:  # the user's gains stay; the learning corner keeps the phase (K1 <= K2 / I)
             K1 = ctrl.K1_
             K2 = ctrl.K2_
+        K1, K2 = np.array(K1, dtype=float), np.array(K2, dtype=float)
         corner = np.where(broken, np.minimum(K1, 0.5 * K2 / inertia), K1)
-        ctrl.retune(K1, K2, model)
-        ctrl.lam_[:] = corner
-        ctrl.guarded_ = bool((corner < ctrl.K1_).any())
-        self.peak = inertia
-        self.floor = np.minimum(learning_corner_floor(model, traj, ctrl.K2_), ctrl.lam_)
-        before = np.where(np.isfinite(self._best), self._best, mate)
-        # The error's level moves with the gains: every joint's best starts again.
-        self._best[:] = np.inf
-        self._hold[:] = 1
-        events = []
-        for i in np.flatnonzero(broken):
-            ev = GuardEvent(
-                t=float(t), joint=self.names[i], index=int(i), action="retune",
-                mate=float(mate[i]), best=float(before[i]),
-                period=self._period, corner=float(ctrl.lam_[i]),
-                scale=float(ctrl.learn_scale_[i]), armature=float(armature[i]),
-                gain=float(ctrl.K2_[i]),
-            )  # fmt: skip
-            events.append(ev)
-        self.events_.extend(events)
-        return events
+        floor = np.minimum(learning_corner_floor(model, traj, K2), corner)
+        plan = ctrl.plan_retune(K1, K2, model)
+        return broken, armature, extra, model, K1, K2, corner, inertia, floor, plan
 
     def _act(self, i: int, t: float, mate: float) -> GuardEvent:
         ctrl = self.ctrl
@@ -449,6 +478,7 @@ def make_guard(
     estimator: Estimator | None = None,
     *,
     end: float = np.inf,
+    unlocked: Callable[[], AbstractContextManager] = nullcontext,
 ) -> LearningGuard | None:
     """The guard of a set-up controller, or None where it has none: a controller that does not
     learn, or one whose ``guard`` parameter is False.
@@ -467,6 +497,9 @@ def make_guard(
         :func:`rbfnn.identification.fit`); None: the guard does not check the loop's response.
     end : float
         The run's tick count (no check is made at its end).
+    unlocked : callable
+        A context in which the check of the loop's response fits and plans its retune, which
+        changes nothing of the controller (:class:`LearningGuard`).
     """
     if not getattr(ctrl, "learns", False) or not getattr(ctrl, "guard", True):
         return None
@@ -477,4 +510,4 @@ def make_guard(
     names = [robot.velocity_joint(i) for i in range(robot.nv)]
     peak = peak_inertia(robot, trajectory)
     return LearningGuard(ctrl, span / dt, dt, floor, names, peak=peak, estimator=estimator,
-                         end=end)  # fmt: skip
+                         end=end, unlocked=unlocked)  # fmt: skip

@@ -220,7 +220,7 @@ class ILC(PDController):
         rms = np.sqrt(np.mean(self.table_**2, axis=1))
         return {"table_rms": rms, "periods": np.array(self.periods_)}
 
-    def _retuned(self, old_K2, model):
+    def _retuned(self, old_K2, model, plan):
         if isinstance(self.cutoff, str):  # the Q-filter follows the new feedback's rate
             from ..defaults import feedback_rate
 

@@ -301,13 +301,16 @@ class RBFNN(PDController):
         gamma = default_gamma(self.K2_, m=len(self.centers_), energy=self.energy_, dt=dt)
         return gamma * self._lag_share(robot, gamma, dt)
 
-    def _lag_share(self, robot, gamma: np.ndarray, dt: float) -> float:
+    def _lag_share(self, robot, gamma: np.ndarray, dt: float, K1=None, K2=None) -> float:
         """The share of the rule's ``Gamma`` that the loop's lag leaves the learning
-        (:func:`rbfnn.defaults.learning_step`); 1 on the ideal loop."""
+        (:func:`rbfnn.defaults.learning_step`) under the gains ``K1``, ``K2`` (default: the
+        controller's); 1 on the ideal loop."""
         if self.lag_ is None:
             return 1.0
-        step = float(np.max(gamma / self.K2_)) * dt * self.energy_[1]
-        capped = learning_step(robot, self.trajectory_, self.K1_, self.K2_, dt, self.lag_, step)
+        K1 = self.K1_ if K1 is None else K1
+        K2 = self.K2_ if K2 is None else K2
+        step = float(np.max(gamma / K2)) * dt * self.energy_[1]
+        capped = learning_step(robot, self.trajectory_, K1, K2, dt, self.lag_, step)
         return capped / step if step > 0 else 1.0
 
     @property
@@ -378,14 +381,22 @@ class RBFNN(PDController):
     def state(self) -> dict[str, np.ndarray]:
         return {"weights": self.weights_.copy(), "switched": self.switched_.copy()}
 
-    def _retuned(self, old_K2, model):
+    def plan_retune(self, K1, K2, model):
+        """The rule's rate on the new gains, and the share of it the loop's lag leaves (the
+        lag's check takes tenths of a second)."""
+        if not (_is_auto(self.gamma) and self.gamma_rate is None and hasattr(self, "energy_")):
+            return {}
+        K1, K2 = np.array(K1, dtype=float), np.array(K2, dtype=float)
+        rule = default_gamma(K2, m=self.rbf_.m, energy=self.energy_, dt=self.dt_)
+        return {"rule": rule * self._lag_share(model, rule, self.dt_, K1, K2)}
+
+    def _retuned(self, old_K2, model, plan):
         # Gamma = rho K2 (the rule's rho, or the user's gamma_rate): each joint keeps its pace.
         if _is_auto(self.gamma):
             self.gamma_ = self.gamma_ * (self.K2_ / old_K2)
-            if self.gamma_rate is None and hasattr(self, "energy_"):
+            if "rule" in plan:
                 # The lag's check again, on the arm the response shows, from the rule's rate.
-                rule = default_gamma(self.K2_, m=self.rbf_.m, energy=self.energy_, dt=self.dt_)
-                self.gamma_ = np.minimum(self.gamma_, rule * self._lag_share(model, rule, self.dt_))
+                self.gamma_ = np.minimum(self.gamma_, plan["rule"])
             self.law_ = SwitchingDelta(self.gamma_, self.delta0, self.w0_, self.dt_)
             self.law_.reset(self.weights_)
 

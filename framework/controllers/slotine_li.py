@@ -311,7 +311,7 @@ class SlotineLi(PDController):
             None if self.normalize is None else self.normalize * float(self.gamma_ @ np.diag(A))
         )
 
-    def _retuned(self, old_K2, model):
+    def _retuned(self, old_K2, model, plan):
         from ..defaults import adaptation_excitation
 
         self._inv_k2 = 1.0 / self.K2_

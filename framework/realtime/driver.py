@@ -5,7 +5,8 @@ each hand the controller one measured state per tick and want one command back w
 period. :class:`Driver` is that call for any rbfnn controller: it holds the controller, the
 reference's clock (``t``, s since the start) and the features of the ticks ahead, which a
 worker thread computes a chunk at a time before they are needed, so that the tick's own work is
-the controller's law alone.
+the controller's law alone. A learning controller's guard (:mod:`rbfnn.controllers.guard`)
+watches the errors it measures, on a thread of its own (:class:`~.watch.GuardWatch`).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import ParameterError
+from .arm import MAX_MISSES
 
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
@@ -66,6 +68,12 @@ class Driver:
     resume : Checkpoint, optional
         Start from it: its learned state, and the reference at its phase (``t = 0`` is the
         reference's ``tick * dt``).
+    guard_block : float
+        Seconds of ticks handed to the learning guard at a time (it then acts within that much
+        and its fit's time of a period's end).
+    max_misses : int
+        The most missed commands in a row the arm bridges before it brakes (the guard fits
+        the loop's response across no longer gap).
 
     Attributes
     ----------
@@ -73,6 +81,9 @@ class Driver:
         Ticks whose chunk the worker had not finished in time (computed on the tick then).
     offset : int
         The reference's tick at ``t = 0``.
+    watch : GuardWatch
+        The learning guard's (its ``guard`` is None for a controller that does not learn, or
+        whose ``guard`` parameter is False).
     """
 
     def __init__(
@@ -86,6 +97,8 @@ class Driver:
         chunk: int = DRIVER_CHUNK,
         checkpoint: Any = None,
         resume: Any = None,
+        guard_block: float = 0.1,
+        max_misses: int = MAX_MISSES,
     ) -> None:
         if chunk < 1:
             raise ParameterError(f"The 'chunk' parameter of Driver must be >= 1. Got {chunk}.")
@@ -106,6 +119,17 @@ class Driver:
             self.writer = CheckpointWriter(
                 checkpoint, {"controller": controller.params(), "robot": robot.name, "dt": self.dt}
             )
+        from .watch import GuardWatch
+
+        # The tick holds this lock around the controller's step; the guard's thread around
+        # what it reads of the controller and does to it.
+        self._step_lock = threading.Lock()
+        self.watch = GuardWatch(
+            robot, controller, trajectory, self.dt, self._step_lock,
+            block=max(1, int(round(guard_block / self.dt))),
+            command_delay=0 if lag is None else lag.command_delay,
+            sensor_delay=0 if lag is None else lag.sensor_delay, bridge=max_misses,
+        )  # fmt: skip
         self.late_chunks = 0
         self._chunks: dict[int, _Chunk] = {}
         self._lock = threading.Lock()
@@ -190,7 +214,10 @@ class Driver:
         e = self.robot.difference(q, qd)
         feat = None if ch.feat is None else ch.feat[j]
         if learn:
-            fb, ff = self.ctrl.step(e, vd - v, q, v, feat)
+            with self._step_lock:
+                fb, ff = self.ctrl.step(e, vd - v, q, v, feat)
+                if getattr(self.ctrl, "tripped_", None) is None:  # the supervisor's safe law
+                    self.watch.record(k - self.offset, q, e, fb, ff)
             if (k + 1) % self.period_ticks == 0:  # a period ends with this tick
                 self.period += 1
                 if self.writer is not None:
@@ -204,11 +231,13 @@ class Driver:
         return fb, ff
 
     def close(self) -> None:
-        """Stop the worker thread, and the checkpoint writer's after what it has queued."""
+        """Stop the worker thread, the guard's and the checkpoint writer's after what they have
+        queued."""
         with self._wake:
             self._closed = True
             self._wake.notify()
         self._worker.join(timeout=1.0)
+        self.watch.close()
         sys.setswitchinterval(self._switch)
         if self.writer is not None:
             self.writer.close()

@@ -183,6 +183,7 @@ class ControlOutcome:
     timing: dict[str, Any]
     welcome: Any
     supervisor: dict[str, Any] | None = None
+    guard: dict[str, Any] | None = None
 
 
 def control(
@@ -244,7 +245,7 @@ def control(
         driver = Driver(exp.nominal, exp.controller, exp.trajectory, welcome.dt,
                         lag=None if welcome.lag.ideal else welcome.lag,
                         checkpoint=None if out is None else out / "checkpoints",
-                        resume=ckpt)  # fmt: skip
+                        resume=ckpt, max_misses=welcome.max_misses)  # fmt: skip
         import gc
 
         # The field's real-time practice where the OS grants it: a FIFO priority, and no
@@ -271,10 +272,13 @@ def control(
     sup = exp.controller.summary() if hasattr(exp.controller, "trips_") else None
     if result is not None and sup is not None:
         result.meta["supervisor"] = sup
+    guard = driver.watch.summary()
+    if result is not None and guard is not None:
+        result.meta["guard"] = guard
     timing = timing_report(log, arm_log)
     if out is not None:
-        _write(out, exp, result, timing, log, arm_log, sup, driver)
-    return ControlOutcome(log, arm_log, result, timing, welcome, sup)
+        _write(out, exp, result, timing, log, arm_log, sup, driver, guard)
+    return ControlOutcome(log, arm_log, result, timing, welcome, sup, guard)
 
 
 def merge(arm_log: ArmLog, log: ControlLog, exp) -> Result:
@@ -342,7 +346,7 @@ def timing_report(log: ControlLog, arm_log: ArmLog | None) -> dict[str, Any]:
     return out
 
 
-def _write(out: Path, exp, result, timing, log: ControlLog, arm_log, sup, driver) -> None:
+def _write(out: Path, exp, result, timing, log: ControlLog, arm_log, sup, driver, guard) -> None:
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "timing.json", jsonable(timing))
     files = {"timing": str(out / "timing.json")}
@@ -354,7 +358,8 @@ def _write(out: Path, exp, result, timing, log: ControlLog, arm_log, sup, driver
     write_json(out / "run.json", {"config": exp.config.to_dict(), "source": "wall clock",
                                   "events": log.events, "counters": log.counters,
                                   "arm_events": None if arm_log is None else arm_log.events,
-                                  "supervisor": sup, "periods": driver.period,
+                                  "supervisor": sup, "guard": guard,
+                                  "periods": driver.period,
                                   "checkpoints": None if driver.writer is None
                                   else driver.writer.written,
                                   "files": files})  # fmt: skip
