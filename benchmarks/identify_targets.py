@@ -55,7 +55,7 @@ HOBBY_ARMS = ("so101", "so100", "desktop_servo")
 
 def default_arms() -> list[tuple[str, str]]:
     """(group, arm) of both groups."""
-    industrial = [a for a in rbfnn.robots.available() if a not in LEFT_OUT]
+    industrial = [a for a in rbfnn.robots.available() if a not in LEFT_OUT and "<" not in a]
     industrial += ["heavy_industrial", "mixed_axes"]
     return [("industrial", a) for a in industrial] + [("hobby", a) for a in HOBBY_ARMS]
 
