@@ -94,3 +94,25 @@ def test_the_good_period_is_kept_and_learning_stops(ur5):
     res = rbfnn.simulate(robot, sup, traj, 0.05, control_dt=DT)
     assert res.meta["supervisor"]["trips"][0]["limit"] == "error"
     np.testing.assert_array_equal(ctrl.weights_, np.zeros_like(ctrl.weights_))
+
+
+def test_the_error_bound_admits_the_feedbacks_own_error():
+    """On SO-101 PD's own error (0.24 rad on wrist_flex) is more than half the room its
+    reference leaves: the bound is at least 3 times ``max_t |tau_d| / (K1 K2)`` (RNEA here, by
+    hand), and a supervised PD run does not trip on it."""
+    import pinocchio as pin
+
+    from rbfnn.experiment import ExperimentConfig, build
+
+    exp = build(ExperimentConfig(robot="so101", controller="pd", duration=2.0, supervise=True))
+    res = exp.run()
+    sup = exp.controller
+    robot, traj = exp.robot, exp.trajectory
+    q, v, a = sample_period(traj, 256)
+    tau = np.array([pin.rnea(robot.model, robot.data, robot.configuration(q[k]), v[k], a[k])
+                    for k in range(len(q))])  # fmt: skip
+    feedback = np.abs(tau).max(axis=0) / (sup.K1_ * sup.K2_)
+    room = supervisor_bounds(robot, traj, sup.rate_)["room"]
+    np.testing.assert_allclose(sup.bounds_["error"], np.maximum(room, 3 * feedback), rtol=0.05)
+    assert (np.abs(res.e).max(axis=0) > room).any()  # the room alone would have tripped it
+    assert res.meta["supervisor"]["trips"] == []

@@ -15,6 +15,12 @@ Each tick it checks what the controller measures (never the true state) against:
   joint: ``min_t`` of the distance from ``q_d,i(t)`` to the nearer limit less the reference's
   own stopping distance ``|q'_d,i(t)| / a_i`` (a joint without limits: ``pi / 2``). Within
   ``E_i`` of a reference that keeps that room, the arm's stop point stays within the limits.
+  ``E_i`` is never below :data:`FEEDBACK_MARGIN` times the error the controller's feedback
+  alone makes on the reference, ``max_t |tau_d,i(t)| / (K1_i K2_i)`` (``tau_d`` the model's
+  inverse dynamics along it): a learning controller starts as that feedback, and a bound
+  below its error would trip every run in its first second. The position check above keeps
+  the limits where that error is more than the room. The bound follows the controller's gains
+  when its learning guard retunes them.
 
 A reference whose own stop points leave the limits, or whose speed exceeds the velocity limit,
 would trip these at once: :meth:`Supervisor.setup` refuses it, naming the joint and the time.
@@ -42,8 +48,10 @@ if TYPE_CHECKING:
     from rbfnn.robots import Robot
     from rbfnn.trajectories import PeriodicTrajectory
 
-__all__ = ["Supervisor", "Trip", "supervisor_bounds"]
+__all__ = ["Supervisor", "Trip", "error_bound", "supervisor_bounds"]
 
+#: ``E_i`` is at least this many times the feedback's own error on the reference.
+FEEDBACK_MARGIN = 3.0
 #: Reference samples per period for the bounds.
 SAMPLES = 256
 
@@ -71,10 +79,19 @@ class Trip:
 
 
 def supervisor_bounds(
-    robot: Robot, trajectory: PeriodicTrajectory, rate: np.ndarray, *, samples: int = SAMPLES
+    robot: Robot,
+    trajectory: PeriodicTrajectory,
+    rate: np.ndarray,
+    *,
+    samples: int = SAMPLES,
+    stiffness: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """The bounds of the module notes: ``lower``, ``upper`` (position, with ``-inf``/``inf``
-    where none), ``velocity`` (``inf`` where none) and ``error`` (``E_i``), shape (nv,) each.
+    where none), ``velocity`` (``inf`` where none), ``room`` (half the room the reference
+    leaves, or ``pi / 2``), ``torque`` (``max_t |tau_d,i(t)|``, N m) and ``error`` (``E_i``),
+    shape (nv,) each.
+
+    ``stiffness`` is the feedback's ``K1 K2`` (nv,), N m/rad; None: ``E_i`` is ``room``.
 
     Raises
     ------
@@ -82,7 +99,7 @@ def supervisor_bounds(
         A reference whose stop point leaves a joint's limits, or whose speed exceeds its
         velocity limit (the joint and the time are named).
     """
-    from rbfnn.trajectories.sampling import sample_period
+    from rbfnn.trajectories.sampling import reference_torques, sample_period
 
     q, v, _ = sample_period(trajectory, samples)
     t = np.arange(samples) * trajectory.period / samples if trajectory.repeats else None
@@ -114,8 +131,20 @@ def supervisor_bounds(
             f"{rate[i]:.3g} 1/s). Shrink the reference or give it more room."
         )
     least = room.min(axis=0)
-    error = np.where(np.isfinite(least), 0.5 * least, math.pi / 2)
-    return {"lower": lo, "upper": hi, "velocity": vmax, "error": error}
+    half = np.where(np.isfinite(least), 0.5 * least, math.pi / 2)
+    torque = np.abs(reference_torques(robot, trajectory, samples)).max(axis=0)
+    out = {"lower": lo, "upper": hi, "velocity": vmax, "room": half, "torque": torque}
+    out["error"] = error_bound(out, stiffness)
+    return out
+
+
+def error_bound(bounds: dict[str, np.ndarray], stiffness: np.ndarray | None) -> np.ndarray:
+    """``E_i`` (nv,) of :func:`supervisor_bounds`' ``room`` and ``torque`` under the feedback
+    stiffness ``K1 K2`` (None: the room alone)."""
+    if stiffness is None:
+        return bounds["room"].copy()
+    feedback = bounds["torque"] / np.maximum(np.asarray(stiffness, dtype=float), 1e-300)
+    return np.maximum(bounds["room"], FEEDBACK_MARGIN * feedback)
 
 
 class Supervisor(Controller):
@@ -170,8 +199,11 @@ class Supervisor(Controller):
         self.K1_ = np.asarray(inner.K1_, dtype=float)
         self.K2_ = np.asarray(inner.K2_, dtype=float)
         self.rate_ = self.K2_ / np.maximum(peak_inertia(robot, trajectory), 1e-300)
-        self.bounds_ = supervisor_bounds(robot, trajectory, self.rate_)
-        if not (isinstance(self.error_bound, str) and self.error_bound == "auto"):
+        self.bounds_ = supervisor_bounds(robot, trajectory, self.rate_,
+                                         stiffness=self.K1_ * self.K2_)  # fmt: skip
+        self._auto = isinstance(self.error_bound, str) and self.error_bound == "auto"
+        self._gains = inner.K2_  # the gains the error bound was made for
+        if not self._auto:
             from ..validation import as_gain
 
             self.bounds_["error"] = as_gain(self.error_bound, "error_bound", "Supervisor",
@@ -218,6 +250,11 @@ class Supervisor(Controller):
 
     def _check(self, k: int, e, q, v) -> Trip | None:
         robot, b = self.robot_, self.bounds_
+        inner = self.inner
+        if inner.K2_ is not self._gains:  # the learning guard retuned them (new arrays)
+            self._gains = inner.K2_
+            if self._auto:
+                b["error"] = error_bound(b, np.asarray(inner.K1_) * np.asarray(inner.K2_))
         x = robot.angles(np.asarray(q)[None])[0]
         speed = np.abs(v)
         checks = (
