@@ -198,11 +198,15 @@ def tables(runs: list[dict], settings: dict) -> str:
         b = by.get((arm, PLANTS[2][0], "Slotine-Li, viscous columns"))
         if a and "last_mass" in a:
             m0 = a["last_mass_urdf"]
-            lines.append(
-                f"| {arm} | {m0:.3f} | {m0 + 1:.3f} | {a['last_mass']:.3f} | "
-                + (f"{b['last_mass']:.3f} |" if b and "last_mass" in b else "- |")
-            )
+            lines.append(f"| {arm} | {m0:.3f} | {m0 + 1:.3f} | {_mass(a)} | {_mass(b)} |")
     return "\n".join(lines) + "\n"
+
+
+def _mass(run: dict | None) -> str:
+    """A run's estimate of the last body's mass, kg ("-" where there is none: a run that
+    diverged has none, and its JSON holds null for the nan)."""
+    m = None if run is None else run.get("last_mass")
+    return "-" if m is None or not np.isfinite(m) else f"{m:.3f}"
 
 
 def main(argv: list[str] | None = None) -> int:
