@@ -7,9 +7,11 @@ checks of the loop's response the measured positions and commanded torques of up
 second: on the tick it would cost hundreds of misses. So the tick only writes its row into ring
 buffers and, at each block's end, hands the block to the guard's thread. That thread runs
 :meth:`LearningGuard.observe` holding the controller's lock (the tick takes it around the
-controller's step), and releases the lock while a check of the loop's response fits and plans
-its retune (``unlocked`` of :class:`~rbfnn.controllers.guard.LearningGuard`), so that what the
-tick waits for is the guard's bookkeeping and its actions on the controller, never the fit.
+controller's step), and releases the lock while a check fits the loop's response and plans
+its retune (``unlocked`` of :class:`~rbfnn.controllers.guard.LearningGuard`). The fit itself
+runs in a child process (:mod:`.fit_process`): in a thread it would hold the interpreter for
+milliseconds at a time. What the tick waits for is the guard's bookkeeping and its changes to
+the controller.
 """
 
 from __future__ import annotations
@@ -59,25 +61,6 @@ class Ring:
         return self.data[np.arange(k0, k1) % self.capacity]
 
 
-class _Window:
-    """Rows ``k0 .. k0 + len(data) - 1`` of a record, indexed by absolute tick."""
-
-    def __init__(self, k0: int, data: np.ndarray) -> None:
-        self.k0, self.data = k0, data
-
-    def __getitem__(self, sel: slice) -> np.ndarray:
-        return self.data[sel.start - self.k0 : sel.stop - self.k0]
-
-
-class _Records:
-    """What :func:`rbfnn.engine.response.response_estimator` reads: copies of a window of the
-    rings, taken under the lock, so that the fit reads no row the tick is writing."""
-
-    def __init__(self, qm: np.ndarray, fb: np.ndarray, ff: np.ndarray, k0: int) -> None:
-        self.QM = self.Q = _Window(k0, qm)
-        self.FB, self.FF = _Window(k0, fb), _Window(k0, ff)
-
-
 class GuardWatch:
     """A learning controller's guard, fed by a driver loop (see the module notes).
 
@@ -104,7 +87,6 @@ class GuardWatch:
                  lock: threading.Lock, *, block: int, command_delay: int = 1,
                  sensor_delay: int = 0, bridge: int = 20) -> None:  # fmt: skip
         from ..controllers.guard import make_guard
-        from ..engine.response import response_estimator
 
         self.lock, self.block, self.robot = lock, int(block), robot
         span = trajectory.period if trajectory.repeats else trajectory.window
@@ -118,7 +100,8 @@ class GuardWatch:
         self.bridge = int(bridge)
         self._last: int | None = None  # the last tick recorded
         self._handed = 0  # the first tick not yet handed to the guard
-        fit_args = (command_delay, sensor_delay, True)
+        fit_args = (dt, command_delay, sensor_delay)
+        self._fit = None
 
         def estimator(k0: int, k1: int):
             # Called outside the lock (``unlocked``): the rows of [k0, k1) are past, and the
@@ -126,10 +109,10 @@ class GuardWatch:
             # at the ring's top catches.
             if not self.qm.holds(k0, k1) or self.sound[k0:k1].min() < 1.0:
                 return None  # the tick ran past the window, or the arm braked within it
-            rec = _Records(self.qm[k0:k1], self.fb[k0:k1], self.ff[k0:k1], k0)
+            window = (self.qm[k0:k1], self.fb[k0:k1], self.ff[k0:k1])
             if not self.qm.holds(k0, k1):
                 return None
-            return response_estimator(robot, rec, None, dt, *fit_args)(k0, k1)
+            return self._fit.fit(robot, k0, k1, *window, *fit_args)
 
         @contextmanager
         def unlocked():
@@ -146,6 +129,10 @@ class GuardWatch:
         self._queue: queue.Queue = queue.Queue()
         self._thread = None
         if self.guard is not None:
+            # The fit runs in a process of its own (:mod:`.fit_process`).
+            from .fit_process import FitProcess
+
+            self._fit = FitProcess()
             self._thread = threading.Thread(target=self._run, name="rbfnn-guard", daemon=True)
             self._thread.start()
 
@@ -213,10 +200,12 @@ class GuardWatch:
             self._queue.join()
 
     def close(self) -> None:
-        """Let the guard's thread finish what is queued, then stop it."""
+        """Let the guard's thread finish what is queued, then stop it and the fit's process."""
         if self._thread is not None:
             self._queue.put(None)
             self._thread.join(timeout=30.0)
+        if self._fit is not None:
+            self._fit.close()
 
     def summary(self) -> dict[str, Any] | None:
         """The guard's summary (``Result.meta["guard"]``), or None without a guard."""
