@@ -67,6 +67,7 @@ class FitProcess:
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
+        self._sent: int | None = None  # id of the robot the child holds
         self._proc = subprocess.Popen(
             [sys.executable, "-m", "rbfnn.realtime.fit_process"],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
@@ -75,8 +76,14 @@ class FitProcess:
     def fit(self, *args: Any):
         """:func:`fit_window` of ``args`` in the child; None where it has no answer."""
         with self._lock:
+            # The robot goes once (a pickled model is a fifth of a megabyte, milliseconds of
+            # the interpreter's time); later requests name it by None.
+            robot, rest = args[0], args[1:]
+            first = self._sent != id(robot)
+            self._sent = id(robot)
             try:
-                pickle.dump(args, self._proc.stdin, protocol=pickle.HIGHEST_PROTOCOL)
+                request = (robot if first else None, *rest)
+                pickle.dump(request, self._proc.stdin, protocol=pickle.HIGHEST_PROTOCOL)
                 self._proc.stdin.flush()
                 return pickle.load(self._proc.stdout)
             except (OSError, EOFError, pickle.UnpicklingError):
@@ -108,13 +115,15 @@ def _serve() -> None:
 
     warnings.simplefilter("ignore")
     stdin, stdout = sys.stdin.buffer, sys.stdout.buffer
+    robot = None  # the robot of the first request, which later ones name by None
     while True:
         try:
             args = pickle.load(stdin)
         except EOFError:
             return
+        robot = args[0] if args[0] is not None else robot
         try:
-            out = fit_window(*args)
+            out = fit_window(robot, *args[1:])
         except Exception:  # a failed fit is no answer; the guard then makes no check
             out = None
         pickle.dump(out, stdout, protocol=pickle.HIGHEST_PROTOCOL)
