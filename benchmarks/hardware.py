@@ -86,6 +86,14 @@ def loop_part(out: Path, duration: float) -> dict:
     return rows
 
 
+def _stop(*procs: subprocess.Popen) -> None:
+    """Kill those of ``procs`` still running, by their id, and reap them."""
+    for p in procs:
+        if p.poll() is None:
+            p.kill()
+            p.wait(timeout=10)
+
+
 def _arm(folder: Path, duration: float, exit_after: float = 5.0):
     proc = subprocess.Popen(cli("arm", "--robot", "ur5", "--listen", "127.0.0.1:0", "--duration",
                                 str(duration), "--exit-after", str(exit_after), "--quiet",
@@ -136,10 +144,7 @@ def crash_part(out: Path) -> dict:
         ctl.wait(timeout=10)
         arm.wait(timeout=60)
     finally:
-        for p in (ctl, arm):
-            if p.poll() is None:
-                p.kill()
-                p.wait(timeout=10)
+        _stop(ctl, arm)
     cfg = ExperimentConfig(robot="ur5", controller="rbfnn-o")
     robot = build_robot(cfg)
     traj = build_trajectory(cfg, robot)
@@ -198,10 +203,7 @@ def stall_part(out: Path) -> dict:
         ctl.wait(timeout=30)
         arm.wait(timeout=30)
     finally:
-        for p in (ctl, arm):
-            if p.poll() is None:
-                p.kill()
-                p.wait(timeout=10)
+        _stop(ctl, arm)
     log = load_arm_log(arm_dir)
     row = {}
     for name, t0 in marks.items():

@@ -213,20 +213,22 @@ class Driver:
         qd, vd = ch.qd[j], ch.vd[j]
         e = self.robot.difference(q, qd)
         feat = None if ch.feat is None else ch.feat[j]
-        if learn:
+        if not learn:
+            state = self.ctrl.state()
+            fb, ff = self.ctrl.step(e, vd - v, q, v, feat)
+            self.ctrl.set_state(state)
+        elif self.watch.guard is None:
+            fb, ff = self.ctrl.step(e, vd - v, q, v, feat)
+        else:
             with self._step_lock:
                 fb, ff = self.ctrl.step(e, vd - v, q, v, feat)
                 if getattr(self.ctrl, "tripped_", None) is None:  # the supervisor's safe law
                     self.watch.record(k - self.offset, q, e, fb, ff)
-            if (k + 1) % self.period_ticks == 0:  # a period ends with this tick
-                self.period += 1
-                if self.writer is not None:
-                    good = getattr(self.ctrl, "tripped_", None) is None
-                    self.writer.submit(self.period, k + 1, t + self.dt, good, self.ctrl.state())
-        else:
-            state = self.ctrl.state()
-            fb, ff = self.ctrl.step(e, vd - v, q, v, feat)
-            self.ctrl.set_state(state)
+        if learn and (k + 1) % self.period_ticks == 0:  # a period ends with this tick
+            self.period += 1
+            if self.writer is not None:
+                good = getattr(self.ctrl, "tripped_", None) is None
+                self.writer.submit(self.period, k + 1, t + self.dt, good, self.ctrl.state())
         self.last_ = (qd, vd)
         return fb, ff
 

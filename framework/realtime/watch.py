@@ -46,9 +46,15 @@ class Ring:
         self.data = np.zeros((self.capacity, width))
         self.top = 0  # one past the newest tick written
 
-    def write(self, k: int, row: np.ndarray) -> None:
-        self.data[k % self.capacity] = row
-        self.top = max(self.top, k + 1)
+    def write(self, k: int, rows: np.ndarray) -> None:
+        """Row ``k`` (``rows`` of shape (width,)), or rows ``k ..`` (``rows`` (n, width)),
+        each tick after the last written."""
+        if rows.ndim == 1:
+            self.data[k % self.capacity] = rows
+            self.top = k + 1
+        else:
+            self.data[np.arange(k, k + len(rows)) % self.capacity] = rows
+            self.top = k + len(rows)
 
     def holds(self, k0: int, k1: int) -> bool:
         """Whether rows ``k0 .. k1 - 1`` are all within the last ``capacity`` written."""
@@ -96,7 +102,7 @@ class GuardWatch:
         nq, nv = robot.nq, robot.nv
         self.qm, self.fb, self.ff = Ring(capacity, nq), Ring(capacity, nv), Ring(capacity, nv)
         self.err = Ring(capacity, nv)
-        self.sound = Ring(capacity, 1)  # 0 on the ticks of a gap past ``bridge``
+        self._gaps: list[tuple[int, int]] = []  # [start, stop) of the gaps past ``bridge``
         self.bridge = int(bridge)
         self._last: int | None = None  # the last tick recorded
         self._handed = 0  # the first tick not yet handed to the guard
@@ -107,7 +113,8 @@ class GuardWatch:
             # Called outside the lock (``unlocked``): the rows of [k0, k1) are past, and the
             # tick writes them again only once it has run a ring ahead, which the second look
             # at the ring's top catches.
-            if not self.qm.holds(k0, k1) or self.sound[k0:k1].min() < 1.0:
+            braked = any(a < k1 and k0 < b for a, b in self._gaps)
+            if braked or not self.qm.holds(k0, k1):
                 return None  # the tick ran past the window, or the arm braked within it
             window = (self.qm[k0:k1], self.fb[k0:k1], self.ff[k0:k1])
             if not self.qm.holds(k0, k1):
@@ -125,7 +132,6 @@ class GuardWatch:
         inner = getattr(controller, "inner", controller)
         self.guard = make_guard(inner, trajectory, dt, estimator, unlocked=unlocked)
         self.controller = inner
-        self.events: list[Any] = []
         self._queue: queue.Queue = queue.Queue()
         self._thread = None
         if self.guard is not None:
@@ -150,21 +156,28 @@ class GuardWatch:
         if self.guard is None:
             return
         last = self._last
-        if last is None and k > 0:  # the first row recorded is late: the ticks before hold it
-            for j in range(k):
-                self._write(j, q, e, fb, ff, 1.0 if k <= self.bridge else 0.0)
-            last = k - 1
         if last is not None and k <= last:
             return  # a tick already recorded
-        if last is not None and k > last + 1:
-            gap = k - last - 1
-            s = np.arange(1, gap + 1)[:, None] / (gap + 1)
+        if last is None:
+            last = -1
+            # The first row recorded is late: the ticks before hold it.
+            q0, e0, fb0, ff0 = q, e, fb, ff
+        else:
             q0, e0 = self.qm[last : last + 1][0], self.err[last : last + 1][0]
             fb0, ff0 = self.fb[last : last + 1][0], self.ff[last : last + 1][0]
-            sound = 1.0 if gap <= self.bridge else 0.0
-            for i, j in enumerate(range(last + 1, k)):
-                self._write(j, q0 + s[i] * (q - q0), e0 + s[i] * (e - e0), fb0, ff0, sound)
-        self._write(k, q, e, fb, ff, 1.0)
+        gap = k - last - 1
+        if gap > 0:
+            s = np.arange(1, gap + 1)[:, None] / (gap + 1)
+            self.qm.write(last + 1, q0 + s * (q - q0))
+            self.err.write(last + 1, e0 + s * (e - e0))
+            self.fb.write(last + 1, np.tile(fb0, (gap, 1)))
+            self.ff.write(last + 1, np.tile(ff0, (gap, 1)))
+            if gap > self.bridge:
+                self._gaps.append((last + 1, k))
+        self.qm.write(k, q)
+        self.err.write(k, e)
+        self.fb.write(k, fb)
+        self.ff.write(k, ff)
         self._last = k
         if k >= self.guard.due:  # a period starts: what it learned, for the guard
             self.guard.keep(self.controller.state())
@@ -172,13 +185,6 @@ class GuardWatch:
             k0 = self._handed
             self._handed += self.block
             self._queue.put((k0, self.err[k0 : self._handed].copy()))
-
-    def _write(self, k: int, q, e, fb, ff, sound: float) -> None:
-        self.qm.write(k, q)
-        self.err.write(k, e)
-        self.fb.write(k, fb)
-        self.ff.write(k, ff)
-        self.sound.write(k, sound)
 
     def _run(self) -> None:
         while True:
@@ -188,7 +194,7 @@ class GuardWatch:
                     return
                 k0, block = item
                 with self.lock:
-                    self.events.extend(self.guard.observe(block, k0))
+                    self.guard.observe(block, k0)
             finally:
                 self._queue.task_done()
 
