@@ -189,7 +189,9 @@ def test_missed_commands_are_bridged_then_the_arm_brakes_and_stays_faulted(paper
     log = out["log"]
     names = [e["event"] for e in log.events]
     assert "brake" in names and "fault" in names
-    brake = next(e for e in log.events if e["event"] == "brake")
+    # The kill's brake (a stall of the machine before it may have braked the arm and been
+    # recovered from, with --recover).
+    brake = next(e for e in log.events if e["event"] == "brake" and e["monotonic"] >= killed)
     assert f"{MAX_MISSES + 1} commands missed" in brake["detail"]
     assert BRAKING in modes and FAULTED in modes
     # Moving when it braked; at rest, within its limits, within a second.
@@ -270,6 +272,7 @@ def test_a_killed_controller_leaves_the_arm_braked_within_its_limits(tmp_path, p
     """SIGKILL at 1.5 s: the arm bridges 20 misses, brakes, is at rest within a second and
     within its limits, then exits on its own; the checkpoints stay readable."""
     import signal
+    import time
 
     from rbfnn.realtime.checkpoint import load_checkpoint
     from rbfnn.realtime.session import load_arm_log
@@ -279,6 +282,7 @@ def test_a_killed_controller_leaves_the_arm_braked_within_its_limits(tmp_path, p
     ctl = _start_control(tmp_path, address, "--trajectory", "fourier", "--period", "1", "--recover")
     try:
         _wait_running(arm, ctl, 8.0)
+        killed = time.monotonic()
         ctl.send_signal(signal.SIGKILL)
         ctl.wait(timeout=10)
         arm.wait(timeout=30)  # it exits once no controller was heard for 1.5 s
@@ -287,7 +291,9 @@ def test_a_killed_controller_leaves_the_arm_braked_within_its_limits(tmp_path, p
     log = load_arm_log(tmp_path / "arm")
     names = [e["event"] for e in log.events]
     assert "brake" in names and "fault" in names, log.events[-5:]
-    brake = next(e for e in log.events if e["event"] == "brake")
+    # The kill's brake (a stall of the machine before it may have braked the arm and been
+    # recovered from, with --recover).
+    brake = next(e for e in log.events if e["event"] == "brake" and e["monotonic"] >= killed)
     assert f"{MAX_MISSES + 1} commands missed" in brake["detail"]
     k = int(np.searchsorted(log.t, brake["t"]))
     assert np.all(np.abs(log.v[k + 1000 :]) < 1e-2 * np.where(np.isfinite(
