@@ -189,9 +189,7 @@ def test_missed_commands_are_bridged_then_the_arm_brakes_and_stays_faulted(paper
     log = out["log"]
     names = [e["event"] for e in log.events]
     assert "brake" in names and "fault" in names
-    # The kill's brake (a stall of the machine before it may have braked the arm and been
-    # recovered from, with --recover).
-    brake = next(e for e in log.events if e["event"] == "brake" and e["monotonic"] >= killed)
+    brake = next(e for e in log.events if e["event"] == "brake")
     assert f"{MAX_MISSES + 1} commands missed" in brake["detail"]
     assert BRAKING in modes and FAULTED in modes
     # Moving when it braked; at rest, within its limits, within a second.

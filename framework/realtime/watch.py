@@ -158,15 +158,14 @@ class GuardWatch:
         last = self._last
         if last is not None and k <= last:
             return  # a tick already recorded
-        if last is None:
-            last = -1
-            # The first row recorded is late: the ticks before hold it.
-            q0, e0, fb0, ff0 = q, e, fb, ff
-        else:
-            q0, e0 = self.qm[last : last + 1][0], self.err[last : last + 1][0]
-            fb0, ff0 = self.fb[last : last + 1][0], self.ff[last : last + 1][0]
-        gap = k - last - 1
+        gap = k - (-1 if last is None else last) - 1
         if gap > 0:
+            if last is None:  # the first row recorded is late: the ticks before hold it
+                last = -1
+                q0, e0, fb0, ff0 = q, e, fb, ff
+            else:
+                q0, e0 = self.qm[last : last + 1][0], self.err[last : last + 1][0]
+                fb0, ff0 = self.fb[last : last + 1][0], self.ff[last : last + 1][0]
             s = np.arange(1, gap + 1)[:, None] / (gap + 1)
             self.qm.write(last + 1, q0 + s * (q - q0))
             self.err.write(last + 1, e0 + s * (e - e0))
