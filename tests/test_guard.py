@@ -132,6 +132,20 @@ def test_without_the_guard_the_unknown_rotor_spins_the_wrist():
     assert last[True] < 1e-3  # PD on this loop: 0.58 rad
 
 
+def test_a_payload_is_no_rotor_to_the_guard():
+    """Kinova with 1 kg at its tool and no rotor: held at the URDF's links, the response would
+    show 3.2 kg m^2 on the elbow (the payload's coupling), and gains retuned to it diverge on
+    the true arm. The guard's check fits the tool body too and retunes nothing; the same check
+    still finds a real rotor (the test above)."""
+    from rbfnn.experiment import ExperimentConfig, build
+
+    config = ExperimentConfig(robot="kinova", controller="rbfnn-o", duration=2.5, payload=1.0,
+                              viscous=0.5)  # fmt: skip
+    res = build(config).run(on_divergence="return")
+    assert res.status == "success"
+    assert [ev for ev in res.meta["guard"]["events"] if ev["action"] == "retune"] == []
+
+
 def test_on_the_model_the_guard_never_acts():
     """The arm is its model: the response shows no rotor and the error never rises."""
     import rbfnn

@@ -233,6 +233,31 @@ def test_links_fit_absorbs_a_payload(paper):
         assert np.linalg.eigvalsh(J).min() > 0  # physically consistent
 
 
+def test_payload_fit_tells_a_payload_from_rotor_inertia():
+    """UR5 with 1 kg at its tool and 0.05 kg m^2 of rotor on every joint, exact data: with the
+    links held, the payload's torque comes out as rotor; with the tool body fitted beside the
+    joints, the rotor and the payload each come back."""
+    from rbfnn.identification import fit_payload
+
+    robot = rbfnn.robots.load("ur5")
+    rotor = np.full(robot.nv, 0.05)
+    truth = with_armature(rbfnn.robots.with_payload(robot, 1.0), rotor)
+    plant = rbfnn.Plant(truth)
+    traj = rbfnn.trajectories.FourierTrajectory.random(robot, period=2.0, harmonics=3, seed=1)
+    res = rbfnn.simulate(robot, "pd", traj, 2.0, plant=plant)
+    tau = res.tau_fb + res.tau_ff
+    m, d = truth.model, truth.model.createData()
+    acc = np.array([pin.aba(m, d, q, v, u) for q, v, u in zip(res.q, res.v, tau, strict=True)])
+    rows = slice(None, None, 4)
+    data = IdentificationData(res.t[rows], res.q[rows], res.v[rows], acc[rows], tau[rows])
+    held = fit(robot, data, warn=False)
+    assert np.max(np.abs(held.armature - rotor)) > 0.02  # the payload lumped into the rotors
+    tool = fit_payload(robot, data, held)
+    np.testing.assert_allclose(tool.armature, rotor, atol=2e-3)
+    assert tool.mass == pytest.approx(1.0, abs=1e-2)
+    assert np.all(tool.armature_std < 1e-2) and tool.mass_std < 1e-2
+
+
 def test_cli_identify_then_run_with_the_model(tmp_path, capsys):
     """``rbfnn identify`` on the industrial loop, then ``rbfnn run --model`` with its file."""
     from rbfnn.cli import main

@@ -1,11 +1,25 @@
 """The loop's actual response: each joint's rotor inertia from what a run measured and commanded.
 
 The learning guard (:mod:`rbfnn.controllers.guard`) asks, within the first period and at a rise
-of the error, how much inertia each joint really moves. The answer comes from the same fit as
-``rbfnn identify --log`` (:func:`rbfnn.identification.fit`, links held at the model's values):
-the positions the controller measured over those ticks, zero-phase filtered into velocities
-and accelerations, and the torques it commanded, aligned by the loop's command delay. Nothing
-of the plant's true state enters it, as on a real arm.
+of the error, how much rotor inertia each joint really moves. The data are the positions the
+controller measured over those ticks, zero-phase filtered into velocities and accelerations,
+and the torques it commanded, aligned by the loop's command delay
+(:func:`rbfnn.identification.from_positions`). Nothing of the plant's true state enters them,
+as on a real arm. Two fits explain the same data:
+
+- the links held at the model's values (:func:`rbfnn.identification.fit`, as ``rbfnn identify
+  --log``): every joint's inertia beyond the model's is rotor. A payload's is too, and with its
+  coupling into the other joints' torques it comes out as many times its own inertia (3.2
+  kg m^2 on a Kinova elbow for a 1 kg payload at the tool);
+- the tool body's parameters fitted beside the joints' (:func:`rbfnn.identification.fit_payload`):
+  the payload goes to the tool body, but the body's inertia about the last axes is nearly the
+  column of those joints' rotors, so a wrist's rotor may be split between the two.
+
+The rotor each joint is taken to have is the smaller of the two estimates, with that estimate's
+standard deviation: the rotor neither explanation of the data can do without. The guard's
+retune makes the gains stiffer with the rotor, and too stiff gains on the true arm put the
+sampled loop past its limit; a rotor taken too small leaves the learning to the guard's
+checks of each period's error.
 """
 
 from __future__ import annotations
@@ -59,7 +73,7 @@ def response_estimator(
     callable
         Returns None where the ticks do not make a fit (too few, or a fit that fails).
     """
-    from rbfnn.identification import fit, from_positions
+    from rbfnn.identification import fit, fit_payload, from_positions
 
     def estimate(k0: int, k1: int):
         Q = rec.QM if measured else rec.Q
@@ -75,9 +89,13 @@ def response_estimator(
                     torque_delay=(command_delay + 0.5) * dt, position_delay=sensor_delay * dt,
                     source={"kind": "response"}, owner="the learning guard",
                 )  # fmt: skip
-                ident = fit(robot, data, warn=False)
+                held = fit(robot, data, warn=False)
+                tool = fit_payload(robot, data, held)
         except (RbfnnError, ValueError, np.linalg.LinAlgError):
             return None
-        return ident.armature, ident.armature_std, ident.excited["armature"]
+        less = tool.armature < held.armature
+        armature = np.where(less, tool.armature, held.armature)
+        std = np.where(less, tool.armature_std, held.armature_std)
+        return armature, std, held.excited["armature"]
 
     return estimate

@@ -36,6 +36,7 @@ from .excitation import (
 )
 from .fit import fit
 from .model import Identification
+from .payload import PayloadFit, fit_payload
 from .regressor import (
     COULOMB_EPS,
     JOINT_PARAMETERS,
@@ -50,6 +51,8 @@ from .regressor import (
 
 __all__ = [
     "fit",
+    "fit_payload",
+    "PayloadFit",
     "Identification",
     "IdentificationData",
     "from_positions",
