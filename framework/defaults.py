@@ -59,9 +59,9 @@ the controller measures and commands, never on the plant's true state:
    a period), aligned by the loop's command delay, as
    ``rbfnn identify --log`` does, and again with the tool body's parameters fitted beside the
    joints' (a payload is a change of them, and held at the URDF's it would pass for rotor);
-   each joint's rotor is the smaller of the two (:mod:`rbfnn.engine.response`). Where the inertia it shows
-   exceeds the model's by more than :data:`GUARD_SIGMAS` standard deviations and by
-   :data:`GUARD_SHARE` of the joint's own, and breaks the rule above (``K2_i < K1_i (max_t
+   each joint's rotor is the smaller of the two (:mod:`rbfnn.engine.response`). Where the
+   inertia it shows exceeds the model's by more than :data:`GUARD_SIGMAS` standard deviations
+   and by :data:`GUARD_SHARE` of the joint's own, and breaks the rule above (``K2_i < K1_i (max_t
    M_ii + J_i)``) that the gains kept on the model, the controller's gains become the rules'
    gains of the arm it shows (:func:`default_gains` on the model with that armature; the
    learning rate keeps its ``rho``, :func:`default_gamma`). With gains a user gave, they
