@@ -1,0 +1,209 @@
+"""Which pairs of links a clearance check leaves out: an allowed-collision matrix.
+
+Generated the way MoveIt's setup assistant generates an SRDF's ``<disable_collisions>``:
+
+- **adjacent**: links that a URDF joint connects (their geometry touches by design);
+- **default**: in contact (distance at most 0) at the arm's neutral configuration;
+- **always**: in contact in at least :data:`ALWAYS` of the random configurations;
+- **never**: never within the self-clearance in any of :data:`SAMPLES` random configurations
+  within the joint limits (seeded): a pair that the arm's own joints cannot bring close.
+
+Links on one rigid body (fixed joints between them) keep one distance whatever the joints do,
+and are never checked. Everything else is checked, bodies that do not move with the arm's
+joints among them: a base, a torso, another arm or locked fingers are obstacles to the moving
+links (their pair is left out only by the rules above, as any pair is). A user's SRDF, where
+given, replaces the generated matrix: its ``<disable_collisions link1= link2=>`` are the pairs
+left out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+
+from rbfnn.errors import ParameterError
+
+if TYPE_CHECKING:
+    from .collision import CollisionGeometry
+    from .robot import Robot
+
+__all__ = ["ALWAYS", "SAMPLES", "AllowedCollisions", "generate_acm", "read_srdf"]
+
+#: Random configurations of the "never" and "always" rules (MoveIt's default density).
+SAMPLES = 10000
+#: A pair in contact in at least this share of them is always in contact.
+ALWAYS = 0.95
+
+
+def _key(a: str, b: str) -> tuple[str, str]:
+    return (a, b) if a <= b else (b, a)
+
+
+@dataclass
+class AllowedCollisions:
+    """Link pairs a check leaves out, each with its reason.
+
+    Attributes
+    ----------
+    reasons : dict of (str, str) to str
+        ``(link, link)`` (sorted) to ``"adjacent"``, ``"default"``, ``"always"``, ``"never"``
+        or ``"srdf"``.
+    source : str
+        ``"generated"`` or the SRDF's path.
+    """
+
+    reasons: dict[tuple[str, str], str] = field(default_factory=dict)
+    source: str = "generated"
+
+    def allows(self, a: str, b: str) -> bool:
+        """Whether the pair of links ``a``, ``b`` is left out of the check."""
+        return _key(a, b) in self.reasons
+
+    def count(self, reason: str) -> int:
+        return sum(1 for r in self.reasons.values() if r == reason)
+
+
+def candidate_pairs(geometry: CollisionGeometry) -> list[tuple[int, int]]:
+    """Object pairs on different rigid bodies (Pinocchio joints), before any matrix."""
+    objs = geometry.model.geometryObjects
+    n = len(objs)
+    return [(i, j) for i in range(n) for j in range(i + 1, n)
+            if objs[i].parentJoint != objs[j].parentJoint
+            and geometry.links[i] != geometry.links[j]]  # fmt: skip
+
+
+def link_distances(robot: Robot, geometry: CollisionGeometry, pairs: list[tuple[int, int]],
+                   q: np.ndarray, gdata: pin.GeometryData | None = None) -> np.ndarray:  # fmt: skip
+    """The distance of each object pair at configuration ``q``, m (negative: penetration)."""
+    gm = geometry.model
+    if gdata is None:
+        gm.removeAllCollisionPairs()
+        for i, j in pairs:
+            gm.addCollisionPair(pin.CollisionPair(i, j))
+        gdata = pin.GeometryData(gm)
+    pin.computeDistances(robot.model, robot.data, gm, gdata, q)
+    return np.array([r.min_distance for r in gdata.distanceResults])
+
+
+def generate_acm(
+    robot: Robot,
+    geometry: CollisionGeometry,
+    *,
+    clearance: float = 0.005,
+    samples: int = SAMPLES,
+    seed: int = 0,
+) -> AllowedCollisions:
+    """The allowed-collision matrix of the module's notes.
+
+    Parameters
+    ----------
+    robot : Robot
+    geometry : CollisionGeometry
+        :func:`~.collision.collision_geometry` of ``robot``.
+    clearance : float
+        The self-clearance of the "never" rule, m.
+    samples : int
+        Random configurations.
+    seed : int
+
+    Returns
+    -------
+    AllowedCollisions
+    """
+    if samples < 1:
+        raise ParameterError(
+            f"The 'samples' parameter of generate_acm must be >= 1. Got {samples}."
+        )
+    links = geometry.links
+    pairs = candidate_pairs(geometry)
+    reasons: dict[tuple[str, str], str] = {}
+    adjacent = _adjacent_links(robot)
+    for i, j in pairs:
+        k = _key(links[i], links[j])
+        if k in adjacent:
+            reasons[k] = "adjacent"
+    left = [(i, j) for i, j in pairs if _key(links[i], links[j]) not in reasons]
+    if not left:
+        return AllowedCollisions(reasons)
+    keys = sorted({_key(links[i], links[j]) for i, j in left})
+    index = {k: n for n, k in enumerate(keys)}
+    col = np.array([index[_key(links[i], links[j])] for i, j in left])
+
+    def by_link(d: np.ndarray) -> np.ndarray:
+        out = np.full(len(keys), np.inf)
+        np.minimum.at(out, col, d)
+        return out
+
+    gm = geometry.model
+    gm.removeAllCollisionPairs()
+    for i, j in left:
+        gm.addCollisionPair(pin.CollisionPair(i, j))
+    gdata = pin.GeometryData(gm)
+    d0 = by_link(link_distances(robot, geometry, left, pin.neutral(robot.model), gdata))
+    rng = np.random.default_rng(seed)
+    closest = np.full(len(keys), np.inf)
+    contact = np.zeros(len(keys))
+    for _ in range(samples):
+        d = by_link(link_distances(robot, geometry, left, robot.random_configuration(rng), gdata))
+        np.minimum(closest, d, out=closest)
+        contact += d <= 0
+    for n, k in enumerate(keys):
+        if d0[n] <= 0:
+            reasons[k] = "default"
+        elif contact[n] >= ALWAYS * samples:
+            reasons[k] = "always"
+        elif closest[n] > clearance:
+            reasons[k] = "never"
+    return AllowedCollisions(reasons)
+
+
+def _adjacent_links(robot: Robot) -> set[tuple[str, str]]:
+    """Link pairs a URDF joint connects."""
+    from lxml import etree
+
+    if not robot.xml:
+        return set()
+    parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False)
+    root = etree.fromstring(robot.xml.encode(), parser=parser)
+    out = set()
+    for joint in root.iter("joint"):
+        p, c = joint.find("parent"), joint.find("child")
+        if p is not None and c is not None:
+            out.add(_key(p.get("link", ""), c.get("link", "")))
+    return out
+
+
+def read_srdf(path: str | Path, robot: Robot) -> AllowedCollisions:
+    """The ``<disable_collisions>`` of an SRDF (MoveIt's format) as the matrix.
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        A missing or malformed file, or a pair naming a link the arm does not have.
+    """
+    from lxml import etree
+
+    path = Path(path)
+    try:
+        root = etree.parse(str(path), etree.XMLParser(resolve_entities=False, no_network=True,
+                                                      load_dtd=False)).getroot()  # fmt: skip
+    except (OSError, etree.XMLSyntaxError) as exc:
+        raise ParameterError(
+            f"{path}: cannot read the SRDF ({exc}); expected MoveIt's SRDF XML."
+        ) from None
+    known = {f.name for f in robot.model.frames if f.type == pin.FrameType.BODY}
+    reasons = {}
+    for el in root.iter("disable_collisions"):
+        a, b = el.get("link1"), el.get("link2")
+        for name in (a, b):
+            if name not in known:
+                raise ParameterError(
+                    f"{path}: <disable_collisions> names the link {name!r}, which {robot.name} "
+                    "does not have; expected the links of the arm's URDF."
+                )
+        reasons[_key(a, b)] = "srdf"
+    return AllowedCollisions(reasons, str(path))

@@ -1,0 +1,184 @@
+"""Collision geometry, the allowed-collision matrix and the clearance check, against references
+computed another way: closed-form distances, the SRDF that ships with UR5, forward kinematics
+of the joint origins and the URDF's own meshes."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import rbfnn
+from rbfnn.robots.acm import candidate_pairs, generate_acm, link_distances, read_srdf
+from rbfnn.robots.collision import collision_geometry, outer_polytope, support_directions
+from rbfnn.trajectories.clearance import DELTA, check_clearance, lowest_point
+
+
+def _segment_distance(p0, p1, q0, q1, n=2001):
+    """Least distance between two segments, by brute force over one parameter and the exact
+    projection on the other (independent of coal's GJK)."""
+    s = np.linspace(0.0, 1.0, n)[:, None]
+    P = p0 + s * (p1 - p0)
+    d = q1 - q0
+    u = np.clip(((P - q0) @ d) / (d @ d), 0.0, 1.0)
+    Q = q0 + u[:, None] * d
+    return float(np.linalg.norm(P - Q, axis=1).min())
+
+
+def test_capsule_distances_against_the_closed_form():
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        r1, r2, h1, h2 = rng.uniform(0.02, 0.1, 4)
+        R1 = pin.Quaternion(*rng.normal(size=4)).normalized().matrix()
+        R2 = pin.Quaternion(*rng.normal(size=4)).normalized().matrix()
+        t1, t2 = rng.normal(0, 0.2, 3), rng.normal(0, 0.2, 3) + np.array([0.6, 0, 0])
+        M1, M2 = pin.SE3(R1, t1), pin.SE3(R2, t2)
+        T1 = coal.Transform3s(R1, t1)
+        T2 = coal.Transform3s(R2, t2)
+        c1, c2 = coal.Capsule(r1, 2 * h1), coal.Capsule(r2, 2 * h2)
+        got = coal.distance(c1, T1, c2, T2, coal.DistanceRequest(), coal.DistanceResult())
+        a = [M1.act(np.array([0, 0, s * h1])) for s in (-1, 1)]
+        b = [M2.act(np.array([0, 0, s * h2])) for s in (-1, 1)]
+        want = _segment_distance(*a, *b) - r1 - r2
+        assert got == pytest.approx(want, abs=1e-6)
+        # A capsule above a plane: its lower end's height less the radius.
+        low = min(p[2] for p in a) - r1
+        assert lowest_point(c1, M1) == pytest.approx(low, abs=1e-12)
+
+
+def test_lowest_points_of_primitives_against_their_surfaces():
+    rng = np.random.default_rng(5)
+    R = pin.Quaternion(*rng.normal(size=4)).normalized().matrix()
+    M = pin.SE3(R, np.array([0.1, -0.2, 0.3]))
+    u = rng.normal(size=(20000, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    box = coal.Box(0.2, 0.1, 0.4)
+    corners = np.array([[x, y, z] for x in (-0.1, 0.1) for y in (-0.05, 0.05) for z in (-0.2, 0.2)])
+    assert lowest_point(box, M) == pytest.approx(min(M.act(c)[2] for c in corners), abs=1e-12)
+    cyl = coal.Cylinder(0.05, 0.3)
+    ang = np.linspace(0, 2 * np.pi, 20001)
+    rim = [np.array([0.05 * np.cos(a), 0.05 * np.sin(a), z]) for a in ang for z in (-0.15, 0.15)]
+    want = min((R @ p)[2] for p in rim) + 0.3
+    assert lowest_point(cyl, M) == pytest.approx(want, abs=1e-8)
+    sph = coal.Sphere(0.07)
+    assert lowest_point(sph, M) == pytest.approx(0.3 - 0.07)
+
+
+def test_the_outer_polytope_contains_its_points():
+    rng = np.random.default_rng(6)
+    P = rng.normal(size=(500, 3)) * np.array([0.1, 0.03, 0.2])
+    V = outer_polytope(P)
+    D = support_directions()
+    # Every point is inside every supporting half-space, and the polytope's extent along any
+    # direction of the set is the points' own.
+    np.testing.assert_allclose((V @ D.T).max(axis=0), (P @ D.T).max(axis=0), atol=1e-5)
+    from scipy.spatial import Delaunay
+
+    assert Delaunay(V).find_simplex(P).min() >= 0
+
+
+def test_ur5_matrix_against_its_srdf():
+    """The SRDF that ships with UR5 (example-robot-data) against the generated matrix: their
+    adjacent pairs agree; a pair the SRDF leaves out and the matrix checks is one the URDF's
+    own meshes show in contact at some configuration within the limits; a pair the matrix
+    leaves out and the SRDF checks never comes within the clearance on those meshes."""
+    robot = rbfnn.robots.load("ur5")
+    srdf = Path(robot.urdf_path).parents[1] / "srdf" / "ur5.srdf"
+    if not srdf.exists():
+        pytest.skip("example-robot-data ships no ur5.srdf here")
+    geom = collision_geometry(robot)
+    acm = generate_acm(robot, geom, samples=2000)
+    theirs = read_srdf(srdf, robot)
+    assert acm.count("adjacent") >= 5
+    links = set(geom.links)
+    mine = set(acm.reasons)
+    srdf_pairs = {k for k in theirs.reasons if k[0] in links and k[1] in links}
+    raw = robot.geometry("collision")
+    names = [robot.model.frames[o.parentFrame].name for o in raw.geometryObjects]
+
+    class Raw:
+        model, links = raw, names
+
+    rng = np.random.default_rng(1)
+    qs = [robot.random_configuration(rng) for _ in range(1500)]
+    for a, b in srdf_pairs - mine:
+        pairs = [(i, j) for i, j in candidate_pairs(Raw) if {names[i], names[j]} == {a, b}]
+        least = min(link_distances(robot, Raw, pairs, q).min() for q in qs)
+        assert least <= 0.0, (a, b)
+    for a, b in mine - srdf_pairs:
+        if acm.reasons[(a, b)] != "never":
+            continue
+        pairs = [(i, j) for i, j in candidate_pairs(Raw) if {names[i], names[j]} == {a, b}]
+        least = min(link_distances(robot, Raw, pairs, q).min() for q in qs[:500])
+        assert least > 0.005, (a, b)
+
+
+def test_a_bad_srdf_is_a_clear_error(tmp_path):
+    robot = rbfnn.robots.load("paper_2dof")
+    bad = tmp_path / "bad.srdf"
+    bad.write_text("<robot><disable_collisions link1='nope' link2='link1'/></robot>")
+    with pytest.raises(rbfnn.errors.ParameterError, match="names the link 'nope'"):
+        read_srdf(bad, robot)
+    bad.write_text("<robot>")
+    with pytest.raises(rbfnn.errors.ParameterError, match="cannot read the SRDF"):
+        read_srdf(bad, robot)
+
+
+def test_the_floor_check_against_the_joint_origins():
+    """UR5's default reference, as the viewer and rbfnn run use it: its joint origins (from the
+    second moving joint on) go below the plane its base stands on, and the check's least
+    height is at most theirs (each origin lies within its link's geometry)."""
+    from rbfnn.experiment import ExperimentConfig, build
+
+    exp = build(ExperimentConfig(robot="ur5", controller="pd", duration=1.0))
+    robot, traj = exp.robot, exp.trajectory
+    c = check_clearance(robot, traj)
+    assert not c.ok and "above the floor" in c.failure()
+    t = np.linspace(0, traj.period, 2000, endpoint=False)
+    q, _, _ = traj.evaluate(t)
+    data = robot.model.createData()
+    low = np.inf
+    for x in robot.configuration(q):
+        pin.forwardKinematics(robot.model, data, x)
+        low = min(low, min(data.oMi[j].translation[2] for j in range(2, robot.model.njoints)))
+    assert low - c.floor_height < -0.5  # the table of the issue: -0.58 m
+    assert c.floor <= low - c.floor_height + 1e-9
+    assert c.floor >= low - c.floor_height - 0.15  # within a link's radius of it
+
+
+def test_the_check_is_safe_between_samples_on_the_urdfs_meshes():
+    """Panda's default reference passes; at samples twice as fine as the check's, the URDF's own
+    meshes stay at least the reported distances less the sampling's resolution."""
+    from rbfnn.experiment import ExperimentConfig, build
+
+    exp = build(ExperimentConfig(robot="panda", controller="pd", duration=1.0))
+    robot, traj = exp.robot, exp.trajectory
+    geom = collision_geometry(robot)
+    acm = generate_acm(robot, geom, samples=2000)
+    c = check_clearance(robot, traj, geometry=geom, acm=acm)
+    assert c.ok, c.failure()
+    raw = robot.geometry("collision")
+    names = [robot.model.frames[o.parentFrame].name for o in raw.geometryObjects]
+
+    class Raw:
+        model, links = raw, names
+
+    pairs = [(i, j) for i, j in candidate_pairs(Raw) if not acm.allows(names[i], names[j])]
+    t = np.linspace(0, traj.period, 2 * c.samples, endpoint=False)
+    q, _, _ = traj.evaluate(t)
+    least = min(link_distances(robot, Raw, pairs, x).min() for x in robot.configuration(q))
+    assert least >= c.self_distance - DELTA
+
+
+def test_a_link_without_collision_geometry_gets_a_named_stand_in():
+    robot = rbfnn.robots.load("z1")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        geom = collision_geometry(robot)
+    said = " ".join(str(w.message) for w in caught)
+    assert "link01 (from its visual)" in said
+    assert geom.stand_ins["link01"] == "visual"
