@@ -20,6 +20,7 @@ import dataclasses
 import inspect
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -265,9 +266,13 @@ class ExperimentConfig:
     model: str | None = None
     identify: bool = False
     supervise: bool = False
+    floor: float | str | None = "auto"
+    clearance: list[float] = field(default_factory=lambda: [0.02, 0.005])
+    srdf: str | None = None
 
     def __post_init__(self) -> None:
         owner = "ExperimentConfig"
+        self._check_clearance()
         check_positive_scalar(self.duration, "duration", owner)
         check_positive_scalar(self.rate, "rate", owner)
         check_int(self.substeps, "substeps", owner)
@@ -330,6 +335,31 @@ class ExperimentConfig:
             raise ParameterError(
                 "The 'lock_joints' parameter of ExperimentConfig must be a list of joint names. "
                 f"Got {locks!r} instead."
+            )
+
+    def _check_clearance(self) -> None:
+        owner = "ExperimentConfig"
+        if isinstance(self.floor, str):
+            if self.floor != "auto":
+                raise ParameterError(
+                    f"The 'floor' parameter of {owner} must be a height in m (base frame), "
+                    f"'auto' or None (no floor). Got {self.floor!r} instead."
+                )
+        elif self.floor is not None and not np.isfinite(float(self.floor)):
+            raise ParameterError(
+                f"The 'floor' parameter of {owner} must be a finite height in m. Got "
+                f"{self.floor!r} instead."
+            )
+        c = np.asarray(self.clearance, dtype=float) if self.clearance is not None else None
+        if c is None or c.shape != (2,) or not (np.isfinite(c).all() and (c >= 0).all()):
+            raise ParameterError(
+                f"The 'clearance' parameter of {owner} must be two distances >= 0 in m (to the "
+                f"floor, between the arm's links). Got {self.clearance!r} instead."
+            )
+        if self.srdf is not None and not Path(self.srdf).is_file():
+            raise ParameterError(
+                f"The 'srdf' parameter of {owner} must be an SRDF file. Got {self.srdf!r}, "
+                "which does not exist."
             )
 
     def _check_model(self) -> None:
@@ -566,6 +596,25 @@ class Experiment:
         """The span of one entry of ``MATE_by_period``: the period, or for a reference that
         never repeats its metrics window, s."""
         return self.trajectory.period if self.trajectory.repeats else self.trajectory.window
+
+    def clearance(self, result: Result | None = None) -> dict[str, Any]:
+        """How close the reference, and the path the arm took in ``result``, come to the floor
+        and to the arm itself (:mod:`rbfnn.trajectories.clearance`, with the configuration's
+        ``floor``, ``clearance`` and ``srdf``): ``{"reference": ..., "path": ...}``, each a
+        :meth:`~rbfnn.trajectories.clearance.Clearance.to_dict` (``"path"``: None without a
+        result)."""
+        from rbfnn.robots.collision_cache import clearance_model
+        from rbfnn.trajectories.clearance import check_clearance, path_clearance
+
+        c = self.config
+        clear = (float(c.clearance[0]), float(c.clearance[1]))
+        geom, acm = clearance_model(self.robot, clearance=clear[1], srdf=c.srdf)
+        kw = {"floor": c.floor, "clearance": clear, "geometry": geom, "acm": acm}
+        ref = check_clearance(self.robot, self.trajectory, **kw)
+        path = None
+        if result is not None and len(result):
+            path = path_clearance(self.robot, result.t, result.q, result.v, **kw).to_dict()
+        return {"reference": ref.to_dict(), "path": path, "pairs": acm.source}
 
     def metrics_doc(self, result: Result) -> dict[str, Any]:
         """``{"robot", "controller", "nv", "MATE", "MAAE", "RMS"}`` over the last period, with

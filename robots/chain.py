@@ -395,6 +395,7 @@ def chain(
         robot.urdf_path = None
         robot.package_dirs = []
     robot.tool_frame = "tool"
+    robot.no_floor = "a generated chain: no table was designed for it"
     # Armature by joint name, so that locked joints drop out of it.
     robot.model.armature = np.array([spec.armature[int(j[5:]) - 1] for j in robot.joint_names])
     robot.data = robot.model.createData()

@@ -228,14 +228,16 @@ def _stand_ins(robot: Robot, out: pin.GeometryModel, links: list[str], radius: l
         links.append(frame.name)
         radius.append(_radius(geo) + float(np.linalg.norm(placement.translation)))
         done[frame.name] = how
+    warnings.warn(stand_in_message(robot.name, done), stacklevel=3)
+    return done
+
+
+def stand_in_message(name: str, done: dict[str, str]) -> str:
+    """The warning that names the links given a stand-in, and what it was fitted to."""
     said = [f"{k} ({v})" if v.startswith("nothing") else f"{k} (from its {v})"
             for k, v in done.items()]  # fmt: skip
-    warnings.warn(
-        f"{robot.name}: link(s) with mass but no collision geometry get a stand-in for the "
-        "clearance check: " + ", ".join(said) + ".",
-        stacklevel=3,
-    )
-    return done
+    return (f"{name}: link(s) with mass but no collision geometry get a stand-in for the "
+            "clearance check: " + ", ".join(said) + ".")  # fmt: skip
 
 
 def _massive_links(xml: str) -> dict[str, pin.Inertia]:

@@ -44,6 +44,12 @@ _CMEEL_ROBOTS = "cmeel.prefix/share/example-robot-data/robots"
 _SHARE_ROBOTS = "share/example-robot-data/robots"
 
 
+#: Why the double pendulums have no floor: they hang from their base.
+_HANGING = "a hanging demonstrator: it swings below its base"
+#: ... and the paper's arm.
+PAPER_NO_FLOOR = "the paper's arm: its reference is the paper's, in the plane of its motion"
+
+
 @dataclass(frozen=True)
 class RobotEntry:
     """A fixed-base arm of example-robot-data, as rbfnn loads it.
@@ -64,6 +70,8 @@ class RobotEntry:
     tool : str, optional
         The frame a payload is attached to (:func:`rbfnn.robots.with_payload`); default the
         frame farthest out on the last joint.
+    no_floor : str, optional
+        Why the arm has no floor by default (:attr:`rbfnn.Robot.no_floor`); None: it has one.
     """
 
     name: str
@@ -72,6 +80,7 @@ class RobotEntry:
     keep: tuple[str, ...] | None = None
     lock: tuple[str, ...] = ()
     tool: str | None = None
+    no_floor: str | None = None
 
     def path(self) -> Path:
         """The URDF file in the installed example-robot-data."""
@@ -214,16 +223,19 @@ ROBOTS: dict[str, RobotEntry] = {
             "double_pendulum",
             "double_pendulum_description/urdf/double_pendulum.urdf",
             "double pendulum",
+            no_floor=_HANGING,
         ),
         RobotEntry(
             "double_pendulum_continuous",
             "double_pendulum_description/urdf/double_pendulum_continuous.urdf",
             "double pendulum, continuous joints (nq = 4, nv = 2)",
+            no_floor=_HANGING,
         ),
         RobotEntry(
             "double_pendulum_simple",
             "double_pendulum_description/urdf/double_pendulum_simple.urdf",
             "double pendulum, simple geometry",
+            no_floor=_HANGING,
         ),
         RobotEntry("asr_twodof", "asr_twodof_description/urdf/TwoDofs.urdf", "ASR two-link arm"),
         RobotEntry(
@@ -324,6 +336,7 @@ def _load_entry(e: RobotEntry, **kwargs) -> Robot:
     kwargs.setdefault("name", e.name)
     robot = Robot.from_urdf(path, lock_joints=lock, **kwargs)
     robot.tool_frame = e.tool
+    robot.no_floor = e.no_floor
     return robot
 
 
@@ -382,7 +395,9 @@ def load(name_or_path: str | os.PathLike, **kwargs) -> Robot:
     key = str(name_or_path)
     if key == "paper_2dof":
         # The file's stem names it "paper_2dof", as paper_arm() does, unless kwargs say otherwise.
-        return Robot.from_urdf(PAPER_URDF, **kwargs)
+        robot = Robot.from_urdf(PAPER_URDF, **kwargs)
+        robot.no_floor = PAPER_NO_FLOOR
+        return robot
     if key.lower() in ROBOTS:
         return _load_entry(ROBOTS[key.lower()], **kwargs)
     match = _CHAIN.fullmatch(key.lower())

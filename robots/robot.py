@@ -87,6 +87,10 @@ class Robot:
         #: Frame a payload is attached to by default (see rbfnn.robots.with_payload); None:
         #: the frame farthest out on the last joint.
         self.tool_frame: str | None = None
+        #: Why the arm has no floor by default (a hanging demonstrator, a generated chain, an
+        #: arm whose reference a paper fixes); None: it has one, the plane its base stands on
+        #: (:func:`rbfnn.trajectories.clearance.default_floor`).
+        self.no_floor: str | None = None
         self._geometry: dict[str, pin.GeometryModel] = {}
 
     # ----------------------------------------------------------------------------- loading
@@ -424,6 +428,7 @@ class Robot:
             self.xml,
         )
         r.tool_frame = self.tool_frame
+        r.no_floor = self.no_floor
         return r
 
     # ----------------------------------------------------------------------------- geometry

@@ -22,6 +22,7 @@ import rbfnn.identification
 import rbfnn.io
 import rbfnn.paper
 import rbfnn.published
+import rbfnn.robots.acm
 import rbfnn.sweep
 from rbfnn.errors import RbfnnError
 
@@ -761,6 +762,34 @@ OTHER_CASES = [
             model=str(REFERENCES / "model_negative_armature.json"),
             identify=True,
         ),
+    ),
+    Case(
+        "--clearance -0.01",
+        "a negative clearance",
+        "ParameterError",
+        "'clearance' parameter of ExperimentConfig must be two distances >= 0",
+        lambda: rbfnn.experiment.ExperimentConfig(clearance=[-0.01, 0.005]),
+    ),
+    Case(
+        "floor='table'",
+        "a floor that is not a height",
+        "ParameterError",
+        "'floor' parameter of ExperimentConfig must be a height in m",
+        lambda: rbfnn.experiment.ExperimentConfig(floor="table"),
+    ),
+    Case(
+        "--srdf missing.srdf",
+        "an SRDF that does not exist",
+        "ParameterError",
+        "'srdf' parameter of ExperimentConfig must be an SRDF file",
+        lambda: rbfnn.experiment.ExperimentConfig(srdf="missing.srdf"),
+    ),
+    Case(
+        "srdf naming another arm's link",
+        "an SRDF whose disabled pair names a link the arm lacks",
+        "ParameterError",
+        r"names the link 'panda_link1', which paper_2dof does not have",
+        lambda: rbfnn.robots.acm.read_srdf(REFERENCES / "panda_pair.srdf", _paper()[0]),
     ),
 ]
 

@@ -14,6 +14,21 @@ REPO = Path(__file__).resolve().parents[1]
 SHARED_PAPER = REPO.parent / "shared" / "paper"
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _collision_cache(tmp_path_factory):
+    """The clearance check's cache (rbfnn.robots.collision_cache) in the session's own folder,
+    not the user's: every session builds what it checks."""
+    import os
+
+    old = os.environ.get("RBFNN_CACHE_DIR")
+    os.environ["RBFNN_CACHE_DIR"] = str(tmp_path_factory.mktemp("cache"))
+    yield
+    if old is None:
+        os.environ.pop("RBFNN_CACHE_DIR", None)
+    else:
+        os.environ["RBFNN_CACHE_DIR"] = old
+
+
 @pytest.fixture(scope="session")
 def paper_robot() -> rbfnn.Robot:
     return rbfnn.robots.load("paper_2dof")

@@ -137,7 +137,7 @@ def test_the_floor_check_against_the_joint_origins():
     exp = build(ExperimentConfig(robot="ur5", controller="pd", duration=1.0))
     robot, traj = exp.robot, exp.trajectory
     c = check_clearance(robot, traj)
-    assert not c.ok and "above the floor" in c.failure()
+    assert not c.ok and "below the floor" in c.failure()
     t = np.linspace(0, traj.period, 2000, endpoint=False)
     q, _, _ = traj.evaluate(t)
     data = robot.model.createData()
@@ -182,3 +182,33 @@ def test_a_link_without_collision_geometry_gets_a_named_stand_in():
     said = " ".join(str(w.message) for w in caught)
     assert "link01 (from its visual)" in said
     assert geom.stand_ins["link01"] == "visual"
+
+
+def test_the_registry_says_which_arms_have_no_floor():
+    for name in ("paper_2dof", "double_pendulum", "double_pendulum_simple", "chain4"):
+        assert rbfnn.robots.load(name).no_floor
+    assert rbfnn.robots.load("ur5").no_floor is None
+    robot = rbfnn.robots.with_payload(rbfnn.robots.load("double_pendulum"), 0.1)
+    assert robot.no_floor  # a copy keeps it
+
+
+def test_rbfnn_run_reports_and_keeps_the_clearance(tmp_path, capsys):
+    import json
+
+    from rbfnn.cli import main
+
+    out = tmp_path / "run"
+    code = main(["run", "--robot", "ur5", "--controller", "pd", "--duration", "0.3", "--floor",
+                 "-1.0", "--clearance", "0.03,0.004", "--out", str(out), "--quiet"])  # fmt: skip
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "Clearance of the reference:" in text and "Clearance of the path taken:" in text
+    run = json.loads((out / "run.json").read_text())
+    ref = run["clearance"]["reference"]
+    assert ref["floor_height"] == -1.0 and ref["clearance"] == [0.03, 0.004]
+    assert run["config"]["floor"] == -1.0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["clearance"]["path"]["samples"] >= 1
+    code = main(["run", "--robot", "ur5", "--duration", "0.1", "--no-floor", "--out",
+                 str(tmp_path / "b"), "--quiet"])  # fmt: skip
+    assert code == 0 and "no floor" in capsys.readouterr().out

@@ -142,8 +142,11 @@ def test_cli_run_writes_result_and_metrics(tmp_path, capsys):
     assert "joint1" in text and "MATE (rad)" in text
     doc = json.loads((out / "metrics.json").read_text())
     assert set(doc) == {"robot", "controller", "nv", "MATE", "MAAE", "RMS", "period_s",
-                        "MATE_by_period", "trend"}  # fmt: skip
+                        "MATE_by_period", "trend", "clearance"}  # fmt: skip
     assert doc["MATE_by_period"] == [] and doc["trend"]["state"] == "short"  # 0.5 s < a period
+    # A generated chain has no floor; its links are checked against each other.
+    assert doc["clearance"]["reference"]["floor"] is None
+    assert doc["clearance"]["path"]["samples"] >= 1
     assert doc["robot"] == "chain3" and doc["controller"] == "rbfnn-o" and doc["nv"] == 3
     assert all(len(doc[k]) == 3 for k in ("MATE", "MAAE", "RMS"))
     res = rbfnn.Result.load(out / "result.npz")

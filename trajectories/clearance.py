@@ -46,6 +46,7 @@ if TYPE_CHECKING:
     from .base import PeriodicTrajectory
 
 __all__ = [
+    "path_clearance",
     "DELTA",
     "FLOOR_CLEARANCE",
     "SELF_CLEARANCE",
@@ -85,7 +86,8 @@ class Clearance:
         ``(floor, self)`` clearances asked, m.
     samples : int
     seconds : float
-        The check's own time, s.
+        The call's time, s (building the geometry and the matrix included, where they were
+        not in the cache).
     """
 
     floor: float | None
@@ -110,9 +112,11 @@ class Clearance:
         """One line naming the time, the link or pair and the distance, or None."""
         c_floor, c_self = self.clearance
         if self.floor is not None and self.floor < c_floor + DELTA / 2:
-            return (f"at t = {self.floor_time:.3f} s the link {self.floor_link!r} is "
-                    f"{self.floor:.4f} m above the floor (z = {self.floor_height:.4f} m in the "
-                    f"base frame), closer than its clearance {c_floor:g} m")  # fmt: skip
+            where = (f"{self.floor:.4f} m above" if self.floor >= 0
+                     else f"{-self.floor:.4f} m below")  # fmt: skip
+            return (f"at t = {self.floor_time:.3f} s the link {self.floor_link!r} is {where} "
+                    f"the floor (z = {self.floor_height:.4f} m in the base frame); its "
+                    f"clearance is {c_floor:g} m")  # fmt: skip
         if self.self_distance < c_self + DELTA:
             a, b = self.self_pair
             return (
@@ -122,7 +126,12 @@ class Clearance:
         return None
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-able; a distance with nothing to measure (no pair checked, no shape above the
+        floor's exemptions) is None."""
         d = asdict(self)
+        for k in ("floor", "self_distance"):
+            if d[k] is not None and not math.isfinite(d[k]):
+                d[k] = None
         d["self_pair"] = list(self.self_pair)
         d["clearance"] = list(self.clearance)
         d["ok"] = self.ok
@@ -199,6 +208,104 @@ def _reach(robot: Robot, geometry: CollisionGeometry) -> np.ndarray:
     return out
 
 
+def _setup(robot, floor, clearance, geometry, acm, owner):
+    from rbfnn.robots.acm import candidate_pairs, generate_acm
+    from rbfnn.robots.collision_cache import clearance_model
+
+    try:
+        c_floor, c_self = (float(c) for c in clearance)
+    except (TypeError, ValueError):
+        c_floor = c_self = math.nan
+    if not (c_floor >= 0 and c_self >= 0 and math.isfinite(c_floor + c_self)):
+        raise ParameterError(
+            f"The 'clearance' of {owner} must be two distances >= 0, m (floor, self). Got "
+            f"{clearance!r} instead."
+        )
+    if geometry is None:
+        geometry, cached = clearance_model(robot, clearance=c_self)
+        acm = cached if acm is None else acm
+    acm = generate_acm(robot, geometry, clearance=c_self) if acm is None else acm
+    links = geometry.links
+    pairs = [(i, j) for i, j in candidate_pairs(geometry) if not acm.allows(links[i], links[j])]
+    if isinstance(floor, str):
+        if floor != "auto":
+            raise ParameterError(
+                f"The 'floor' of {owner} must be a height in m, 'auto' or None. Got {floor!r} "
+                "instead."
+            )
+        floor = None if robot.no_floor else default_floor(robot, geometry)
+    floor_z = None if floor is None else float(floor)
+    return geometry, pairs, floor_z, (c_floor, c_self)
+
+
+class _Follower:
+    """Distances along a motion: the checked pairs' least and the floor's (module notes)."""
+
+    def __init__(self, robot, geometry, pairs, floor_z):
+        self.robot, self.geometry, self.pairs, self.floor_z = robot, geometry, pairs, floor_z
+        gm = geometry.model
+        gm.removeAllCollisionPairs()
+        for i, j in pairs:
+            gm.addCollisionPair(pin.CollisionPair(i, j))
+        self.gdata = pin.GeometryData(gm)
+        self.data = robot.model.createData()
+        exempt = _floor_exempt(robot, geometry)
+        self.watched = np.flatnonzero(~exempt).tolist() if floor_z is not None else []
+        self.best_self = (math.inf, 0.0, ("", ""))
+        self.best_floor = (math.inf, 0.0, "")
+        self.samples = 0
+
+    def at(self, t: float, x: np.ndarray) -> tuple[float, float]:
+        """The least pair distance and floor height at configuration ``x`` (time ``t``)."""
+        model, data, gm, gdata = self.robot.model, self.data, self.geometry.model, self.gdata
+        links = self.geometry.links
+        self.samples += 1
+        d = math.inf
+        if self.pairs:
+            pin.computeDistances(model, data, gm, gdata, x)
+            dist = np.array([r.min_distance for r in gdata.distanceResults])
+            k = int(np.argmin(dist))
+            d = float(dist[k])
+            if d < self.best_self[0]:
+                i, j = self.pairs[k]
+                self.best_self = (d, t, (links[i], links[j]))
+        f = math.inf
+        if self.watched:
+            if not self.pairs:
+                pin.forwardKinematics(model, data, x)
+                pin.updateGeometryPlacements(model, data, gm, gdata)
+            objs = gm.geometryObjects
+            heights = [lowest_point(objs[k].geometry, gdata.oMg[k]) - self.floor_z
+                       for k in self.watched]  # fmt: skip
+            k = int(np.argmin(heights))
+            f = float(heights[k])
+            if f < self.best_floor[0]:
+                self.best_floor = (f, t, links[self.watched[k]])
+        return d, f
+
+    def report(self, clearance, started) -> Clearance:
+        return Clearance(
+            floor=None if self.floor_z is None else self.best_floor[0],
+            floor_time=self.best_floor[1],
+            floor_link=self.best_floor[2],
+            self_distance=self.best_self[0],
+            self_time=self.best_self[1],
+            self_pair=self.best_self[2],
+            floor_height=self.floor_z,
+            clearance=tuple(clearance),
+            samples=self.samples,
+            seconds=time.perf_counter() - started,
+        )
+
+
+def _step(d: float, f: float, clearance: tuple[float, float], V: float) -> float:
+    """The time to the next sample (module notes). Past a clearance the step is the depth: the
+    check has failed, and a deeper point between samples is at most that much deeper."""
+    c_floor, c_self = clearance
+    margin = min(d - c_self, 2.0 * (f - c_floor))
+    return max(abs(margin), DELTA) / V
+
+
 def check_clearance(
     robot: Robot,
     traj: PeriodicTrajectory,
@@ -216,89 +323,78 @@ def check_clearance(
     traj : PeriodicTrajectory
         Checked over its period (a quasi-periodic one: over its metrics window).
     floor : float, "auto" or None
-        The floor's height in the base frame, m; ``"auto"``: :func:`default_floor`; None: none.
+        The floor's height in the base frame, m; ``"auto"``: :func:`default_floor`, or none
+        where the arm has none by default (:attr:`rbfnn.Robot.no_floor`); None: none.
     clearance : (float, float)
         To the floor and between pairs, m.
     geometry : CollisionGeometry, optional
-        Default :func:`rbfnn.robots.collision.collision_geometry` of ``robot``.
+        Default the cached one of :func:`rbfnn.robots.collision_cache.clearance_model`.
     acm : AllowedCollisions, optional
-        Default :func:`rbfnn.robots.acm.generate_acm` (with the self clearance).
+        Default the same call's generated matrix (with the self clearance).
 
     Returns
     -------
     Clearance
     """
-    from rbfnn.robots.acm import candidate_pairs, generate_acm
-    from rbfnn.robots.collision import collision_geometry
-
-    c_floor, c_self = (float(c) for c in clearance)
-    if not (c_floor >= 0 and c_self >= 0 and math.isfinite(c_floor + c_self)):
-        raise ParameterError(
-            f"The 'clearance' of check_clearance must be two distances >= 0, m (floor, self). "
-            f"Got {clearance!r} instead."
-        )
     started = time.perf_counter()
-    geometry = collision_geometry(robot) if geometry is None else geometry
-    acm = generate_acm(robot, geometry, clearance=c_self) if acm is None else acm
-    links = geometry.links
-    pairs = [(i, j) for i, j in candidate_pairs(geometry) if not acm.allows(links[i], links[j])]
-    floor_z = default_floor(robot, geometry) if floor == "auto" else floor
-    floor_z = None if floor_z is None else float(floor_z)
+    geometry, pairs, floor_z, clear = _setup(robot, floor, clearance, geometry, acm,
+                                              "check_clearance")  # fmt: skip
     span = float(traj.period if traj.repeats else traj.window)
     # The fastest point's speed bound (module notes).
     R = _reach(robot, geometry)
     K = 4096
-    t_dense = np.arange(K) * (span / K)
-    _, v, a = traj.evaluate(t_dense)
-    V = float((np.abs(v) @ R).max() + 0.5 * (span / K) * (np.abs(a) @ R).max())
-    V = max(V, 1e-9)
-    gm = geometry.model
-    gm.removeAllCollisionPairs()
-    for i, j in pairs:
-        gm.addCollisionPair(pin.CollisionPair(i, j))
-    gdata = pin.GeometryData(gm)
-    model, data = robot.model, robot.model.createData()
-    exempt = _floor_exempt(robot, geometry)
-    watched = np.flatnonzero(~exempt).tolist() if floor_z is not None else []
-    objs = gm.geometryObjects
-    best_self, best_floor = (math.inf, 0.0, ("", "")), (math.inf, 0.0, "")
-    t, n = 0.0, 0
+    _, v, a = traj.evaluate(np.arange(K) * (span / K))
+    V = max(float((np.abs(v) @ R).max() + 0.5 * (span / K) * (np.abs(a) @ R).max()), 1e-9)
+    follow = _Follower(robot, geometry, pairs, floor_z)
+    t = 0.0
     while t < span:
         q, _, _ = traj.evaluate(np.array([t]))
-        x = robot.configuration(q)[0]
-        n += 1
-        d = math.inf
-        if pairs:
-            pin.computeDistances(model, data, gm, gdata, x)
-            dist = np.array([r.min_distance for r in gdata.distanceResults])
-            k = int(np.argmin(dist))
-            d = float(dist[k])
-            if d < best_self[0]:
-                i, j = pairs[k]
-                best_self = (d, t, (links[i], links[j]))
-        else:
-            pin.forwardKinematics(model, data, x)
-        f = math.inf
-        if len(watched):
-            pin.updateGeometryPlacements(model, data, gm, gdata)
-            heights = [lowest_point(objs[k].geometry, gdata.oMg[k]) - floor_z for k in watched]
-            k = int(np.argmin(heights))
-            f = float(heights[k])
-            if f < best_floor[0]:
-                best_floor = (f, t, links[watched[k]])
-        margin = min(d - c_self, 2.0 * (f - c_floor))
-        # Past a clearance the step is the depth: the check has failed, and a deeper point
-        # between samples is at most that much deeper.
-        t += max(abs(margin), DELTA) / V
-    return Clearance(
-        floor=None if floor_z is None else best_floor[0],
-        floor_time=best_floor[1],
-        floor_link=best_floor[2],
-        self_distance=best_self[0],
-        self_time=best_self[1],
-        self_pair=best_self[2],
-        floor_height=floor_z,
-        clearance=(c_floor, c_self),
-        samples=n,
-        seconds=time.perf_counter() - started,
-    )
+        d, f = follow.at(t, robot.configuration(q)[0])
+        t += _step(d, f, clear, V)
+    return follow.report(clear, started)
+
+
+def path_clearance(
+    robot: Robot,
+    t: np.ndarray,
+    q: np.ndarray,
+    v: np.ndarray,
+    *,
+    floor: float | str | None = "auto",
+    clearance: tuple[float, float] = (FLOOR_CLEARANCE, SELF_CLEARANCE),
+    geometry: CollisionGeometry | None = None,
+    acm: AllowedCollisions | None = None,
+) -> Clearance:
+    """The least distances along a recorded motion (a run's true state), as
+    :func:`check_clearance` follows a reference: ``V`` is the records' own fastest point
+    speed, and the next sample is the last record within the step.
+
+    Parameters
+    ----------
+    robot : Robot
+    t : numpy.ndarray, shape (K,)
+        s.
+    q : numpy.ndarray, shape (K, nq)
+        Configurations.
+    v : numpy.ndarray, shape (K, nv)
+        Velocities.
+    floor, clearance, geometry, acm
+        As :func:`check_clearance` takes them.
+    """
+    started = time.perf_counter()
+    geometry, pairs, floor_z, clear = _setup(robot, floor, clearance, geometry, acm,
+                                              "path_clearance")  # fmt: skip
+    follow = _Follower(robot, geometry, pairs, floor_z)
+    t, q, v = np.asarray(t, float), np.asarray(q, float), np.asarray(v, float)
+    ok = np.isfinite(q).all(axis=1) & np.isfinite(v).all(axis=1)
+    t, q, v = t[ok], q[ok], v[ok]
+    if not len(t):
+        return follow.report(clear, started)
+    V = max(float((np.abs(v) @ _reach(robot, geometry)).max()), 1e-9)
+    k = 0
+    while k < len(t):
+        d, f = follow.at(float(t[k]), q[k])
+        # The next sample is the last record within the step (at least the next record).
+        last = int(np.searchsorted(t, t[k] + _step(d, f, clear, V), side="right")) - 1
+        k = max(k + 1, last)
+    return follow.report(clear, started)

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from collections.abc import Callable
@@ -341,6 +342,33 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         help="run the controller under a supervisor: position, velocity and tracking-error "
         "bounds on what it measures (their rule: rbfnn.controllers.supervisor), and on a "
         "breach a safe law (PD holding where it tripped, gravity compensated), learning stopped",
+    )
+    g = pp.add_argument_group(
+        "clearance (reported: the reference and the path taken, against the floor and the "
+        "arm itself; rbfnn.trajectories.clearance)"
+    )
+    g.add_argument(
+        "--floor",
+        type=float,
+        default=None,
+        metavar="Z",
+        help="the floor's height in the base frame, m (default: the plane the base's own "
+        "geometry stands on; none on the arms the registry says have none)",
+    )
+    g.add_argument("--no-floor", action="store_true", help="no floor")
+    g.add_argument(
+        "--clearance",
+        type=_clearance,
+        default=None,
+        metavar="FLOOR[,SELF]",
+        help="clearances to the floor and between the arm's links, m (default 0.02,0.005)",
+    )
+    g.add_argument(
+        "--srdf",
+        type=_existing_file,
+        default=None,
+        help="an SRDF whose <disable_collisions> pairs are left out of the check, replacing "
+        "the generated allowed-collision matrix",
     )
     add_loop_arguments(pp)
     g = pp.add_argument_group("output")
@@ -679,9 +707,43 @@ def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
         "model": args.model,
         "identify": args.identify,
         "supervise": getattr(args, "supervise", False),
+        **clearance_changes(args),
         **loop_changes(args),
     }
     return ExperimentConfig(**changes)
+
+
+def clearance_changes(args: argparse.Namespace) -> dict[str, Any]:
+    """``floor``, ``clearance`` and ``srdf`` of ExperimentConfig from ``--floor``,
+    ``--no-floor``, ``--clearance`` and ``--srdf``."""
+    from ..errors import ParameterError
+
+    if getattr(args, "no_floor", False) and getattr(args, "floor", None) is not None:
+        raise ParameterError("The '--floor' and '--no-floor' options exclude each other.")
+    out: dict[str, Any] = {}
+    if getattr(args, "no_floor", False):
+        out["floor"] = None
+    elif getattr(args, "floor", None) is not None:
+        out["floor"] = args.floor
+    if getattr(args, "clearance", None) is not None:
+        out["clearance"] = args.clearance
+    if getattr(args, "srdf", None) is not None:
+        out["srdf"] = args.srdf
+    return out
+
+
+def _clearance(text: str) -> list[float]:
+    """argparse type of ``--clearance FLOOR[,SELF]``, m."""
+    parts = text.split(",")
+    try:
+        vals = [float(p) for p in parts]
+    except ValueError:
+        vals = []
+    if not 1 <= len(vals) <= 2 or not all(math.isfinite(v) and v >= 0 for v in vals):
+        raise argparse.ArgumentTypeError(
+            f"expected FLOOR or FLOOR,SELF: one or two distances >= 0 in m; got {text!r}"
+        )
+    return [vals[0], vals[1] if len(vals) == 2 else 0.005]
 
 
 @dataclass
@@ -780,8 +842,10 @@ def execute(
     compact = not getattr(args, "full", False)
     files = {"result": result.save(out / "result.npz", compact=compact)}
     metrics: dict[str, Any] = {}
+    clearance = _clearance_doc(exp, result)
     if len(result):  # no metrics of no ticks (Ctrl-C before the first)
         metrics = exp.metrics_doc(result)
+        metrics["clearance"] = clearance
         files["metrics"] = write_json(out / "metrics.json", metrics)
         if hasattr(exp.controller, "knowledge"):  # an RBFNN: what it learned, to reuse
             files["weights"] = exp.controller.knowledge(result, metrics).save(out / "weights.npz")
@@ -812,6 +876,8 @@ def execute(
             # What the learning guard did (rbfnn.controllers.guard), for a learning controller.
             "guard": result.meta.get("guard"),
             "supervisor": result.meta.get("supervisor"),
+            # How close the reference and the path taken came to the floor and the arm itself.
+            "clearance": clearance,
         },
     )
     if interrupted is not None:
@@ -822,6 +888,42 @@ def execute(
             result,
         ) from None
     return RunOutcome(exp, result, metrics, out, files, wall)
+
+
+def _clearance_doc(exp: Any, result: Any) -> dict[str, Any]:
+    """:meth:`rbfnn.experiment.Experiment.clearance`, or why it could not be checked."""
+    from ..errors import RbfnnError
+
+    try:
+        return exp.clearance(result)
+    except RbfnnError as exc:
+        return {"reference": None, "path": None, "error": str(exc)}
+
+
+def _clearance_line(what: str, doc: dict[str, Any] | None) -> str:
+    if doc is None:
+        return f"Clearance of {what}: not checked."
+    c_floor, c_self = doc["clearance"]
+    parts = []
+    if doc["floor_height"] is None:
+        parts.append("no floor")
+    elif doc["floor"] is None:
+        parts.append("no link checked against the floor")
+    else:
+        h = doc["floor"]
+        where = f"{h:.3g} m above" if h >= 0 else f"{-h:.3g} m below"
+        parts.append(f"{where} the floor ({doc['floor_link']}, t = {doc['floor_time']:.2f} s; "
+                     f"clearance {c_floor:g})")  # fmt: skip
+    if doc["self_distance"] is not None:
+        a, b = doc["self_pair"]
+        d = doc["self_distance"]
+        gap = f"{d:.3g} m between" if d >= 0 else f"{-d:.3g} m of overlap of"
+        parts.append(f"{gap} {a} and {b} (t = {doc['self_time']:.2f} s; clearance "
+                     f"{c_self:g})")  # fmt: skip
+    else:
+        parts.append("no pair of links to check")
+    verdict = "" if doc["ok"] else " (closer than the clearance)"
+    return f"Clearance of {what}: " + "; ".join(parts) + verdict + "."
 
 
 def report(outcome: RunOutcome) -> None:
@@ -886,6 +988,12 @@ def report(outcome: RunOutcome) -> None:
                 f"{exp.trajectory.path.shape} over the window (the reference itself: "
                 f"{m['reference_path_error_mm']:.2g} mm)."
             )
+    clear = m.get("clearance") or {}
+    if clear.get("error"):
+        print(f"Clearance not checked: {clear['error']}")
+    elif clear:
+        print(_clearance_line("the reference", clear.get("reference")))
+        print(_clearance_line("the path taken", clear.get("path")))
     print("Wrote " + ", ".join(str(p) for p in outcome.files.values()))
 
 
