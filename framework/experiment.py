@@ -269,6 +269,7 @@ class ExperimentConfig:
     floor: float | str | None = "auto"
     clearance: list[float] = field(default_factory=lambda: [0.02, 0.005])
     srdf: str | None = None
+    surroundings: str | None = None
 
     def __post_init__(self) -> None:
         owner = "ExperimentConfig"
@@ -356,6 +357,10 @@ class ExperimentConfig:
                 f"The 'clearance' parameter of {owner} must be two distances >= 0 in m (to the "
                 f"floor, between the arm's links). Got {self.clearance!r} instead."
             )
+        if self.surroundings is not None:
+            from rbfnn.trajectories.surroundings import load_surroundings
+
+            load_surroundings(self.surroundings)  # its errors name the file
         if self.srdf is not None and not Path(self.srdf).is_file():
             raise ParameterError(
                 f"The 'srdf' parameter of {owner} must be an SRDF file. Got {self.srdf!r}, "
@@ -609,7 +614,11 @@ class Experiment:
         c = self.config
         clear = (float(c.clearance[0]), float(c.clearance[1]))
         geom, acm = clearance_model(self.robot, clearance=clear[1], srdf=c.srdf)
-        kw = {"floor": c.floor, "clearance": clear, "geometry": geom, "acm": acm}
+        from rbfnn.trajectories.surroundings import load_surroundings
+
+        cell = load_surroundings(c.surroundings) if c.surroundings else None
+        kw = {"floor": c.floor, "clearance": clear, "geometry": geom, "acm": acm,
+              "surroundings": cell}  # fmt: skip
         ref = check_clearance(self.robot, self.trajectory, **kw)
         path = None
         if result is not None and len(result):

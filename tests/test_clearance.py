@@ -212,3 +212,47 @@ def test_rbfnn_run_reports_and_keeps_the_clearance(tmp_path, capsys):
     code = main(["run", "--robot", "ur5", "--duration", "0.1", "--no-floor", "--out",
                  str(tmp_path / "b"), "--quiet"])  # fmt: skip
     assert code == 0 and "no floor" in capsys.readouterr().out
+
+
+def test_surroundings_are_kept_at_the_floors_clearance(tmp_path):
+    """A sphere obstacle, against the distance from its centre to the arm's outer polytopes
+    computed from their vertices (an upper bound; the polytope's faces make it at most the
+    polytope's own radius less)."""
+    from rbfnn.experiment import ExperimentConfig, build
+    from rbfnn.trajectories.surroundings import load_surroundings
+
+    exp = build(ExperimentConfig(robot="panda", controller="pd", duration=1.0))
+    robot, traj = exp.robot, exp.trajectory
+    cell = tmp_path / "cell.toml"
+    cell.write_text('[[sphere]]\nname = "lamp"\nradius = 0.1\ncenter = [0.3, 0.5, 0.6]\n')
+    obstacles = load_surroundings(cell)
+    c = check_clearance(robot, traj, surroundings=obstacles)
+    assert c.surroundings_pair[1] == "lamp"
+    geom = collision_geometry(robot)
+    q, _, _ = traj.evaluate(np.array([c.surroundings_time]))
+    data = robot.model.createData()
+    gdata = pin.GeometryData(geom.model)
+    pin.forwardKinematics(robot.model, data, robot.configuration(q)[0])
+    pin.updateGeometryPlacements(robot.model, data, geom.model, gdata)
+    from rbfnn.robots.collision import _mesh_points, _primitive_points
+
+    upper, radius = np.inf, 0.0
+    for k, link in enumerate(geom.links):
+        if link != c.surroundings_pair[0]:
+            continue
+        shape = geom.model.geometryObjects[k].geometry
+        P = _mesh_points(shape)
+        P = _primitive_points(shape) if P is None else P  # a box's corners are its vertices
+        M = gdata.oMg[k]
+        V = P @ M.rotation.T + M.translation
+        upper = min(upper, np.linalg.norm(V - [0.3, 0.5, 0.6], axis=1).min() - 0.1)
+        radius = max(radius, geom.radius[k])
+    assert c.surroundings <= upper + 1e-9
+    assert c.surroundings >= upper - radius
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"box": [{"size": [1, 1], "center": [0, 0, 0]}]}')
+    with pytest.raises(rbfnn.errors.ParameterError, match="box 1: 'size' must be 3 finite"):
+        load_surroundings(bad)
+    bad.write_text('{"cone": []}')
+    with pytest.raises(rbfnn.errors.ParameterError, match="only 'box' and 'sphere'"):
+        load_surroundings(bad)

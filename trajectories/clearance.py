@@ -44,6 +44,7 @@ if TYPE_CHECKING:
     from rbfnn.robots.collision import CollisionGeometry
 
     from .base import PeriodicTrajectory
+    from .surroundings import Obstacle
 
 __all__ = [
     "path_clearance",
@@ -85,6 +86,11 @@ class Clearance:
     clearance : tuple of float
         ``(floor, self)`` clearances asked, m.
     samples : int
+    surroundings : float or None
+        Least distance of a moving link to an obstacle of the surroundings, m (None: none).
+    surroundings_time : float
+    surroundings_pair : tuple of str
+        The link and the obstacle.
     seconds : float
         The call's time, s (building the geometry and the matrix included, where they were
         not in the cache).
@@ -100,13 +106,17 @@ class Clearance:
     clearance: tuple[float, float]
     samples: int
     seconds: float
+    surroundings: float | None = None
+    surroundings_time: float = 0.0
+    surroundings_pair: tuple[str, str] = ("", "")
 
     @property
     def ok(self) -> bool:
         """Whether both clearances hold at every instant of the span (module notes)."""
         c_floor, c_self = self.clearance
         floor_ok = self.floor is None or self.floor >= c_floor + DELTA / 2
-        return floor_ok and self.self_distance >= c_self + DELTA
+        cell_ok = self.surroundings is None or self.surroundings >= c_floor + DELTA / 2
+        return floor_ok and cell_ok and self.self_distance >= c_self + DELTA
 
     def failure(self) -> str | None:
         """One line naming the time, the link or pair and the distance, or None."""
@@ -117,6 +127,11 @@ class Clearance:
             return (f"at t = {self.floor_time:.3f} s the link {self.floor_link!r} is {where} "
                     f"the floor (z = {self.floor_height:.4f} m in the base frame); its "
                     f"clearance is {c_floor:g} m")  # fmt: skip
+        if self.surroundings is not None and self.surroundings < c_floor + DELTA / 2:
+            link, obstacle = self.surroundings_pair
+            return (f"at t = {self.surroundings_time:.3f} s the link {link!r} is "
+                    f"{self.surroundings:.4f} m from the obstacle {obstacle!r}; its clearance "
+                    f"is {c_floor:g} m")  # fmt: skip
         if self.self_distance < c_self + DELTA:
             a, b = self.self_pair
             return (
@@ -129,10 +144,11 @@ class Clearance:
         """JSON-able; a distance with nothing to measure (no pair checked, no shape above the
         floor's exemptions) is None."""
         d = asdict(self)
-        for k in ("floor", "self_distance"):
+        for k in ("floor", "self_distance", "surroundings"):
             if d[k] is not None and not math.isfinite(d[k]):
                 d[k] = None
         d["self_pair"] = list(self.self_pair)
+        d["surroundings_pair"] = list(self.surroundings_pair)
         d["clearance"] = list(self.clearance)
         d["ok"] = self.ok
         return d
@@ -241,8 +257,12 @@ def _setup(robot, floor, clearance, geometry, acm, owner):
 class _Follower:
     """Distances along a motion: the checked pairs' least and the floor's (module notes)."""
 
-    def __init__(self, robot, geometry, pairs, floor_z):
+    def __init__(self, robot, geometry, pairs, floor_z, obstacles=()):
         self.robot, self.geometry, self.pairs, self.floor_z = robot, geometry, pairs, floor_z
+        self.obstacles = list(obstacles)
+        self.moving = [k for k, o in enumerate(geometry.model.geometryObjects)
+                       if o.parentJoint != 0]  # fmt: skip
+        self.best_cell = (math.inf, 0.0, ("", ""))
         gm = geometry.model
         gm.removeAllCollisionPairs()
         for i, j in pairs:
@@ -256,7 +276,8 @@ class _Follower:
         self.samples = 0
 
     def at(self, t: float, x: np.ndarray) -> tuple[float, float]:
-        """The least pair distance and floor height at configuration ``x`` (time ``t``)."""
+        """The least pair distance and the least of the floor's height and the surroundings'
+        distance at configuration ``x`` (time ``t``)."""
         model, data, gm, gdata = self.robot.model, self.data, self.geometry.model, self.gdata
         links = self.geometry.links
         self.samples += 1
@@ -281,6 +302,22 @@ class _Follower:
             f = float(heights[k])
             if f < self.best_floor[0]:
                 self.best_floor = (f, t, links[self.watched[k]])
+        if self.obstacles:
+            if not self.pairs and not self.watched:
+                pin.forwardKinematics(model, data, x)
+                pin.updateGeometryPlacements(model, data, gm, gdata)
+            objs = gm.geometryObjects
+            req = coal.DistanceRequest()
+            for ob in self.obstacles:
+                To = coal.Transform3s(ob.placement.rotation, ob.placement.translation)
+                for k in self.moving:
+                    M = gdata.oMg[k]
+                    Tk = coal.Transform3s(M.rotation, M.translation)
+                    c = coal.distance(ob.shape, To, objs[k].geometry, Tk, req,
+                                      coal.DistanceResult())  # fmt: skip
+                    if c < self.best_cell[0]:
+                        self.best_cell = (float(c), t, (links[k], ob.name))
+                    f = min(f, float(c))
         return d, f
 
     def report(self, clearance, started) -> Clearance:
@@ -295,6 +332,9 @@ class _Follower:
             clearance=tuple(clearance),
             samples=self.samples,
             seconds=time.perf_counter() - started,
+            surroundings=self.best_cell[0] if self.obstacles else None,
+            surroundings_time=self.best_cell[1],
+            surroundings_pair=self.best_cell[2],
         )
 
 
@@ -314,6 +354,7 @@ def check_clearance(
     clearance: tuple[float, float] = (FLOOR_CLEARANCE, SELF_CLEARANCE),
     geometry: CollisionGeometry | None = None,
     acm: AllowedCollisions | None = None,
+    surroundings: list[Obstacle] | None = None,
 ) -> Clearance:
     """The least distances of the reference to the floor and between the arm's checked pairs.
 
@@ -331,6 +372,9 @@ def check_clearance(
         Default the cached one of :func:`rbfnn.robots.collision_cache.clearance_model`.
     acm : AllowedCollisions, optional
         Default the same call's generated matrix (with the self clearance).
+    surroundings : list of Obstacle, optional
+        Boxes and spheres of the arm's cell (:func:`~.surroundings.load_surroundings`), kept
+        at the floor's clearance from every moving link.
 
     Returns
     -------
@@ -345,7 +389,7 @@ def check_clearance(
     K = 4096
     _, v, a = traj.evaluate(np.arange(K) * (span / K))
     V = max(float((np.abs(v) @ R).max() + 0.5 * (span / K) * (np.abs(a) @ R).max()), 1e-9)
-    follow = _Follower(robot, geometry, pairs, floor_z)
+    follow = _Follower(robot, geometry, pairs, floor_z, surroundings or ())
     t = 0.0
     while t < span:
         q, _, _ = traj.evaluate(np.array([t]))
@@ -364,6 +408,7 @@ def path_clearance(
     clearance: tuple[float, float] = (FLOOR_CLEARANCE, SELF_CLEARANCE),
     geometry: CollisionGeometry | None = None,
     acm: AllowedCollisions | None = None,
+    surroundings: list[Obstacle] | None = None,
 ) -> Clearance:
     """The least distances along a recorded motion (a run's true state), as
     :func:`check_clearance` follows a reference: ``V`` is the records' own fastest point
@@ -378,13 +423,13 @@ def path_clearance(
         Configurations.
     v : numpy.ndarray, shape (K, nv)
         Velocities.
-    floor, clearance, geometry, acm
+    floor, clearance, geometry, acm, surroundings
         As :func:`check_clearance` takes them.
     """
     started = time.perf_counter()
     geometry, pairs, floor_z, clear = _setup(robot, floor, clearance, geometry, acm,
                                               "path_clearance")  # fmt: skip
-    follow = _Follower(robot, geometry, pairs, floor_z)
+    follow = _Follower(robot, geometry, pairs, floor_z, surroundings or ())
     t, q, v = np.asarray(t, float), np.asarray(q, float), np.asarray(v, float)
     ok = np.isfinite(q).all(axis=1) & np.isfinite(v).all(axis=1)
     t, q, v = t[ok], q[ok], v[ok]

@@ -364,6 +364,14 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         help="clearances to the floor and between the arm's links, m (default 0.02,0.005)",
     )
     g.add_argument(
+        "--surroundings",
+        type=_existing_file,
+        default=None,
+        metavar="FILE",
+        help="boxes and spheres of the arm's cell, base frame (TOML or JSON: "
+        "rbfnn.trajectories.surroundings), kept at the floor's clearance",
+    )
+    g.add_argument(
         "--srdf",
         type=_existing_file,
         default=None,
@@ -729,6 +737,8 @@ def clearance_changes(args: argparse.Namespace) -> dict[str, Any]:
         out["clearance"] = args.clearance
     if getattr(args, "srdf", None) is not None:
         out["srdf"] = args.srdf
+    if getattr(args, "surroundings", None) is not None:
+        out["surroundings"] = args.surroundings
     return out
 
 
@@ -922,6 +932,12 @@ def _clearance_line(what: str, doc: dict[str, Any] | None) -> str:
                      f"{c_self:g})")  # fmt: skip
     else:
         parts.append("no pair of links to check")
+    if doc.get("surroundings") is not None:
+        link, obstacle = doc["surroundings_pair"]
+        s = doc["surroundings"]
+        gap = f"{s:.3g} m from" if s >= 0 else f"{-s:.3g} m into"
+        parts.append(f"{gap} {obstacle} ({link}, t = {doc['surroundings_time']:.2f} s; "
+                     f"clearance {c_floor:g})")  # fmt: skip
     verdict = "" if doc["ok"] else " (closer than the clearance)"
     return f"Clearance of {what}: " + "; ".join(parts) + verdict + "."
 
