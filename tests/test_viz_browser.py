@@ -255,3 +255,41 @@ def test_six_runs_stand_in_a_grid_the_camera_frames(browser, paper, tmp_path, sh
     height, width = (rows[-1] - rows[0]) / mask.shape[0], (cols[-1] - cols[0]) / mask.shape[1]
     # In one row of six, the arms took a strip 0.16 of the view's height (measured).
     assert height > 0.5 and width > 0.3, (height, width)
+
+
+def test_the_floor_stands_under_the_arm(browser, tmp_path, shots):
+    """Panda's default reference (its clearance check passes) replayed: the grey floor slab
+    fills the lower part of the view, and the arm's pixels stand above the floor's."""
+    from rbfnn.experiment import ExperimentConfig, build
+    from rbfnn.viz.scene import FLOOR_COLOR
+
+    exp = build(ExperimentConfig(robot="panda", controller="pd", duration=2.0))
+    res = exp.run()
+    page, info, rec = viz_api.replay_page(res, exp.robot)
+    (tmp_path / "floor.html").write_text(page)
+    import meshcat
+
+    vis = meshcat.Visualizer(window=rec)
+    for name in info.names:  # the same scene, floor and camera, without the arm
+        vis[f"rbfnn/{name}"].delete()
+    (tmp_path / "empty.html").write_text(rec.html(caption=""))
+    c = browser
+    c.goto((tmp_path / "floor.html").as_uri())
+    c.wait_for("window.rbfnnReady")
+    hold(c, 1.0)
+    img = c.screenshot(shots("floor"))[:-40]
+    c.goto((tmp_path / "empty.html").as_uri())
+    c.wait_for("window.rbfnnReady")
+    c.settle(3)
+    empty = c.screenshot(shots("empty"))[:-40]
+    grey = np.array([(FLOOR_COLOR >> 16) & 255, (FLOOR_COLOR >> 8) & 255, FLOOR_COLOR & 255])
+    # The floor lit: a grey whose channels stay close to each other, in the empty scene.
+    px = empty.astype(int)
+    floor = (np.ptp(px, axis=2) < 30) & (np.abs(px.mean(axis=2) - grey.mean()) < 60)
+    arm = diff_mask(img, empty)
+    assert floor.mean() > 0.1, f"the floor covers {floor.mean():.1%} of the view"
+    assert arm.mean() > 0.004, f"the arm covers {arm.mean():.2%} of the view"
+    rows = np.arange(img.shape[0])[:, None]
+    arm_row = float((rows * arm).sum() / arm.sum())
+    floor_row = float((rows * floor).sum() / floor.sum())
+    assert arm_row < floor_row, (arm_row, floor_row)  # image rows grow downwards

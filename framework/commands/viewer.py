@@ -245,9 +245,13 @@ class Session:
         if self.view and live:
             from ..viz.live import LiveView
 
-            self.live = LiveView(
-                robot, host=self.host, port=self.port, trajectory=trajectory, quiet=quiet
-            )
+            floor = "auto"
+            if getattr(args, "no_floor", False):
+                floor = None
+            elif getattr(args, "floor", None) is not None:
+                floor = args.floor
+            self.live = LiveView(robot, host=self.host, port=self.port, trajectory=trajectory,
+                                 quiet=quiet, floor=floor)  # fmt: skip
 
     @property
     def callback(self):

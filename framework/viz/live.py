@@ -58,6 +58,10 @@ class LiveView:
         Seconds without an answer after which the server counts as gone.
     quiet : bool
         Do not print the URL.
+    name : str
+        The run's group in the scene.
+    floor : float, "auto" or None
+        The floor drawn under the arm, base frame, m (:func:`~.scene.floor_height`).
 
     Attributes
     ----------
@@ -84,11 +88,13 @@ class LiveView:
         timeout: float = 5.0,
         quiet: bool = False,
         name: str = "live",
+        floor: float | str | None = "auto",
     ) -> None:
         fps = check_positive_scalar(fps, "fps", "LiveView")
         trail_seconds = check_positive_scalar(trail_seconds, "trail_seconds", "LiveView")
         timeout = check_positive_scalar(timeout, "timeout", "LiveView")
         self.robot = robot
+        self.floor = floor
         self.min_interval = 1.0 / fps
         self.trail_seconds = trail_seconds
         self.trail_dt = self.trail_seconds / 400.0
@@ -120,7 +126,16 @@ class LiveView:
 
         from rbfnn.trajectories.toolpath import ToolReference
 
-        from .scene import PATH_COLOR, ROOT, ArmGeometry, frame_camera, node, trail_object
+        from .scene import (
+            PATH_COLOR,
+            ROOT,
+            ArmGeometry,
+            draw_floor,
+            floor_height,
+            frame_camera,
+            node,
+            trail_object,
+        )
         from .server import MeshcatServer
         from .windows import ServerWindow, TransformPacker, pack
 
@@ -139,6 +154,9 @@ class LiveView:
             pts = path.path.position(np.linspace(0.0, path.period, 401))
             vis[f"{ROOT}/{self.name}/tool_path"].set_object(trail_object(pts, PATH_COLOR))
         lo, hi = arm.bounds(self._framing_configurations(trajectory))
+        z = floor_height(self.robot, self.floor)
+        if z is not None:
+            lo, hi = draw_floor(vis, lo, hi, z)
         frame_camera(lo, hi).apply(vis)
         self._window.flush()
         self._arm_packers = [TransformPacker(p) for p in arm.node_paths(self.name)]

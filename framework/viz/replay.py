@@ -415,7 +415,14 @@ def build_replay(
     import meshcat.transformations as tf
     from meshcat.animation import Animation
 
-    from .scene import ArmGeometry, check_names, label_object, label_transform
+    from .scene import (
+        ArmGeometry,
+        check_names,
+        draw_floor,
+        floor_height,
+        label_object,
+        label_transform,
+    )
 
     fps = check_positive_scalar(fps, "fps", "the viewer")
     speed = check_positive_scalar(speed, "speed", "the viewer")
@@ -459,6 +466,12 @@ def build_replay(
             _add_arm_tracks(vis, anim, arm, name, ghost, Q, pad, fps)
         _add_trail(vis, anim, arm, r, name, idx, fps, speed, trail_seconds, n_frames)
         _add_tool_path(vis, arm, r, name)
+    z = floor_height(robot, runs[0].meta.get("experiment", {}).get("floor", "auto"))
+    if z is not None:
+        from .scene import frame_camera
+
+        lo, hi = draw_floor(vis, grid.lo, grid.hi, z)
+        grid.camera = frame_camera(lo, hi, grid.direction)
     grid.camera.apply(vis)
     vis.set_animation(anim, play=bool(autoplay), repetitions=1)
     t0s = [f[1] for f in frames]
@@ -513,6 +526,7 @@ class _Grid:
             hi = hi + np.array([0, 0, 1.2 * self.label_size])
         self.label_at = 0.5 * (lo_all + hi_all)
         self.label_at[2] = hi_all[2] + 0.7 * self.label_size
+        self.lo, self.hi = lo, hi
         self.camera = frame_camera(lo, hi, self.direction)
 
 

@@ -10,6 +10,8 @@ Node layout in Meshcat (one group per shown run, e.g. per controller)::
                                    meshes where the URDF has them), translucent green
         trail                      the tool tip's recent path
         label                      the run's name, when several are shown
+    /meshcat/rbfnn/floor           the floor the clearance check uses (grey), where the arm
+                                   has one; Meshcat's own grid is hidden then
 
 The arm is loaded through Pinocchio's Meshcat visualiser (STL, DAE with their materials and
 textures, OBJ, primitives); the ghost is built here because a DAE file's own materials cannot
@@ -47,6 +49,8 @@ __all__ = [
     "TRAIL_COLOR",
     "PATH_COLOR",
     "tool_frame_id",
+    "floor_height",
+    "draw_floor",
 ]
 
 ROOT = "rbfnn"
@@ -279,6 +283,53 @@ def ghost_geometry(gobj: pin.GeometryObject, loader) -> mg.Geometry | None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return loader.loadPrimitive(gobj)
+
+
+# ---------------------------------------------------------------------- floor
+#: The floor's colour: a mid grey, unlike the sky and the arms.
+FLOOR_COLOR = 0x8A8F99
+
+
+def floor_height(robot, floor: float | str | None = "auto") -> float | None:
+    """The floor's height in the base frame, m, as the clearance check takes it
+    (:func:`rbfnn.trajectories.clearance.default_floor` for ``"auto"``; None: no floor, or an
+    arm whose collision geometry cannot be built)."""
+    if floor is None or (isinstance(floor, str) and floor != "auto"):
+        return None
+    if not isinstance(floor, str):
+        return float(floor)
+    if robot.no_floor:
+        return None
+    from rbfnn.robots.collision_cache import clearance_model
+    from rbfnn.trajectories.clearance import default_floor
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            geom, _ = clearance_model(robot)
+        return default_floor(robot, geom)
+    except RbfnnError:
+        return None
+
+
+def draw_floor(vis, lo: np.ndarray, hi: np.ndarray, z: float) -> tuple[np.ndarray, np.ndarray]:
+    """A grey slab whose top is the floor at height ``z`` (m), centred under the box ``[lo,
+    hi]`` and 1.5 times its larger horizontal side across; Meshcat's grid is hidden. Returns
+    the box extended down to the floor, for the camera."""
+    lo, hi = np.asarray(lo, float).copy(), np.asarray(hi, float).copy()
+    size = np.maximum(hi - lo, 0.2)
+    centre = 0.5 * (lo + hi)
+    extent = 1.5 * max(size[0], size[1])
+    thick = 0.01
+    import meshcat.transformations as tf
+
+    vis[f"{ROOT}/floor"].set_object(mg.Box([extent, extent, thick]),
+                                    mg.MeshLambertMaterial(color=FLOOR_COLOR))  # fmt: skip
+    vis[f"{ROOT}/floor"].set_transform(tf.translation_matrix([centre[0], centre[1],
+                                                              z - thick / 2]))  # fmt: skip
+    vis["/Grid"].set_property("visible", False)
+    lo[2] = min(lo[2], z)
+    return lo, hi
 
 
 # ---------------------------------------------------------------------- camera

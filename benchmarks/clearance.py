@@ -1,0 +1,157 @@
+"""How close each registered arm's default reference comes to its floor and to itself.
+
+    python benchmarks/clearance.py [--arms ur5,so101] [--json out.json] [--doc docs/clearance.md]
+
+For every arm ``rbfnn robots`` lists (and ``chain6``), the default reference of ``rbfnn run``
+(seed 0) is checked by :func:`rbfnn.trajectories.clearance.check_clearance` with the default
+clearances (2 cm to the floor, 5 mm between checked pairs) and the arm's default floor. Timed,
+in one process, one arm after the other:
+
+- ``build``: the check geometry and the allowed-collision matrix (:mod:`rbfnn.robots.collision`,
+  :mod:`rbfnn.robots.acm`), built with an empty cache;
+- ``check``: the check of one period, with the cache warm (the median of three).
+
+The folder ``$RBFNN_CACHE_DIR`` is set to a fresh temporary one for the run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import rbfnn
+from rbfnn.experiment import ExperimentConfig, build
+from rbfnn.io import write_json, write_text
+from rbfnn.robots.collision_cache import clearance_model
+from rbfnn.trajectories.clearance import check_clearance
+
+
+def arms() -> list[str]:
+    return [n for n in rbfnn.robots.available() if not n.startswith("chain<")] + ["chain6"]
+
+
+def measure(arm: str) -> dict:
+    exp = build(ExperimentConfig(robot=arm, controller="pd", duration=0.01))
+    robot, traj = exp.robot, exp.trajectory
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        t0 = time.perf_counter()
+        geom, acm = clearance_model(robot)
+        built = time.perf_counter() - t0
+    times, c = [], None
+    for _ in range(3):
+        t0 = time.perf_counter()
+        c = check_clearance(robot, traj)
+        times.append(time.perf_counter() - t0)
+    stand_ins = [str(w.message) for w in caught if "stand-in" in str(w.message)]
+    return {
+        "arm": arm,
+        "objects": len(geom),
+        "pairs_left_out": {r: acm.count(r) for r in ("adjacent", "default", "always", "never")},
+        "build_s": built,
+        "check_s": statistics.median(times),
+        "no_floor": robot.no_floor,
+        "stand_ins": geom.stand_ins,
+        "warnings": stand_ins,
+        **c.to_dict(),
+    }
+
+
+def render(rows: list[dict], meta: dict) -> str:
+    lines = [
+        "# Clearance of the default references",
+        "",
+        "How close the default reference of `rbfnn run` (seed 0) brings each registered arm",
+        "to its floor and to itself, by the check of `rbfnn.trajectories.clearance` (outer",
+        "polytopes of the URDF's collision meshes, the generated allowed-collision matrix,",
+        "sampling by conservative advancement: a reference whose sampled distances clear the",
+        "clearance plus 1 mm clears it at every instant). Written by `benchmarks/clearance.py`;",
+        "do not edit the table by hand.",
+        "",
+        f"Made by `{meta['command']}` on {meta['date']}, {meta['machine']}, at commit "
+        f"{meta['commit']}.",
+        "",
+        "Clearances: 2 cm to the floor (by default the plane the base's own geometry stands on;",
+        "the base's geometry and the first moving links are left out of it), 5 mm between checked",
+        "pairs. build: the geometry and the matrix with an empty cache; check: one period with the",
+        "cache warm (median of 3).",
+        "",
+        "| arm | floor z (m) | least height (m) | link, t (s) | least pair distance (m) "
+        "| pair, t (s) | passes | build (s) | check (s) | samples |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        if r["floor_height"] is None:
+            fz, fl, fw = "none", "-", r["no_floor"] or "-"
+        else:
+            fz = f"{r['floor_height']:.3f}"
+            fl = "-" if r["floor"] is None else f"{r['floor']:.3f}"
+            fw = f"{r['floor_link']}, {r['floor_time']:.2f}"
+        if r["self_distance"] is None:
+            sd, sp = "-", "no pair checked"
+        else:
+            sd = f"{r['self_distance']:.4f}"
+            sp = f"{r['self_pair'][0]} / {r['self_pair'][1]}, {r['self_time']:.2f}"
+        lines.append(
+            f"| {r['arm']} | {fz} | {fl} | {fw} | {sd} | {sp} | {'yes' if r['ok'] else 'no'} "
+            f"| {r['build_s']:.2f} | {r['check_s']:.3f} | {r['samples']} |"
+        )
+    passed = sum(r["ok"] for r in rows)
+    lines += ["", f"{passed} of {len(rows)} default references pass.", ""]
+    stand = [r for r in rows if r["stand_ins"]]
+    if stand:
+        lines.append("Links given a stand-in (mass but no collision geometry):")
+        lines.append("")
+        for r in stand:
+            lines.append(f"- {r['arm']}: " + ", ".join(f"{k} ({v})" for k, v in
+                                                       r["stand_ins"].items()))  # fmt: skip
+        lines.append("")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--arms", default=None, help="comma-separated arms (default: every one)")
+    p.add_argument("--json", default=None, help="write the rows here")
+    p.add_argument("--doc", default=None, help="write the Markdown page here")
+    p.add_argument("--from-json", default=None, help="render --doc from an earlier --json")
+    args = p.parse_args(argv)
+    if args.from_json:
+        doc = json.loads(Path(args.from_json).read_text())
+        rows, meta = doc["rows"], doc["meta"]
+    else:
+        names = args.arms.split(",") if args.arms else arms()
+        os.environ["RBFNN_CACHE_DIR"] = tempfile.mkdtemp(prefix="rbfnn-clearance-")
+        from tqdm import tqdm
+
+        rows = [measure(a) for a in tqdm(names, desc="clearance", unit="arm")]
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, cwd=Path(__file__).parent).stdout.strip()  # fmt: skip
+        meta = {
+            "command": "python benchmarks/clearance.py"
+            + (f" --arms {args.arms}" if args.arms else ""),
+            "date": time.strftime("%Y-%m-%d"),
+            "machine": f"{os.cpu_count()} cores ({platform.machine()}, {platform.system()})",
+            "commit": commit or "unknown",
+        }
+        if args.json:
+            write_json(args.json, {"meta": meta, "rows": rows})
+    text = render(rows, meta)
+    if args.doc:
+        write_text(args.doc, text)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
