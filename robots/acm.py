@@ -31,7 +31,7 @@ if TYPE_CHECKING:
     from .collision import CollisionGeometry
     from .robot import Robot
 
-__all__ = ["ALWAYS", "SAMPLES", "AllowedCollisions", "generate_acm", "read_srdf"]
+__all__ = ["ALWAYS", "SAMPLES", "AllowedCollisions", "PairDistances", "generate_acm", "read_srdf"]
 
 #: Random configurations of the "never" and "always" rules (MoveIt's default density).
 SAMPLES = 10000
@@ -89,6 +89,65 @@ def link_distances(robot: Robot, geometry: CollisionGeometry, pairs: list[tuple[
     return np.array([r.min_distance for r in gdata.distanceResults])
 
 
+class PairDistances:
+    """Distances of many object pairs, exact only where their bounding spheres say it matters.
+
+    Each object's sphere is centred on its frame's origin with its radius about it
+    (:attr:`~.collision.CollisionGeometry.radius`), so the gap between two spheres is a lower
+    bound of the objects' distance. :meth:`least` finds the least distance exactly by
+    computing pairs in the order of their gaps until the next gap exceeds the least found;
+    :meth:`bounded` is exact where the gap is within a threshold and the gap elsewhere.
+    """
+
+    def __init__(self, robot: Robot, geometry: CollisionGeometry, pairs: list[tuple[int, int]]):
+        self.robot, self.geometry = robot, geometry
+        gm = geometry.model
+        gm.removeAllCollisionPairs()
+        for i, j in pairs:
+            gm.addCollisionPair(pin.CollisionPair(i, j))
+        self.gdata = pin.GeometryData(gm)
+        self.data = robot.model.createData()
+        p = np.asarray(pairs, dtype=int).reshape(-1, 2)
+        self.I, self.J = p[:, 0], p[:, 1]
+        self.r = np.asarray(geometry.radius, dtype=float)[self.I] + np.asarray(
+            geometry.radius, dtype=float)[self.J]  # fmt: skip
+
+    def update(self, q: np.ndarray) -> None:
+        """Place the objects at configuration ``q``."""
+        model, gm = self.robot.model, self.geometry.model
+        pin.forwardKinematics(model, self.data, q)
+        pin.updateGeometryPlacements(model, self.data, gm, self.gdata)
+
+    def gaps(self) -> np.ndarray:
+        """Each pair's bounding-sphere gap at the last :meth:`update`, m."""
+        C = np.array([M.translation for M in self.gdata.oMg])
+        return np.linalg.norm(C[self.I] - C[self.J], axis=1) - self.r
+
+    def exact(self, k: int) -> float:
+        return float(pin.computeDistance(self.geometry.model, self.gdata, int(k)).min_distance)
+
+    def least(self) -> tuple[float, int]:
+        """The least distance over the pairs and its pair's index (inf, -1 with no pair)."""
+        if not len(self.I):
+            return np.inf, -1
+        g = self.gaps()
+        best, at = np.inf, -1
+        for k in np.argsort(g):
+            if g[k] >= best:
+                break
+            d = self.exact(k)
+            if d < best:
+                best, at = d, int(k)
+        return best, at
+
+    def bounded(self, threshold: float) -> np.ndarray:
+        """Each pair's distance where its gap is at most ``threshold``, its gap elsewhere."""
+        g = self.gaps()
+        for k in np.flatnonzero(g <= threshold):
+            g[k] = self.exact(k)
+        return g
+
+
 def generate_acm(
     robot: Robot,
     geometry: CollisionGeometry,
@@ -138,17 +197,15 @@ def generate_acm(
         np.minimum.at(out, col, d)
         return out
 
-    gm = geometry.model
-    gm.removeAllCollisionPairs()
-    for i, j in left:
-        gm.addCollisionPair(pin.CollisionPair(i, j))
-    gdata = pin.GeometryData(gm)
-    d0 = by_link(link_distances(robot, geometry, left, pin.neutral(robot.model), gdata))
+    dist = PairDistances(robot, geometry, left)
+    dist.update(pin.neutral(robot.model))
+    d0 = by_link(dist.bounded(0.0))
     rng = np.random.default_rng(seed)
     closest = np.full(len(keys), np.inf)
     contact = np.zeros(len(keys))
     for _ in range(samples):
-        d = by_link(link_distances(robot, geometry, left, robot.random_configuration(rng), gdata))
+        dist.update(robot.random_configuration(rng))
+        d = by_link(dist.bounded(clearance))
         np.minimum(closest, d, out=closest)
         contact += d <= 0
     for n, k in enumerate(keys):

@@ -211,6 +211,7 @@ ROBOTS: dict[str, RobotEntry] = {
             "PAL Talos, left arm, gripper locked",
             lock=("gripper_left_joint",),
             tool="wrist_left_ft_tool_link",
+            no_floor="a humanoid's arm alone: it hangs from its shoulder, far above the floor",
         ),
         RobotEntry(
             "pr2_left_arm",
@@ -242,6 +243,7 @@ ROBOTS: dict[str, RobotEntry] = {
             "finger_edu",
             "finger_edu_description/robots/finger_edu.urdf",
             "Open Dynamic Robot Initiative FingerEdu, 3-DOF finger",
+            no_floor="mounted above its workspace: the finger reaches down below its base",
         ),
     )
 }

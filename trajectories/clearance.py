@@ -258,17 +258,14 @@ class _Follower:
     """Distances along a motion: the checked pairs' least and the floor's (module notes)."""
 
     def __init__(self, robot, geometry, pairs, floor_z, obstacles=()):
+        from rbfnn.robots.acm import PairDistances
+
         self.robot, self.geometry, self.pairs, self.floor_z = robot, geometry, pairs, floor_z
         self.obstacles = list(obstacles)
         self.moving = [k for k, o in enumerate(geometry.model.geometryObjects)
                        if o.parentJoint != 0]  # fmt: skip
         self.best_cell = (math.inf, 0.0, ("", ""))
-        gm = geometry.model
-        gm.removeAllCollisionPairs()
-        for i, j in pairs:
-            gm.addCollisionPair(pin.CollisionPair(i, j))
-        self.gdata = pin.GeometryData(gm)
-        self.data = robot.model.createData()
+        self.dist = PairDistances(robot, geometry, pairs)
         exempt = _floor_exempt(robot, geometry)
         self.watched = np.flatnonzero(~exempt).tolist() if floor_z is not None else []
         self.best_self = (math.inf, 0.0, ("", ""))
@@ -278,24 +275,17 @@ class _Follower:
     def at(self, t: float, x: np.ndarray) -> tuple[float, float]:
         """The least pair distance and the least of the floor's height and the surroundings'
         distance at configuration ``x`` (time ``t``)."""
-        model, data, gm, gdata = self.robot.model, self.data, self.geometry.model, self.gdata
+        gm, gdata = self.geometry.model, self.dist.gdata
         links = self.geometry.links
         self.samples += 1
-        d = math.inf
-        if self.pairs:
-            pin.computeDistances(model, data, gm, gdata, x)
-            dist = np.array([r.min_distance for r in gdata.distanceResults])
-            k = int(np.argmin(dist))
-            d = float(dist[k])
-            if d < self.best_self[0]:
-                i, j = self.pairs[k]
-                self.best_self = (d, t, (links[i], links[j]))
+        self.dist.update(x)
+        d, k = self.dist.least()
+        if k >= 0 and d < self.best_self[0]:
+            i, j = self.pairs[k]
+            self.best_self = (d, t, (links[i], links[j]))
         f = math.inf
+        objs = gm.geometryObjects
         if self.watched:
-            if not self.pairs:
-                pin.forwardKinematics(model, data, x)
-                pin.updateGeometryPlacements(model, data, gm, gdata)
-            objs = gm.geometryObjects
             heights = [lowest_point(objs[k].geometry, gdata.oMg[k]) - self.floor_z
                        for k in self.watched]  # fmt: skip
             k = int(np.argmin(heights))
@@ -303,10 +293,6 @@ class _Follower:
             if f < self.best_floor[0]:
                 self.best_floor = (f, t, links[self.watched[k]])
         if self.obstacles:
-            if not self.pairs and not self.watched:
-                pin.forwardKinematics(model, data, x)
-                pin.updateGeometryPlacements(model, data, gm, gdata)
-            objs = gm.geometryObjects
             req = coal.DistanceRequest()
             for ob in self.obstacles:
                 To = coal.Transform3s(ob.placement.rotation, ob.placement.translation)
