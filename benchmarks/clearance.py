@@ -107,6 +107,41 @@ def render(rows: list[dict], meta: dict) -> str:
         )
     passed = sum(r["ok"] for r in rows)
     lines += ["", f"{passed} of {len(rows)} default references pass.", ""]
+    lines += [
+        "## How the check works",
+        "",
+        "- **Geometry** (`rbfnn.robots.collision`): each collision mesh becomes its outer",
+        "  polytope, the intersection of the half-spaces supporting it in 98 fixed directions. It",
+        "  contains the mesh, so its distances never exceed the mesh's; it is at most",
+        "  `R (sec theta - 1)` larger (theta = 0.264 rad for the set: 3.6 mm on a 10 cm link).",
+        "  Boxes, cylinders, spheres and capsules stay as they are. A moving link with mass and",
+        "  no collision geometry gets the polytope of its visual meshes, or else the box of its",
+        "  inertia, with a warning naming it; an inertia lighter than 100 kg/m^3 is a",
+        "  placeholder and gets none.",
+        "- **Pairs** (`rbfnn.robots.acm`): left out are links a joint connects, pairs in contact",
+        "  at the neutral configuration, in contact in 95 % of 10,000 random configurations, or",
+        "  never within the self-clearance in any of them. `--srdf FILE` replaces the matrix.",
+        "  Bodies that do not move with the joints (a base, a torso, a locked arm) are obstacles",
+        "  like any other link.",
+        "- **Floor**: the plane the base's own geometry stands on; the base and the first moving",
+        "  links are left out of its check. The double pendulums, FingerEdu, Talos's arm, the",
+        "  generated chains and the paper arm have none by default (`rbfnn.Robot.no_floor` says",
+        "  why). `--floor Z` and `--no-floor` change it; `--surroundings FILE` adds boxes and",
+        "  spheres, kept at the floor's clearance.",
+        "- **Sampling** (`rbfnn.trajectories.clearance`): the next sample is `max(margin, 1 mm) /",
+        "  V` later, V bounding every point's speed, so the clearance holds between samples. A",
+        "  quasi-periodic reference is checked over its metrics window only.",
+        "- **Cost**: the geometry and the matrix are cached on disk (`$RBFNN_CACHE_DIR`, else",
+        "  `~/.cache/rbfnn`); exact distances are computed only where the bounding spheres'",
+        "  gap can be the least.",
+        "",
+        "## What it does not do yet",
+        "",
+        "The check reports; it refuses nothing. The default references are not yet chosen to",
+        "pass (the rows above that fail are today's defaults), `--allow-collision` does not",
+        "exist, and the viewer does not yet colour a link that comes closer than the clearance.",
+        "",
+    ]
     stand = [r for r in rows if r["stand_ins"]]
     if stand:
         lines.append("Links given a stand-in (mass but no collision geometry):")
