@@ -47,6 +47,17 @@ def tool_frame(robot: Robot) -> str:
     return best
 
 
+def frame_id(robot: Robot, name: str) -> int:
+    """The index of the frame ``name``; where a joint and a body share it (SO-100's
+    "gripper"), the body's."""
+    model = robot.model
+    hits = [i for i, f in enumerate(model.frames) if f.name == name]
+    if len(hits) > 1:
+        bodies = [i for i in hits if model.frames[i].type == pin.FrameType.BODY]
+        hits = bodies or hits
+    return hits[0] if hits else model.getFrameId(name)
+
+
 def with_payload(
     robot: Robot,
     mass: float,
@@ -107,7 +118,7 @@ def with_payload(
     out = robot.copy()
     if mass == 0:
         return out
-    f = out.model.frames[out.model.getFrameId(name)]
+    f = out.model.frames[frame_id(out, name)]
     centre = f.placement.act(off)  # in the parent joint's frame
     sphere = pin.Inertia(mass, centre, np.eye(3) * (0.4 * mass * radius**2))
     out.model.inertias[f.parentJoint] = out.model.inertias[f.parentJoint] + sphere

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from rbfnn.controllers.guard import LearningGuard
@@ -133,17 +134,32 @@ def test_without_the_guard_the_unknown_rotor_spins_the_wrist():
 
 
 def test_a_payload_is_no_rotor_to_the_guard():
-    """Kinova with 1 kg at its tool and no rotor: held at the URDF's links, the response would
-    show 3.2 kg m^2 on the elbow (the payload's coupling), and gains retuned to it diverge on
-    the true arm. The guard's check fits the tool body too and retunes nothing; the same check
-    still finds a real rotor (the test above)."""
+    """Kinova with 1 kg at its tool and no rotor: held at the URDF's links, the response shows
+    3.2 kg m^2 on the elbow (the payload's coupling), and gains retuned to that diverge on the
+    true arm at 3.3 s. The guard's check fits the tool body too: what it retunes to on a joint
+    is at most what the payload truly adds to that joint's peak inertia along the reference
+    (CRBA of the arm with the payload), and the run goes on."""
     from rbfnn.experiment import ExperimentConfig, build
+    from rbfnn.robots import with_payload
 
-    config = ExperimentConfig(robot="kinova", controller="rbfnn-o", duration=2.5, payload=1.0,
+    config = ExperimentConfig(robot="kinova", controller="rbfnn-o", duration=5.0, payload=1.0,
                               viscous=0.5)  # fmt: skip
-    res = build(config).run(on_divergence="return")
+    exp = build(config)
+    res = exp.run(on_divergence="return")
     assert res.status == "success"
-    assert [ev for ev in res.meta["guard"]["events"] if ev["action"] == "retune"] == []
+    robot, traj = exp.robot, exp.trajectory
+    heavy = with_payload(robot, 1.0)
+    q, _, _ = traj.evaluate(np.linspace(0, traj.period, 400, endpoint=False))
+    X = robot.configuration(q)
+
+    def peak(arm):
+        d = arm.model.createData()
+        return np.max([np.diag(pin.crba(arm.model, d, x)) for x in X], axis=0)
+
+    added = peak(heavy) - peak(robot)
+    for ev in res.meta["guard"]["events"]:
+        if ev["action"] == "retune":
+            assert ev["armature"] <= 1.5 * added[ev["index"]] + 1e-3, (ev, added)
 
 
 def test_on_the_model_the_guard_never_acts():

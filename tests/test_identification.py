@@ -257,6 +257,14 @@ def test_payload_fit_tells_a_payload_from_rotor_inertia():
     assert tool.mass == pytest.approx(1.0, abs=1e-2)
     assert np.all(tool.armature_std < 1e-2) and tool.mass_std < 1e-2
 
+    # Each joint's inertia beyond the URDF's links at the data's peak: the true arm's peak
+    # diagonal (CRBA, rotor and payload) less the URDF's.
+    def peak(arm):
+        dd = arm.model.createData()
+        return np.max([np.diag(pin.crba(arm.model, dd, x)) for x in data.q], axis=0)
+
+    np.testing.assert_allclose(tool.joint, peak(truth) - peak(robot), atol=3e-3)
+
 
 def test_cli_identify_then_run_with_the_model(tmp_path, capsys):
     """``rbfnn identify`` on the industrial loop, then ``rbfnn run --model`` with its file."""

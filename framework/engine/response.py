@@ -12,8 +12,10 @@ as on a real arm. Two fits explain the same data:
   coupling into the other joints' torques it comes out as many times its own inertia (3.2
   kg m^2 on a Kinova elbow for a 1 kg payload at the tool);
 - the tool body's parameters fitted beside the joints' (:func:`rbfnn.identification.fit_payload`):
-  the payload goes to the tool body, but the body's inertia about the last axes is nearly the
-  column of those joints' rotors, so a wrist's rotor may be split between the two.
+  the payload goes to the tool body. Its rotor estimate of a joint is the joint's armature
+  plus what the body's change adds to the joint's peak inertia over the window
+  (:attr:`~rbfnn.identification.PayloadFit.joint`): the body's inertia about a wrist's axis
+  and that wrist's rotor are nearly one column, and their sum is what the data determine.
 
 The rotor each joint is taken to have is the smaller of the two estimates, with that estimate's
 standard deviation: the rotor neither explanation of the data can do without. The guard's
@@ -93,9 +95,9 @@ def response_estimator(
                 tool = fit_payload(robot, data, held)
         except (RbfnnError, ValueError, np.linalg.LinAlgError):
             return None
-        less = tool.armature < held.armature
-        armature = np.where(less, tool.armature, held.armature)
-        std = np.where(less, tool.armature_std, held.armature_std)
+        less = tool.joint < held.armature
+        armature = np.where(less, tool.joint, held.armature)
+        std = np.where(less, tool.joint_std, held.armature_std)
         return armature, std, held.excited["armature"]
 
     return estimate

@@ -65,6 +65,12 @@ class PayloadFit:
     delta, delta_std : numpy.ndarray, shape (10,)
         The change of that body's dynamic parameters (Pinocchio's order) and its standard
         deviation, SI units.
+    joint, joint_std : numpy.ndarray, shape (nv,)
+        Each joint's inertia beyond the URDF's links at the data's peak, kg m^2 (kg): its
+        armature plus what the tool body's change adds to ``max_t M_ii`` over the data's
+        configurations; what the links-held fit calls the joint's armature when it is right.
+        A wrist's rotor that the fit splits between its armature and the tool body's
+        inertia about that axis (nearly one column) comes back whole here.
     """
 
     armature: np.ndarray
@@ -74,6 +80,8 @@ class PayloadFit:
     body: int
     delta: np.ndarray
     delta_std: np.ndarray
+    joint: np.ndarray
+    joint_std: np.ndarray
 
     @property
     def mass(self) -> float:
@@ -89,9 +97,9 @@ class PayloadFit:
 def tool_body(robot: Robot) -> int:
     """The Pinocchio joint index of the body that carries the tool frame."""
     from rbfnn.robots import tool_frame
+    from rbfnn.robots.payload import frame_id
 
-    model = robot.model
-    return int(model.frames[model.getFrameId(tool_frame(robot))].parentJoint)
+    return int(robot.model.frames[frame_id(robot, tool_frame(robot))].parentJoint)
 
 
 @one_blas_thread
@@ -163,7 +171,41 @@ def fit_payload(
         if j == 0:
             std[i] = math.sqrt(max(cov[c, c], 0.0))
     delta_std = np.sqrt(np.clip(np.diag(cov)[nf:], 0.0, None))
-    return PayloadFit(theta[:, 0], std, theta[:, 1], theta[:, 2], body, x[nf:], delta_std)
+    joint, joint_std = _joint_inertia(robot, data.q, theta[:, 0], x[nf:], cov, free, nf, cols_b)
+    return PayloadFit(theta[:, 0], std, theta[:, 1], theta[:, 2], body, x[nf:], delta_std,
+                      joint, joint_std)  # fmt: skip
+
+
+def _joint_inertia(robot, Q, armature, delta, cov, free, nf, cols_b):
+    """Each joint's rotor inertia as the held fit would see it: ``a_i + max_k M_ii(q_k; pi +
+    delta) - max_k M_ii(q_k; pi)`` over the data's configurations (the URDF's links ``pi``,
+    the tool body's change ``delta``), with its standard deviation to first order (module
+    notes)."""
+    model, mdata = robot.model, robot.model.createData()
+    nv = robot.nv
+    K = len(Q)
+    zero = np.zeros(nv)
+    M = np.empty((K, nv))  # the URDF's diagonal
+    G = np.empty((K, nv, 10))  # d M_ii / d (the tool body's parameters)
+    E = np.eye(nv)
+    for k in range(K):
+        M[k] = np.diag(pin.crba(model, mdata, Q[k]))
+        Y0 = pin.computeJointTorqueRegressor(model, mdata, Q[k], zero, zero)[:, cols_b]
+        for i in range(nv):
+            Yi = pin.computeJointTorqueRegressor(model, mdata, Q[k], zero, E[i])[i, cols_b]
+            G[k, i] = Yi - Y0[i]
+    fitted = M + np.einsum("kip,p->ki", G, delta)
+    at = fitted.argmax(axis=0)
+    out = np.asarray(armature, float) + fitted[at, np.arange(nv)] - M.max(axis=0)
+    index = {i: c for c, (i, j) in enumerate(free) if j == 0}
+    std = np.full(nv, np.nan)
+    for i in range(nv):
+        c = np.zeros(cov.shape[0])
+        c[nf:] = G[at[i], i]
+        if i in index:
+            c[index[i]] = 1.0
+        std[i] = math.sqrt(max(float(c @ cov @ c), 0.0))
+    return out, std
 
 
 def _solve(A: np.ndarray, b: np.ndarray, nf: int, lam: float) -> np.ndarray:
