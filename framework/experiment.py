@@ -625,6 +625,16 @@ class Experiment:
             path = path_clearance(self.robot, result.t, result.q, result.v, **kw).to_dict()
         return {"reference": ref.to_dict(), "path": path, "pairs": acm.source}
 
+    def clearance_doc(self, result: Result | None = None) -> dict[str, Any]:
+        """:meth:`clearance`, or ``{"reference": None, "path": None, "error": ...}`` where the
+        arm's geometry cannot be checked (its message)."""
+        from .errors import RbfnnError
+
+        try:
+            return self.clearance(result)
+        except RbfnnError as exc:
+            return {"reference": None, "path": None, "error": str(exc)}
+
     def metrics_doc(self, result: Result) -> dict[str, Any]:
         """``{"robot", "controller", "nv", "MATE", "MAAE", "RMS"}`` over the last period, with
         ``"MATE_by_period"`` (per joint, each full period, :func:`rbfnn.metrics.mate_by_period`;

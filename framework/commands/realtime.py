@@ -189,10 +189,11 @@ def control(args: argparse.Namespace) -> int:
               f"(trend: {m['trend']['state']})")  # fmt: skip
     for ev in outcome.control.events:
         print(f"  t = {ev['t']:.3f} s: {ev['event']}: {ev['detail']}")
-    from .run import print_guard, print_supervisor
+    from .run import print_clearance, print_guard, print_supervisor
 
     print_guard(outcome.guard)
     print_supervisor(outcome.supervisor)
+    print_clearance(outcome.clearance)
     print(
         f"Wrote {out}/timing.json, run.json"
         + (", result.npz, metrics.json" if outcome.result is not None else "")

@@ -852,7 +852,7 @@ def execute(
     compact = not getattr(args, "full", False)
     files = {"result": result.save(out / "result.npz", compact=compact)}
     metrics: dict[str, Any] = {}
-    clearance = _clearance_doc(exp, result)
+    clearance = exp.clearance_doc(result)
     if len(result):  # no metrics of no ticks (Ctrl-C before the first)
         metrics = exp.metrics_doc(result)
         metrics["clearance"] = clearance
@@ -900,14 +900,15 @@ def execute(
     return RunOutcome(exp, result, metrics, out, files, wall)
 
 
-def _clearance_doc(exp: Any, result: Any) -> dict[str, Any]:
-    """:meth:`rbfnn.experiment.Experiment.clearance`, or why it could not be checked."""
-    from ..errors import RbfnnError
-
-    try:
-        return exp.clearance(result)
-    except RbfnnError as exc:
-        return {"reference": None, "path": None, "error": str(exc)}
+def print_clearance(clear: dict[str, Any] | None) -> None:
+    """The reference's and the path's clearance, a line each
+    (:meth:`rbfnn.experiment.Experiment.clearance_doc`)."""
+    clear = clear or {}
+    if clear.get("error"):
+        print(f"Clearance not checked: {clear['error']}")
+    elif clear:
+        print(_clearance_line("the reference", clear.get("reference")))
+        print(_clearance_line("the path taken", clear.get("path")))
 
 
 def _clearance_line(what: str, doc: dict[str, Any] | None) -> str:
@@ -1004,12 +1005,7 @@ def report(outcome: RunOutcome) -> None:
                 f"{exp.trajectory.path.shape} over the window (the reference itself: "
                 f"{m['reference_path_error_mm']:.2g} mm)."
             )
-    clear = m.get("clearance") or {}
-    if clear.get("error"):
-        print(f"Clearance not checked: {clear['error']}")
-    elif clear:
-        print(_clearance_line("the reference", clear.get("reference")))
-        print(_clearance_line("the path taken", clear.get("path")))
+    print_clearance(m.get("clearance"))
     print("Wrote " + ", ".join(str(p) for p in outcome.files.values()))
 
 

@@ -184,6 +184,9 @@ class ControlOutcome:
     welcome: Any
     supervisor: dict[str, Any] | None = None
     guard: dict[str, Any] | None = None
+    #: The reference's clearance, checked before the arm moves, and the path's after
+    #: (:meth:`rbfnn.experiment.Experiment.clearance`).
+    clearance: dict[str, Any] | None = None
 
 
 def control(
@@ -227,6 +230,8 @@ def control(
             "arm (--arm HOST:PORT) is not supported. Give --arm spawn."
         )
     exp = build(config)
+    # The reference is checked against the floor and the arm itself before the arm moves.
+    clearance = exp.clearance_doc()
     proc = None
     arm_dir = None
     if arm is None:
@@ -276,9 +281,12 @@ def control(
     if result is not None and guard is not None:
         result.meta["guard"] = guard
     timing = timing_report(log, arm_log)
+    if result is not None and len(result.t):
+        clearance = exp.clearance_doc(result)
     if out is not None:
-        _write(out, exp, result, timing, log, arm_log, sup, driver, guard)
-    return ControlOutcome(log, arm_log, result, timing, welcome, sup, guard)
+        _write(out, exp, result, timing, log, arm_log, sup, driver, guard, clearance)
+    return ControlOutcome(log, arm_log, result, timing, welcome, sup, guard, clearance)
+
 
 
 def merge(arm_log: ArmLog, log: ControlLog, exp) -> Result:
@@ -346,19 +354,22 @@ def timing_report(log: ControlLog, arm_log: ArmLog | None) -> dict[str, Any]:
     return out
 
 
-def _write(out: Path, exp, result, timing, log: ControlLog, arm_log, sup, driver, guard) -> None:
+def _write(out: Path, exp, result, timing, log: ControlLog, arm_log, sup, driver, guard,
+           clearance=None) -> None:  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "timing.json", jsonable(timing))
     files = {"timing": str(out / "timing.json")}
     if result is not None:
         files["result"] = str(result.save(out / "result.npz"))
         doc = exp.metrics_doc(result) if len(result.t) else {}
+        if doc:
+            doc["clearance"] = clearance
         write_json(out / "metrics.json", doc)
         files["metrics"] = str(out / "metrics.json")
     write_json(out / "run.json", {"config": exp.config.to_dict(), "source": "wall clock",
                                   "events": log.events, "counters": log.counters,
                                   "arm_events": None if arm_log is None else arm_log.events,
-                                  "supervisor": sup, "guard": guard,
+                                  "supervisor": sup, "guard": guard, "clearance": clearance,
                                   "periods": driver.period,
                                   "checkpoints": None if driver.writer is None
                                   else driver.writer.written,
