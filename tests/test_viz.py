@@ -707,3 +707,28 @@ def test_a_tool_path_run_draws_its_path_beside_the_trail(tmp_path):
     plain = rbfnn.simulate(exp.robot, "pid", exp.trajectory, 0.5, control_dt=0.005)
     cmds = decode_page(viz_api.replay_page(plain, exp.robot)[0])
     assert not [c for c in cmds if c["type"] == "set_object" and c["path"].endswith("/tool_path")]
+
+
+def test_a_link_closer_than_its_clearance_shows_red_at_those_frames(tmp_path):
+    """UR5's default reference goes below the plane its base stands on: the replay draws the
+    check's shapes in red with a visibility track, shown at a frame exactly where the check
+    (rbfnn.trajectories.clearance.near_shapes, computed again here) finds that shape closer
+    than its clearance and hidden where it does not."""
+    from rbfnn.experiment import ExperimentConfig, build
+    from rbfnn.trajectories.clearance import near_shapes
+
+    exp = build(ExperimentConfig(robot="ur5", controller="pd", duration=1.0))
+    res = exp.run()
+    page, info, _ = viz_api.replay_page(res, exp.robot, fps=10)
+    cmds = decode_page(page)
+    anim = next(c for c in cmds if c["type"] == "set_animation")
+    clips = {a["path"]: a["clip"] for a in anim["animations"]}
+    near_clips = {p: c for p, c in clips.items() if "/near/" in p}
+    assert near_clips, "no shape drawn in red"
+    k = next(iter(near_clips))
+    shape = int(k.rsplit("/", 1)[1])
+    tracks = {tr["name"]: tr["keys"] for tr in near_clips[k]["tracks"]}
+    shown = np.array([key["value"] for key in tracks[".visible"]], dtype=bool)
+    idx = np.round(np.linspace(0, len(res.t) - 1, len(shown))).astype(int)
+    near, _ = near_shapes(exp.robot, np.asarray(res.q)[idx])
+    assert shown.any() and (shown == near[:, shape]).mean() > 0.9

@@ -47,6 +47,7 @@ if TYPE_CHECKING:
     from .surroundings import Obstacle
 
 __all__ = [
+    "near_shapes",
     "path_clearance",
     "DELTA",
     "FLOOR_CLEARANCE",
@@ -429,3 +430,64 @@ def path_clearance(
         last = int(np.searchsorted(t, t[k] + _step(d, f, clear, V), side="right")) - 1
         k = max(k + 1, last)
     return follow.report(clear, started)
+
+
+def near_shapes(
+    robot: Robot,
+    Q: np.ndarray,
+    *,
+    floor: float | str | None = "auto",
+    clearance: tuple[float, float] = (FLOOR_CLEARANCE, SELF_CLEARANCE),
+    geometry: CollisionGeometry | None = None,
+    acm: AllowedCollisions | None = None,
+    surroundings: list[Obstacle] | None = None,
+) -> tuple[np.ndarray, CollisionGeometry]:
+    """Which of the check's shapes is closer than its clearance at each configuration.
+
+    Parameters
+    ----------
+    robot : Robot
+    Q : numpy.ndarray, shape (K, nq)
+        Configurations.
+    floor, clearance, geometry, acm, surroundings
+        As :func:`check_clearance` takes them.
+
+    Returns
+    -------
+    near : numpy.ndarray of bool, shape (K, n)
+        Shape ``k`` of the geometry is closer than the self-clearance to a checked partner,
+        or than the floor's clearance to the floor or an obstacle.
+    geometry : CollisionGeometry
+        The shapes (the viewer draws them).
+    """
+    geometry, pairs, floor_z, (c_floor, c_self) = _setup(robot, floor, clearance, geometry, acm,
+                                                          "near_shapes")  # fmt: skip
+    follow = _Follower(robot, geometry, pairs, floor_z, surroundings or ())
+    objs = geometry.model.geometryObjects
+    n = len(objs)
+    I = np.array([i for i, _ in pairs], dtype=int)
+    J = np.array([j for _, j in pairs], dtype=int)
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    near = np.zeros((len(Q), n), dtype=bool)
+    req = coal.DistanceRequest()
+    for k, x in enumerate(Q):
+        follow.dist.update(x)
+        if len(I):
+            d = follow.dist.bounded(c_self)
+            close = d < c_self
+            near[k, I[close]] = True
+            near[k, J[close]] = True
+        oMg = follow.dist.gdata.oMg
+        for s in follow.watched:
+            if lowest_point(objs[s].geometry, oMg[s]) - floor_z < c_floor:
+                near[k, s] = True
+        for ob in follow.obstacles:
+            To = coal.Transform3s(ob.placement.rotation, ob.placement.translation)
+            for s in follow.moving:
+                M = oMg[s]
+                c = coal.distance(ob.shape, To, objs[s].geometry,
+                                  coal.Transform3s(M.rotation, M.translation), req,
+                                  coal.DistanceResult())  # fmt: skip
+                if c < c_floor:
+                    near[k, s] = True
+    return near, geometry

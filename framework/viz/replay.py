@@ -466,6 +466,7 @@ def build_replay(
             _add_arm_tracks(vis, anim, arm, name, ghost, Q, pad, fps)
         _add_trail(vis, anim, arm, r, name, idx, fps, speed, trail_seconds, n_frames)
         _add_tool_path(vis, arm, r, name)
+        _add_near(vis, anim, robot, r, name, pad, fps)
     z = floor_height(robot, runs[0].meta.get("experiment", {}).get("floor", "auto"))
     if z is not None:
         from .scene import frame_camera
@@ -553,6 +554,71 @@ def _add_arm_tracks(vis, anim, arm, name: str, ghost: bool, Q, pad, fps: float) 
             "quaternion", "quaternion", list(frame_ids), quat[j]
         )
         anim.clips[_mpath(p)] = clip
+
+
+#: A shape closer than its clearance: red, over the arm.
+NEAR_COLOR = 0xFF1A1A
+
+
+def _add_near(vis, anim, robot, r: Result, name: str, pad, fps: float) -> None:
+    """The check's shapes (:func:`rbfnn.trajectories.clearance.near_shapes`, with the run's
+    floor, clearances and surroundings) in red at the frames where they are closer than their
+    clearance, hidden at the others. Nothing where no shape ever is, or the arm's collision
+    geometry cannot be built."""
+    import warnings
+
+    import meshcat.geometry as mg
+    from meshcat.animation import AnimationClip, AnimationTrack
+    from scipy.spatial import ConvexHull
+
+    from rbfnn.robots.collision import _mesh_points, _primitive_points
+    from rbfnn.trajectories.clearance import near_shapes
+
+    cfg = r.meta.get("experiment", {}) or {}
+    clear = cfg.get("clearance") or (0.02, 0.005)
+    cell = None
+    try:
+        if cfg.get("surroundings"):
+            from rbfnn.trajectories.surroundings import load_surroundings
+
+            cell = load_surroundings(cfg["surroundings"])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            Q = np.asarray(r.q)[pad]
+            near, geom = near_shapes(robot, Q, floor=cfg.get("floor", "auto"),
+                                     clearance=tuple(clear), surroundings=cell)  # fmt: skip
+    except (RbfnnError, ValueError):
+        return
+    if not near.any():
+        return
+    model, data = robot.model, robot.model.createData()
+    gdata = pin.GeometryData(geom.model)
+    frames = list(range(len(pad)))
+    poses = []
+    for x in Q:
+        pin.forwardKinematics(model, data, x)
+        pin.updateGeometryPlacements(model, data, geom.model, gdata)
+        poses.append([gdata.oMg[k].copy() for k in range(len(geom))])
+    material = mg.MeshLambertMaterial(color=NEAR_COLOR, opacity=0.6, transparent=True)
+    for k in np.flatnonzero(near.any(axis=0)).tolist():
+        shape = geom.model.geometryObjects[k].geometry
+        P = _mesh_points(shape)
+        P = _primitive_points(shape) if P is None else P
+        if len(P) < 4:
+            continue
+        hull = ConvexHull(P)
+        path = f"/meshcat/{ROOT}/{name}/near/{k}"
+        vis[path].set_object(mg.TriangularMeshGeometry(hull.points, hull.simplices), material)
+        clip = AnimationClip(fps=fps)
+        clip.tracks["position"] = AnimationTrack(
+            "position", "vector3", list(frames), [p[k].translation.tolist() for p in poses]
+        )
+        clip.tracks["quaternion"] = AnimationTrack(
+            "quaternion", "quaternion", list(frames),
+            [pin.Quaternion(p[k].rotation).coeffs().tolist() for p in poses])  # fmt: skip
+        clip.tracks["visible"] = AnimationTrack("visible", "boolean", list(frames),
+                                                [bool(v) for v in near[:, k]])  # fmt: skip
+        anim.clips[_mpath(path)] = clip
 
 
 def _mpath(path: str):
