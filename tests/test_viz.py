@@ -719,7 +719,7 @@ def test_a_link_closer_than_its_clearance_shows_red_at_those_frames(tmp_path):
 
     exp = build(ExperimentConfig(robot="ur5", controller="pd", duration=1.0))
     res = exp.run()
-    page, info, _ = viz_api.replay_page(res, exp.robot, fps=10)
+    page, _info, _ = viz_api.replay_page(res, exp.robot, fps=10)
     cmds = decode_page(page)
     anim = next(c for c in cmds if c["type"] == "set_animation")
     clips = {a["path"]: a["clip"] for a in anim["animations"]}
