@@ -138,8 +138,8 @@ def render(rows: list[dict], meta: dict) -> str:
         "## What it does not do yet",
         "",
         "The check reports; it refuses nothing. The default references are not yet chosen to",
-        "pass (the rows above that fail are today's defaults), `--allow-collision` does not",
-        "exist, and the viewer does not yet colour a link that comes closer than the clearance.",
+        "pass (the rows above that fail are today's defaults), and `--allow-collision` does not",
+        "exist. The viewer draws the floor, and a shape closer than its clearance in red.",
         "",
     ]
     stand = [r for r in rows if r["stand_ins"]]

@@ -47,6 +47,7 @@ if TYPE_CHECKING:
     from .surroundings import Obstacle
 
 __all__ = [
+    "NearShapes",
     "near_shapes",
     "path_clearance",
     "DELTA",
@@ -432,55 +433,47 @@ def path_clearance(
     return follow.report(clear, started)
 
 
-def near_shapes(
-    robot: Robot,
-    Q: np.ndarray,
-    *,
-    floor: float | str | None = "auto",
-    clearance: tuple[float, float] = (FLOOR_CLEARANCE, SELF_CLEARANCE),
-    geometry: CollisionGeometry | None = None,
-    acm: AllowedCollisions | None = None,
-    surroundings: list[Obstacle] | None = None,
-) -> tuple[np.ndarray, CollisionGeometry]:
-    """Which of the check's shapes is closer than its clearance at each configuration.
+class NearShapes:
+    """Which of the check's shapes is closer than its clearance, one configuration at a time.
 
-    Parameters
+    Built once (the geometry, the pairs and the floor, as :func:`check_clearance` takes them);
+    each call costs a few bounding-sphere gaps and the exact distances they leave.
+
+    Attributes
     ----------
-    robot : Robot
-    Q : numpy.ndarray, shape (K, nq)
-        Configurations.
-    floor, clearance, geometry, acm, surroundings
-        As :func:`check_clearance` takes them.
-
-    Returns
-    -------
-    near : numpy.ndarray of bool, shape (K, n)
-        Shape ``k`` of the geometry is closer than the self-clearance to a checked partner,
-        or than the floor's clearance to the floor or an obstacle.
     geometry : CollisionGeometry
         The shapes (the viewer draws them).
     """
-    geometry, pairs, floor_z, (c_floor, c_self) = _setup(robot, floor, clearance, geometry, acm,
-                                                          "near_shapes")  # fmt: skip
-    follow = _Follower(robot, geometry, pairs, floor_z, surroundings or ())
-    objs = geometry.model.geometryObjects
-    n = len(objs)
-    I = np.array([i for i, _ in pairs], dtype=int)
-    J = np.array([j for _, j in pairs], dtype=int)
-    Q = np.atleast_2d(np.asarray(Q, dtype=float))
-    near = np.zeros((len(Q), n), dtype=bool)
-    req = coal.DistanceRequest()
-    for k, x in enumerate(Q):
-        follow.dist.update(x)
-        if len(I):
-            d = follow.dist.bounded(c_self)
-            close = d < c_self
-            near[k, I[close]] = True
-            near[k, J[close]] = True
+
+    def __init__(self, robot: Robot, *, floor: float | str | None = "auto",
+                 clearance: tuple[float, float] = (FLOOR_CLEARANCE, SELF_CLEARANCE),
+                 geometry: CollisionGeometry | None = None,
+                 acm: AllowedCollisions | None = None,
+                 surroundings: list[Obstacle] | None = None) -> None:  # fmt: skip
+        geometry, pairs, floor_z, clear = _setup(robot, floor, clearance, geometry, acm,
+                                                 "NearShapes")  # fmt: skip
+        self.geometry, self.clearance = geometry, clear
+        self._follow = _Follower(robot, geometry, pairs, floor_z, surroundings or ())
+        self._I = np.array([i for i, _ in pairs], dtype=int)
+        self._J = np.array([j for _, j in pairs], dtype=int)
+
+    def __call__(self, q: np.ndarray) -> np.ndarray:
+        """(n,) bool at configuration ``q`` (nq,): shape ``k`` is closer than the self-clearance
+        to a checked partner, or than the floor's clearance to the floor or an obstacle."""
+        c_floor, c_self = self.clearance
+        follow = self._follow
+        objs = self.geometry.model.geometryObjects
+        near = np.zeros(len(objs), dtype=bool)
+        follow.dist.update(np.asarray(q, dtype=float))
+        if len(self._I):
+            close = follow.dist.bounded(c_self) < c_self
+            near[self._I[close]] = True
+            near[self._J[close]] = True
         oMg = follow.dist.gdata.oMg
         for s in follow.watched:
-            if lowest_point(objs[s].geometry, oMg[s]) - floor_z < c_floor:
-                near[k, s] = True
+            if lowest_point(objs[s].geometry, oMg[s]) - follow.floor_z < c_floor:
+                near[s] = True
+        req = coal.DistanceRequest()
         for ob in follow.obstacles:
             To = coal.Transform3s(ob.placement.rotation, ob.placement.translation)
             for s in follow.moving:
@@ -488,6 +481,17 @@ def near_shapes(
                 c = coal.distance(ob.shape, To, objs[s].geometry,
                                   coal.Transform3s(M.rotation, M.translation), req,
                                   coal.DistanceResult())  # fmt: skip
-                if c < c_floor:
-                    near[k, s] = True
-    return near, geometry
+                near[s] |= c < c_floor
+        return near
+
+    def placements(self) -> list[pin.SE3]:
+        """The shapes' placements at the last call's configuration."""
+        return [M.copy() for M in self._follow.dist.gdata.oMg]
+
+
+def near_shapes(robot: Robot, Q: np.ndarray, **kwargs: Any) -> tuple[np.ndarray, CollisionGeometry]:
+    """:class:`NearShapes` over configurations ``Q`` (K, nq): ``(near (K, n) bool, geometry)``;
+    ``kwargs`` as :class:`NearShapes` takes them."""
+    check = NearShapes(robot, **kwargs)
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    return np.array([check(x) for x in Q]).reshape(len(Q), len(check.geometry)), check.geometry

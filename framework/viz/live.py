@@ -23,7 +23,7 @@ import numpy as np
 
 from rbfnn.trajectories.sampling import sample_period
 
-from ..errors import ParameterError
+from ..errors import ParameterError, RbfnnError
 from ..validation import check_positive_scalar
 from .packages import require_viewer
 from .server import DEFAULT_HOST, ViewerWarning
@@ -110,6 +110,7 @@ class LiveView:
         self._last_trail_t = -np.inf
         self._last_frame = -np.inf
         self._last_q: tuple[np.ndarray, np.ndarray] | None = None
+        self._near = None
         try:
             self._start(host, port, trajectory, tool_frame, timeout, quiet)
         except ParameterError:
@@ -158,6 +159,7 @@ class LiveView:
         if z is not None:
             lo, hi = draw_floor(vis, lo, hi, z)
         frame_camera(lo, hi).apply(vis)
+        self._near = self._near_shapes(vis)
         self._window.flush()
         self._arm_packers = [TransformPacker(p) for p in arm.node_paths(self.name)]
         self._ghost_packers = [TransformPacker(p) for p in arm.node_paths(self.name, ghost=True)]
@@ -170,6 +172,45 @@ class LiveView:
         self.active = True
         if not quiet:
             print(f"Live view (Meshcat): {self.url}", flush=True)
+
+    def _near_shapes(self, vis):
+        """The check's shapes in red, hidden until one comes closer than its clearance
+        (:class:`rbfnn.trajectories.clearance.NearShapes`); None where the arm's collision
+        geometry cannot be built."""
+        import meshcat.geometry as mg
+        from meshcat.commands import SetProperty
+        from scipy.spatial import ConvexHull
+
+        from rbfnn.robots.collision import _mesh_points, _primitive_points
+        from rbfnn.trajectories.clearance import NearShapes
+
+        from .replay import NEAR_COLOR
+        from .scene import ROOT
+        from .windows import TransformPacker
+
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                check = NearShapes(self.robot, floor=self.floor)
+        except (RbfnnError, ValueError):
+            return None
+        material = mg.MeshLambertMaterial(color=NEAR_COLOR, opacity=0.6, transparent=True)
+        paths = []
+        for k, obj in enumerate(check.geometry.model.geometryObjects):
+            P = _mesh_points(obj.geometry)
+            P = _primitive_points(obj.geometry) if P is None else P
+            path = f"/meshcat/{ROOT}/{self.name}/near/{k}"
+            if len(P) >= 4:
+                hull = ConvexHull(P)
+                vis[path].set_object(mg.TriangularMeshGeometry(hull.points, hull.simplices),
+                                     material)  # fmt: skip
+                vis[path].set_property("visible", False)
+            paths.append(path)
+        self._set_property = SetProperty
+        from meshcat.path import Path as MPath
+
+        mpaths = [MPath(tuple(x for x in p.split("/") if x)) for p in paths]
+        return check, [TransformPacker(p) for p in paths], mpaths, np.zeros(len(paths), bool)
 
     def _framing_configurations(self, trajectory) -> np.ndarray:
         robot = self.robot
@@ -226,6 +267,16 @@ class LiveView:
             pts = np.array([p for _, p in self._trail])
             trail = self._set_object(self._trail_object(pts), path=self._trail_path)
             batch.append(self._pack(trail))
+        if self._near is not None:
+            check, packers, paths, shown = self._near
+            near = check(q)
+            for k in np.flatnonzero(near | shown):
+                if near[k]:
+                    batch.append(packers[k](check.placements()[k].homogeneous))
+                if near[k] != shown[k]:
+                    cmd = self._set_property("visible", bool(near[k]), paths[k])
+                    batch.append(self._pack(cmd))
+            shown[:] = near
         win.send_batch(batch)
         self.frames += 1
 
