@@ -9,6 +9,7 @@ timing report (:func:`timing_report`).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import subprocess
@@ -158,18 +159,23 @@ def spawn_arm(config: ExperimentConfig, out: Path, *, clock: str = "real",
     cmd = [sys.executable, "-m", "rbfnn.cli", "arm", "--from-config", name, "--listen",
            "127.0.0.1:0", "--clock", clock, "--out", str(out), "--quiet"]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    end = time.monotonic() + SPAWN_TIMEOUT
-    line = ""
-    while time.monotonic() < end:
-        line = proc.stdout.readline()
-        if line.startswith("rbfnn arm: listening on "):
-            host, port = line.rsplit(" ", 1)[1].strip().rsplit(":", 1)
-            return proc, (host, int(port))
-        if proc.poll() is not None:
-            break
-    err = proc.stderr.read() if proc.poll() is not None else ""
-    proc.kill()
-    raise ParameterError(f"The spawned arm did not start: {(err or line).strip()}")
+    try:
+        end = time.monotonic() + SPAWN_TIMEOUT
+        line = ""
+        while time.monotonic() < end:
+            line = proc.stdout.readline()
+            if line.startswith("rbfnn arm: listening on "):
+                host, port = line.rsplit(" ", 1)[1].strip().rsplit(":", 1)
+                return proc, (host, int(port))
+            if proc.poll() is not None:
+                break
+        err = proc.stderr.read() if proc.poll() is not None else ""
+        proc.kill()
+        raise ParameterError(f"The spawned arm did not start: {(err or line).strip()}")
+    finally:
+        # The child has read its configuration once it listens (or it has failed).
+        with contextlib.suppress(OSError):
+            os.unlink(name)
 
 
 @dataclass
