@@ -36,6 +36,9 @@ __all__ = [
     "DIRECTIONS",
     "CollisionGeometry",
     "collision_geometry",
+    "convex_shape",
+    "mesh_points",
+    "primitive_points",
     "direction_gap",
     "outer_polytope",
     "support_directions",
@@ -94,14 +97,16 @@ def outer_polytope(points: np.ndarray, directions: np.ndarray | None = None) -> 
     return np.unique(np.round(V, 12), axis=0)
 
 
-def _convex(vertices: np.ndarray) -> coal.ConvexBase:
+def convex_shape(vertices: np.ndarray) -> coal.ConvexBase:
+    """coal's convex hull of ``vertices`` (n, 3), m."""
     vec = coal.StdVec_Vec3s()
     for p in vertices:
         vec.append(np.asarray(p, dtype=float))
     return coal.Convex.convexHull(vec, False, "")
 
 
-def _mesh_points(geometry: coal.CollisionGeometry) -> np.ndarray | None:
+def mesh_points(geometry: coal.CollisionGeometry) -> np.ndarray | None:
+    """A mesh's or a convex's points (n, 3) in its own frame, m; None for a primitive."""
     if isinstance(geometry, coal.BVHModelBase):
         return np.asarray(geometry.vertices(), dtype=float)
     if isinstance(geometry, coal.ConvexBase):
@@ -144,9 +149,9 @@ def _link_of(robot: Robot, frame: int) -> str:
 
 def _radius(geometry: coal.CollisionGeometry) -> float:
     """The largest distance from the shape's frame origin to a point of it, m."""
-    pts = _mesh_points(geometry)
+    pts = mesh_points(geometry)
     if pts is None:
-        pts = _primitive_points(geometry)
+        pts = primitive_points(geometry)
     return float(np.linalg.norm(pts, axis=1).max()) if len(pts) else 0.0
 
 
@@ -171,9 +176,9 @@ def collision_geometry(robot: Robot, directions: int = DIRECTIONS) -> CollisionG
     radius: list[float] = []
     for obj in src.geometryObjects:
         geo = obj.geometry
-        pts = None if isinstance(geo, PRIMITIVES) else _mesh_points(geo)
+        pts = None if isinstance(geo, PRIMITIVES) else mesh_points(geo)
         if pts is not None and len(pts) >= 4:
-            geo = _convex(outer_polytope(pts, D))
+            geo = convex_shape(outer_polytope(pts, D))
         _add(out, obj.name, obj.parentJoint, obj.parentFrame, obj.placement, geo)
         links.append(_link_of(robot, obj.parentFrame))
         radius.append(_radius(geo))
@@ -209,13 +214,13 @@ def _stand_ins(robot: Robot, out: pin.GeometryModel, links: list[str], radius: l
         for obj in visual.geometryObjects if visual is not None else ():
             if obj.parentFrame != f_id:
                 continue
-            p = _mesh_points(obj.geometry)
-            p = _primitive_points(obj.geometry) if p is None else p
+            p = mesh_points(obj.geometry)
+            p = primitive_points(obj.geometry) if p is None else p
             M = obj.placement
             pts.append(p @ np.asarray(M.rotation).T + np.asarray(M.translation))
         pts = [p for p in pts if len(p)]
         if pts:
-            geo = _convex(outer_polytope(np.vstack(pts), D))
+            geo = convex_shape(outer_polytope(np.vstack(pts), D))
             placement, how = pin.SE3.Identity(), "visual"
         else:
             geo, local = _inertia_box(massive[frame.name])
@@ -273,7 +278,7 @@ def _massive_links(xml: str) -> dict[str, pin.Inertia]:
     return out
 
 
-def _primitive_points(geometry: coal.CollisionGeometry) -> np.ndarray:
+def primitive_points(geometry: coal.CollisionGeometry) -> np.ndarray:
     """Points whose outer polytope bounds a primitive: its local bounding box's corners."""
     geometry.computeLocalAABB()
     lo, hi = np.asarray(geometry.aabb_local.min_), np.asarray(geometry.aabb_local.max_)

@@ -66,11 +66,11 @@ def _shape_doc(geo: coal.CollisionGeometry) -> dict[str, Any] | None:
 
 
 def _shape(doc: dict[str, Any]) -> coal.CollisionGeometry:
-    from .collision import _convex
+    from .collision import convex_shape
 
     kind = doc["type"]
     if kind == "convex":
-        return _convex(np.asarray(doc["points"], dtype=float))
+        return convex_shape(np.asarray(doc["points"], dtype=float))
     if kind == "box":
         return coal.Box(*doc["size"])
     if kind == "sphere":

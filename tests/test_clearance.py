@@ -234,15 +234,15 @@ def test_surroundings_are_kept_at_the_floors_clearance(tmp_path):
     gdata = pin.GeometryData(geom.model)
     pin.forwardKinematics(robot.model, data, robot.configuration(q)[0])
     pin.updateGeometryPlacements(robot.model, data, geom.model, gdata)
-    from rbfnn.robots.collision import _mesh_points, _primitive_points
+    from rbfnn.robots.collision import mesh_points, primitive_points
 
     upper, radius = np.inf, 0.0
     for k, link in enumerate(geom.links):
         if link != c.surroundings_pair[0]:
             continue
         shape = geom.model.geometryObjects[k].geometry
-        P = _mesh_points(shape)
-        P = _primitive_points(shape) if P is None else P  # a box's corners are its vertices
+        P = mesh_points(shape)
+        P = primitive_points(shape) if P is None else P  # a box's corners are its vertices
         M = gdata.oMg[k]
         V = P @ M.rotation.T + M.translation
         upper = min(upper, np.linalg.norm(V - [0.3, 0.5, 0.6], axis=1).min() - 0.1)

@@ -227,6 +227,7 @@ def _reach(robot: Robot, geometry: CollisionGeometry) -> np.ndarray:
 
 
 def _setup(robot, floor, clearance, geometry, acm, owner):
+    """The checked geometry, its pairs, the floor's height and the clearances, checked."""
     from rbfnn.robots.acm import candidate_pairs, generate_acm
     from rbfnn.robots.collision_cache import clearance_model
 

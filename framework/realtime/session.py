@@ -294,7 +294,6 @@ def control(
     return ControlOutcome(log, arm_log, result, timing, welcome, sup, guard, clearance)
 
 
-
 def merge(arm_log: ArmLog, log: ControlLog, exp) -> Result:
     """The arm's true state and the controller's records, tick by tick (by sequence number):
     the :class:`~rbfnn.Result` of the ticks both have."""

@@ -181,7 +181,7 @@ class LiveView:
         from meshcat.commands import SetProperty
         from scipy.spatial import ConvexHull
 
-        from rbfnn.robots.collision import _mesh_points, _primitive_points
+        from rbfnn.robots.collision import mesh_points, primitive_points
         from rbfnn.trajectories.clearance import NearShapes
 
         from .replay import NEAR_COLOR
@@ -197,8 +197,8 @@ class LiveView:
         material = mg.MeshLambertMaterial(color=NEAR_COLOR, opacity=0.6, transparent=True)
         paths = []
         for k, obj in enumerate(check.geometry.model.geometryObjects):
-            P = _mesh_points(obj.geometry)
-            P = _primitive_points(obj.geometry) if P is None else P
+            P = mesh_points(obj.geometry)
+            P = primitive_points(obj.geometry) if P is None else P
             path = f"/meshcat/{ROOT}/{self.name}/near/{k}"
             if len(P) >= 4:
                 hull = ConvexHull(P)

@@ -571,7 +571,7 @@ def _add_near(vis, anim, robot, r: Result, name: str, pad, fps: float) -> None:
     from meshcat.animation import AnimationClip, AnimationTrack
     from scipy.spatial import ConvexHull
 
-    from rbfnn.robots.collision import _mesh_points, _primitive_points
+    from rbfnn.robots.collision import mesh_points, primitive_points
     from rbfnn.trajectories.clearance import near_shapes
 
     cfg = r.meta.get("experiment", {}) or {}
@@ -602,8 +602,8 @@ def _add_near(vis, anim, robot, r: Result, name: str, pad, fps: float) -> None:
     material = mg.MeshLambertMaterial(color=NEAR_COLOR, opacity=0.6, transparent=True)
     for k in np.flatnonzero(near.any(axis=0)).tolist():
         shape = geom.model.geometryObjects[k].geometry
-        P = _mesh_points(shape)
-        P = _primitive_points(shape) if P is None else P
+        P = mesh_points(shape)
+        P = primitive_points(shape) if P is None else P
         if len(P) < 4:
             continue
         hull = ConvexHull(P)
