@@ -250,8 +250,13 @@ class Session:
                 floor = None
             elif getattr(args, "floor", None) is not None:
                 floor = args.floor
+            cell = None
+            if getattr(args, "surroundings", None):
+                from rbfnn.trajectories.surroundings import load_surroundings
+
+                cell = load_surroundings(args.surroundings)
             self.live = LiveView(robot, host=self.host, port=self.port, trajectory=trajectory,
-                                 quiet=quiet, floor=floor)  # fmt: skip
+                                 quiet=quiet, floor=floor, surroundings=cell)  # fmt: skip
 
     @property
     def callback(self):

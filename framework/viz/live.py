@@ -62,6 +62,9 @@ class LiveView:
         The run's group in the scene.
     floor : float, "auto" or None
         The floor drawn under the arm, base frame, m (:func:`~.scene.floor_height`).
+    surroundings : list of Obstacle, optional
+        A cell's boxes and spheres, drawn and checked
+        (:func:`rbfnn.trajectories.surroundings.load_surroundings`).
 
     Attributes
     ----------
@@ -89,12 +92,14 @@ class LiveView:
         quiet: bool = False,
         name: str = "live",
         floor: float | str | None = "auto",
+        surroundings: Any = None,
     ) -> None:
         fps = check_positive_scalar(fps, "fps", "LiveView")
         trail_seconds = check_positive_scalar(trail_seconds, "trail_seconds", "LiveView")
         timeout = check_positive_scalar(timeout, "timeout", "LiveView")
         self.robot = robot
         self.floor = floor
+        self.surroundings = list(surroundings or ())
         self.min_interval = 1.0 / fps
         self.trail_seconds = trail_seconds
         self.trail_dt = self.trail_seconds / 400.0
@@ -132,6 +137,7 @@ class LiveView:
             ROOT,
             ArmGeometry,
             draw_floor,
+            draw_surroundings,
             floor_height,
             frame_camera,
             node,
@@ -158,6 +164,8 @@ class LiveView:
         z = floor_height(self.robot, self.floor)
         if z is not None:
             lo, hi = draw_floor(vis, lo, hi, z)
+        if self.surroundings:
+            draw_surroundings(vis, self.surroundings)
         frame_camera(lo, hi).apply(vis)
         self._near = self._near_shapes(vis)
         self._window.flush()
@@ -191,7 +199,7 @@ class LiveView:
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                check = NearShapes(self.robot, floor=self.floor)
+                check = NearShapes(self.robot, floor=self.floor, surroundings=self.surroundings)
         except (RbfnnError, ValueError):
             return None
         material = mg.MeshLambertMaterial(color=NEAR_COLOR, opacity=0.6, transparent=True)

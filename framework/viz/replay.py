@@ -9,6 +9,7 @@ scrubs (the ``time`` slider) and changes the speed (``timeScale``); nothing in P
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -419,6 +420,7 @@ def build_replay(
         ArmGeometry,
         check_names,
         draw_floor,
+        draw_surroundings,
         floor_height,
         label_object,
         label_transform,
@@ -467,7 +469,15 @@ def build_replay(
         _add_trail(vis, anim, arm, r, name, idx, fps, speed, trail_seconds, n_frames)
         _add_tool_path(vis, arm, r, name)
         _add_near(vis, anim, robot, r, name, pad, fps)
-    z = floor_height(robot, runs[0].meta.get("experiment", {}).get("floor", "auto"))
+    cfg = runs[0].meta.get("experiment", {}) or {}
+    if cfg.get("surroundings"):
+        from rbfnn.trajectories.surroundings import load_surroundings
+
+        try:
+            draw_surroundings(vis, load_surroundings(cfg["surroundings"]))
+        except RbfnnError as exc:  # a file moved since the run: the replay goes on without it
+            warnings.warn(f"The surroundings are not drawn: {exc}", stacklevel=2)
+    z = floor_height(robot, cfg.get("floor", "auto"))
     if z is not None:
         from .scene import frame_camera
 

@@ -51,6 +51,7 @@ __all__ = [
     "tool_frame_id",
     "floor_height",
     "draw_floor",
+    "draw_surroundings",
 ]
 
 ROOT = "rbfnn"
@@ -330,6 +331,22 @@ def draw_floor(vis, lo: np.ndarray, hi: np.ndarray, z: float) -> tuple[np.ndarra
     vis["/Grid"].set_property("visible", False)
     lo[2] = min(lo[2], z)
     return lo, hi
+
+
+#: The surroundings' colour: a translucent slate, unlike the floor and the arms.
+SURROUNDINGS_COLOR = 0x556677
+
+
+def draw_surroundings(vis, obstacles) -> None:
+    """The boxes and spheres of a cell (:func:`rbfnn.trajectories.surroundings.load_surroundings`),
+    translucent, where the clearance check puts them."""
+    material = mg.MeshLambertMaterial(color=SURROUNDINGS_COLOR, opacity=0.5, transparent=True)
+    for k, ob in enumerate(obstacles):
+        doc = ob.to_dict()
+        shape = mg.Box(doc["size"]) if doc["kind"] == "box" else mg.Sphere(doc["radius"])
+        path = f"{ROOT}/surroundings/{k}"
+        vis[path].set_object(shape, material)
+        vis[path].set_transform(np.asarray(ob.placement.homogeneous))
 
 
 # ---------------------------------------------------------------------- camera
