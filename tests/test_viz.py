@@ -732,3 +732,31 @@ def test_a_link_closer_than_its_clearance_shows_red_at_those_frames(tmp_path):
     idx = np.round(np.linspace(0, len(res.t) - 1, len(shown))).astype(int)
     near, _ = near_shapes(exp.robot, np.asarray(res.q)[idx])
     assert shown.any() and (shown == near[:, shape]).mean() > 0.9
+
+
+def test_the_replay_draws_the_floor_and_the_surroundings(tmp_path):
+    """Panda with a cell file: the floor slab at the plane its base stands on, Meshcat's grid
+    hidden, and each obstacle where the file puts it."""
+    from rbfnn.experiment import ExperimentConfig, build
+    from rbfnn.trajectories.clearance import default_floor
+
+    cell = tmp_path / "cell.toml"
+    cell.write_text('[[sphere]]\nname = "lamp"\nradius = 0.1\ncenter = [0.3, 0.5, 0.6]\n'
+                    '[[box]]\nsize = [0.2, 0.2, 0.2]\ncenter = [0.6, 0.0, 0.1]\n')  # fmt: skip
+    exp = build(ExperimentConfig(robot="panda", controller="pd", duration=0.2,
+                                 surroundings=str(cell)))  # fmt: skip
+    cmds = decode_page(viz_api.replay_page(exp.run(), exp.robot)[0])
+    objects = {c["path"]: c for c in cmds if c["type"] == "set_object"}
+    moves = {c["path"]: c["matrix"] for c in cmds if c["type"] == "set_transform"}
+    assert "/meshcat/rbfnn/surroundings/0" in objects and "/meshcat/rbfnn/surroundings/1" in objects
+    # The file's boxes come first, then its spheres.
+    for k, centre in ((0, [0.6, 0.0, 0.1]), (1, [0.3, 0.5, 0.6])):
+        M = np.reshape(moves[f"/meshcat/rbfnn/surroundings/{k}"], (4, 4)).T
+        np.testing.assert_allclose(M[:3, 3], centre, atol=1e-6)
+    from rbfnn.robots.collision_cache import clearance_model
+
+    z = default_floor(exp.robot, clearance_model(exp.robot)[0])
+    floor = np.reshape(moves["/meshcat/rbfnn/floor"], (4, 4)).T
+    assert floor[2, 3] == pytest.approx(z - 0.005, abs=1e-6)  # the slab's top is the floor
+    hidden = [c for c in cmds if c["type"] == "set_property" and c["path"] == "/Grid"]
+    assert hidden and hidden[-1]["value"] is False
