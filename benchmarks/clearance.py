@@ -3,9 +3,10 @@
     python benchmarks/clearance.py [--arms ur5,so101] [--json out.json] [--doc docs/clearance.md]
 
 For every arm ``rbfnn robots`` lists (and ``chain6``), the default reference of ``rbfnn run``
-(seed 0) is checked by :func:`rbfnn.trajectories.clearance.check_clearance` with the default
-clearances (2 cm to the floor, 5 mm between checked pairs) and the arm's default floor. Timed,
-in one process, one arm after the other:
+(seed 0), and its default ``--trajectory circle`` and ``eight`` where they build, are checked
+by :func:`rbfnn.trajectories.clearance.check_clearance` with the default clearances (2 cm to
+the floor, 5 mm between checked pairs) and the arm's default floor. Timed, in one process, one
+arm after the other (the default reference's check only):
 
 - ``build``: the check geometry and the allowed-collision matrix (:mod:`rbfnn.robots.collision`,
   :mod:`rbfnn.robots.acm`), built with an empty cache;
@@ -39,6 +40,25 @@ def arms() -> list[str]:
     return [n for n in rbfnn.robots.available() if not n.startswith("chain<")] + ["chain6"]
 
 
+def tool_paths(arm: str) -> list[dict]:
+    """The default ``--trajectory circle`` and ``eight`` of ``arm``, where they build."""
+    from rbfnn.errors import RbfnnError
+
+    out = []
+    for shape in ("circle", "eight"):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                exp = build(ExperimentConfig(robot=arm, controller="pd", duration=0.01,
+                                             trajectory=shape))  # fmt: skip
+                c = check_clearance(exp.robot, exp.trajectory)
+        except RbfnnError as exc:
+            out.append({"arm": arm, "path": shape, "error": str(exc).split(";")[0][:90]})
+            continue
+        out.append({"arm": arm, "path": shape, **c.to_dict()})
+    return out
+
+
 def measure(arm: str) -> dict:
     exp = build(ExperimentConfig(robot=arm, controller="pd", duration=0.01))
     robot, traj = exp.robot, exp.trajectory
@@ -63,6 +83,7 @@ def measure(arm: str) -> dict:
         "stand_ins": geom.stand_ins,
         "warnings": stand_ins,
         **c.to_dict(),
+        "tool_paths": tool_paths(arm),
     }
 
 
@@ -142,6 +163,30 @@ def render(rows: list[dict], meta: dict) -> str:
         "exist. The viewer draws the floor, and a shape closer than its clearance in red.",
         "",
     ]
+    paths = [p for r in rows for p in r.get("tool_paths", [])]
+    if paths:
+        built = [p for p in paths if "error" not in p]
+        ok = sum(p["ok"] for p in built)
+        lines += [
+            "### Tool paths",
+            "",
+            "`--trajectory circle` and `eight` with their defaults, on every arm where they build:",
+            f"{ok} of the {len(built)} that build pass.",
+            "",
+            "| arm | path | least height (m) | least pair distance (m) | passes |",
+            "|---|---|---|---|---|",
+        ]
+        for p in built:
+            fl = "none" if p["floor_height"] is None else (
+                "-" if p["floor"] is None else f"{p['floor']:.3f}")  # fmt: skip
+            sd = "-" if p["self_distance"] is None else f"{p['self_distance']:.4f}"
+            lines.append(f"| {p['arm']} | {p['path']} | {fl} | {sd} | "
+                         f"{'yes' if p['ok'] else 'no'} |")  # fmt: skip
+        failed = [p for p in paths if "error" in p]
+        if failed:
+            lines += ["", "Where they do not build: " + "; ".join(
+                f"{p['arm']} {p['path']} ({p['error']})" for p in failed) + "."]  # fmt: skip
+        lines.append("")
     stand = [r for r in rows if r["stand_ins"]]
     if stand:
         lines.append("Links given a stand-in (mass but no collision geometry):")
