@@ -128,6 +128,30 @@ def render(rows: list[dict], meta: dict) -> str:
         )
     passed = sum(r["ok"] for r in rows)
     lines += ["", f"{passed} of {len(rows)} default references pass.", ""]
+    paths = [p for r in rows for p in r.get("tool_paths", [])]
+    if paths:
+        built = [p for p in paths if "error" not in p]
+        ok = sum(p["ok"] for p in built)
+        lines += [
+            "### Tool paths",
+            "",
+            "`--trajectory circle` and `eight` with their defaults, on every arm where they build:",
+            f"{ok} of the {len(built)} that build pass.",
+            "",
+            "| arm | path | least height (m) | least pair distance (m) | passes |",
+            "|---|---|---|---|---|",
+        ]
+        for p in built:
+            fl = "none" if p["floor_height"] is None else (
+                "-" if p["floor"] is None else f"{p['floor']:.3f}")  # fmt: skip
+            sd = "-" if p["self_distance"] is None else f"{p['self_distance']:.4f}"
+            lines.append(f"| {p['arm']} | {p['path']} | {fl} | {sd} | "
+                         f"{'yes' if p['ok'] else 'no'} |")  # fmt: skip
+        failed = [p for p in paths if "error" in p]
+        if failed:
+            lines += ["", "Where they do not build: " + "; ".join(
+                f"{p['arm']} {p['path']} ({p['error']})" for p in failed) + "."]  # fmt: skip
+        lines.append("")
     lines += [
         "## How the check works",
         "",
@@ -163,30 +187,6 @@ def render(rows: list[dict], meta: dict) -> str:
         "exist. The viewer draws the floor, and a shape closer than its clearance in red.",
         "",
     ]
-    paths = [p for r in rows for p in r.get("tool_paths", [])]
-    if paths:
-        built = [p for p in paths if "error" not in p]
-        ok = sum(p["ok"] for p in built)
-        lines += [
-            "### Tool paths",
-            "",
-            "`--trajectory circle` and `eight` with their defaults, on every arm where they build:",
-            f"{ok} of the {len(built)} that build pass.",
-            "",
-            "| arm | path | least height (m) | least pair distance (m) | passes |",
-            "|---|---|---|---|---|",
-        ]
-        for p in built:
-            fl = "none" if p["floor_height"] is None else (
-                "-" if p["floor"] is None else f"{p['floor']:.3f}")  # fmt: skip
-            sd = "-" if p["self_distance"] is None else f"{p['self_distance']:.4f}"
-            lines.append(f"| {p['arm']} | {p['path']} | {fl} | {sd} | "
-                         f"{'yes' if p['ok'] else 'no'} |")  # fmt: skip
-        failed = [p for p in paths if "error" in p]
-        if failed:
-            lines += ["", "Where they do not build: " + "; ".join(
-                f"{p['arm']} {p['path']} ({p['error']})" for p in failed) + "."]  # fmt: skip
-        lines.append("")
     stand = [r for r in rows if r["stand_ins"]]
     if stand:
         lines.append("Links given a stand-in (mass but no collision geometry):")
