@@ -44,7 +44,7 @@ def cache_dir() -> Path:
 
 def _key(robot: Robot, clearance: float, samples: int, srdf: str | None) -> str:
     h = hashlib.sha256()
-    h.update(f"{FORMAT}|{DIRECTIONS}|{SAMPLES}|{samples}|{clearance!r}|{robot.locked!r}".encode())
+    h.update(f"{FORMAT}|{DIRECTIONS}|{samples}|{clearance!r}|{robot.locked!r}".encode())
     h.update((robot.xml or robot.name).encode())
     h.update((srdf or "").encode())
     return h.hexdigest()[:32]

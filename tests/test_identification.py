@@ -205,6 +205,16 @@ def test_excitation_within_limits_and_conditioned(paper):
     assert np.isfinite(excitation_condition(paper, traj, links=True))
 
 
+def _exact_data(res, truth, every: int) -> IdentificationData:
+    """Every ``every``-th tick of a frictionless run: its state, the torque held from it, and
+    the acceleration the plant ``truth`` has there under that torque (``pin.aba``)."""
+    tau = res.tau_fb + res.tau_ff
+    m, d = truth.model, truth.model.createData()
+    acc = np.array([pin.aba(m, d, q, v, u) for q, v, u in zip(res.q, res.v, tau, strict=True)])
+    rows = slice(None, None, every)
+    return IdentificationData(res.t[rows], res.q[rows], res.v[rows], acc[rows], tau[rows])
+
+
 def test_links_fit_absorbs_a_payload(paper):
     """With the links fitted, a mass at the tool that the URDF lacks is taken up by the links'
     parameters (the paper arm's mass alone is not identifiable, its combinations are): the
@@ -213,11 +223,7 @@ def test_links_fit_absorbs_a_payload(paper):
     plant = rbfnn.Plant(heavy)
     traj = excitation_reference(paper, candidates=2)
     res = rbfnn.simulate(paper, "mbff", traj, 3.0, plant=plant)
-    tau = res.tau_fb + res.tau_ff
-    m, d = heavy.model, heavy.model.createData()
-    acc = np.array([pin.aba(m, d, q, v, u) for q, v, u in zip(res.q, res.v, tau, strict=True)])
-    rows = slice(None, None, 5)
-    data = IdentificationData(res.t[rows], res.q[rows], res.v[rows], acc[rows], tau[rows])
+    data = _exact_data(res, heavy, every=5)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ident = fit(paper, data, links=True)
@@ -245,11 +251,7 @@ def test_payload_fit_tells_a_payload_from_rotor_inertia():
     plant = rbfnn.Plant(truth)
     traj = rbfnn.trajectories.FourierTrajectory.random(robot, period=2.0, harmonics=3, seed=1)
     res = rbfnn.simulate(robot, "pd", traj, 2.0, plant=plant)
-    tau = res.tau_fb + res.tau_ff
-    m, d = truth.model, truth.model.createData()
-    acc = np.array([pin.aba(m, d, q, v, u) for q, v, u in zip(res.q, res.v, tau, strict=True)])
-    rows = slice(None, None, 4)
-    data = IdentificationData(res.t[rows], res.q[rows], res.v[rows], acc[rows], tau[rows])
+    data = _exact_data(res, truth, every=4)
     held = fit(robot, data, warn=False)
     assert np.max(np.abs(held.armature - rotor)) > 0.02  # the payload lumped into the rotors
     tool = fit_payload(robot, data, held)

@@ -265,20 +265,40 @@ class _Follower:
 
         self.robot, self.geometry, self.pairs, self.floor_z = robot, geometry, pairs, floor_z
         self.obstacles = list(obstacles)
+        self._cells = [coal.Transform3s(ob.placement.rotation, ob.placement.translation)
+                       for ob in self.obstacles]  # fmt: skip
         self.moving = [k for k, o in enumerate(geometry.model.geometryObjects)
                        if o.parentJoint != 0]  # fmt: skip
-        self.best_cell = (math.inf, 0.0, ("", ""))
         self.dist = PairDistances(robot, geometry, pairs)
         exempt = _floor_exempt(robot, geometry)
         self.watched = np.flatnonzero(~exempt).tolist() if floor_z is not None else []
         self.best_self = (math.inf, 0.0, ("", ""))
         self.best_floor = (math.inf, 0.0, "")
+        self.best_cell = (math.inf, 0.0, ("", ""))
         self.samples = 0
+
+    def heights(self) -> np.ndarray:
+        """(len(watched),) each watched shape's height above the floor at the last update, m."""
+        objs, oMg = self.geometry.model.geometryObjects, self.dist.gdata.oMg
+        return np.array([lowest_point(objs[k].geometry, oMg[k]) - self.floor_z
+                         for k in self.watched])  # fmt: skip
+
+    def cells(self) -> np.ndarray:
+        """(len(obstacles), len(moving)) each moving shape's distance to each obstacle at the
+        last update, m."""
+        objs, oMg = self.geometry.model.geometryObjects, self.dist.gdata.oMg
+        req = coal.DistanceRequest()
+        out = np.empty((len(self.obstacles), len(self.moving)))
+        placed = [coal.Transform3s(oMg[k].rotation, oMg[k].translation) for k in self.moving]
+        for o, (ob, To) in enumerate(zip(self.obstacles, self._cells, strict=True)):
+            for m, (k, Tk) in enumerate(zip(self.moving, placed, strict=True)):
+                out[o, m] = coal.distance(ob.shape, To, objs[k].geometry, Tk, req,
+                                          coal.DistanceResult())  # fmt: skip
+        return out
 
     def at(self, t: float, x: np.ndarray) -> tuple[float, float]:
         """The least pair distance and the least of the floor's height and the surroundings'
         distance at configuration ``x`` (time ``t``)."""
-        gm, gdata = self.geometry.model, self.dist.gdata
         links = self.geometry.links
         self.samples += 1
         self.dist.update(x)
@@ -287,26 +307,19 @@ class _Follower:
             i, j = self.pairs[k]
             self.best_self = (d, t, (links[i], links[j]))
         f = math.inf
-        objs = gm.geometryObjects
         if self.watched:
-            heights = [lowest_point(objs[k].geometry, gdata.oMg[k]) - self.floor_z
-                       for k in self.watched]  # fmt: skip
-            k = int(np.argmin(heights))
-            f = float(heights[k])
+            h = self.heights()
+            k = int(np.argmin(h))
+            f = float(h[k])
             if f < self.best_floor[0]:
                 self.best_floor = (f, t, links[self.watched[k]])
         if self.obstacles:
-            req = coal.DistanceRequest()
-            for ob in self.obstacles:
-                To = coal.Transform3s(ob.placement.rotation, ob.placement.translation)
-                for k in self.moving:
-                    M = gdata.oMg[k]
-                    Tk = coal.Transform3s(M.rotation, M.translation)
-                    c = coal.distance(ob.shape, To, objs[k].geometry, Tk, req,
-                                      coal.DistanceResult())  # fmt: skip
-                    if c < self.best_cell[0]:
-                        self.best_cell = (float(c), t, (links[k], ob.name))
-                    f = min(f, float(c))
+            c = self.cells()
+            o, m = np.unravel_index(int(np.argmin(c)), c.shape)
+            if c[o, m] < self.best_cell[0]:
+                self.best_cell = (float(c[o, m]), t, (links[self.moving[m]],
+                                                      self.obstacles[o].name))  # fmt: skip
+            f = min(f, float(c[o, m]))
         return d, f
 
     def report(self, clearance, started) -> Clearance:
@@ -463,26 +476,16 @@ class NearShapes:
         to a checked partner, or than the floor's clearance to the floor or an obstacle."""
         c_floor, c_self = self.clearance
         follow = self._follow
-        objs = self.geometry.model.geometryObjects
-        near = np.zeros(len(objs), dtype=bool)
+        near = np.zeros(len(self.geometry), dtype=bool)
         follow.dist.update(np.asarray(q, dtype=float))
         if len(self._I):
             close = follow.dist.bounded(c_self) < c_self
             near[self._I[close]] = True
             near[self._J[close]] = True
-        oMg = follow.dist.gdata.oMg
-        for s in follow.watched:
-            if lowest_point(objs[s].geometry, oMg[s]) - follow.floor_z < c_floor:
-                near[s] = True
-        req = coal.DistanceRequest()
-        for ob in follow.obstacles:
-            To = coal.Transform3s(ob.placement.rotation, ob.placement.translation)
-            for s in follow.moving:
-                M = oMg[s]
-                c = coal.distance(ob.shape, To, objs[s].geometry,
-                                  coal.Transform3s(M.rotation, M.translation), req,
-                                  coal.DistanceResult())  # fmt: skip
-                near[s] |= c < c_floor
+        if follow.watched:
+            near[np.asarray(follow.watched)[follow.heights() < c_floor]] = True
+        if follow.obstacles:
+            near[np.asarray(follow.moving)[(follow.cells() < c_floor).any(axis=0)]] = True
         return near
 
     def placements(self) -> list[pin.SE3]:

@@ -18,6 +18,8 @@ __all__ = [
     "int_list",
     "name_list",
     "point",
+    "clearance_pair",
+    "clearance_changes",
     "Parser",
     "HelpFormatter",
 ]
@@ -169,3 +171,38 @@ def point(text: str) -> list[float]:
 def name_list(text: str) -> list[str]:
     """argparse type: comma-separated names, e.g. ``ur5,panda`` (empty entries dropped)."""
     return [p.strip() for p in text.split(",") if p.strip()]
+
+
+def clearance_pair(text: str) -> list[float]:
+    """argparse type of ``--clearance FLOOR[,SELF]``: two distances >= 0, m (SELF by default
+    :data:`rbfnn.trajectories.clearance.SELF_CLEARANCE`)."""
+    from rbfnn.trajectories.clearance import SELF_CLEARANCE
+
+    try:
+        vals = nonnegative_float_list(text)
+    except argparse.ArgumentTypeError:
+        vals = []
+    if not 1 <= len(vals) <= 2:
+        raise argparse.ArgumentTypeError(
+            f"expected FLOOR or FLOOR,SELF: one or two distances >= 0 in m; got {text!r}"
+        )
+    return [vals[0], vals[1] if len(vals) == 2 else SELF_CLEARANCE]
+
+
+def clearance_changes(args: argparse.Namespace) -> dict[str, Any]:
+    """``floor``, ``clearance``, ``srdf`` and ``surroundings`` of ExperimentConfig from
+    ``--floor``, ``--no-floor``, ``--clearance``, ``--srdf`` and ``--surroundings`` (the
+    options a command does not have are left out)."""
+    from ..errors import ParameterError
+
+    if getattr(args, "no_floor", False) and getattr(args, "floor", None) is not None:
+        raise ParameterError("The '--floor' and '--no-floor' options exclude each other.")
+    out: dict[str, Any] = {}
+    if getattr(args, "no_floor", False):
+        out["floor"] = None
+    elif getattr(args, "floor", None) is not None:
+        out["floor"] = args.floor
+    for name in ("clearance", "srdf", "surroundings"):
+        if getattr(args, name, None) is not None:
+            out[name] = getattr(args, name)
+    return out

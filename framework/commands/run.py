@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from collections.abc import Callable
@@ -33,6 +32,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .args import (
+    clearance_changes,
+    clearance_pair,
     float_list,
     fraction,
     name_list,
@@ -358,7 +359,7 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
     g.add_argument("--no-floor", action="store_true", help="no floor")
     g.add_argument(
         "--clearance",
-        type=_clearance,
+        type=clearance_pair,
         default=None,
         metavar="FLOOR[,SELF]",
         help="clearances to the floor and between the arm's links, m (default 0.02,0.005)",
@@ -719,41 +720,6 @@ def config_from_args(args: argparse.Namespace) -> ExperimentConfig:
         **loop_changes(args),
     }
     return ExperimentConfig(**changes)
-
-
-def clearance_changes(args: argparse.Namespace) -> dict[str, Any]:
-    """``floor``, ``clearance`` and ``srdf`` of ExperimentConfig from ``--floor``,
-    ``--no-floor``, ``--clearance`` and ``--srdf``."""
-    from ..errors import ParameterError
-
-    if getattr(args, "no_floor", False) and getattr(args, "floor", None) is not None:
-        raise ParameterError("The '--floor' and '--no-floor' options exclude each other.")
-    out: dict[str, Any] = {}
-    if getattr(args, "no_floor", False):
-        out["floor"] = None
-    elif getattr(args, "floor", None) is not None:
-        out["floor"] = args.floor
-    if getattr(args, "clearance", None) is not None:
-        out["clearance"] = args.clearance
-    if getattr(args, "srdf", None) is not None:
-        out["srdf"] = args.srdf
-    if getattr(args, "surroundings", None) is not None:
-        out["surroundings"] = args.surroundings
-    return out
-
-
-def _clearance(text: str) -> list[float]:
-    """argparse type of ``--clearance FLOOR[,SELF]``, m."""
-    parts = text.split(",")
-    try:
-        vals = [float(p) for p in parts]
-    except ValueError:
-        vals = []
-    if not 1 <= len(vals) <= 2 or not all(math.isfinite(v) and v >= 0 for v in vals):
-        raise argparse.ArgumentTypeError(
-            f"expected FLOOR or FLOOR,SELF: one or two distances >= 0 in m; got {text!r}"
-        )
-    return [vals[0], vals[1] if len(vals) == 2 else 0.005]
 
 
 @dataclass

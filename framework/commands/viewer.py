@@ -244,17 +244,15 @@ class Session:
         self._stack.enter_context(cli_warnings())
         if self.view and live:
             from ..viz.live import LiveView
+            from .args import clearance_changes
 
-            floor = "auto"
-            if getattr(args, "no_floor", False):
-                floor = None
-            elif getattr(args, "floor", None) is not None:
-                floor = args.floor
+            chosen = clearance_changes(args)
+            floor = chosen.get("floor", "auto")
             cell = None
-            if getattr(args, "surroundings", None):
+            if chosen.get("surroundings"):
                 from rbfnn.trajectories.surroundings import load_surroundings
 
-                cell = load_surroundings(args.surroundings)
+                cell = load_surroundings(chosen["surroundings"])
             self.live = LiveView(robot, host=self.host, port=self.port, trajectory=trajectory,
                                  quiet=quiet, floor=floor, surroundings=cell)  # fmt: skip
 

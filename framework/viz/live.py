@@ -185,15 +185,12 @@ class LiveView:
         """The check's shapes in red, hidden until one comes closer than its clearance
         (:class:`rbfnn.trajectories.clearance.NearShapes`); None where the arm's collision
         geometry cannot be built."""
-        import meshcat.geometry as mg
         from meshcat.commands import SetProperty
-        from scipy.spatial import ConvexHull
+        from meshcat.path import Path as MPath
 
-        from rbfnn.robots.collision import mesh_points, primitive_points
         from rbfnn.trajectories.clearance import NearShapes
 
-        from .replay import NEAR_COLOR
-        from .scene import ROOT
+        from .scene import ROOT, near_object
         from .windows import TransformPacker
 
         try:
@@ -202,21 +199,15 @@ class LiveView:
                 check = NearShapes(self.robot, floor=self.floor, surroundings=self.surroundings)
         except (RbfnnError, ValueError):
             return None
-        material = mg.MeshLambertMaterial(color=NEAR_COLOR, opacity=0.6, transparent=True)
         paths = []
         for k, obj in enumerate(check.geometry.model.geometryObjects):
-            P = mesh_points(obj.geometry)
-            P = primitive_points(obj.geometry) if P is None else P
             path = f"/meshcat/{ROOT}/{self.name}/near/{k}"
-            if len(P) >= 4:
-                hull = ConvexHull(P)
-                vis[path].set_object(mg.TriangularMeshGeometry(hull.points, hull.simplices),
-                                     material)  # fmt: skip
+            shown = near_object(obj.geometry)
+            if shown is not None:
+                vis[path].set_object(*shown)
                 vis[path].set_property("visible", False)
             paths.append(path)
         self._set_property = SetProperty
-        from meshcat.path import Path as MPath
-
         mpaths = [MPath(tuple(x for x in p.split("/") if x)) for p in paths]
         return check, [TransformPacker(p) for p in paths], mpaths, np.zeros(len(paths), bool)
 
@@ -278,9 +269,10 @@ class LiveView:
         if self._near is not None:
             check, packers, paths, shown = self._near
             near = check(q)
+            placed = check.placements()
             for k in np.flatnonzero(near | shown):
                 if near[k]:
-                    batch.append(packers[k](check.placements()[k].homogeneous))
+                    batch.append(packers[k](placed[k].homogeneous))
                 if near[k] != shown[k]:
                     cmd = self._set_property("visible", bool(near[k]), paths[k])
                     batch.append(self._pack(cmd))

@@ -566,23 +566,16 @@ def _add_arm_tracks(vis, anim, arm, name: str, ghost: bool, Q, pad, fps: float) 
         anim.clips[_mpath(p)] = clip
 
 
-#: A shape closer than its clearance: red, over the arm.
-NEAR_COLOR = 0xFF1A1A
-
-
 def _add_near(vis, anim, robot, r: Result, name: str, pad, fps: float) -> None:
-    """The check's shapes (:func:`rbfnn.trajectories.clearance.near_shapes`, with the run's
+    """The check's shapes (:class:`rbfnn.trajectories.clearance.NearShapes`, with the run's
     floor, clearances and surroundings) in red at the frames where they are closer than their
     clearance, hidden at the others. Nothing where no shape ever is, or the arm's collision
     geometry cannot be built."""
-    import warnings
-
-    import meshcat.geometry as mg
     from meshcat.animation import AnimationClip, AnimationTrack
-    from scipy.spatial import ConvexHull
 
-    from rbfnn.robots.collision import mesh_points, primitive_points
-    from rbfnn.trajectories.clearance import near_shapes
+    from rbfnn.trajectories.clearance import NearShapes
+
+    from .scene import near_object
 
     cfg = r.meta.get("experiment", {}) or {}
     clear = cfg.get("clearance") or (0.02, 0.005)
@@ -594,31 +587,26 @@ def _add_near(vis, anim, robot, r: Result, name: str, pad, fps: float) -> None:
             cell = load_surroundings(cfg["surroundings"])
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            Q = np.asarray(r.q)[pad]
-            near, geom = near_shapes(robot, Q, floor=cfg.get("floor", "auto"),
-                                     clearance=tuple(clear), surroundings=cell)  # fmt: skip
+            check = NearShapes(robot, floor=cfg.get("floor", "auto"), clearance=tuple(clear),
+                               surroundings=cell)  # fmt: skip
     except (RbfnnError, ValueError):
         return
+    # Each frame's verdict and the shapes' placements, from the same forward kinematics.
+    near, poses = [], []
+    for x in np.asarray(r.q)[pad]:
+        near.append(check(x))
+        poses.append(check.placements())
+    near = np.array(near)
     if not near.any():
         return
-    model, data = robot.model, robot.model.createData()
-    gdata = pin.GeometryData(geom.model)
+    geom = check.geometry
     frames = list(range(len(pad)))
-    poses = []
-    for x in Q:
-        pin.forwardKinematics(model, data, x)
-        pin.updateGeometryPlacements(model, data, geom.model, gdata)
-        poses.append([gdata.oMg[k].copy() for k in range(len(geom))])
-    material = mg.MeshLambertMaterial(color=NEAR_COLOR, opacity=0.6, transparent=True)
     for k in np.flatnonzero(near.any(axis=0)).tolist():
-        shape = geom.model.geometryObjects[k].geometry
-        P = mesh_points(shape)
-        P = primitive_points(shape) if P is None else P
-        if len(P) < 4:
+        obj = near_object(geom.model.geometryObjects[k].geometry)
+        if obj is None:
             continue
-        hull = ConvexHull(P)
         path = f"/meshcat/{ROOT}/{name}/near/{k}"
-        vis[path].set_object(mg.TriangularMeshGeometry(hull.points, hull.simplices), material)
+        vis[path].set_object(*obj)
         clip = AnimationClip(fps=fps)
         clip.tracks["position"] = AnimationTrack(
             "position", "vector3", list(frames), [p[k].translation.tolist() for p in poses]

@@ -52,6 +52,8 @@ __all__ = [
     "floor_height",
     "draw_floor",
     "draw_surroundings",
+    "near_object",
+    "NEAR_COLOR",
 ]
 
 ROOT = "rbfnn"
@@ -347,6 +349,26 @@ def draw_surroundings(vis, obstacles) -> None:
         path = f"{ROOT}/surroundings/{k}"
         vis[path].set_object(shape, material)
         vis[path].set_transform(np.asarray(ob.placement.homogeneous))
+
+
+#: A shape closer than its clearance: red, over the arm.
+NEAR_COLOR = 0xFF1A1A
+
+
+def near_object(shape) -> tuple[mg.TriangularMeshGeometry, mg.MeshLambertMaterial] | None:
+    """The red, translucent hull of one of the clearance check's shapes (a coal geometry in its
+    own frame), or None for a shape without a bound (a plane)."""
+    from scipy.spatial import ConvexHull
+
+    from rbfnn.robots.collision import mesh_points, primitive_points
+
+    P = mesh_points(shape)
+    P = primitive_points(shape) if P is None else P
+    if len(P) < 4:
+        return None
+    hull = ConvexHull(P)
+    material = mg.MeshLambertMaterial(color=NEAR_COLOR, opacity=0.6, transparent=True)
+    return mg.TriangularMeshGeometry(hull.points, hull.simplices), material
 
 
 # ---------------------------------------------------------------------- camera
