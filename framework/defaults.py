@@ -52,20 +52,21 @@ every frequency, whatever the rate.
 So the guard (:class:`rbfnn.controllers.guard.LearningGuard`) does two things, both on what
 the controller measures and commands, never on the plant's true state:
 
-1. **It checks the loop's response.** Every :data:`GUARD_EARLY` s of the first period while
-   some joint's rotor is not yet known, at the first period's end and at the first rise
-   (below), at most :data:`GUARD_CHECKS` times, it fits each joint's rotor inertia to the
-   positions the controller measured and the torques it commanded over those ticks (at most
-   a period), aligned by the loop's command delay, as
-   ``rbfnn identify --log`` does, and again with the tool body's parameters fitted beside the
-   joints' (a payload is a change of them, and held at the URDF's it would pass for rotor);
-   each joint's rotor is the smaller of the two (:mod:`rbfnn.engine.response`). Where the
-   inertia it shows exceeds the model's by more than :data:`GUARD_SIGMAS` standard deviations
-   and by :data:`GUARD_SHARE` of the joint's own, and breaks the rule above (``K2_i < K1_i (max_t
-   M_ii + J_i)``) that the gains kept on the model, the controller's gains become the rules'
-   gains of the arm it shows (:func:`default_gains` on the model with that armature; the
-   learning rate keeps its ``rho``, :func:`default_gamma`). With gains a user gave, they
-   stay, and the learning corner of those joints drops to ``K2_i / (2 I_i)`` instead.
+1. **It checks the loop's response.** Every :data:`GUARD_EARLY` s of the first period while some
+   joint's rotor is not yet known, at the first period's end and at the first rise (below), at
+   most :data:`GUARD_CHECKS` times, it fits each joint's rotor inertia to the positions the
+   controller measured and the torques it commanded over those ticks (at most a period), aligned
+   by the loop's command delay, as ``rbfnn identify --log`` does, and again with the tool body's
+   parameters fitted beside the joints' (a payload is a change of them, and held at the URDF's
+   it would pass for rotor); the links-held estimate stands unless the tool fit's residual is
+   below :data:`PAYLOAD_SHOWN` of its own, where the data show a payload
+   (:mod:`rbfnn.engine.response`). Where the inertia it shows exceeds the model's by more than
+   :data:`GUARD_SIGMAS` standard deviations and by :data:`GUARD_SHARE` of the joint's own, and
+   breaks the rule above (``K2_i < K1_i (max_t M_ii + J_i)``) that the gains kept on the model,
+   the controller's gains become the rules' gains of the arm it shows (:func:`default_gains` on
+   the model with that armature; the learning rate keeps its ``rho``, :func:`default_gamma`).
+   With gains a user gave, they stay, and the learning corner of those joints drops to ``K2_i /
+   (2 I_i)`` instead.
 2. **It watches each joint's error period by period.** Where a period's measured MATE rises
    above :data:`GUARD_RISE` times the joint's best period plus :data:`GUARD_NOISE` times the
    measurement's own tick-to-tick scatter, it restores that joint's learning to the state its
@@ -360,6 +361,9 @@ GUARD_RATE_STEPS = 3
 #: A rotor inertia the loop's response shows counts where it exceeds the model's by this many
 #: of its standard deviations.
 GUARD_SIGMAS = 3.0
+#: The tool fit's rotor replaces the links-held fit's where its sum of squared residuals over
+#: the excited joints is below this share of the links-held fit's: the data show a payload.
+PAYLOAD_SHOWN = 0.25
 #: ... and this share of the model's largest inertia on that joint: the default gains keep a
 #: factor of 2 on the joint's inertia, so a smaller rotor cannot break their rule.
 GUARD_SHARE = 0.25

@@ -268,6 +268,29 @@ def test_payload_fit_tells_a_payload_from_rotor_inertia():
     np.testing.assert_allclose(tool.joint, peak(truth) - peak(robot), atol=3e-3)
 
 
+def test_the_guard_takes_the_tool_fit_only_where_the_data_show_a_payload():
+    """UR5, exact data, 0.05 kg m^2 of rotor on every joint: with 1 kg at the tool as well,
+    the tool fit explains the torques far better than the links held, and the payload is shown;
+    without it, both explain them, and the links-held fit (the exact model then) stands."""
+    from rbfnn.engine.response import payload_shown
+    from rbfnn.identification import fit_payload
+
+    robot = rbfnn.robots.load("ur5")
+    rotor = np.full(robot.nv, 0.05)
+    traj = rbfnn.trajectories.FourierTrajectory.random(robot, period=2.0, harmonics=3, seed=1)
+    shown = []
+    for payload in (1.0, 0.0):
+        truth = with_armature(rbfnn.robots.with_payload(robot, payload), rotor)
+        res = rbfnn.simulate(robot, "pd", traj, 2.0, plant=rbfnn.Plant(truth))
+        data = _exact_data(res, truth, every=4)
+        held = fit(robot, data, warn=False)
+        tool = fit_payload(robot, data, held)
+        shown.append(payload_shown(held.residual, tool.residual, held.excited["armature"]))
+        if payload == 0.0:
+            np.testing.assert_allclose(held.armature, rotor, atol=1e-4)
+    assert shown == [True, False]
+
+
 def test_cli_identify_then_run_with_the_model(tmp_path, capsys):
     """``rbfnn identify`` on the industrial loop, then ``rbfnn run --model`` with its file."""
     from rbfnn.cli import main

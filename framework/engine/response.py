@@ -17,11 +17,13 @@ as on a real arm. Two fits explain the same data:
   (:attr:`~rbfnn.identification.PayloadFit.joint`): the body's inertia about a wrist's axis
   and that wrist's rotor are nearly one column, and their sum is what the data determine.
 
-The rotor each joint is taken to have is the smaller of the two estimates, with that estimate's
-standard deviation: the rotor neither explanation of the data can do without. The guard's
-retune makes the gains stiffer with the rotor, and too stiff gains on the true arm put the
-sampled loop past its limit; a rotor taken too small leaves the learning to the guard's
-checks of each period's error.
+The links-held estimate, the more precise, stands unless the data show a payload: the tool fit's
+residual over the excited joints (:func:`payload_shown`) is a small share of the links-held
+fit's. A rotor explains the torques equally well under both fits, a payload only under the tool
+fit. Then each joint's rotor is the tool fit's, with its standard deviation. The guard's retune
+makes the gains stiffer with the rotor, and too stiff gains on the true arm put the sampled loop
+past its limit; a rotor taken too small leaves the learning to the guard's checks of each
+period's error.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..defaults import PAYLOAD_SHOWN
 from ..errors import RbfnnError
 
 if TYPE_CHECKING:
@@ -40,7 +43,7 @@ if TYPE_CHECKING:
 
     from .recording import Recorder
 
-__all__ = ["response_estimator"]
+__all__ = ["payload_shown", "response_estimator"]
 
 
 def response_estimator(
@@ -95,9 +98,38 @@ def response_estimator(
                 tool = fit_payload(robot, data, held)
         except (RbfnnError, ValueError, np.linalg.LinAlgError):
             return None
-        less = tool.joint < held.armature
-        armature = np.where(less, tool.joint, held.armature)
-        std = np.where(less, tool.joint_std, held.armature_std)
-        return armature, std, held.excited["armature"]
+        excited = held.excited["armature"]
+        if payload_shown(held.residual, tool.residual, excited):
+            return np.maximum(tool.joint, 0.0), tool.joint_std, excited
+        return held.armature, held.armature_std, excited
 
     return estimate
+
+
+def payload_shown(held: np.ndarray, tool: np.ndarray, excited: np.ndarray) -> bool:
+    """Whether the tool fit explains the data markedly better than the links held.
+
+    Parameters
+    ----------
+    held, tool : numpy.ndarray, shape (nv,)
+        Each joint's RMS residual under the two fits, N m (N).
+    excited : numpy.ndarray of bool, shape (nv,)
+        The joints whose armature the data excite. Only these count: a joint the data do not
+        excite keeps its prior in both fits, and what its residual holds is no evidence of a
+        payload.
+
+    Returns
+    -------
+    bool
+        True where the excited joints' residuals have a sum of squares under the tool fit
+        below :data:`rbfnn.defaults.PAYLOAD_SHOWN` of the links-held fit's. The sum is in the
+        torques' own units, so the joints that carry the most torque weigh most: a payload
+        shows there first (its weight), and a light wrist's filtered noise does not pass for
+        one.
+    """
+    on = np.asarray(excited, bool) & np.isfinite(held) & np.isfinite(tool)
+    if not on.any():
+        return False
+    h = float(np.sum(held[on] ** 2))
+    t = float(np.sum(tool[on] ** 2))
+    return t < PAYLOAD_SHOWN * h

@@ -71,6 +71,8 @@ class PayloadFit:
         configurations; what the links-held fit calls the joint's armature when it is right.
         A wrist's rotor that the fit splits between its armature and the tool body's
         inertia about that axis (nearly one column) comes back whole here.
+    residual : numpy.ndarray, shape (nv,)
+        Each joint's RMS torque residual over its kept rows, N m (N).
     """
 
     armature: np.ndarray
@@ -82,6 +84,7 @@ class PayloadFit:
     delta_std: np.ndarray
     joint: np.ndarray
     joint_std: np.ndarray
+    residual: np.ndarray
 
     @property
     def mass(self) -> float:
@@ -171,9 +174,13 @@ def fit_payload(
         if j == 0:
             std[i] = math.sqrt(max(cov[c, c], 0.0))
     delta_std = np.sqrt(np.clip(np.diag(cov)[nf:], 0.0, None))
+    # Each joint's residual on its kept rows, N m (N), as the links-held fit reports its own.
+    ru = r / w[js]
+    residual = np.array([math.sqrt(np.mean(ru[js == i] ** 2)) if np.any(js == i) else np.nan
+                         for i in range(nv)])  # fmt: skip
     joint, joint_std = _joint_inertia(robot, data.q, theta[:, 0], x[nf:], cov, free, nf, cols_b)
     return PayloadFit(theta[:, 0], std, theta[:, 1], theta[:, 2], body, x[nf:], delta_std,
-                      joint, joint_std)  # fmt: skip
+                      joint, joint_std, residual)  # fmt: skip
 
 
 def _joint_inertia(robot, Q, armature, delta, cov, free, nf, cols_b):
