@@ -343,3 +343,92 @@ def test_a_stalled_controller_is_bridged_then_braked_and_recovered(tmp_path):
     doc = json.loads((tmp_path / "ctl" / "run.json").read_text())
     seen = [e["event"] for e in doc["events"]]
     assert "fault" in seen and "recover" in seen
+
+
+def test_the_run_in_starts_at_rest_where_the_arm_stands_and_ends_on_the_reference():
+    """UR5's default reference at a phase, from a configuration 0.2 rad off: the run-in starts
+    there at rest with no acceleration, its velocity and acceleration are the derivatives of its
+    positions (second-order differences), and one tick past its end it is the reference at the
+    phase, with the reference's velocity and acceleration."""
+    from rbfnn.experiment import build
+    from rbfnn.realtime.run_in import run_in
+
+    ex = build(ExperimentConfig(robot="ur5", controller="pd"))
+    robot, traj, dt = ex.nominal, ex.trajectory, 1e-3
+    phase = 0.37 * traj.period
+    q0 = robot.configuration(traj.evaluate([phase - 1.0])[0])[0] + 0.2
+    ri = run_in(robot, traj, phase, dt, q_start=q0)
+    np.testing.assert_allclose(ri.q[0], q0, atol=1e-12)
+    assert np.all(ri.v[0] == 0.0) and np.allclose(ri.a[0], 0.0, atol=1e-12)
+    dq = (ri.q[2:] - ri.q[:-2]) / (2 * dt)
+    np.testing.assert_allclose(dq, ri.v[1:-1], atol=1e-5)
+    dv = (ri.v[2:] - ri.v[:-2]) / (2 * dt)
+    np.testing.assert_allclose(dv, ri.a[1:-1], atol=1e-4)
+    q_end, v_end, _ = traj.evaluate([phase])
+    # One tick past the last: the reference proper.
+    assert ri.phase[-1] == pytest.approx(phase - dt, abs=1e-9)
+    np.testing.assert_allclose(ri.q[-1] + dt * ri.v[-1], q_end[0], atol=1e-5)
+    np.testing.assert_allclose(ri.v[-1] + dt * ri.a[-1], v_end[0], atol=1e-4)
+    # Its speed stays within the reference's peak plus the offset's crossing at most at that
+    # peak (the rule of its length).
+    _, v, _ = traj.evaluate(np.linspace(0, traj.period, 512, endpoint=False))
+    peak = np.abs(v).max(axis=0)
+    delta = np.abs(q0 - robot.configuration(traj.evaluate(ri.phase[:1])[0])[0])
+    assert np.all(15 / 8 * delta / ri.duration <= peak + 1e-9)
+    assert np.all(np.abs(ri.v).max(axis=0) <= 2 * peak + 1e-9)
+
+
+def test_resume_in_lockstep_goes_on_from_the_checkpoint(tmp_path):
+    """``rbfnn control --resume`` on a spawned arm (lockstep): after the run-in, the first full
+    period is within 2 times the last checkpointed period's MATE, and below the first period of
+    the run that learned it (what starting over would give)."""
+    base = [sys.executable, "-m", "rbfnn.cli", "control", "--robot", "paper_2dof",
+            "--controller", "rbfnn-o", "--clock", "virtual", "--quiet", "--trajectory",
+            "fourier", "--period", "1"]  # fmt: skip
+    first = subprocess.run([*base, "--duration", "4", "--out", str(tmp_path / "a")],
+                           capture_output=True, text=True, timeout=240)  # fmt: skip
+    assert first.returncode == 0, first.stderr
+    before = json.loads((tmp_path / "a" / "metrics.json").read_text())["MATE_by_period"]
+    again = subprocess.run([*base, "--duration", "2", "--resume",
+                            str(tmp_path / "a" / "checkpoints"), "--out", str(tmp_path / "b")],
+                           capture_output=True, text=True, timeout=240)  # fmt: skip
+    assert again.returncode == 0, again.stderr
+    after = json.loads((tmp_path / "b" / "metrics.json").read_text())["MATE_by_period"]
+    worst = [max(p) for p in before], [max(p) for p in after]
+    assert len(worst[0]) == 4 and len(worst[1]) == 2
+    assert worst[1][0] <= 2.0 * worst[0][-1], worst
+    assert worst[1][0] < 0.75 * worst[0][0], worst  # starting over would be near the first
+
+
+def test_a_controller_reattaches_to_the_arm_its_crash_left_braked(tmp_path):
+    """SIGKILL, then ``rbfnn control --arm HOST:PORT --resume``: the faulted arm takes the new
+    controller's hello, recovers at its request, and runs again from where it came to rest."""
+    import signal
+    import time
+
+    from rbfnn.realtime.session import load_arm_log
+
+    arm, address = _start_arm(tmp_path, "--exit-after", "20")
+    ctl = _start_control(tmp_path, address, "--trajectory", "fourier", "--period", "1")
+    try:
+        _wait_running(arm, ctl, 7.0)
+        ctl.send_signal(signal.SIGKILL)
+        ctl.wait(timeout=10)
+        time.sleep(1.0)  # braked and at rest
+        cmd = [sys.executable, "-m", "rbfnn.cli", "control", "--robot", "paper_2dof",
+               "--controller", "rbfnn-o", "--duration", "1", "--arm", address, "--quiet",
+               "--trajectory", "fourier", "--period", "1", "--resume",
+               str(tmp_path / "ctl" / "checkpoints"), "--out", str(tmp_path / "ctl2")]  # fmt: skip
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, done.stderr
+        arm.wait(timeout=30)  # the new controller's bye ends it
+    finally:
+        _stop(ctl, arm)
+    log = load_arm_log(tmp_path / "arm")
+    names = [e["event"] for e in log.events]
+    i = names.index("reattach")
+    assert "fault" in names[:i] and names[i + 1 : i + 3] == ["recover", "run"], names
+    doc = json.loads((tmp_path / "ctl2" / "run.json").read_text())
+    assert [e["event"] for e in doc["events"]][:2] == ["fault", "recover"]
+    t_run = next(e["t"] for e in log.events[i:] if e["event"] == "run")
+    assert log.t[-1] - t_run >= 1.0  # the run-in, then a second of the reference

@@ -101,7 +101,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         metavar="DIR",
         help="start from the newest good checkpoint in DIR (an earlier run's "
-        "OUT/checkpoints), on a spawned arm at the reference's phase there",
+        "OUT/checkpoints), after a run-in onto the reference at its phase; with --arm, "
+        "the arm its crash left faulted is recovered and run in from where it stands",
     )
     g.add_argument("--check", action="store_true",
                    help="a communication test: 10 s of exchanges, no controller; prints the "

@@ -18,7 +18,9 @@ arm's actuation chain.
 **Faults.** A command not in by its tick is a miss: up to :data:`MAX_MISSES` in a row the arm
 applies the last command again (libfranka's reflex comes after about 20 at 1 kHz); past that it
 brakes (:func:`brake_torque`: damping, with gravity compensated by its own model, then holding
-where it came to rest) and is FAULTED until a RECOVER. A command that is not finite, of another
+where it came to rest) and is FAULTED until a RECOVER. A faulted arm also takes a new
+controller's HELLO, as after its controller crashed: a new session at the same arm time, still
+FAULTED until that controller's RECOVER. A command that is not finite, of another
 arm, session or version, of the wrong size, or not newer than the last one taken is refused and
 counted, never applied. With no controller (no HELLO within :data:`HELLO_WAIT` s of the start,
 or none heard for :data:`EXIT_AFTER` s) the arm exits.
@@ -378,7 +380,8 @@ class SimulatedArm:
                     event("bye")
                     break
                 if recover and mode == FAULTED:
-                    mode, misses = HOLDING, 0
+                    # The brakes hold it at rest until the first command.
+                    mode, misses, v = HOLDING, 0, np.zeros(robot.nv)
                     event("recover", "back to holding")
                     pending = None
                 # Until its first command the controller may still be setting up (its gains
@@ -452,7 +455,19 @@ class SimulatedArm:
                     q, v = advance(q, v, tau)
                 # --- wait for the answer to this state until the next tick's deadline
                 next_tick += dt
-                pending, rt, bye, recover = self._wait(seq, sent_at, next_tick, event)
+                pending, rt, bye, recover, hello = self._wait(
+                    seq, sent_at, next_tick, event, faulted=mode == FAULTED
+                )
+                if hello is not None:
+                    # A controller reattaching to the faulted arm: a new session, the same
+                    # arm time; the arm stays faulted until it asks to recover.
+                    peer, last_heard = hello, time.perf_counter()
+                    ep.session = secrets.randbits(31) + 1
+                    session = ep.session
+                    state_rec["session"] = session
+                    sock.sendto(pk.pack(WELCOME, self.identity, session, 0, 0.0,
+                                        **self.welcome_fields()), peer)  # fmt: skip
+                    event("reattach", "a new controller said hello; faulted until it recovers")
                 if stepped:
                     RT[n - 1] = rt
                     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
@@ -499,35 +514,47 @@ class SimulatedArm:
             sock.setblocking(False)  # the tick loop waits by select()
             return peer, np.array(rec["q0"], dtype=float)
 
-    def _wait(self, seq: int, sent_at: float, deadline: float, event):
+    def _wait(self, seq: int, sent_at: float, deadline: float, event, *, faulted: bool = False):
         """Receive until ``deadline`` (real clock) or the answer to state ``seq`` (virtual).
 
-        Returns ``(command or None, round trip s or NaN, bye, recover)``."""
+        A faulted arm also takes a new controller's HELLO (a controller that reattaches after
+        the last one was lost).
+
+        Returns ``(command or None, round trip s or NaN, bye, recover, hello)``, ``hello`` the
+        new controller's address or None."""
         sock, ep = self.sock, self.endpoint
-        command, rt, bye, recover = None, math.nan, False, False
+        command, rt, bye, recover, hello = None, math.nan, False, False, None
         virtual = self.clock == "virtual"
         give_up = time.perf_counter() + self.exit_after
         while True:
             now = time.perf_counter()
             if virtual:
-                if command is not None or bye or recover:
-                    return command, rt, bye, recover
+                if command is not None or bye or recover or hello is not None:
+                    return command, rt, bye, recover, hello
                 left = give_up - now
                 if left <= 0:
-                    return command, rt, bye, recover
+                    return command, rt, bye, recover, hello
             else:
                 left = deadline - now
                 if left <= 0:
-                    return command, rt, bye, recover
+                    return command, rt, bye, recover, hello
             # select() waits to the microsecond; a socket timeout rounds up to the millisecond,
             # which would overshoot every deadline by up to a tick.
             if not select.select((sock,), (), (), left)[0]:
                 continue
             try:
-                data, _ = sock.recvfrom(65536)
+                data, peer = sock.recvfrom(65536)
             except BlockingIOError:
                 continue
             arrived = time.perf_counter()
+            if faulted and self._is_hello(data):
+                try:
+                    ep.check(data, (HELLO,), newer=False)
+                except Refused as exc:
+                    event("refused", f"{exc} (a hello)")
+                    continue
+                hello = peer
+                continue
             try:
                 rec = ep.check(data, (COMMAND, RECOVER, BYE), newer=True)
             except Refused as exc:
@@ -543,6 +570,13 @@ class SimulatedArm:
                 rt = arrived - sent_at
             else:  # the answer to an earlier state, after its tick: never applied
                 self._late += 1
+
+    def _is_hello(self, data: bytes) -> bool:
+        """Whether ``data`` is a packet of the HELLO kind (checked whole afterwards)."""
+        try:
+            return int(self.packets.unpack(data)["kind"]) == HELLO
+        except Refused:
+            return False
 
 
 def mode_name(mode: int) -> str:

@@ -127,8 +127,9 @@ class ArmLink:
             if left <= 0:
                 raise ParameterError(
                     f"No arm answered at {self.address[0]}:{self.address[1]} within "
-                    f"{self.timeout:g} s (none listening, or one of another arm than "
-                    f"{self.robot.name})."
+                    f"{self.timeout:g} s (none listening, one of another arm than "
+                    f"{self.robot.name}, or one that runs another controller: an arm takes "
+                    "a new controller only while it is faulted)."
                 )
             rec = self.receive(left, kinds=(WELCOME,), newer=False)
             if rec is None:
@@ -219,7 +220,7 @@ class ControlLog:
     seq : numpy.ndarray of int, shape (N,)
         The state's sequence number (the arm's tick).
     t : numpy.ndarray, shape (N,)
-        Arm time, s.
+        The reference's time, s: the arm's time less the driver's run-in.
     q_meas, v_meas : numpy.ndarray, shapes (N, nq), (N, nv)
     q_des, v_des : numpy.ndarray, shapes (N, nq), (N, nv)
     tau_fb, tau_ff : numpy.ndarray, shape (N, nv)
@@ -262,7 +263,7 @@ def run_control(
     driver : Driver
         Set up with the arm's ``dt`` and lag.
     duration : float
-        s of arm time.
+        s of arm time after the driver's run-in (which is not recorded).
     recover : bool
         Ask a faulted arm to recover (else the run ends at a fault).
     live : callable, optional
@@ -282,6 +283,8 @@ def run_control(
     stop = "duration"
     faulted = False
     wait = max(1.0, 50 * driver.dt)
+    run_in = driver.run_in_ticks * driver.dt
+    origin: float | None = None
     try:
         while True:
             rec = link.receive(wait)
@@ -289,6 +292,11 @@ def run_control(
                 stop = f"no state from the arm for {wait:g} s"
                 break
             seq, t, mode = int(rec["seq"]), float(rec["t"]), int(rec["mode"])
+            # This controller's clock starts at the arm's time of the first state it sees: 0
+            # on a new arm, the time it faulted at on one this controller reattached to.
+            if origin is None:
+                origin = t
+            t -= origin
             q, v = rec["q"], rec["v"]
             if mode == FAULTED or (mode != RUNNING and faulted):
                 if not faulted:
@@ -312,17 +320,19 @@ def run_control(
                     break
                 continue
             running = mode == RUNNING
-            if running and t >= duration - 1e-9:
+            # The reference's own time: the run-in's ticks come before its zero.
+            t_ref = t - run_in
+            if running and t_ref >= duration - 1e-9:
                 break  # the ticks of [0, duration), as rbfnn run has them
             t0 = time.perf_counter()
             fb, ff = driver.terms(t, q, v, learn=running)
             link.command(seq, t, fb + ff)
             dt_c = time.perf_counter() - t0
-            if running:
+            if running and t_ref > -0.5 * driver.dt:
                 if n == cap:
                     break
                 qd, vd = driver.last_
-                SEQ[n], T[n], QM[n], VM[n], QD[n], VD[n] = seq, t, q, v, qd, vd
+                SEQ[n], T[n], QM[n], VM[n], QD[n], VD[n] = seq, t_ref, q, v, qd, vd
                 FB[n], FF[n], CT[n] = fb, ff, dt_c
                 n += 1
                 if live is not None and n % 100 == 0:

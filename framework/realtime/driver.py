@@ -74,13 +74,20 @@ class Driver:
     max_misses : int
         The most missed commands in a row the arm bridges before it brakes (the guard fits
         the loop's response across no longer gap).
+    run_in : RunIn, optional
+        A run-in (:mod:`.run_in`) onto the reference before ``t = run_in.duration``: its
+        ticks take the controller's feedback with its learning frozen and the model's
+        feedforward, and count in no period. The reference proper starts after it, at its
+        phase.
 
     Attributes
     ----------
     late_chunks : int
         Ticks whose chunk the worker had not finished in time (computed on the tick then).
     offset : int
-        The reference's tick at ``t = 0``.
+        The reference's tick where it starts (after the run-in).
+    run_in_ticks : int
+        The run-in's ticks (0 without one).
     watch : GuardWatch
         The learning guard's (its ``guard`` is None for a controller that does not learn, or
         whose ``guard`` parameter is False).
@@ -99,6 +106,7 @@ class Driver:
         resume: Any = None,
         guard_block: float = 0.1,
         max_misses: int = MAX_MISSES,
+        run_in: Any = None,
     ) -> None:
         if chunk < 1:
             raise ParameterError(f"The 'chunk' parameter of Driver must be >= 1. Got {chunk}.")
@@ -110,6 +118,14 @@ class Driver:
         if resume is not None:
             controller.set_state(resume.state)
             self.offset, self.period = int(resume.tick), int(resume.period)
+        self.run_in = run_in
+        self.run_in_ticks = 0
+        self._run_in_feat = None
+        if run_in is not None:
+            self.run_in_ticks = len(run_in.q)
+            self._run_in_feat = controller.features(
+                run_in.phase, robot.angles(run_in.q), run_in.v, run_in.a
+            )
         span = trajectory.period if trajectory.repeats else trajectory.window
         self.period_ticks = max(1, int(round(span / self.dt)))
         self.writer = None
@@ -208,7 +224,10 @@ class Driver:
         k = int(round(t / self.dt))
         if k < 0:
             raise ParameterError(f"Driver.update needs t >= 0. Got {t!r} instead.")
-        k += self.offset
+        if k < self.run_in_ticks:
+            return self._run_in_terms(k, q, v)
+        k += self.offset - self.run_in_ticks
+        t -= self.run_in_ticks * self.dt
         ch, j = self._row(k)
         qd, vd = ch.qd[j], ch.vd[j]
         e = self.robot.difference(q, qd)
@@ -231,6 +250,19 @@ class Driver:
                 self.writer.submit(self.period, k + 1, t + self.dt, good, self.ctrl.state())
         self.last_ = (qd, vd)
         return fb, ff
+
+    def _run_in_terms(self, k: int, q: np.ndarray, v: np.ndarray):
+        """The run-in's tick ``k``: the controller's feedback with its learning frozen, and
+        the model's feedforward of the run-in's reference."""
+        ri = self.run_in
+        qd, vd = ri.q[k], ri.v[k]
+        e = self.robot.difference(q, qd)
+        feat = None if self._run_in_feat is None else self._run_in_feat[k]
+        state = self.ctrl.state()
+        fb, _ = self.ctrl.step(e, vd - v, q, v, feat)
+        self.ctrl.set_state(state)
+        self.last_ = (qd, vd)
+        return fb, ri.ff[k].copy()
 
     def close(self) -> None:
         """Stop the worker thread, the guard's and the checkpoint writer's after what they have

@@ -223,18 +223,17 @@ def control(
         As :func:`~.control.run_control` takes it.
     resume : pathlib.Path, optional
         A folder of checkpoints (an earlier run's ``out/checkpoints``): start from the newest
-        one the supervisor marked good, on a spawned arm standing at the reference's phase.
+        one the supervisor marked good, after a run-in (:mod:`.run_in`) onto the reference at
+        the checkpoint's phase. A spawned arm stands at rest where the run-in starts; a
+        running arm (``arm``, faulted after its controller was lost) is recovered, and the
+        run-in starts where it stands.
         With ``out``, this run's checkpoints go to ``out/checkpoints``.
     """
     from ..experiment import build
     from .checkpoint import load_checkpoint
+    from .run_in import run_in
 
     ckpt = None if resume is None else load_checkpoint(resume)
-    if ckpt is not None and arm is not None:
-        raise ParameterError(
-            "--resume starts a spawned arm at the checkpoint's phase; reattaching to a running "
-            "arm (--arm HOST:PORT) is not supported. Give --arm spawn."
-        )
     exp = build(config)
     # The reference is checked against the floor and the arm itself before the arm moves.
     clearance = exp.clearance_doc()
@@ -245,9 +244,27 @@ def control(
         proc, arm = spawn_arm(config, arm_dir, clock=clock)
     link = ArmLink(exp.robot, arm)
     try:
+        ramp = None
         phase = 0.0 if ckpt is None else ckpt.tick * config.control_dt
-        q0 = exp.trajectory.evaluate([phase])[0][0]
-        welcome = link.hello(q0)
+        if ckpt is None:
+            welcome = link.hello(exp.trajectory.evaluate([0.0])[0][0])
+        elif proc is not None:
+            # The spawned arm stands at rest where the run-in starts, which brings the
+            # reference up to its speed at the checkpoint's phase.
+            ramp = run_in(exp.nominal, exp.trajectory, phase, config.control_dt)
+            welcome = link.hello(exp.nominal.angles(ramp.start[None])[0])
+        else:
+            # A running arm (braked and faulted after a crash) stays where it is: the run-in
+            # starts from the configuration it reports.
+            welcome = link.hello(exp.trajectory.evaluate([phase])[0][0])
+            first = link.receive(max(1.0, 50 * welcome.dt))
+            if first is None:
+                raise ParameterError(
+                    f"The arm at {arm[0]}:{arm[1]} sent no state after its welcome."
+                )
+            ramp = run_in(exp.nominal, exp.trajectory, phase, config.control_dt,
+                          q_start=np.asarray(first["q"], dtype=float))  # fmt: skip
+            recover = True
         if abs(welcome.dt - config.control_dt) > 1e-12:
             raise ParameterError(
                 f"The arm runs at {1 / welcome.dt:g} Hz; the controller was set for "
@@ -256,7 +273,8 @@ def control(
         driver = Driver(exp.nominal, exp.controller, exp.trajectory, welcome.dt,
                         lag=None if welcome.lag.ideal else welcome.lag,
                         checkpoint=None if out is None else out / "checkpoints",
-                        resume=ckpt, max_misses=welcome.max_misses)  # fmt: skip
+                        resume=ckpt, max_misses=welcome.max_misses,
+                        run_in=ramp)  # fmt: skip
         import gc
 
         # The field's real-time practice where the OS grants it: a FIFO priority, and no
@@ -376,6 +394,8 @@ def _write(out: Path, exp, result, timing, log: ControlLog, arm_log, sup, driver
                                   "arm_events": None if arm_log is None else arm_log.events,
                                   "supervisor": sup, "guard": guard, "clearance": clearance,
                                   "periods": driver.period,
+                                  "run_in_s": driver.run_in_ticks * driver.dt,
+                                  "resumed_at_tick": driver.offset,
                                   "checkpoints": None if driver.writer is None
                                   else driver.writer.written,
                                   "files": files})  # fmt: skip
