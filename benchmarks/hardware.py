@@ -25,6 +25,13 @@ Parts (``--parts``, comma-separated):
   wall clock's controller compute p99.9 and max and its misses, and the last period's MATE
   of each.
 
+- ``runaway``: learning gone wrong on purpose. RBFNN-O with its learning guard switched off
+  (``--param guard=false``) on SO-101 under ``--profile industrial``, where ``rbfnn run``
+  diverges near 70 s: ``rbfnn control --supervise`` for 10 s, and the same unsupervised for
+  90 s. Reported: the supervisor's trip (which limit, which joint, when), whether every joint
+  stayed within its position limits (the arm's true state), and how the unsupervised run
+  ended.
+
 Every process is started here and stopped by its id. The machine's load moves the timing
 figures: run it on an otherwise idle machine and quote the figures with the date it ran.
 """
@@ -47,7 +54,7 @@ import rbfnn
 from rbfnn.bench.pages import rewrite_tables
 from rbfnn.io import write_json
 
-PARTS = ("loop", "crash", "stall", "guard")
+PARTS = ("loop", "crash", "stall", "guard", "runaway")
 MARK = "<!-- hardware -->"
 PERIOD = 2 * np.pi
 
@@ -249,6 +256,34 @@ def guard_part(out: Path, duration: float = 20.0) -> dict:
     return row
 
 
+def runaway_part(out: Path) -> dict:
+    """RBFNN-O without its guard where it diverges, on the wall clock, with the supervisor and
+    without."""
+    from rbfnn.experiment import ExperimentConfig, build_robot
+    from rbfnn.realtime.session import load_arm_log
+
+    args = ("--robot", "so101", "--controller", "rbfnn-o", "--profile", "industrial",
+            "--param", "guard=false", "--quiet")  # fmt: skip
+    robot = build_robot(ExperimentConfig(robot="so101"))
+    lo, hi = robot.angle_limits()
+    row = {}
+    for name, extra, duration in (("supervised", ["--supervise"], 10.0), ("free", [], 90.0)):
+        ctl = out / f"runaway-{name}"
+        done = subprocess.run(cli("control", *args, *extra, "--duration", str(duration),
+                                  "--out", str(ctl)), capture_output=True, text=True)  # fmt: skip
+        doc = json.loads((ctl / "run.json").read_text())
+        log = load_arm_log(ctl / "arm")
+        x = robot.angles(log.q[np.all(np.isfinite(log.q), axis=1)])
+        trips = (doc.get("supervisor") or {}).get("trips", [])
+        row[name] = {"returncode": done.returncode, "stop": log.counters.get("stop"),
+                     "arm_t": float(log.t[-1]) if len(log.t) else 0.0,
+                     "within_limits": bool(np.all(x >= lo - 1e-9) and np.all(x <= hi + 1e-9)),
+                     "trips": [{k: tr.get(k) for k in ("t", "joint", "limit", "value", "bound")}
+                               for tr in trips]}  # fmt: skip
+        print(f"runaway {name}: {row[name]}", flush=True)
+    return row
+
+
 def _events(events: list[dict]) -> str:
     return "; ".join(f"t = {e['t']:g} s {e['joint']} {e['action']}"
                      + (f" ({e['armature']:.3g} kg m^2)" if e.get("armature") else "")
@@ -296,6 +331,18 @@ def table(doc: dict) -> str:
                   f"of {guard['ticks']} ticks missed. Last period's MATE "
                   f"{guard['mate_wall']:.3e} rad (wall clock), {guard['mate_run']:.3e} rad "
                   "(`rbfnn run`)."]  # fmt: skip
+    run = doc.get("runaway")
+    if run:
+        sup, free = run["supervised"], run["free"]
+        trip = sup["trips"][0] if sup["trips"] else None
+        said = ("no trip" if trip is None else f"tripped at t = {trip['t']:.3f} s on "
+                f"{trip['joint']} ({trip['limit']} limit: {trip['value']:.4g} past "
+                f"{trip['bound']:.4g})")  # fmt: skip
+        lines += ["", f"Learning gone wrong (so101, industrial profile, RBFNN-O with its guard "
+                  f"off): supervised, {said}; within its position limits: "
+                  f"{sup['within_limits']}. Unsupervised, the arm stopped at t = "
+                  f"{free['arm_t']:.3f} s ({free['stop']}); within its position limits: "
+                  f"{free['within_limits']}."]  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
@@ -327,6 +374,8 @@ def main(argv: list[str] | None = None) -> int:
         doc["stall"] = stall_part(out)
     if "guard" in parts:
         doc["guard"] = guard_part(out)
+    if "runaway" in parts:
+        doc["runaway"] = runaway_part(out)
     text = table(doc)
     print(text)
     if args.json:
