@@ -4,7 +4,9 @@ Generated the way MoveIt's setup assistant generates an SRDF's ``<disable_collis
 
 - **adjacent**: links that a URDF joint connects (their geometry touches by design);
 - **default**: in contact (distance at most 0) at the arm's neutral configuration;
-- **always**: in contact in at least :data:`ALWAYS` of the random configurations;
+- **always**: within the self-clearance in at least :data:`ALWAYS` of the random
+  configurations: a pair the arm's own structure keeps that close (MoveIt's rule, in contact,
+  is this rule at a clearance of zero). No reference could keep such a pair clear;
 - **never**: never within the self-clearance in any of :data:`SAMPLES` random configurations
   within the joint limits (seeded): a pair that the arm's own joints cannot bring close.
 
@@ -35,7 +37,7 @@ __all__ = ["ALWAYS", "SAMPLES", "AllowedCollisions", "PairDistances", "generate_
 
 #: Random configurations of the "never" and "always" rules (MoveIt's default density).
 SAMPLES = 10000
-#: A pair in contact in at least this share of them is always in contact.
+#: A pair within the self-clearance in at least this share of them is always that close.
 ALWAYS = 0.95
 
 
@@ -164,7 +166,7 @@ def generate_acm(
     geometry : CollisionGeometry
         :func:`~.collision.collision_geometry` of ``robot``.
     clearance : float
-        The self-clearance of the "never" rule, m.
+        The self-clearance of the "always" and "never" rules, m.
     samples : int
         Random configurations.
     seed : int
@@ -202,16 +204,16 @@ def generate_acm(
     d0 = by_link(dist.bounded(0.0))
     rng = np.random.default_rng(seed)
     closest = np.full(len(keys), np.inf)
-    contact = np.zeros(len(keys))
+    near = np.zeros(len(keys))
     for _ in range(samples):
         dist.update(robot.random_configuration(rng))
         d = by_link(dist.bounded(clearance))
         np.minimum(closest, d, out=closest)
-        contact += d <= 0
+        near += d <= clearance
     for n, k in enumerate(keys):
         if d0[n] <= 0:
             reasons[k] = "default"
-        elif contact[n] >= ALWAYS * samples:
+        elif near[n] >= ALWAYS * samples:
             reasons[k] = "always"
         elif closest[n] > clearance:
             reasons[k] = "never"

@@ -30,7 +30,7 @@ if TYPE_CHECKING:
 __all__ = ["cache_dir", "clearance_model"]
 
 #: Bumped when what is stored, or how it is built, changes.
-FORMAT = 1
+FORMAT = 2
 
 
 def cache_dir() -> Path:

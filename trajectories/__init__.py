@@ -8,6 +8,7 @@ the control ticks, node placement and the PE level are in :mod:`rbfnn.nodes`.
 from __future__ import annotations
 
 from .base import FunctionTrajectory, PeriodicTrajectory, check_periodic
+from .checked import CheckedReference, checked_reference
 from .fourier import DEFAULT_HARMONICS, DEFAULT_PERIOD, FourierTrajectory, conditioned_center
 from .limits import DEFAULT_ACCELERATION_LIMIT, check_limits, joint_limits, limit_usage
 from .quasiperiodic import QuasiPeriodicTrajectory, incommensurate_frequencies
@@ -24,6 +25,8 @@ __all__ = [
     "paper_trajectory",
     "FourierTrajectory",
     "conditioned_center",
+    "CheckedReference",
+    "checked_reference",
     "DEFAULT_PERIOD",
     "DEFAULT_HARMONICS",
     "PeriodicSpline",

@@ -55,6 +55,7 @@ __all__ = [
     "SELF_CLEARANCE",
     "Clearance",
     "check_clearance",
+    "configuration_clearance",
     "default_floor",
     "lowest_point",
 ]
@@ -357,6 +358,7 @@ def check_clearance(
     geometry: CollisionGeometry | None = None,
     acm: AllowedCollisions | None = None,
     surroundings: list[Obstacle] | None = None,
+    stop: bool = False,
 ) -> Clearance:
     """The least distances of the reference to the floor and between the arm's checked pairs.
 
@@ -377,6 +379,9 @@ def check_clearance(
     surroundings : list of Obstacle, optional
         Boxes and spheres of the arm's cell (:func:`~.surroundings.load_surroundings`), kept
         at the floor's clearance from every moving link.
+    stop : bool
+        Stop at the first sample past a clearance: the result then fails, and its distances
+        are those up to that sample (a search that needs only the verdict).
 
     Returns
     -------
@@ -396,8 +401,43 @@ def check_clearance(
     while t < span:
         q, _, _ = traj.evaluate(np.array([t]))
         d, f = follow.at(t, robot.configuration(q)[0])
+        if stop and (d < clear[1] or f < clear[0]):
+            break
         t += _step(d, f, clear, V)
     return follow.report(clear, started)
+
+
+def configuration_clearance(
+    robot: Robot,
+    Q: np.ndarray,
+    *,
+    floor: float | str | None = "auto",
+    clearance: tuple[float, float] = (FLOOR_CLEARANCE, SELF_CLEARANCE),
+    geometry: CollisionGeometry | None = None,
+    acm: AllowedCollisions | None = None,
+    surroundings: list[Obstacle] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each configuration's least floor (and surroundings) distance and least pair distance.
+
+    Parameters
+    ----------
+    robot : Robot
+    Q : numpy.ndarray, shape (K, nq)
+        Configurations.
+    floor, clearance, geometry, acm, surroundings
+        As :func:`check_clearance` takes them.
+
+    Returns
+    -------
+    floor, self : numpy.ndarray, shape (K,)
+        m; inf where there is no floor (nor surroundings), or no pair.
+    """
+    geometry, pairs, floor_z, _ = _setup(robot, floor, clearance, geometry, acm,
+                                         "configuration_clearance")  # fmt: skip
+    follow = _Follower(robot, geometry, pairs, floor_z, surroundings or ())
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    out = np.array([follow.at(0.0, x) for x in Q]).reshape(len(Q), 2)
+    return out[:, 1], out[:, 0]
 
 
 def path_clearance(

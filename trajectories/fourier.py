@@ -148,7 +148,8 @@ class FourierTrajectory(PeriodicTrajectory):
         acceleration_limit: ArrayLike | None = None,
         decay: float = 1.0,
         effort: bool = True,
-    ) -> FourierTrajectory:
+        accept: Callable[[FourierTrajectory], bool] | None = None,
+    ) -> FourierTrajectory | None:
         """A seeded random series that stays inside the robot's limits with a margin.
 
         Coefficients are drawn as ``N(0, 1) / k^decay`` for harmonic ``k``; each joint's
@@ -181,9 +182,10 @@ class FourierTrajectory(PeriodicTrajectory):
         max_amplitude : float
             Largest excursion from ``center``, rad (or m): the bound on joints without position
             limits (continuous joints) and a cap on the others.
-        center : {"conditioned", "middle", "neutral"} or array_like, shape (nv,)
+        center : {"conditioned", "middle", "neutral"} or array_like, shape (nv,) or (m, nv)
             The offset ``c``. ``"conditioned"`` (default): the 16 best centres of
-            :func:`conditioned_center`'s candidates each get the series scaled around them, and
+            :func:`conditioned_center`'s candidates (of candidates given as an (m, nv) array)
+            each get the series scaled around them, and
             the reference whose whole path keeps the joint-space inertia best conditioned is
             kept (the smallest ``max_t lambda_max(D^1/2 M(q_d(t))^-1 D^1/2)`` with ``D =
             max_t diag M``: the quantity that caps the gains of
@@ -200,10 +202,16 @@ class FourierTrajectory(PeriodicTrajectory):
             Keep the torque the reference needs within the effort limits (joints without a
             limit are free). If the arm cannot even hold the centre of the reference, a
             warning says so and the excursion is left as the other limits set it.
+        accept : callable, optional
+            ``accept(traj) -> bool``, a further test of the finished reference (such as
+            :func:`~rbfnn.trajectories.clearance.check_clearance`). With ``"conditioned"``, the
+            candidates' references are tried from the best conditioned on, and the first it
+            accepts is returned; with another ``center``, the one reference is tried.
 
         Returns
         -------
-        FourierTrajectory
+        FourierTrajectory or None
+            None where ``accept`` takes none of the candidates.
 
         Raises
         ------
@@ -228,13 +236,18 @@ class FourierTrajectory(PeriodicTrajectory):
         around = _scaler(cls(np.zeros(robot.nv), a, b, period), lim, margin, max_amplitude,
                          lo_m, hi_m)  # fmt: skip
         if isinstance(center, str) and center == "conditioned":
-            traj = _best_conditioned(robot, around, lo_m, hi_m)
+            ranked = _conditioned_order(robot, around, lo_m, hi_m, _center_candidates(robot))
+        elif not isinstance(center, str) and np.ndim(center) == 2:
+            ranked = _conditioned_order(robot, around, lo_m, hi_m, _centers(center, robot.nv))
         else:
-            traj = around(_center(robot, center, finite, lo, hi, lo_m, hi_m))
-        if effort:
-            traj = within_effort(robot, traj, 1.0 - margin, 128 * harmonics + 256)
-        check_limits(traj, robot, margin=margin, acceleration_limit=acceleration_limit)
-        return traj
+            ranked = [around(_center(robot, center, finite, lo, hi, lo_m, hi_m))]
+        for traj in ranked if accept is not None else ranked[:1]:
+            if effort:
+                traj = within_effort(robot, traj, 1.0 - margin, 128 * harmonics + 256)
+            check_limits(traj, robot, margin=margin, acceleration_limit=acceleration_limit)
+            if accept is None or accept(traj):
+                return traj
+        return None
 
 
 def _random_harmonics(
@@ -305,21 +318,32 @@ def _coupling_of(Ms: list[np.ndarray], D: np.ndarray | None = None) -> float:
     return worst
 
 
-def _best_conditioned(robot, around, lo_m, hi_m, *, keep: int = 16, samples: int = 64):
-    """The reference, among those around the best ``keep`` conditioned centres, whose whole
-    path keeps the inertia best conditioned for the gains of ``default_gains``."""
-    cands = _center_candidates(robot)
+def _centers(center, nv: int) -> np.ndarray:
+    """Candidate centres given as an (m, nv) array, checked."""
+    c = np.asarray(center, dtype=float)
+    if c.shape[0] < 1 or c.shape[1] != nv or not np.all(np.isfinite(c)):
+        raise ParameterError(
+            f"The 'center' parameter of FourierTrajectory.random, given as candidate centres, "
+            f"must be finite, of shape (m >= 1, {nv}). Got shape {c.shape} instead."
+        )
+    return c
+
+
+def _conditioned_order(robot, around, lo_m, hi_m, cands, *, keep: int = 16, samples: int = 64):
+    """The references around the best ``keep`` conditioned of the centres ``cands`` (m, nv),
+    ordered by how well their whole path keeps the inertia conditioned for the gains of
+    ``default_gains`` (best first)."""
     order = np.argsort([_coupling(robot, q) for q in cands])
-    best, best_rho = None, np.inf
+    scored = []
     for i in order[:keep]:
         traj = around(np.clip(cands[i], lo_m, hi_m))
         q, _, _ = sample_period(traj, samples)
         # D and rho come from the same matrices: build each M(q_k) once.
         Ms = [robot.mass_matrix(c) for c in robot.configuration(q)]
         rho = _coupling_of(Ms, np.max([np.diag(M) for M in Ms], axis=0))
-        if rho < best_rho:
-            best, best_rho = traj, rho
-    return best
+        scored.append((rho, len(scored), traj))
+    scored.sort(key=lambda x: (x[0], x[1]))
+    return [traj for _, _, traj in scored]
 
 
 def _center_candidates(robot, *, draws: int = 256, seed: int = 0, spread: float = 0.5):
