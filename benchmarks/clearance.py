@@ -10,7 +10,9 @@ arm after the other (the default reference's check only):
 
 - ``build``: the check geometry and the allowed-collision matrix (:mod:`rbfnn.robots.collision`,
   :mod:`rbfnn.robots.acm`), built with an empty cache;
-- ``check``: the check of one period, with the cache warm (the median of three).
+- ``check``: the check of one period, with the cache warm (the median of three);
+- the checked default (:func:`rbfnn.trajectories.checked_reference`): its seed, the references
+  it checked and the time of its whole search, with the cache warm.
 
 The folder ``$RBFNN_CACHE_DIR`` is set to a fresh temporary one for the run.
 """
@@ -29,10 +31,14 @@ import time
 import warnings
 from pathlib import Path
 
+import numpy as np
+
 import rbfnn
+from rbfnn.errors import RbfnnError
 from rbfnn.experiment import ExperimentConfig, build
 from rbfnn.io import write_json, write_text
 from rbfnn.robots.collision_cache import clearance_model
+from rbfnn.trajectories import checked_reference
 from rbfnn.trajectories.clearance import check_clearance
 
 
@@ -74,6 +80,7 @@ def measure(arm: str) -> dict:
         times.append(time.perf_counter() - t0)
     stand_ins = [str(w.message) for w in caught if "stand-in" in str(w.message)]
     return {
+        "checked": checked(robot, traj),
         "arm": arm,
         "objects": len(geom),
         "pairs_left_out": {r: acm.count(r) for r in ("adjacent", "default", "always", "never")},
@@ -84,6 +91,33 @@ def measure(arm: str) -> dict:
         "warnings": stand_ins,
         **c.to_dict(),
         "tool_paths": tool_paths(arm),
+    }
+
+
+def checked(robot, traj) -> dict:
+    """The checked default (:func:`rbfnn.trajectories.checked_reference`) of an arm whose
+    default reference is the generator's Fourier series; its seed, tries, distances and
+    time, or the one line where none passes."""
+    from rbfnn.trajectories import FourierTrajectory
+
+    if not isinstance(traj, FourierTrajectory):
+        return {"skipped": "its default reference is not the Fourier generator's"}
+    t0 = time.perf_counter()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ck = checked_reference(robot)
+    except RbfnnError as exc:
+        return {"error": str(exc), "seconds": time.perf_counter() - t0}
+    seconds = time.perf_counter() - t0
+    same = bool(np.array_equal(ck.trajectory.offset, traj.offset)
+                and np.array_equal(ck.trajectory.sin_coeffs, traj.sin_coeffs))  # fmt: skip
+    return {
+        **ck.clearance.to_dict(),
+        "seed": ck.seed,
+        "tried": ck.tried,
+        "seconds": seconds,
+        "same_as_default": same,
     }
 
 
@@ -152,6 +186,34 @@ def render(rows: list[dict], meta: dict) -> str:
             lines += ["", "Where they do not build: " + "; ".join(
                 f"{p['arm']} {p['path']} ({p['error']})" for p in failed) + "."]  # fmt: skip
         lines.append("")
+    done = [r for r in rows if "checked" in r and "skipped" not in r["checked"]]
+    if done:
+        good = [r for r in done if "error" not in r["checked"]]
+        lines += [
+            "### The checked default",
+            "",
+            "`rbfnn.trajectories.checked_reference(robot)`: the generator's candidate centres",
+            "that keep both clearances standing still, tried from the best conditioned on, and",
+            "seeds from 0 until a reference keeps them over its whole period (at most 32 seeds).",
+            "`rbfnn run` does not use it yet. tries: references checked; time: the whole search",
+            f"with the cache warm. It passes on {len(good)} of the {len(done)} arms whose default",
+            "is the Fourier generator's.",
+            "",
+            "| arm | seed | tries | least height (m) | least pair distance (m) | the default's own "
+            "| time (s) |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for r in done:
+            c = r["checked"]
+            if "error" in c:
+                lines.append(f"| {r['arm']} | - | - | {c['error']} | | | {c['seconds']:.1f} |")
+                continue
+            fl = "none" if c["floor_height"] is None else f"{c['floor']:.3f}"
+            sd = "-" if c["self_distance"] is None else f"{c['self_distance']:.4f}"
+            own = "yes" if c["same_as_default"] else "no"
+            lines.append(f"| {r['arm']} | {c['seed']} | {c['tried']} | {fl} | {sd} | {own} | "
+                         f"{c['seconds']:.1f} |")  # fmt: skip
+        lines.append("")
     lines += [
         "## How the check works",
         "",
@@ -164,8 +226,9 @@ def render(rows: list[dict], meta: dict) -> str:
         "  inertia, with a warning naming it; an inertia lighter than 100 kg/m^3 is a",
         "  placeholder and gets none.",
         "- **Pairs** (`rbfnn.robots.acm`): left out are links a joint connects, pairs in contact",
-        "  at the neutral configuration, in contact in 95 % of 10,000 random configurations, or",
-        "  never within the self-clearance in any of them. `--srdf FILE` replaces the matrix.",
+        "  at the neutral configuration, within the self-clearance in 95 % of 10,000 random",
+        "  configurations (MoveIt's rule, in contact, at a clearance of zero), or never within it",
+        "  in any of them. `--srdf FILE` replaces the matrix.",
         "  Bodies that do not move with the joints (a base, a torso, a locked arm) are obstacles",
         "  like any other link.",
         "- **Floor**: the plane the base's own geometry stands on; the base and the first moving",
@@ -182,9 +245,10 @@ def render(rows: list[dict], meta: dict) -> str:
         "",
         "## What it does not do yet",
         "",
-        "The check reports; it refuses nothing. The default references are not yet chosen to",
-        "pass (the rows above that fail are today's defaults), and `--allow-collision` does not",
-        "exist. The viewer draws the floor, and a shape closer than its clearance in red.",
+        "The check reports; it refuses nothing. `rbfnn run`'s default references are not yet",
+        "the checked ones (the rows above that fail are today's defaults), and",
+        "`--allow-collision` does not exist. The viewer draws the floor, and a shape closer than",
+        "its clearance in red.",
         "",
     ]
     stand = [r for r in rows if r["stand_ins"]]
