@@ -39,6 +39,8 @@ from .clearance import (
     FLOOR_CLEARANCE,
     SELF_CLEARANCE,
     Clearance,
+    _clearances,
+    _model,
     check_clearance,
     configuration_clearance,
 )
@@ -119,16 +121,13 @@ def checked_reference(
             f"The 'seeds' parameter of checked_reference must be an integer >= 1. Got "
             f"{seeds!r} instead."
         )
-    if geometry is None:
-        from rbfnn.robots.collision_cache import clearance_model
-
-        geometry, cached = clearance_model(robot, clearance=float(clearance[1]))
-        acm = cached if acm is None else acm
+    c_floor, c_self = _clearances(clearance, "checked_reference")
+    # The geometry and the matrix are read once for every check of the search.
+    geometry, acm = _model(robot, geometry, acm, c_self)
     kw = {"floor": floor, "clearance": clearance, "geometry": geometry, "acm": acm,
           "surroundings": surroundings}  # fmt: skip
     cands = _center_candidates(robot)
     f, d = configuration_clearance(robot, robot.configuration(cands), **kw)
-    c_floor, c_self = (float(c) for c in clearance)
     clear = (f >= c_floor + DELTA) & (d >= c_self + DELTA)
     if not clear.any():
         k = int(np.argmax(np.minimum(f - c_floor, d - c_self)))
@@ -139,27 +138,19 @@ def checked_reference(
             "--floor or --clearance, --no-floor, or a reference of your own."
         )
     centers = cands[clear]
-    found: dict[str, Clearance] = {}
-    first: list[Clearance] = []
-    tried = 0
+    checks: list[Clearance] = []  # every reference checked, in order
 
     def passes(traj: FourierTrajectory) -> bool:
-        nonlocal tried
-        tried += 1
-        c = check_clearance(robot, traj, stop=True, **kw)
-        if not first:
-            first.append(c)
-        if c.ok:
-            found["c"] = c
-        return c.ok
+        checks.append(check_clearance(robot, traj, stop=True, **kw))
+        return checks[-1].ok
 
     for seed in range(seeds):
         traj = FourierTrajectory.random(robot, period=period, harmonics=harmonics, seed=seed,
                                         margin=margin, max_amplitude=max_amplitude,
                                         center=centers, accept=passes)  # fmt: skip
         if traj is not None:
-            return CheckedReference(traj, seed, found["c"], tried)
-    worst = first[0].failure() if first else None
+            return CheckedReference(traj, seed, checks[-1], len(checks))
+    worst = checks[0].failure() if checks else None
     raise ParameterError(
         f"{robot.name}: no reference of seeds 0 to {seeds - 1} keeps the clearances "
         f"{clearance[0]:g} m to the floor and {clearance[1]:g} m between links (seed 0's best "

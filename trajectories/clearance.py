@@ -227,11 +227,8 @@ def _reach(robot: Robot, geometry: CollisionGeometry) -> np.ndarray:
     return out
 
 
-def _setup(robot, floor, clearance, geometry, acm, owner):
-    """The checked geometry, its pairs, the floor's height and the clearances, checked."""
-    from rbfnn.robots.acm import candidate_pairs, generate_acm
-    from rbfnn.robots.collision_cache import clearance_model
-
+def _clearances(clearance, owner: str) -> tuple[float, float]:
+    """``(floor, self)`` clearances, m, checked."""
     try:
         c_floor, c_self = (float(c) for c in clearance)
     except (TypeError, ValueError):
@@ -241,10 +238,29 @@ def _setup(robot, floor, clearance, geometry, acm, owner):
             f"The 'clearance' of {owner} must be two distances >= 0, m (floor, self). Got "
             f"{clearance!r} instead."
         )
+    return c_floor, c_self
+
+
+def _model(robot, geometry, acm, c_self: float):
+    """The check's geometry and allowed-collision matrix: those given, else the cached ones
+    (:func:`~rbfnn.robots.collision_cache.clearance_model`), or a matrix generated for a
+    geometry given without one."""
+    from rbfnn.robots.acm import generate_acm
+    from rbfnn.robots.collision_cache import clearance_model
+
     if geometry is None:
         geometry, cached = clearance_model(robot, clearance=c_self)
         acm = cached if acm is None else acm
     acm = generate_acm(robot, geometry, clearance=c_self) if acm is None else acm
+    return geometry, acm
+
+
+def _setup(robot, floor, clearance, geometry, acm, owner):
+    """The checked geometry, its pairs, the floor's height and the clearances, checked."""
+    from rbfnn.robots.acm import candidate_pairs
+
+    c_floor, c_self = _clearances(clearance, owner)
+    geometry, acm = _model(robot, geometry, acm, c_self)
     links = geometry.links
     pairs = [(i, j) for i, j in candidate_pairs(geometry) if not acm.allows(links[i], links[j])]
     if isinstance(floor, str):

@@ -35,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..parallel import one_blas_thread
-from .fit import _bartlett, _by_sample, _kept_rows, _lag
+from .fit import _bartlett, _by_sample, _kept_rows, _lag, _rms
 from .regressor import joint_columns, link_torque
 
 if TYPE_CHECKING:
@@ -176,8 +176,7 @@ def fit_payload(
     delta_std = np.sqrt(np.clip(np.diag(cov)[nf:], 0.0, None))
     # Each joint's residual on its kept rows, N m (N), as the links-held fit reports its own.
     ru = r / w[js]
-    residual = np.array([math.sqrt(np.mean(ru[js == i] ** 2)) if np.any(js == i) else np.nan
-                         for i in range(nv)])  # fmt: skip
+    residual = np.array([_rms(ru[js == i]) for i in range(nv)])
     joint, joint_std = _joint_inertia(robot, data.q, theta[:, 0], x[nf:], cov, free, nf, cols_b)
     return PayloadFit(theta[:, 0], std, theta[:, 1], theta[:, 2], body, x[nf:], delta_std,
                       joint, joint_std, residual)  # fmt: skip

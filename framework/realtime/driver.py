@@ -233,9 +233,7 @@ class Driver:
         e = self.robot.difference(q, qd)
         feat = None if ch.feat is None else ch.feat[j]
         if not learn:
-            state = self.ctrl.state()
-            fb, ff = self.ctrl.step(e, vd - v, q, v, feat)
-            self.ctrl.set_state(state)
+            fb, ff = self._frozen_step(e, vd - v, q, v, feat)
         elif self.watch.guard is None:
             fb, ff = self.ctrl.step(e, vd - v, q, v, feat)
         else:
@@ -258,11 +256,16 @@ class Driver:
         qd, vd = ri.q[k], ri.v[k]
         e = self.robot.difference(q, qd)
         feat = None if self._run_in_feat is None else self._run_in_feat[k]
-        state = self.ctrl.state()
-        fb, _ = self.ctrl.step(e, vd - v, q, v, feat)
-        self.ctrl.set_state(state)
+        fb, _ = self._frozen_step(e, vd - v, q, v, feat)
         self.last_ = (qd, vd)
         return fb, ri.ff[k].copy()
+
+    def _frozen_step(self, e, de, q, v, feat):
+        """The controller's step with its learned state left as it was."""
+        state = self.ctrl.state()
+        out = self.ctrl.step(e, de, q, v, feat)
+        self.ctrl.set_state(state)
+        return out
 
     def close(self) -> None:
         """Stop the worker thread, the guard's and the checkpoint writer's after what they have
