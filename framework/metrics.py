@@ -29,11 +29,11 @@ DRIFT_FACTOR, DRIFT_SHARE = 1.2, 0.1
 #: A run is still learning while its worst joint fell by more than this share over its last
 #: ``LEARNING_SPAN`` of the periods.
 LEARNING_DROP, LEARNING_SPAN = 0.1, 0.2
-#: A rise counts as a drift only where it exceeds this many times the periods' own spread over
-#: ``sqrt w``: the robust standard deviation of a period's MATE about the trend, from the
-#: period-to-period changes before the last periods (a run at its noise floor has a best
-#: window that is its luckiest draw, not a level it left). Over 47 to 320 periods of white
-#: scatter the rise so measured has its 99.9th percentile at 7.8 to 11 of them.
+#: A rise counts as a drift only where it exceeds this many times the spread of a window's
+#: median about the trend (:func:`_spread`), from the periods before the last (a run at its
+#: noise floor has a best window that is its luckiest draw, not a level it left). Over 47 to
+#: 320 periods of white scatter the rise so measured has its 99.9th percentile at 7.2 to 9.2 of
+#: them; of scatter with a lag-one correlation of 0.8, at 13 to 23.
 TREND_NOISE = 10.0
 #: A fall counts as learning where it exceeds this many times the same spread: a verdict of
 #: "still learning" asks for more time, not for a change, so it is less guarded.
@@ -154,15 +154,30 @@ def settled_period(
     return next((j + 1 for j, m in enumerate(by_period) if max(m) <= factor * final), None)
 
 
-def _spread(M: np.ndarray) -> np.ndarray:
-    """The robust standard deviation of one period's MATE about its trend, per joint (nv,):
-    ``1.4826 MAD / sqrt 2`` of the period-to-period changes of ``M`` (n, nv); 0 with fewer than
-    two changes."""
+def _spread(M: np.ndarray, w: int = 1) -> np.ndarray:
+    """The robust standard deviation of the median of ``w`` periods' MATE about its trend, per
+    joint (nv,): the larger of two estimates from ``M`` (n, nv), over ``sqrt w``; 0 with fewer
+    than two changes.
+
+    - ``1.4826 MAD / sqrt 2`` of the period-to-period changes: a steady drift does not enter
+      it, but scatter that wanders over several periods enters only in part;
+    - ``1.4826 MAD`` of the periods about their line, through the medians of the first and the
+      second half of ``M`` at the halves' middle periods: wandering scatter enters in full, and
+      a steady drift, being the line, does not.
+    """
     changes = np.diff(M, axis=0)
     if len(changes) < 2:
         return np.zeros(M.shape[1])
     mad = np.median(np.abs(changes - np.median(changes, axis=0)), axis=0)
-    return 1.4826 * mad / np.sqrt(2.0)
+    steps = 1.4826 * mad / np.sqrt(2.0)
+    n = len(M)
+    h = n // 2
+    k = np.arange(n, dtype=float)
+    k1, k2 = np.median(k[:h]), np.median(k[n - h :])
+    m1, m2 = np.median(M[:h], axis=0), np.median(M[n - h :], axis=0)
+    about = M - (m1 + (m2 - m1) * ((k - k1) / (k2 - k1))[:, None])
+    level = 1.4826 * np.median(np.abs(about), axis=0)
+    return np.maximum(steps, level) / np.sqrt(w)
 
 
 @dataclass(frozen=True)
@@ -191,13 +206,12 @@ def trend(by_period: list[list[float]]) -> Trend:
       and above its best by more than :data:`TREND_NOISE` times the periods' spread. With
       ``w = min(TREND_WINDOW, max(1, n // 4))`` of ``n`` periods, "last" is the median of the
       last ``w`` periods and "best" the lowest median of ``w`` consecutive ones; the spread
-      is ``1.4826 MAD / sqrt 2`` of the period-to-period changes of the second half of the run
-      before its last ``w`` periods, over ``sqrt w`` (a drift changes by about as much every
-      period, so its changes have a small MAD; noise does not);
+      (:func:`_spread`) is that of a median of ``w`` periods about the trend, from the second
+      half of the run before its last ``w`` periods;
     - ``"learning"``: otherwise, if the worst joint (the median of its last ``w`` periods) fell
       by more than :data:`LEARNING_DROP` of its value ``LEARNING_SPAN`` of the periods before
-      (at least two), and by more than :data:`LEARNING_NOISE` times the spread above over
-      ``sqrt w``: more time would still help;
+      (at least two), and by more than :data:`LEARNING_NOISE` times the spread above: more
+      time would still help;
     - ``"converged"``: neither; ``"short"``: fewer than three periods to judge.
     """
     M = np.asarray(by_period, dtype=float)
@@ -209,18 +223,18 @@ def trend(by_period: list[list[float]]) -> Trend:
     tail = np.median(M[-w:], axis=0)
     windows = np.lib.stride_tricks.sliding_window_view(M, w, axis=0)  # (n - w + 1, nv, w)
     best = np.median(windows, axis=2).min(axis=0)
-    spread = _spread(M[n // 2 : n - w])
+    spread = _spread(M[n // 2 : n - w], w)
     rising = (
         (tail > DRIFT_FACTOR * best)
         & (tail >= DRIFT_SHARE * np.median(worst[-w:]))
-        & (tail - best > TREND_NOISE * spread / np.sqrt(w))
+        & (tail - best > TREND_NOISE * spread)
     )
     drifting = np.flatnonzero(rising).tolist()
     back = max(2, int(np.ceil(LEARNING_SPAN * n)))
     end = max(1, n - back)  # the window of w periods that ends ``back`` periods before the last
     before = float(np.median(worst[max(0, end - w) : end]))
     now = float(np.median(worst[-w:]))
-    noise = LEARNING_NOISE * float(_spread(worst[n // 2 : n - w, None])[0]) / np.sqrt(w)
+    noise = LEARNING_NOISE * float(_spread(worst[n // 2 : n - w, None], w)[0])
     if drifting:
         state = "drifting"
     elif now < (1.0 - LEARNING_DROP) * before and before - now > noise:

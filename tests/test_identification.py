@@ -359,3 +359,11 @@ def test_cli_holds_out_the_end_of_a_log(paper, tmp_path, capsys):
     assert ratio > 10
     assert main(["identify", "--robot", "paper_2dof", "--holdout", "0.3"]) == 2
     assert "'--holdout' option holds out the end of a log" in capsys.readouterr().err
+
+
+def test_a_joint_whose_command_saturated_tells_the_guard_nothing():
+    from rbfnn.engine.response import saturated
+
+    tau = np.array([[0.2, -3.0, 1.0, 5.0], [0.4, 1.0, -2.0, 0.0]])
+    lim = np.array([0.5, 3.0, np.inf, 0.0])  # an infinite or zero limit bounds nothing
+    np.testing.assert_array_equal(saturated(lim, tau), [False, True, False, False])

@@ -55,3 +55,24 @@ def test_a_run_at_its_noise_floor_is_not_drifting():
     rise = 1e-4 * (1 + 2 * np.arange(n) / n)[:, None]
     scatter = 1 + 0.05 * np.random.default_rng(0).standard_normal((n, 1))
     assert trend((rise * scatter).tolist()).state == "drifting"
+
+
+def test_scatter_that_wanders_over_periods_is_rarely_a_drift():
+    # The floor of a hobby servo arm: periods scatter by 10 % with a lag-one correlation of
+    # 0.8, so the period-to-period changes see under half the scatter (a rule on them alone
+    # calls 47 % of such runs drifting). Against the periods' spread about their line, at most
+    # a tenth do; a rise to 1.5 times over the last fifth of the run still drifts.
+    n, rho = 160, 0.8
+    drifts = 0
+    for seed in range(100):
+        rng = np.random.default_rng(seed)
+        x = np.empty(n)
+        x[0] = rng.standard_normal()
+        for i in range(1, n):
+            x[i] = rho * x[i - 1] + np.sqrt(1 - rho**2) * rng.standard_normal()
+        drifts += trend((1e-4 * (1 + 0.1 * x))[:, None].tolist()).state == "drifting"
+    assert drifts <= 10
+    u = np.arange(n) / n
+    late = 1 + 0.5 * np.clip((u - 0.8) / 0.2, 0, 1)
+    scatter = 1 + 0.05 * np.random.default_rng(0).standard_normal(n)
+    assert trend((1e-4 * late * scatter)[:, None].tolist()).state == "drifting"

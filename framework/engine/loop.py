@@ -259,7 +259,21 @@ def _estimator(run: RunSetup, rec: Recorder, b: int, measured: bool):
         0 if actuation is None else actuation.delay,
         0 if sensing is None else sensing.delay,
         measured,
+        _saturation(run, b),
     )
+
+
+def _saturation(run: RunSetup, b: int) -> np.ndarray | None:
+    """Run ``b``'s torque saturation, (nv,) N m or N: ``torque_limit``, or else the peak of its
+    motor's torque-speed envelope (the effort limit); None where nothing clips the command."""
+    robot = run.plants[b].robot
+    lim = torque_limits(robot, run.torque_limit, run.owner)
+    if lim is not None:
+        return lim
+    actuation = None if run.actuation is None else run.actuation[b]
+    if actuation is not None and actuation.no_load_speed is not None:
+        return np.asarray(robot.effort_limit, dtype=float)
+    return None
 
 
 def _next_due(guards: list[LearningGuard | None]) -> int:

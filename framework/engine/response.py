@@ -20,7 +20,10 @@ as on a real arm. Two fits explain the same data:
 The links-held estimate, the more precise, stands unless the data show a payload: the tool fit's
 residual over the excited joints (:func:`payload_shown`) is a small share of the links-held
 fit's. A rotor explains the torques equally well under both fits, a payload only under the tool
-fit. Then each joint's rotor is the tool fit's, with its standard deviation. The guard's retune
+fit. Then each joint's rotor is the tool fit's, with its standard deviation. A joint whose
+command reached its effort limit within the window (:func:`saturated`) counts as not excited:
+the actuator applied less than the recorded command, and the fit reads the difference as inertia
+(0.41 kg m^2 on a hobby servo's wrist, 25 times its rotor). The guard's retune
 makes the gains stiffer with the rotor, and too stiff gains on the true arm put the sampled loop
 past its limit; a rotor taken too small leaves the learning to the guard's checks of each
 period's error.
@@ -43,7 +46,7 @@ if TYPE_CHECKING:
 
     from .recording import Recorder
 
-__all__ = ["payload_shown", "response_estimator"]
+__all__ = ["payload_shown", "response_estimator", "saturated"]
 
 
 def response_estimator(
@@ -54,6 +57,7 @@ def response_estimator(
     command_delay: int,
     sensor_delay: int,
     measured: bool,
+    limit: np.ndarray | None = None,
 ) -> Callable[[int, int], tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
     """``estimator(k0, k1) -> (armature, std, excited)`` of run ``b`` (None: one run).
 
@@ -72,6 +76,8 @@ def response_estimator(
         Ticks of the loop's command and measurement delay.
     measured : bool
         Whether the records hold measured positions (a sensing chain).
+    limit : numpy.ndarray, shape (nv,), optional
+        The loop's torque saturation, N m or N (None: the loop applies every command).
 
     Returns
     -------
@@ -99,11 +105,33 @@ def response_estimator(
         except (RbfnnError, ValueError, np.linalg.LinAlgError):
             return None
         excited = held.excited["armature"]
+        if limit is not None:
+            excited = excited & ~saturated(limit, tau)
         if payload_shown(held.residual, tool.residual, excited):
             return np.maximum(tool.joint, 0.0), tool.joint_std, excited
         return held.armature, held.armature_std, excited
 
     return estimate
+
+
+def saturated(limit: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """The joints whose commanded torque reached the loop's saturation.
+
+    Parameters
+    ----------
+    limit : numpy.ndarray, shape (nv,)
+        Torque saturation, N m or N (a limit that is not finite and positive bounds nothing).
+    tau : numpy.ndarray, shape (N, nv)
+        Commanded torques over the window, N m or N.
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (nv,)
+    """
+    lim = np.asarray(limit, dtype=float)
+    bounded = np.isfinite(lim) & (lim > 0)
+    peak = np.abs(np.asarray(tau, dtype=float)).max(axis=0)
+    return bounded & (peak >= np.where(bounded, lim, np.inf))
 
 
 def payload_shown(held: np.ndarray, tool: np.ndarray, excited: np.ndarray) -> bool:
