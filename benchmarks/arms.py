@@ -48,7 +48,7 @@ MATE_TARGET = 1e-3
 RATIO_TARGET = 50.0
 
 
-def run_case(arm: str, case: str, controller: str, extra: dict, duration: float, seed: int,
+def run_case(arm: str, case: str, controller: str, extra: dict, duration: float, seed: int | None,
              out: Path, progress) -> dict:  # fmt: skip
     """One run (in a worker process); saves its result and returns its figures."""
     import warnings
@@ -83,7 +83,12 @@ def run_case(arm: str, case: str, controller: str, extra: dict, duration: float,
     }
 
 
-def pe_tables(ms: list[int], seed: int) -> dict:
+def seed_words(seed: int | None) -> str:
+    """The reference of a table's runs, for its caption."""
+    return "the checked default reference" if seed is None else f"reference seed {seed}"
+
+
+def pe_tables(ms: list[int], seed: int | None) -> dict:
     """``rbfnn nodes`` on the paper arm and UR5: each node set with its own default width, and
     on the paper arm also with the paper's width 1.1 for every set (how the comparison depends
     on the width)."""
@@ -106,8 +111,8 @@ def fmt(x: float) -> str:
 def markdown(runs: list[dict], pe: dict, settings: dict) -> str:
     by = {(r["arm"], r["case"]): r for r in runs}
     lines = [
-        f"Default settings, {settings['rate']:g} Hz, {settings['duration']:g} s, reference seed "
-        f"{settings['seed']}; MATE over the last period (rad).",
+        f"Default settings, {settings['rate']:g} Hz, {settings['duration']:g} s, "
+        f"{seed_words(settings['seed'])}; MATE over the last period (rad).",
         "",
         "### Learning on every arm",
         "",
@@ -175,7 +180,12 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--out", default="rbfnn-arms", help="output folder")
     p.add_argument("--duration", type=float, default=300.0, help="simulated s per run")
-    p.add_argument("--seed", type=int, default=0, help="seed of the Fourier references")
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of the Fourier references (default: each arm's checked default)",
+    )
     p.add_argument("--arms", type=name_list, default=",".join(ARMS), help="comma-separated arms")
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument("--no-pe", action="store_true", help="skip the PE-level tables")

@@ -81,6 +81,8 @@ def measure(arm: str) -> dict:
     stand_ins = [str(w.message) for w in caught if "stand-in" in str(w.message)]
     return {
         "checked": checked(robot, traj),
+        "seed": exp.seed,
+        "raw_ok": raw_passes(robot, traj),
         "arm": arm,
         "objects": len(geom),
         "pairs_left_out": {r: acm.count(r) for r in ("adjacent", "default", "always", "never")},
@@ -92,6 +94,16 @@ def measure(arm: str) -> dict:
         **c.to_dict(),
         "tool_paths": tool_paths(arm),
     }
+
+
+def raw_passes(robot, traj) -> bool | None:
+    """Whether the generator's own reference of seed 0 keeps the clearances (None: the arm's
+    default is not the Fourier generator's)."""
+    from rbfnn.trajectories import FourierTrajectory
+
+    if not isinstance(traj, FourierTrajectory):
+        return None
+    return check_clearance(robot, FourierTrajectory.random(robot), stop=True).ok
 
 
 def checked(robot, traj) -> dict:
@@ -110,8 +122,9 @@ def checked(robot, traj) -> dict:
     except RbfnnError as exc:
         return {"error": str(exc), "seconds": time.perf_counter() - t0}
     seconds = time.perf_counter() - t0
-    same = bool(np.array_equal(ck.trajectory.offset, traj.offset)
-                and np.array_equal(ck.trajectory.sin_coeffs, traj.sin_coeffs))  # fmt: skip
+    raw = FourierTrajectory.random(robot)
+    same = bool(np.array_equal(ck.trajectory.offset, raw.offset)
+                and np.array_equal(ck.trajectory.sin_coeffs, raw.sin_coeffs))  # fmt: skip
     return {
         **ck.clearance.to_dict(),
         "seed": ck.seed,
@@ -125,8 +138,9 @@ def render(rows: list[dict], meta: dict) -> str:
     lines = [
         "# Clearance of the default references",
         "",
-        "How close the default reference of `rbfnn run` (seed 0) brings each registered arm",
-        "to its floor and to itself, by the check of `rbfnn.trajectories.clearance` (outer",
+        "How close the default reference of `rbfnn run` (with no `--seed`: the checked default",
+        "below) brings each registered arm to its floor and to itself, by the check of",
+        "`rbfnn.trajectories.clearance` (outer",
         "polytopes of the URDF's collision meshes, the generated allowed-collision matrix,",
         "sampling by conservative advancement: a reference whose sampled distances clear the",
         "clearance plus 1 mm clears it at every instant). Written by `benchmarks/clearance.py`;",
@@ -140,9 +154,9 @@ def render(rows: list[dict], meta: dict) -> str:
         "pairs. build: the geometry and the matrix with an empty cache; check: one period with the",
         "cache warm (median of 3).",
         "",
-        "| arm | floor z (m) | least height (m) | link, t (s) | least pair distance (m) "
+        "| arm | seed | floor z (m) | least height (m) | link, t (s) | least pair distance (m) "
         "| pair, t (s) | passes | build (s) | check (s) | samples |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         if r["floor_height"] is None:
@@ -157,11 +171,15 @@ def render(rows: list[dict], meta: dict) -> str:
             sd = f"{r['self_distance']:.4f}"
             sp = f"{r['self_pair'][0]} / {r['self_pair'][1]}, {r['self_time']:.2f}"
         lines.append(
-            f"| {r['arm']} | {fz} | {fl} | {fw} | {sd} | {sp} | {'yes' if r['ok'] else 'no'} "
+            f"| {r['arm']} | {'-' if r.get('seed') is None else r['seed']} | {fz} | {fl} | {fw} "
+            f"| {sd} | {sp} | {'yes' if r['ok'] else 'no'} "
             f"| {r['build_s']:.2f} | {r['check_s']:.3f} | {r['samples']} |"
         )
     passed = sum(r["ok"] for r in rows)
-    lines += ["", f"{passed} of {len(rows)} default references pass.", ""]
+    raw = [r["raw_ok"] for r in rows if r.get("raw_ok") is not None]
+    lines += ["", f"{passed} of {len(rows)} default references pass; the generator's own "
+              f"seed 0, the default before the check, passes on {sum(raw)} of the {len(raw)} "
+              "arms whose default is the Fourier generator's.", ""]  # fmt: skip
     paths = [p for r in rows for p in r.get("tool_paths", [])]
     if paths:
         built = [p for p in paths if "error" not in p]
@@ -169,8 +187,9 @@ def render(rows: list[dict], meta: dict) -> str:
         lines += [
             "### Tool paths",
             "",
-            "`--trajectory circle` and `eight` with their defaults, on every arm where they build:",
-            f"{ok} of the {len(built)} that build pass.",
+            "`--trajectory circle` and `eight` with their defaults, on every arm where they build",
+            "(from the most manipulable of the start configurations that stand clear whose path",
+            f"keeps the clearances): {ok} of the {len(built)} that build pass.",
             "",
             "| arm | path | least height (m) | least pair distance (m) | passes |",
             "|---|---|---|---|---|",
@@ -195,11 +214,14 @@ def render(rows: list[dict], meta: dict) -> str:
             "`rbfnn.trajectories.checked_reference(robot)`: the generator's candidate centres",
             "that keep both clearances standing still, tried from the best conditioned on, and",
             "seeds from 0 until a reference keeps them over its whole period (at most 32 seeds).",
-            "`rbfnn run` does not use it yet. tries: references checked; time: the whole search",
-            f"with the cache warm. It passes on {len(good)} of the {len(done)} arms whose default",
-            "is the Fourier generator's.",
+            "It is the default of `rbfnn run` and `ExperimentConfig` with no seed; `run.json`",
+            "records its seed. Where no seed passes, the default is seed 0's reference, with a",
+            "warning. tries: references checked; seed 0's own: the generator's seed 0 reference",
+            "itself; time: the whole search with the cache warm. It passes on "
+            f"{len(good)} of the {len(done)}",
+            "arms whose default is the Fourier generator's.",
             "",
-            "| arm | seed | tries | least height (m) | least pair distance (m) | the default's own "
+            "| arm | seed | tries | least height (m) | least pair distance (m) | seed 0's own "
             "| time (s) |",
             "|---|---|---|---|---|---|---|",
         ]
@@ -243,12 +265,21 @@ def render(rows: list[dict], meta: dict) -> str:
         "  `~/.cache/rbfnn`); exact distances are computed only where the bounding spheres'",
         "  gap can be the least.",
         "",
-        "## What it does not do yet",
+        "## What a run refuses",
         "",
-        "The check reports; it refuses nothing. `rbfnn run`'s default references are not yet",
-        "the checked ones (the rows above that fail are today's defaults), and",
-        "`--allow-collision` does not exist. The viewer draws the floor, and a shape closer than",
-        "its clearance in red.",
+        "A reference that breaks a clearance is refused before the run, in one line naming the",
+        "time, the link or pair and the distance: an explicit `--seed`, a tool path, a waypoint",
+        "cycle, a recorded file, or a trajectory given to `rbfnn.experiment.build(config,",
+        "trajectory=)` by its coefficients (`rbfnn.experiment.check_reference`). UR5's old",
+        "default, the generator's seed 0, as a CSV:",
+        "",
+        "    rbfnn: error: ur5: the recorded reference old.csv breaks its clearance: at",
+        "    t = 0.000 s the link 'wrist_1_link' is 0.5895 m below the floor (z = -0.0030 m in",
+        "    the base frame); its clearance is 0.02 m. Give --allow-collision",
+        "    (allow_collision=True) to run it anyway.",
+        "",
+        "`--allow-collision` runs it, with the same line as a warning; the joint limits still",
+        "hold. The viewer draws the floor, and a shape closer than its clearance in red.",
         "",
     ]
     stand = [r for r in rows if r["stand_ins"]]

@@ -1,7 +1,7 @@
 """Learning with a rotor inertia the model lacks: the tables of docs/unknown_inertia.md.
 
     python benchmarks/unknown_inertia.py [--arms ur5,panda] [--loops armature-0.1,industrial]
-                                         [--controllers pd,rbfnn-o] [--duration 300] [--seed 0]
+                                         [--controllers pd,rbfnn-o] [--duration 300] [--seed S]
                                          [--json docs/unknown_inertia.json]
                                          [--doc docs/unknown_inertia.md] [--budget MIN]
 
@@ -106,7 +106,7 @@ def default_arms() -> list[str]:
     return [name for name in available() if "<" not in name]
 
 
-def key_of(arm: str, loop: str, controller: str, duration: float, seed: int) -> str:
+def key_of(arm: str, loop: str, controller: str, duration: float, seed: int | None) -> str:
     return f"{arm}|{loop}|{controller}|{duration:g}|{seed}"
 
 
@@ -114,13 +114,15 @@ def run_key(r: dict) -> str:
     return key_of(r["arm"], r["loop"], r["controller"], r["duration"], r["seed"])
 
 
-def config(arm: str, loop: str, controller: str, duration: float, seed: int) -> ExperimentConfig:
+def config(
+    arm: str, loop: str, controller: str, duration: float, seed: int | None
+) -> ExperimentConfig:
     settings = next(s for k, _, s in LOOPS if k == loop)
     return ExperimentConfig(robot=arm, controller=controller, duration=duration, seed=seed,
                             **settings)  # fmt: skip
 
 
-def run_one(arm: str, loop: str, controller: str, duration: float, seed: int) -> dict:
+def run_one(arm: str, loop: str, controller: str, duration: float, seed: int | None) -> dict:
     """One run and its figures. A diverged run is a result; an error is recorded with its
     message (RBFNN-L's lattice too large as :data:`NA_LATTICE`)."""
     base = {"arm": arm, "loop": loop, "controller": controller, "duration": duration,
@@ -257,7 +259,7 @@ def short_cell(r: dict | None, pd: dict | None) -> str:
     return out + (f" ({g} g)" if g else "")
 
 
-def index(runs: list[dict], duration: float, seed: int) -> dict[tuple, dict]:
+def index(runs: list[dict], duration: float, seed: int | None) -> dict[tuple, dict]:
     return {(r["arm"], r["loop"], r["controller"]): r for r in runs
             if r["duration"] == duration and r["seed"] == seed}  # fmt: skip
 
@@ -292,9 +294,10 @@ def tables(runs: list[dict], settings: dict) -> str:
     arms = [a for a in default_arms() if a in seen] + sorted(seen - set(default_arms()))
     n = sum(1 for r in by.values() if r["status"] != "n/a")
     wall = sum(r["wall_s"] for r in by.values())
+    reference = "the checked default reference" if seed is None else f"reference seed {seed}"
     lines = [
         f"Defaults of `rbfnn run` (1 kHz, the arm's default reference, gains and rules, the "
-        f"learning guard on), {d:g} s per run, reference seed {seed}; MATE over the last period "
+        f"learning guard on), {d:g} s per run, {reference}; MATE over the last period "
         f"of the true state, rad. {n} runs on {len(arms)} arms, {wall / 60:.0f} min of wall time "
         "in all, one run at a time.",
         "",
@@ -475,7 +478,7 @@ def describe_code(code: dict | None) -> str:
     return f"at commit {code['commit']} with uncommitted changes to {', '.join(code['dirty'])}"
 
 
-def report(data: dict, duration: float, seed: int, doc: str | None) -> str:
+def report(data: dict, duration: float, seed: int | None, doc: str | None) -> str:
     settings = {**data["settings"], "duration": duration, "seed": seed}
     text = tables(data["runs"], settings)
     if doc:
@@ -496,7 +499,12 @@ def main(argv: list[str] | None = None) -> int:
                    help="comma-separated controllers, of "
                    f"{', '.join(c for c, _ in CONTROLLERS)} (default: all)")  # fmt: skip
     p.add_argument("--duration", type=float, default=300.0, help="simulated s per run")
-    p.add_argument("--seed", type=int, default=0, help="the reference's seed")
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="the reference's seed (default: each arm's checked default)",
+    )
     p.add_argument("--json", default=str(DEFAULT_JSON), metavar="FILE",
                    help="the results, read to resume and written after every run "
                    "(default: docs/unknown_inertia.json)")  # fmt: skip

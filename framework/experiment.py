@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -52,6 +53,10 @@ __all__ = [
     "build",
     "build_robot",
     "build_trajectory",
+    "build_reference",
+    "clearance_setup",
+    "check_reference",
+    "Reference",
     "build_plant",
     "build_nominal",
     "build_controller",
@@ -151,8 +156,10 @@ class ExperimentConfig:
         Period of the Fourier reference or the tool path, s.
     harmonics : int
         Harmonics of the Fourier reference.
-    seed : int
-        Seed of the Fourier reference.
+    seed : int, optional
+        Seed of the Fourier reference. None (default): the checked default
+        (:func:`rbfnn.trajectories.checked_reference`), the first seed from 0 whose reference
+        keeps the clearances; :attr:`Experiment.seed` is the one it took.
     margin : float
         Fraction of each joint limit the Fourier reference keeps free.
     amplitude : float
@@ -210,6 +217,15 @@ class ExperimentConfig:
     supervise : bool
         Run the controller under a :class:`~rbfnn.controllers.Supervisor`: position,
         velocity and tracking-error bounds on what it measures, and a safe law on a breach.
+    floor, clearance, srdf, surroundings
+        The reference's clearance check (:func:`rbfnn.trajectories.clearance.check_clearance`):
+        the floor's height in the base frame, m, ``"auto"`` (the registry's rule) or None;
+        the clearances to the floor and the surroundings and between checked pairs, m; an
+        SRDF whose disabled pairs replace the generated matrix; a file of boxes and spheres.
+    allow_collision : bool
+        Run a reference that breaks the clearances, with a warning. Without it such a
+        reference is a :class:`~rbfnn.errors.ParameterError` naming the time, the link or
+        pair and the distance. It does not lift the joint limits.
     """
 
     robot: str = "ur5"
@@ -237,7 +253,7 @@ class ExperimentConfig:
     smoothing: float | None = None
     period: float = DEFAULT_PERIOD
     harmonics: int = DEFAULT_HARMONICS
-    seed: int = 0
+    seed: int | None = None
     margin: float = 0.1
     amplitude: float = 1.0
     viscous: float | list[float] = 0.0
@@ -270,6 +286,7 @@ class ExperimentConfig:
     clearance: list[float] = field(default_factory=lambda: [0.02, 0.005])
     srdf: str | None = None
     surroundings: str | None = None
+    allow_collision: bool = False
 
     def __post_init__(self) -> None:
         owner = "ExperimentConfig"
@@ -310,7 +327,8 @@ class ExperimentConfig:
                 )
         check_positive_scalar(self.period, "period", owner)
         check_int(self.harmonics, "harmonics", owner)
-        check_int(self.seed, "seed", owner, minimum=0)
+        if self.seed is not None:
+            check_int(self.seed, "seed", owner, minimum=0)
         check_int(self.family, "family", owner, minimum=0)
         check_int(self.family_seed, "family_seed", owner, minimum=0)
         check_positive_scalar(self.amplitude, "amplitude", owner)
@@ -476,6 +494,9 @@ class Experiment:
         What the plant receives (None: the command as it is).
     identified : Identification or None
         What ``model`` or ``identify`` put in ``robot`` (None: neither).
+    seed : int or None
+        The seed of a Fourier or quasi-periodic reference (the checked default's, where
+        ``config.seed`` is None); None for another kind.
     """
 
     config: ExperimentConfig
@@ -487,6 +508,7 @@ class Experiment:
     sensing: Sensing | None = None
     actuation: Actuation | None = None
     identified: Identification | None = None
+    seed: int | None = None
 
     @property
     def window(self) -> float:
@@ -608,22 +630,14 @@ class Experiment:
         ``floor``, ``clearance`` and ``srdf``): ``{"reference": ..., "path": ...}``, each a
         :meth:`~rbfnn.trajectories.clearance.Clearance.to_dict` (``"path"``: None without a
         result)."""
-        from rbfnn.robots.collision_cache import clearance_model
         from rbfnn.trajectories.clearance import check_clearance, path_clearance
 
-        c = self.config
-        clear = (float(c.clearance[0]), float(c.clearance[1]))
-        geom, acm = clearance_model(self.robot, clearance=clear[1], srdf=c.srdf)
-        from rbfnn.trajectories.surroundings import load_surroundings
-
-        cell = load_surroundings(c.surroundings) if c.surroundings else None
-        kw = {"floor": c.floor, "clearance": clear, "geometry": geom, "acm": acm,
-              "surroundings": cell}  # fmt: skip
+        kw = clearance_setup(self.config, self.robot)
         ref = check_clearance(self.robot, self.trajectory, **kw)
         path = None
         if result is not None and len(result):
             path = path_clearance(self.robot, result.t, result.q, result.v, **kw).to_dict()
-        return {"reference": ref.to_dict(), "path": path, "pairs": acm.source}
+        return {"reference": ref.to_dict(), "path": path, "pairs": kw["acm"].source}
 
     def clearance_doc(self, result: Result | None = None) -> dict[str, Any]:
         """:meth:`clearance`, or ``{"reference": None, "path": None, "error": ...}`` where the
@@ -690,13 +704,194 @@ def build_robot(config: ExperimentConfig) -> Robot:
     return with_armature(robot, known)
 
 
+@dataclass(frozen=True)
+class Reference:
+    """The reference of a configuration, as :func:`build_reference` found it.
+
+    Attributes
+    ----------
+    trajectory : PeriodicTrajectory
+    seed : int or None
+        The generator's seed of a Fourier or quasi-periodic reference (None: another kind).
+    clearance : Clearance or None
+        The clearance check of the reference (None: the arm's geometry could not be read;
+        the run's ``clearance`` record then says why).
+    """
+
+    trajectory: PeriodicTrajectory
+    seed: int | None
+    clearance: Any
+
+
+def clearance_setup(config: ExperimentConfig, robot: Robot) -> dict[str, Any]:
+    """The keyword arguments of :func:`rbfnn.trajectories.clearance.check_clearance` that
+    ``config`` sets on ``robot``: its floor and clearances, the arm's collision geometry and
+    allowed-collision matrix (its SRDF where given), and its surroundings."""
+    from rbfnn.robots.collision_cache import clearance_model
+    from rbfnn.trajectories.surroundings import load_surroundings
+
+    clear = (float(config.clearance[0]), float(config.clearance[1]))
+    geom, acm = clearance_model(robot, clearance=clear[1], srdf=config.srdf)
+    cell = load_surroundings(config.surroundings) if config.surroundings else None
+    return {"floor": config.floor, "clearance": clear, "geometry": geom, "acm": acm,
+            "surroundings": cell}  # fmt: skip
+
+
 def build_trajectory(config: ExperimentConfig, robot: Robot) -> PeriodicTrajectory:
-    """The reference of ``config`` for ``robot`` (see :data:`TRAJECTORIES`)."""
-    from rbfnn.trajectories import paper_trajectory
+    """The reference of ``config`` for ``robot`` (:func:`build_reference`)."""
+    return build_reference(config, robot).trajectory
+
+
+def build_reference(config: ExperimentConfig, robot: Robot) -> Reference:
+    """The reference of ``config`` for ``robot`` (see :data:`TRAJECTORIES`), checked against
+    the floor, the surroundings and the arm itself.
+
+    - The Fourier reference with no ``seed`` is the checked default
+      (:func:`rbfnn.trajectories.checked_reference`): the first seed from 0 whose reference,
+      about the best conditioned of the centres that stand clear, keeps the clearances. On an
+      arm where none of them does, it is seed 0's reference, with a warning that names its
+      closest approach.
+    - A quasi-periodic reference with no ``seed`` is centred as the checked Fourier default
+      is, and is the first member, from seed 0, that keeps them (at most
+      :data:`~rbfnn.trajectories.checked.SEEDS`).
+    - A tool path with no ``start`` starts from the most manipulable of the start
+      configurations that stand clear whose path keeps the clearances, where one does.
+    - Every reference (a given seed, the paper's, a tool path, waypoints, a recorded file) is
+      then checked as it is (:func:`rbfnn.trajectories.clearance.check_clearance`); one
+      that breaks the clearances is a :class:`~rbfnn.errors.ParameterError` naming the time,
+      the link or pair and the distance, or with ``config.allow_collision`` a warning.
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        A reference that breaks its limits, or its clearances without ``allow_collision``.
+    """
+    from .errors import RbfnnError
 
     kind = config.trajectory
     if kind == "auto":
         kind = "paper" if robot.name == "paper_2dof" else "fourier"
+    seeded = kind in ("fourier", "quasiperiodic")
+    seed = (0 if config.seed is None else config.seed) if seeded else None
+    try:
+        kw = clearance_setup(config, robot)
+    except RbfnnError as exc:  # no geometry to check: the run records why
+        warnings.warn(f"{robot.name}: the reference's clearance is not checked: {exc}",
+                      stacklevel=2)  # fmt: skip
+        return Reference(_trajectory(config, robot, kind, seed), seed, None)
+    if kind == "fourier" and config.seed is None:
+        from rbfnn.trajectories.checked import checked_reference
+
+        try:
+            ck = checked_reference(robot, period=config.period, harmonics=config.harmonics,
+                                   margin=config.margin, max_amplitude=config.amplitude,
+                                   **kw)  # fmt: skip
+            return Reference(ck.trajectory, ck.seed, ck.clearance)
+        except ParameterError as exc:
+            warnings.warn(f"{exc} The default reference is seed 0's, which does not keep them.",
+                          stacklevel=2)  # fmt: skip
+            traj = _trajectory(config, robot, kind, 0)
+            return Reference(traj, 0, _check(robot, traj, kw))
+    if kind == "quasiperiodic" and config.seed is None:
+        from rbfnn.trajectories.checked import SEEDS, checked_reference
+
+        # About the centre of the family's checked Fourier reference, where it has one: the
+        # first member from seed 0 that keeps the clearances, else seed 0's (refused below).
+        try:
+            center = checked_reference(robot, period=config.period, harmonics=config.harmonics,
+                                       margin=config.margin, max_amplitude=config.amplitude,
+                                       **kw).trajectory.offset  # fmt: skip
+        except ParameterError:
+            center = "conditioned"
+        for s in range(SEEDS):
+            traj = reference_of(config, robot, s, kind, center)
+            clear = _check(robot, traj, kw)
+            if clear.ok:
+                return Reference(traj, s, clear)
+        seed = 0
+    if kind in TOOL_PATHS and config.start is None:
+        # The default start: the most manipulable whose path keeps the clearances.
+        traj = tool_path_reference(config, robot, lambda ref: _check(robot, ref, kw).ok,
+                                   _clear_starts(config, robot, kw))  # fmt: skip
+    else:
+        traj = _trajectory(config, robot, kind, seed)
+    return Reference(traj, seed, check_reference(config, robot, traj, kw,
+                                                 _describe(config, kind, seed)))  # fmt: skip
+
+
+def check_reference(
+    config: ExperimentConfig,
+    robot: Robot,
+    trajectory: PeriodicTrajectory,
+    setup: dict[str, Any] | None = None,
+    what: str = "the reference",
+):
+    """The clearance check of ``trajectory`` with the settings of ``config``.
+
+    Parameters
+    ----------
+    config : ExperimentConfig
+        Its ``floor``, ``clearance``, ``srdf``, ``surroundings`` and ``allow_collision``.
+    robot : Robot
+    trajectory : PeriodicTrajectory
+    setup : dict, optional
+        :func:`clearance_setup` of ``config`` and ``robot``, already read.
+    what : str
+        The reference in a few words, for the error.
+
+    Returns
+    -------
+    Clearance
+        Up to the first sample that breaks a clearance
+        (:func:`rbfnn.trajectories.clearance.check_clearance` with ``stop``).
+
+    Raises
+    ------
+    rbfnn.errors.ParameterError
+        The reference breaks a clearance and ``config.allow_collision`` is False: one line
+        with the time, the link or pair, and the distance. With it, a warning says the same.
+    """
+    kw = clearance_setup(config, robot) if setup is None else setup
+    clear = _check(robot, trajectory, kw)
+    problem = clear.failure()
+    if problem is not None:
+        if not config.allow_collision:
+            raise ParameterError(
+                f"{robot.name}: {what} breaks its clearance: {problem}. Give "
+                "--allow-collision (allow_collision=True) to run it anyway."
+            )
+        warnings.warn(f"{robot.name}: {what} breaks its clearance: {problem}; it runs "
+                      "(allow_collision).", stacklevel=3)  # fmt: skip
+    return clear
+
+
+def _check(robot: Robot, traj: PeriodicTrajectory, kw: dict[str, Any]):
+    from rbfnn.trajectories.clearance import check_clearance
+
+    return check_clearance(robot, traj, stop=True, **kw)
+
+
+def _describe(config: ExperimentConfig, kind: str, seed: int | None) -> str:
+    """The reference of ``config`` in a few words, for its errors."""
+    if kind == "fourier":
+        return f"the Fourier reference of seed {seed}"
+    if kind == "quasiperiodic":
+        return f"the quasi-periodic reference of seed {seed}"
+    if kind == "paper":
+        return "the paper's reference"
+    if kind == "path":
+        return f"the waypoint cycle of {config.points}"
+    if kind in TOOL_PATHS:
+        return f"the tool path {kind!r}"
+    return f"the recorded reference {kind}"
+
+
+def _trajectory(
+    config: ExperimentConfig, robot: Robot, kind: str, seed: int | None
+) -> PeriodicTrajectory:
+    """The reference of ``kind`` (``"auto"`` resolved), with ``seed`` for the random kinds."""
+    from rbfnn.trajectories import paper_trajectory
+
     if kind == "paper":
         if robot.nv != 2:
             raise ParameterError(
@@ -718,7 +913,7 @@ def build_trajectory(config: ExperimentConfig, robot: Robot) -> PeriodicTrajecto
             kind, robot, period=config.cycle, smoothing=config.smoothing
         )
     else:
-        return reference_of(config, robot, config.seed, kind)
+        return reference_of(config, robot, seed, kind)
     from rbfnn.trajectories import check_limits
 
     check_limits(ref, robot, margin=config.margin)  # a user's samples or waypoints
@@ -730,21 +925,48 @@ def is_recorded(trajectory: str) -> bool:
     return isinstance(trajectory, str) and trajectory.lower().endswith(RECORDED_SUFFIXES)
 
 
-def tool_path_reference(config: ExperimentConfig, robot: Robot) -> PeriodicTrajectory:
+def tool_path_reference(
+    config: ExperimentConfig,
+    robot: Robot,
+    accept: Callable[[Any], bool] | None = None,
+    starts: np.ndarray | None = None,
+) -> PeriodicTrajectory:
     """The joint reference of the tool path of ``config`` (its shape, frame, centre, radius and
-    period), checked against the arm's limits with ``config.margin``."""
+    period), checked against the arm's limits with ``config.margin``; with no ``start``, from
+    the first of ``starts`` (default: the most manipulable start configurations) whose
+    reference ``accept`` takes, where one does
+    (:func:`rbfnn.trajectories.toolpath.path_reference`)."""
     from rbfnn.trajectories.toolpath import path_reference
 
     return path_reference(robot, config.trajectory, config.radius, config.period,
                           frame=config.frame, center=config.center,
                           orientation=config.orientation, q0=config.start,
-                          margin=config.margin)  # fmt: skip
+                          margin=config.margin, accept=accept, starts=starts)  # fmt: skip
+
+
+def _clear_starts(config: ExperimentConfig, robot: Robot, kw: dict[str, Any]) -> np.ndarray:
+    """The tool path's candidate starts, the most manipulable first, that keep both clearances
+    standing still (:data:`~rbfnn.trajectories.toolpath.START_TRIES` of them at most); where
+    none does, the candidates as they are."""
+    from rbfnn.trajectories.clearance import DELTA, configuration_clearance
+    from rbfnn.trajectories.toolpath import START_TRIES, start_configurations
+
+    cands = start_configurations(robot, config.frame, orientation=config.orientation)
+    f, d = configuration_clearance(robot, robot.configuration(cands), **kw)
+    c_floor, c_self = kw["clearance"]
+    clear = cands[(f >= c_floor + DELTA) & (d >= c_self + DELTA)]
+    return (clear if len(clear) else cands)[:START_TRIES]
 
 
 def reference_of(
-    config: ExperimentConfig, robot: Robot, seed: int, kind: str = "fourier"
+    config: ExperimentConfig,
+    robot: Robot,
+    seed: int,
+    kind: str = "fourier",
+    center: Any = "conditioned",
 ) -> PeriodicTrajectory:
-    """The random reference of kind ``kind`` with the settings of ``config`` and ``seed``."""
+    """The random reference of kind ``kind`` with the settings of ``config`` and ``seed``, about
+    ``center`` (the generators' ``center``)."""
     from rbfnn.trajectories import FourierTrajectory, QuasiPeriodicTrajectory
     from rbfnn.trajectories.quasiperiodic import DEFAULT_SPAN
 
@@ -758,6 +980,7 @@ def reference_of(
             span=max(DEFAULT_SPAN, config.duration),
             margin=config.margin,
             max_amplitude=config.amplitude,
+            center=center,
         )
     return FourierTrajectory.random(
         robot,
@@ -766,6 +989,7 @@ def reference_of(
         seed=seed,
         margin=config.margin,
         max_amplitude=config.amplitude,
+        center=center,
     )
 
 
@@ -826,6 +1050,7 @@ def build(
     robot: Robot | None = None,
     trajectory: PeriodicTrajectory | None = None,
     identified: Identification | None = None,
+    checked: bool = False,
 ) -> Experiment:
     """Robot, reference, plant, nominal model and controller of ``config``.
 
@@ -839,9 +1064,14 @@ def build(
     config : ExperimentConfig
     robot, trajectory : optional
         Already built for this configuration (runs that share them, e.g. a sweep's batch).
+        A given ``trajectory`` is checked against the clearances as a built one is
+        (:func:`check_reference`), unless ``checked``.
     identified : Identification, optional
         With ``config.identify``: its result, already found (:func:`identify`); default:
         found here.
+    checked : bool
+        ``trajectory`` came from :func:`build_trajectory` of this configuration, already
+        checked.
 
     Raises
     ------
@@ -850,7 +1080,13 @@ def build(
         an identification file of another arm.
     """
     robot = build_robot(config) if robot is None else robot
-    trajectory = build_trajectory(config, robot) if trajectory is None else trajectory
+    if trajectory is None:
+        ref = build_reference(config, robot)
+        trajectory, seed = ref.trajectory, ref.seed
+    else:
+        seed = config.seed
+        if not checked:
+            check_reference(config, robot, trajectory, what="the given reference")
     plant = build_plant(config, robot)
     if config.model is not None:
         from .identification import Identification
@@ -867,11 +1103,16 @@ def build(
         c, std = identified.coulomb, np.nan_to_num(identified.coulomb_std, nan=np.inf)
         plant.known_coulomb = np.where(identified.excited["coulomb"] & (c > 3.0 * std), c, 0.0)
     nominal = build_nominal(config, arm)
-    setup = config.replace(params=family_params(config, robot)) if config.family else config
+    if config.family:
+        # A quasi-periodic family's members share its centre (the run's reference's).
+        center = trajectory.offset if config.trajectory == "quasiperiodic" else "conditioned"
+        setup = config.replace(params=family_params(config, robot, seed, center))
+    else:
+        setup = config
     controller = build_controller(setup, nominal)
     sensing, actuation = config.loop()
     return Experiment(config, arm, trajectory, plant, nominal, controller, sensing, actuation,
-                      identified)  # fmt: skip
+                      identified, seed)  # fmt: skip
 
 
 @dataclass
@@ -959,7 +1200,7 @@ def identify(
         robot,
         period=EXCITATION_PERIOD if period is None else period,
         harmonics=EXCITATION_HARMONICS if harmonics is None else harmonics,
-        seed=config.seed,
+        seed=config.seed or 0,
         links=links,
         margin=config.margin,
         amplitude=config.amplitude,
@@ -978,14 +1219,17 @@ def identify(
         plant=config.plant,
         rate_hz=config.rate,
         excitation=repr(traj),
-        seed=config.seed,
+        seed=config.seed or 0,
     )
     return Identified(ident, exc, traj)
 
 
-def family_params(config: ExperimentConfig, robot: Robot) -> dict[str, Any]:
+def family_params(
+    config: ExperimentConfig, robot: Robot, seed: int | None = None, center: Any = "conditioned"
+) -> dict[str, Any]:
     """``config.params`` with the nodes an RBFNN places on ``config.family`` other members of
-    its reference's family (see :class:`ExperimentConfig`)."""
+    its reference's family (see :class:`ExperimentConfig`): seeds ``seed + 1 ..`` (default
+    ``config.seed``, or 0), about ``center`` (the generators')."""
     from .nodes import family_centers
 
     name = config.controller.lower()
@@ -996,8 +1240,9 @@ def family_params(config: ExperimentConfig, robot: Robot) -> dict[str, Any]:
             f"{config.controller!r} has none."
         )
     kind = "quasiperiodic" if config.trajectory == "quasiperiodic" else "fourier"
+    base = (config.seed or 0) if seed is None else seed
     members = [
-        reference_of(config, robot, config.seed + k, kind) for k in range(1, config.family + 1)
+        reference_of(config, robot, base + k, kind, center) for k in range(1, config.family + 1)
     ]
     scheme = "lattice" if name == "rbfnn-l" or params.get("centers") == "lattice" else "kmeans"
     params["centers"] = family_centers(

@@ -401,7 +401,7 @@ def run_points(configs: list[dict[str, Any]], threads: int = 1) -> list[dict[str
             key = _key(config, _TRAJECTORY_KEYS)
             if key not in trajectories:
                 trajectories[key] = build_trajectory(cfg, robot)
-            exp = build(cfg, robot=robot, trajectory=trajectories[key])
+            exp = build(cfg, robot=robot, trajectory=trajectories[key], checked=True)
             # exp.robot: the arm with an identified model's values, where the run has one.
             exp.controller.setup(
                 exp.robot,

@@ -81,6 +81,12 @@ def _view_files(paths):
     return result_files(paths)
 
 
+def _build_seed0_ur5():
+    from rbfnn.experiment import ExperimentConfig, build
+
+    return build(ExperimentConfig(robot="ur5", controller="pd", duration=1.0, seed=0))
+
+
 def _ramp(t):
     t = np.asarray(t, dtype=float)[:, None]
     return t * np.ones((1, 2)), np.ones((len(t), 2)), np.zeros((len(t), 2))
@@ -394,6 +400,13 @@ OTHER_CASES = [
         "TrajectoryError",
         "NaN or Inf",
         lambda: rbfnn.trajectories.FunctionTrajectory(_nan_ref, 2 * np.pi),
+    ),
+    Case(
+        "reference through the table",
+        "UR5 with --seed 0 (the generator's raw series: 0.59 m below its base plane)",
+        "ParameterError",
+        "below the floor",
+        lambda: _build_seed0_ur5(),
     ),
     Case(
         "control_dt = 0",

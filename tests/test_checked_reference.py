@@ -85,3 +85,47 @@ def test_a_clearance_no_centre_keeps_is_a_one_line_error():
     assert "\n" not in str(e.value)
     with pytest.raises(ParameterError, match="'seeds' parameter"):
         checked_reference(robot, seeds=0)
+
+
+def _old_ur5_default(tmp_path):
+    """UR5's reference of seed 0 from the raw generator, and one period of it as a CSV."""
+    robot = rbfnn.robots.load("ur5")
+    raw = FourierTrajectory.random(robot)
+    t = np.arange(0, raw.period, 0.01)
+    q, _, _ = raw.evaluate(t)
+    path = tmp_path / "old_default.csv"
+    header = ",".join(["t", *robot.velocity_joint_names])
+    np.savetxt(path, np.c_[t, q], delimiter=",", header=header, comments="")
+    return robot, raw, path
+
+
+def test_the_old_ur5_default_is_refused_as_a_file_and_as_coefficients(tmp_path):
+    from rbfnn.experiment import ExperimentConfig, build
+
+    robot, raw, path = _old_ur5_default(tmp_path)
+    cfg = ExperimentConfig(robot="ur5", controller="pd", duration=1.0, trajectory=str(path))
+    line = r"ur5: the recorded reference .*old_default\.csv breaks its clearance: at t = "
+    with pytest.raises(ParameterError, match=line + r".* below the floor") as e:
+        build(cfg)
+    assert "\n" not in str(e.value) and "--allow-collision" in str(e.value)
+    # The same series given to the API by its coefficients.
+    coeffs = FourierTrajectory(raw.offset, raw.sin_coeffs, raw.cos_coeffs, raw.period)
+    fourier = ExperimentConfig(robot="ur5", controller="pd", duration=1.0)
+    with pytest.raises(ParameterError, match=r"the given reference breaks .* the floor"):
+        build(fourier, robot=robot, trajectory=coeffs)
+    # An explicit seed 0 is the same reference.
+    with pytest.raises(ParameterError, match=r"the Fourier reference of seed 0 breaks"):
+        build(fourier.replace(seed=0), robot=robot)
+    with pytest.warns(UserWarning, match=r"below the floor.*it runs \(allow_collision\)"):
+        exp = build(cfg.replace(allow_collision=True))
+    assert exp.trajectory.period == pytest.approx(raw.period, rel=1e-3)
+
+
+def test_the_default_run_records_the_seed_of_its_checked_reference(tmp_path):
+    from rbfnn.experiment import ExperimentConfig, build
+
+    exp = build(ExperimentConfig(robot="ur5", controller="pd", duration=1.0))
+    ck = checked_reference(exp.robot)
+    assert exp.seed == ck.seed
+    np.testing.assert_array_equal(exp.trajectory.offset, ck.trajectory.offset)
+    np.testing.assert_array_equal(exp.trajectory.sin_coeffs, ck.trajectory.sin_coeffs)

@@ -129,13 +129,12 @@ def test_a_bad_srdf_is_a_clear_error(tmp_path):
 
 
 def test_the_floor_check_against_the_joint_origins():
-    """UR5's default reference, as the viewer and rbfnn run use it: its joint origins (from the
-    second moving joint on) go below the plane its base stands on, and the check's least
-    height is at most theirs (each origin lies within its link's geometry)."""
-    from rbfnn.experiment import ExperimentConfig, build
-
-    exp = build(ExperimentConfig(robot="ur5", controller="pd", duration=1.0))
-    robot, traj = exp.robot, exp.trajectory
+    """UR5's reference of seed 0 from the raw generator (its default before the checked one):
+    its joint origins (from the second moving joint on) go below the plane its base stands on,
+    and the check's least height is at most theirs (each origin lies within its link's
+    geometry)."""
+    robot = rbfnn.robots.load("ur5")
+    traj = rbfnn.trajectories.FourierTrajectory.random(robot)
     c = check_clearance(robot, traj)
     assert not c.ok and "below the floor" in c.failure()
     t = np.linspace(0, traj.period, 2000, endpoint=False)

@@ -10,7 +10,7 @@ import pytest
 from rbfnn.cli import main
 from rbfnn.errors import ParameterError
 from rbfnn.robots import load
-from rbfnn.trajectories import FourierTrajectory
+from rbfnn.trajectories.checked import checked_reference
 from rbfnn.trajectories.recorded import RecordedTrajectory, detect_period, load_samples
 
 
@@ -21,7 +21,7 @@ def ur5():
 
 @pytest.fixture(scope="module")
 def original(ur5):
-    return FourierTrajectory.random(ur5, seed=0)
+    return checked_reference(ur5).trajectory  # above its floor: rbfnn run takes it
 
 
 def _write_csv(path, robot, t, q, names=None):

@@ -15,6 +15,7 @@ from rbfnn.errors import ParameterError, SimulationDiverged
 from rbfnn.experiment import ExperimentConfig, build_trajectory
 from rbfnn.robots import load
 from rbfnn.sampled_loop import LoopLag, loop_matrix, spectral_radius
+from rbfnn.trajectories import FourierTrajectory
 from rbfnn.trajectories.sampling import sample_period
 
 DT = 1e-3
@@ -24,9 +25,10 @@ HOBBY = LoopLag(sensor_delay=1, command_delay=1, velocity="diff", cutoff=20.0)
 
 @pytest.fixture(scope="module")
 def so101():
+    # The generator's seed 0 (the arm's default before the clearance check): the reference
+    # whose hobby loop rings, which this module's tests are about.
     robot = load("so101")
-    traj = build_trajectory(ExperimentConfig(robot="so101", controller="pd"), robot)
-    return robot, traj
+    return robot, FourierTrajectory.random(robot)
 
 
 def _worst(robot, traj, K1, K2, lag):

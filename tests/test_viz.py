@@ -710,14 +710,18 @@ def test_a_tool_path_run_draws_its_path_beside_the_trail(tmp_path):
 
 
 def test_a_link_closer_than_its_clearance_shows_red_at_those_frames(tmp_path):
-    """UR5's default reference goes below the plane its base stands on: the replay draws the
-    check's shapes in red with a visibility track, shown at a frame exactly where the check
-    (rbfnn.trajectories.clearance.near_shapes, computed again here) finds that shape closer
-    than its clearance and hidden where it does not."""
+    """UR5's reference of seed 0 goes below the plane its base stands on (run with
+    allow_collision): the replay draws the check's shapes in red with a visibility track,
+    shown at a frame exactly where the check (rbfnn.trajectories.clearance.near_shapes,
+    computed again here) finds that shape closer than its clearance and hidden where it does
+    not."""
     from rbfnn.experiment import ExperimentConfig, build
     from rbfnn.trajectories.clearance import near_shapes
 
-    exp = build(ExperimentConfig(robot="ur5", controller="pd", duration=1.0))
+    cfg = ExperimentConfig(robot="ur5", controller="pd", duration=1.0, seed=0,
+                           allow_collision=True)  # fmt: skip
+    with pytest.warns(UserWarning, match="below the floor"):
+        exp = build(cfg)
     res = exp.run()
     page, _info, _ = viz_api.replay_page(res, exp.robot, fps=10)
     cmds = decode_page(page)

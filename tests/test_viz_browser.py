@@ -258,12 +258,14 @@ def test_six_runs_stand_in_a_grid_the_camera_frames(browser, paper, tmp_path, sh
 
 
 def test_the_floor_stands_under_the_arm(browser, tmp_path, shots):
-    """Panda's default reference (its clearance check passes) replayed: the grey floor slab
-    fills the lower part of the view, and the arm's pixels stand above the floor's."""
+    """UR5's default reference (the checked one: the generator's seed 0 goes 0.59 m below the
+    plane its base stands on) replayed: the grey floor slab fills the lower part of the view,
+    and the arm's pixels stand above the floor's."""
     from rbfnn.experiment import ExperimentConfig, build
     from rbfnn.viz.scene import FLOOR_COLOR
 
-    exp = build(ExperimentConfig(robot="panda", controller="pd", duration=2.0))
+    exp = build(ExperimentConfig(robot="ur5", controller="pd", duration=2.0))
+    assert exp.clearance()["reference"]["ok"]
     res = exp.run()
     page, info, rec = viz_api.replay_page(res, exp.robot)
     (tmp_path / "floor.html").write_text(page)

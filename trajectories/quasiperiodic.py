@@ -147,11 +147,12 @@ class QuasiPeriodicTrajectory(PeriodicTrajectory):
         max_amplitude: float = 1.0,
         acceleration_limit: ArrayLike | None = None,
         effort: bool = True,
+        center: str | ArrayLike = "conditioned",
     ) -> QuasiPeriodicTrajectory:
         """Member ``seed`` of family ``family``, inside the arm's limits for all time.
 
         The family's centre and components are those of ``FourierTrajectory.random(robot,
-        base_period, harmonics, family)``, with the frequencies of
+        base_period, harmonics, family, center=center)``, with the frequencies of
         :func:`incommensurate_frequencies`; each joint is scaled so that the sums of
         :meth:`bounds` fit ``[lower + margin range, upper - margin range]``, ``max_amplitude``,
         and ``(1 - margin)`` times the velocity and acceleration limits; with ``effort``, the
@@ -176,7 +177,7 @@ class QuasiPeriodicTrajectory(PeriodicTrajectory):
         margin = check_margin(margin, owner)
         base = FourierTrajectory.random(
             robot, base_period, harmonics, family, margin=margin, max_amplitude=max_amplitude,
-            acceleration_limit=acceleration_limit, effort=False,
+            acceleration_limit=acceleration_limit, effort=False, center=center,
         )  # fmt: skip
         w = incommensurate_frequencies(base_period, harmonics)
         unit = cls(base.offset, base.sin_coeffs, base.cos_coeffs, w, span)

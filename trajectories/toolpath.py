@@ -42,6 +42,8 @@ from .limits import check_limits
 from .spline import PeriodicSpline
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     from rbfnn.robots import Robot
 
 __all__ = [
@@ -352,13 +354,19 @@ def path_reference(
     orientation: str = "free",
     q0: ArrayLike | None = None,
     margin: float | None = None,
+    accept: Callable[[ToolReference], bool] | None = None,
+    starts: ArrayLike | None = None,
 ) -> ToolReference:
     """A circle or an eight with the defaults of ``rbfnn run``: :func:`tool_reference` from the
     given start ``q0``, or from the most manipulable of :func:`start_configurations` whose whole
     path solves (at most :data:`START_TRIES`), centred where the frame is at that start unless
     ``center`` is given, in :func:`path_plane`, of size ``size`` (m; None:
     :func:`default_size`). With a ``margin``, a start whose joint path breaks a joint limit with
-    that margin (:func:`~.limits.check_limits`) gives way to the next.
+    that margin (:func:`~.limits.check_limits`) gives way to the next. With ``accept`` (a test
+    of the finished reference, such as a clearance check), so does a start whose reference it
+    rejects; where it rejects every one that solves, the first of those is returned, for the
+    caller's check to report. ``starts`` (m, nv) replaces the candidate start configurations,
+    tried in their order.
 
     Raises
     ------
@@ -370,10 +378,14 @@ def path_reference(
             f"The start configuration of the tool path (q0, --start) must be {robot.nv} joint "
             f"coordinates for {robot.name!r}. Got {len(np.ravel(q0))} instead."
         )
-    starts = [np.asarray(q0, dtype=float)] if q0 is not None else start_configurations(
-        robot, frame, orientation=orientation)[:START_TRIES]  # fmt: skip
+    if q0 is not None:
+        starts = [np.asarray(q0, dtype=float)]
+    elif starts is not None:
+        starts = list(np.atleast_2d(np.asarray(starts, dtype=float)))
+    else:
+        starts = start_configurations(robot, frame, orientation=orientation)[:START_TRIES]
     size = default_size(robot, frame) if size is None else size
-    first = None
+    first = rejected = None
     for start in starts:
         c = center if center is not None else frame_positions(robot, start[None], frame)[0]
         u, v = path_plane(robot, start, frame)
@@ -382,9 +394,14 @@ def path_reference(
             ref = tool_reference(robot, path, frame=frame, q0=start, orientation=orientation)
             if margin is not None:
                 check_limits(ref, robot, margin=margin)
-            return ref
         except TrajectoryError as exc:
             first = first or exc
+            continue
+        if accept is None or accept(ref):
+            return ref
+        rejected = rejected or ref
+    if rejected is not None:
+        return rejected
     if len(starts) > 1:
         raise TrajectoryError(f"{first} (Tried from {len(starts)} start configurations.)")
     raise first

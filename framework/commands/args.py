@@ -190,9 +190,10 @@ def clearance_pair(text: str) -> list[float]:
 
 
 def clearance_changes(args: argparse.Namespace) -> dict[str, Any]:
-    """``floor``, ``clearance``, ``srdf`` and ``surroundings`` of ExperimentConfig from
-    ``--floor``, ``--no-floor``, ``--clearance``, ``--srdf`` and ``--surroundings`` (the
-    options a command does not have are left out)."""
+    """``floor``, ``clearance``, ``srdf``, ``surroundings`` and ``allow_collision`` of
+    ExperimentConfig from ``--floor``, ``--no-floor``, ``--clearance``, ``--srdf``,
+    ``--surroundings`` and ``--allow-collision`` (the options a command does not have are left
+    out)."""
     from ..errors import ParameterError
 
     if getattr(args, "no_floor", False) and getattr(args, "floor", None) is not None:
@@ -205,4 +206,6 @@ def clearance_changes(args: argparse.Namespace) -> dict[str, Any]:
     for name in ("clearance", "srdf", "surroundings"):
         if getattr(args, name, None) is not None:
             out[name] = getattr(args, name)
+    if getattr(args, "allow_collision", False):
+        out["allow_collision"] = True
     return out

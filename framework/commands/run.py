@@ -141,7 +141,13 @@ def add_reference_arguments(
     shown = f"{period:.4g}, 2 pi" if period == DEFAULT_PERIOD else f"{period:g}"
     pp.add_argument("--robot", default="ur5", help="registry name (rbfnn robots), chain<N>, URDF")
     pp.add_argument("--rate", type=positive_float, default=1000.0, help=rate_help)
-    pp.add_argument("--seed", type=int, default=0, help=f"seed of the {what}")
+    pp.add_argument(
+        "--seed",
+        type=nonnegative_int,
+        default=None,
+        help=f"seed of the {what} (default: the first from 0 whose reference keeps the "
+        "clearances, on a Fourier reference; else 0)",
+    )
     pp.add_argument(
         "--period",
         type=positive_float,
@@ -378,6 +384,12 @@ def add_arguments(pp: argparse.ArgumentParser) -> None:
         default=None,
         help="an SRDF whose <disable_collisions> pairs are left out of the check, replacing "
         "the generated allowed-collision matrix",
+    )
+    g.add_argument(
+        "--allow-collision",
+        action="store_true",
+        help="run a reference that breaks the clearances (a --seed, tool path or file), with "
+        "a warning; without it such a reference is an error. The joint limits still hold",
     )
     add_loop_arguments(pp)
     g = pp.add_argument_group("output")
@@ -837,6 +849,8 @@ def execute(
             "ticks": len(result.t),
             "wall_s": wall,
             "trajectory": repr(exp.trajectory),
+            # The reference generator's seed: --seed, or the checked default's.
+            "seed": exp.seed,
             "controller": exp.controller.params(),
             "sensing": None if exp.sensing is None else exp.sensing.params(),
             "actuation": None if exp.actuation is None else exp.actuation.params(),
@@ -1081,8 +1095,10 @@ def identify_first(
     found = identify(config, robot=exp.plant.robot, progress=label)
     path = found.identification.save(out / "identified.json")
     print_identification(found.identification, f"Identified on the run's plant and loop ({path}):")
-    return build(config, robot=exp.plant.robot, trajectory=exp.trajectory,
-                 identified=found.identification)  # fmt: skip
+    rebuilt = build(config, robot=exp.plant.robot, trajectory=exp.trajectory,
+                    identified=found.identification, checked=True)  # fmt: skip
+    rebuilt.seed = exp.seed
+    return rebuilt
 
 
 def print_identification(ident: Any, title: str) -> None:
