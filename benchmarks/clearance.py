@@ -66,13 +66,17 @@ def tool_paths(arm: str) -> list[dict]:
 
 
 def measure(arm: str) -> dict:
-    exp = build(ExperimentConfig(robot=arm, controller="pd", duration=0.01))
-    robot, traj = exp.robot, exp.trajectory
+    from rbfnn.experiment import build_robot
+
+    config = ExperimentConfig(robot=arm, controller="pd", duration=0.01)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        t0 = time.perf_counter()
+        robot = build_robot(config)
+        t0 = time.perf_counter()  # before the run's own build reads it from the cache
         geom, acm = clearance_model(robot)
         built = time.perf_counter() - t0
+    exp = build(config, robot=robot)
+    traj = exp.trajectory
     times, c = [], None
     for _ in range(3):
         t0 = time.perf_counter()
