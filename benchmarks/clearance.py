@@ -3,8 +3,9 @@
     python benchmarks/clearance.py [--arms ur5,so101] [--json out.json] [--doc docs/clearance.md]
 
 For every arm ``rbfnn robots`` lists (and ``chain6``), the default reference of ``rbfnn run``
-(seed 0), and its default ``--trajectory circle`` and ``eight`` where they build, are checked
-by :func:`rbfnn.trajectories.clearance.check_clearance` with the default clearances (2 cm to
+(the checked default), and its default ``--trajectory circle`` and ``eight`` where they
+build, are checked by :func:`rbfnn.trajectories.clearance.check_clearance` with the default
+clearances (2 cm to
 the floor, 5 mm between checked pairs) and the arm's default floor. Timed, in one process, one
 arm after the other (the default reference's check only):
 
@@ -12,7 +13,12 @@ arm after the other (the default reference's check only):
   :mod:`rbfnn.robots.acm`), built with an empty cache;
 - ``check``: the check of one period, with the cache warm (the median of three);
 - the checked default (:func:`rbfnn.trajectories.checked_reference`): its seed, the references
-  it checked and the time of its whole search, with the cache warm.
+  it checked and the time of its whole search, with the cache warm;
+- ``on the meshes`` (not timed): the default reference and the tool paths at samples twice as
+  fine as the check's, on the URDF's own collision meshes: the least height above the floor
+  of a mesh the floor check watches, and the least distance of a checked pair of meshes,
+  computed where the two links' simplified shapes (which contain the meshes) are within 3 cm.
+  Links with no collision mesh of their own (those given a stand-in) have none to measure.
 
 The folder ``$RBFNN_CACHE_DIR`` is set to a fresh temporary one for the run.
 """
@@ -58,11 +64,29 @@ def tool_paths(arm: str) -> list[dict]:
                 exp = build(ExperimentConfig(robot=arm, controller="pd", duration=0.01,
                                              trajectory=shape))  # fmt: skip
                 c = check_clearance(exp.robot, exp.trajectory)
+                geom, acm = clearance_model(exp.robot)
+                meshes = on_meshes(exp.robot, exp.trajectory, c.samples, geom, acm,
+                                   c.floor_height)  # fmt: skip
         except RbfnnError as exc:
             out.append({"arm": arm, "path": shape, "error": str(exc).split(";")[0][:90]})
             continue
-        out.append({"arm": arm, "path": shape, **c.to_dict()})
+        out.append({"arm": arm, "path": shape, **c.to_dict(), "meshes": meshes})
     return out
+
+
+def _mesh_cells(m: dict | None) -> str:
+    """The two mesh columns of a row."""
+    if m is None:
+        return "| |"
+    fl = "none" if m["floor"] is None else f"{m['floor']:.3f}"
+    sd = "-" if m["self"] is None else f"{m['self']:.4f}"
+    return f"{fl} | {sd} |"
+
+
+def _mesh_keeps(m: dict | None, clearance) -> bool:
+    """Whether the meshes keep both clearances."""
+    return m is not None and (m["floor"] is None or m["floor"] >= clearance[0]) and (
+        m["self"] is None or m["self"] >= clearance[1])  # fmt: skip
 
 
 def measure(arm: str) -> dict:
@@ -83,7 +107,9 @@ def measure(arm: str) -> dict:
         c = check_clearance(robot, traj)
         times.append(time.perf_counter() - t0)
     stand_ins = [str(w.message) for w in caught if "stand-in" in str(w.message)]
+    meshes = on_meshes(robot, traj, c.samples, geom, acm, c.floor_height)
     return {
+        "meshes": meshes,
         "checked": checked(robot, traj),
         "seed": exp.seed,
         "raw_ok": raw_passes(robot, traj),
@@ -98,6 +124,63 @@ def measure(arm: str) -> dict:
         **c.to_dict(),
         "tool_paths": tool_paths(arm),
     }
+
+
+#: Pairs of meshes are measured where their links' simplified shapes are closer than this, m.
+NEAR = 0.03
+
+
+def on_meshes(robot, traj, samples: int, geom, acm, floor_z: float | None) -> dict:
+    """The reference against the URDF's own collision meshes at ``2 samples`` even times over
+    its period (module notes): ``{"floor": least height above the floor or None, "self":
+    least pair distance or None, "samples": ...}``, m."""
+    import coal
+    import pinocchio as pin
+
+    from rbfnn.robots.acm import PairDistances, candidate_pairs
+    from rbfnn.trajectories.clearance import lowest_point
+
+    raw = robot.geometry("collision")
+    objs = raw.geometryObjects
+    names = [robot.model.frames[o.parentFrame].name for o in objs]
+
+    class Raw:
+        model, links = raw, names
+
+    pairs = [(i, j) for i, j in candidate_pairs(Raw) if not acm.allows(names[i], names[j])]
+    simple = [(i, j) for i, j in candidate_pairs(geom)
+              if not acm.allows(geom.links[i], geom.links[j])]  # fmt: skip
+    near = PairDistances(robot, geom, simple) if simple else None
+    parents = robot.model.parents
+    watched = [k for k, o in enumerate(objs)
+               if o.parentJoint != 0 and parents[o.parentJoint] != 0]  # fmt: skip
+    span = traj.period if traj.repeats else traj.window
+    t = np.linspace(0.0, span, 2 * samples, endpoint=False)
+    q = traj.evaluate(t)[0]
+    data, gdata = robot.model.createData(), pin.GeometryData(raw)
+    req = coal.DistanceRequest()
+    low, least = np.inf, np.inf
+    for x in robot.configuration(q):
+        pin.forwardKinematics(robot.model, data, x)
+        pin.updateGeometryPlacements(robot.model, data, raw, gdata)
+        if floor_z is not None and watched:
+            low = min(low, min(lowest_point(objs[k].geometry, gdata.oMg[k]) for k in watched))
+        if near is None or not pairs:
+            continue
+        near.update(x)
+        d = near.bounded(NEAR)
+        close = {frozenset((geom.links[i], geom.links[j]))
+                 for (i, j), dk in zip(simple, d, strict=True) if dk < NEAR}  # fmt: skip
+        for i, j in pairs:
+            if frozenset((names[i], names[j])) in close:
+                Ti, Tj = gdata.oMg[i], gdata.oMg[j]
+                least = min(least, coal.distance(
+                    objs[i].geometry, coal.Transform3s(Ti.rotation, Ti.translation),
+                    objs[j].geometry, coal.Transform3s(Tj.rotation, Tj.translation), req,
+                    coal.DistanceResult()))  # fmt: skip
+    return {"floor": None if floor_z is None or not watched else float(low - floor_z),
+            "self": None if not np.isfinite(least) else float(least),
+            "samples": len(t)}  # fmt: skip
 
 
 def raw_passes(robot, traj) -> bool | None:
@@ -156,11 +239,16 @@ def render(rows: list[dict], meta: dict) -> str:
         "Clearances: 2 cm to the floor (by default the plane the base's own geometry stands on;",
         "the base's geometry and the first moving links are left out of it), 5 mm between checked",
         "pairs. build: the geometry and the matrix with an empty cache; check: one period with the",
-        "cache warm (median of 3).",
+        "cache warm (median of 3). On the meshes: the same reference at samples twice as fine",
+        "on the URDF's own collision meshes, the least height of a watched mesh above the floor",
+        "and the least distance of a checked pair of meshes (computed where the links'",
+        "simplified shapes are within 3 cm; '-': none came that close). Links given a",
+        "stand-in have no mesh of their own to measure.",
         "",
         "| arm | seed | floor z (m) | least height (m) | link, t (s) | least pair distance (m) "
-        "| pair, t (s) | passes | build (s) | check (s) | samples |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| pair, t (s) | passes | build (s) | check (s) | samples | height on the meshes (m) "
+        "| pair on the meshes (m) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         if r["floor_height"] is None:
@@ -177,13 +265,17 @@ def render(rows: list[dict], meta: dict) -> str:
         lines.append(
             f"| {r['arm']} | {'-' if r.get('seed') is None else r['seed']} | {fz} | {fl} | {fw} "
             f"| {sd} | {sp} | {'yes' if r['ok'] else 'no'} "
-            f"| {r['build_s']:.2f} | {r['check_s']:.3f} | {r['samples']} |"
+            f"| {r['build_s']:.2f} | {r['check_s']:.3f} | {r['samples']} | "
+            + _mesh_cells(r.get("meshes"))
         )
     passed = sum(r["ok"] for r in rows)
     raw = [r["raw_ok"] for r in rows if r.get("raw_ok") is not None]
+    held = sum(_mesh_keeps(r.get("meshes"), r["clearance"]) for r in rows if r["ok"])
     lines += ["", f"{passed} of {len(rows)} default references pass; the generator's own "
               f"seed 0, the default before the check, passes on {sum(raw)} of the {len(raw)} "
-              "arms whose default is the Fourier generator's.", ""]  # fmt: skip
+              "arms whose default is the Fourier generator's. On the URDF's meshes, at samples "
+              f"twice as fine, {held} of the {passed} that pass keep both clearances.",
+              ""]  # fmt: skip
     paths = [p for r in rows for p in r.get("tool_paths", [])]
     if paths:
         built = [p for p in paths if "error" not in p]
@@ -195,15 +287,20 @@ def render(rows: list[dict], meta: dict) -> str:
             "(from the most manipulable of the start configurations that stand clear whose path",
             f"keeps the clearances): {ok} of the {len(built)} that build pass.",
             "",
-            "| arm | path | least height (m) | least pair distance (m) | passes |",
-            "|---|---|---|---|---|",
+            "| arm | path | least height (m) | least pair distance (m) | passes "
+            "| height on the meshes (m) | pair on the meshes (m) |",
+            "|---|---|---|---|---|---|---|",
         ]
         for p in built:
             fl = "none" if p["floor_height"] is None else (
                 "-" if p["floor"] is None else f"{p['floor']:.3f}")  # fmt: skip
             sd = "-" if p["self_distance"] is None else f"{p['self_distance']:.4f}"
-            lines.append(f"| {p['arm']} | {p['path']} | {fl} | {sd} | "
-                         f"{'yes' if p['ok'] else 'no'} |")  # fmt: skip
+            lines.append(
+                f"| {p['arm']} | {p['path']} | {fl} | {sd} | "
+                f"{'yes' if p['ok'] else 'no'} | " + _mesh_cells(p.get("meshes"))
+            )
+        kept = sum(_mesh_keeps(p.get("meshes"), p["clearance"]) for p in built if p["ok"])
+        lines += ["", f"On the URDF's meshes, {kept} of the {ok} that pass keep both clearances."]
         failed = [p for p in paths if "error" in p]
         if failed:
             lines += ["", "Where they do not build: " + "; ".join(
