@@ -497,6 +497,8 @@ class Experiment:
     seed : int or None
         The seed of a Fourier or quasi-periodic reference (the checked default's, where
         ``config.seed`` is None); None for another kind.
+    reference_clearance : Clearance or None
+        The check :func:`build` made of ``trajectory`` (None: none made).
     """
 
     config: ExperimentConfig
@@ -509,6 +511,7 @@ class Experiment:
     actuation: Actuation | None = None
     identified: Identification | None = None
     seed: int | None = None
+    reference_clearance: Any = None
 
     @property
     def window(self) -> float:
@@ -633,7 +636,10 @@ class Experiment:
         from rbfnn.trajectories.clearance import check_clearance, path_clearance
 
         kw = clearance_setup(self.config, self.robot)
-        ref = check_clearance(self.robot, self.trajectory, **kw)
+        ref = self.reference_clearance
+        if ref is None or not ref.ok:
+            # A check that stopped at its first failure, or none: the whole period's.
+            ref = check_clearance(self.robot, self.trajectory, **kw)
         path = None
         if result is not None and len(result):
             path = path_clearance(self.robot, result.t, result.q, result.v, **kw).to_dict()
@@ -948,13 +954,11 @@ def _clear_starts(config: ExperimentConfig, robot: Robot, kw: dict[str, Any]) ->
     """The tool path's candidate starts, the most manipulable first, that keep both clearances
     standing still (:data:`~rbfnn.trajectories.toolpath.START_TRIES` of them at most); where
     none does, the candidates as they are."""
-    from rbfnn.trajectories.clearance import DELTA, configuration_clearance
+    from rbfnn.trajectories.checked import standing_clear
     from rbfnn.trajectories.toolpath import START_TRIES, start_configurations
 
     cands = start_configurations(robot, config.frame, orientation=config.orientation)
-    f, d = configuration_clearance(robot, robot.configuration(cands), **kw)
-    c_floor, c_self = kw["clearance"]
-    clear = cands[(f >= c_floor + DELTA) & (d >= c_self + DELTA)]
+    clear = cands[standing_clear(robot, cands, **kw)]
     return (clear if len(clear) else cands)[:START_TRIES]
 
 
@@ -1080,13 +1084,14 @@ def build(
         an identification file of another arm.
     """
     robot = build_robot(config) if robot is None else robot
+    clear = None
     if trajectory is None:
         ref = build_reference(config, robot)
-        trajectory, seed = ref.trajectory, ref.seed
+        trajectory, seed, clear = ref.trajectory, ref.seed, ref.clearance
     else:
         seed = config.seed
         if not checked:
-            check_reference(config, robot, trajectory, what="the given reference")
+            clear = check_reference(config, robot, trajectory, what="the given reference")
     plant = build_plant(config, robot)
     if config.model is not None:
         from .identification import Identification
@@ -1112,7 +1117,7 @@ def build(
     controller = build_controller(setup, nominal)
     sensing, actuation = config.loop()
     return Experiment(config, arm, trajectory, plant, nominal, controller, sensing, actuation,
-                      identified, seed)  # fmt: skip
+                      identified, seed, clear)  # fmt: skip
 
 
 @dataclass

@@ -53,7 +53,7 @@ if TYPE_CHECKING:
 
     from .surroundings import Obstacle
 
-__all__ = ["SEEDS", "CheckedReference", "checked_reference"]
+__all__ = ["SEEDS", "CheckedReference", "checked_reference", "standing_clear"]
 
 #: The most seeds :func:`checked_reference` draws before it gives up.
 SEEDS = 32
@@ -78,6 +78,19 @@ class CheckedReference:
     seed: int
     clearance: Clearance
     tried: int
+
+
+def standing_clear(robot: Robot, Q: np.ndarray, **kwargs) -> np.ndarray:
+    """Which of the joint coordinates ``Q`` (m, nv) keep both clearances standing still,
+    with a sample's margin (:data:`~rbfnn.trajectories.clearance.DELTA`): (m,) bool.
+    ``kwargs`` as :func:`~rbfnn.trajectories.clearance.configuration_clearance` takes them."""
+    f, d = configuration_clearance(robot, robot.configuration(Q), **kwargs)
+    return _keeps(f, d, _clearances(kwargs.get("clearance", (FLOOR_CLEARANCE, SELF_CLEARANCE)),
+                                    "standing_clear"))  # fmt: skip
+
+
+def _keeps(f: np.ndarray, d: np.ndarray, clearance: tuple[float, float]) -> np.ndarray:
+    return (f >= clearance[0] + DELTA) & (d >= clearance[1] + DELTA)
 
 
 def checked_reference(
@@ -128,7 +141,7 @@ def checked_reference(
           "surroundings": surroundings}  # fmt: skip
     cands = _center_candidates(robot)
     f, d = configuration_clearance(robot, robot.configuration(cands), **kw)
-    clear = (f >= c_floor + DELTA) & (d >= c_self + DELTA)
+    clear = _keeps(f, d, (c_floor, c_self))
     if not clear.any():
         k = int(np.argmax(np.minimum(f - c_floor, d - c_self)))
         raise ParameterError(
