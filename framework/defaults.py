@@ -76,6 +76,14 @@ the controller measures and commands, never on the plant's true state:
    model's on that joint. Past the floor it divides the joint's corner and learning rate by
    :data:`GUARD_STEP`, at most :data:`GUARD_RATE_STEPS` times, and then, the last resort,
    stops that joint's learning where its best period left it.
+3. **It looks for a runaway within a period.** Every :data:`GUARD_EARLY` s, a joint whose
+   measured error since the last look exceeds :data:`GUARD_RUNAWAY` times its best period's
+   MATE (plus the same noise allowance) takes the next step of 2. at once. A rise of that size
+   is no slow pumping of harmonics: an estimate that drifts, such as Slotine-Li's inertias on a
+   velocity differenced from encoder counts (the noise enters both ``a_r`` and ``s``, and their
+   product biases the inertias upward), crosses into instability within a second and diverges
+   before the period ends. Each step restores the best period's learning; the rate steps slow
+   such a drift by :data:`GUARD_STEP` each, and the last step stops it.
 
 The guarantee: with a true inertia up to :data:`GUARD_RANGE` times the model's on any joint,
 the learning error stays in phase with the learned torque once the guard has acted (by the
@@ -133,6 +141,7 @@ __all__ = [
     "feedback_rate",
     "LAG_STEPS",
     "GUARD_RISE",
+    "GUARD_RUNAWAY",
     "GUARD_NOISE",
     "GUARD_RANGE",
     "GUARD_STEP",
@@ -348,6 +357,10 @@ LAG_STEPS = 30
 #: The learning guard acts on a joint whose period's measured MATE exceeds this many times its
 #: best period's (plus the noise allowance :data:`GUARD_NOISE`).
 GUARD_RISE = 2.0
+#: Within a period, every :data:`GUARD_EARLY` s, the guard acts at once on a joint whose
+#: measured error since its last look exceeds this many times its best period's MATE (plus
+#: the noise allowance): a runaway, which would diverge before the period ends.
+GUARD_RUNAWAY = 10.0
 #: ... and this many times the RMS of the measured error's tick-to-tick change over the period:
 #: an encoder's quantization and a sensor's noise, which no learning removes.
 GUARD_NOISE = 3.0
@@ -800,7 +813,7 @@ def adaptation_excitation(ctrl, trajectory: PeriodicTrajectory, *, samples: int 
     inv_k = 1.0 / np.asarray(ctrl.K2_, dtype=float)
     A = 0.0
     for qc, vk, ak in zip(configs, v, a, strict=True):
-        Y = ctrl.regressor(qc, vk, vk, ak)
+        Y = ctrl.regressor_of(qc, vk, vk, ak)
         A = A + Y.T @ (Y * inv_k[:, None])
     return A / len(configs)
 

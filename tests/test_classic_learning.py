@@ -40,13 +40,15 @@ def test_the_regressor_is_m_a_r_plus_c_v_r_plus_g(name):
         np.testing.assert_allclose(Y @ theta, expected, rtol=0, atol=1e-10)
 
 
-def test_with_the_true_parameters_the_feedforward_is_rnea_at_zero_error():
+@pytest.mark.parametrize("regressor", ["measured", "desired"])
+def test_with_the_true_parameters_the_feedforward_is_rnea_at_zero_error(regressor):
     """A chain with armature: Y theta plus the armature term is RNEA at the desired state."""
     from rbfnn.experiment import ExperimentConfig, build_trajectory
 
     robot = rbfnn.robots.load("chain12")
     traj = build_trajectory(ExperimentConfig(robot="chain12"), robot)
-    ctrl = rbfnn.SlotineLi().setup(robot, traj, 1e-3)
+    ctrl = rbfnn.SlotineLi(regressor=regressor).setup(robot, traj, 1e-3)
+    assert ctrl.regressor_ == regressor
     t = np.array([0.0, 1.3, 2.9])
     qd, vd, ad = traj.evaluate(t)
     feats = ctrl.features(t, qd, vd, ad)
@@ -56,6 +58,55 @@ def test_with_the_true_parameters_the_feedforward_is_rnea_at_zero_error():
         np.testing.assert_allclose(ff, robot.rnea(q, vd[k], ad[k]), rtol=0, atol=1e-9)
         assert not fb.any()
     np.testing.assert_array_equal(ctrl.theta_, ctrl.theta0_)  # no error, nothing learned
+
+
+def test_the_desired_compensation_is_rnea_of_the_reference_whatever_the_measurement():
+    """``regressor="desired"``: the feedforward is the model's RNEA along the reference,
+    however far the measured state is from it; ``"auto"`` takes it where the loop's velocity
+    is differenced from positions, the measured regressor on the ideal loop."""
+    from rbfnn.experiment import ExperimentConfig, build_trajectory
+    from rbfnn.sampled_loop import LoopLag
+
+    robot = rbfnn.robots.load("kinova")  # continuous joints: nq != nv
+    traj = build_trajectory(ExperimentConfig(robot="kinova"), robot)
+    diff = LoopLag(velocity="diff")
+    ctrl = rbfnn.SlotineLi().setup(robot, traj, 1e-3, lag=diff)
+    assert ctrl.regressor_ == "desired"
+    assert rbfnn.SlotineLi().setup(robot, traj, 1e-3).regressor_ == "measured"
+    rng = np.random.default_rng(3)
+    t = np.array([0.4, 2.2])
+    qd, vd, ad = traj.evaluate(t)
+    feats = ctrl.features(t, qd, vd, ad)
+    for k in range(2):
+        q = robot.configuration(qd[k] + rng.normal(0, 0.3, robot.nv))
+        v = vd[k] + rng.normal(0, 1.0, robot.nv)
+        ctrl.reset()
+        _, ff = ctrl.step(rng.normal(0, 0.1, robot.nv), rng.normal(0, 1, robot.nv), q, v, feats[k])
+        want = pin.rnea(robot.model, robot.model.createData(), robot.configuration(qd[k]), vd[k],
+                        ad[k])  # fmt: skip
+        np.testing.assert_allclose(ff, want, rtol=0, atol=1e-9)
+
+
+@pytest.mark.filterwarnings("ignore:baxter_left")  # its stand-in collision geometry
+def test_on_differenced_encoder_velocity_the_measured_law_inflates_the_inertias():
+    """Baxter's wrist on a velocity differenced from 2^17 counts: the measured regressor's law
+    raises the wrist's inertia estimate steadily (the velocity noise in both a_r and s), the
+    desired compensation's does not."""
+    from rbfnn.experiment import ExperimentConfig, build
+
+    drift = {}
+    for regressor in ("measured", "desired"):
+        cfg = ExperimentConfig(robot="baxter_left", controller="slotine-li", duration=4.0,
+                               encoder_counts=2**17, velocity="diff",
+                               params={"regressor": regressor})  # fmt: skip
+        exp = build(cfg)
+        exp.run(progress=False)
+        ctrl = exp.controller
+        I_zz = slice(-1, None)  # the last body's inertia about its joint axis (z)
+        theta, theta0 = ctrl.theta_[-10:], ctrl.theta0_[-10:]
+        drift[regressor] = float((theta[I_zz] - theta0[I_zz])[0] / theta0[I_zz][0])
+    assert drift["measured"] > 1.0  # more than doubled in 4 s
+    assert abs(drift["desired"]) < 0.1 * drift["measured"]
 
 
 def test_the_projection_keeps_every_body_physically_consistent():

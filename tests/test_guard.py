@@ -66,6 +66,33 @@ def test_the_guard_acts_on_a_rise_and_climbs_its_ladder():
     assert "restored its best period's learning" in events[0].describe()
 
 
+def test_a_runaway_within_a_period_gets_the_guard_at_its_next_look():
+    """3 s periods, a look every second: a jump to 30 times the best period, 1.2 s into
+    period 2, is acted on at the look at 2 s into it; a rise to 5 times waits for the
+    period's end (the rise rule); the window after the action is not looked at again."""
+    ctrl = _Learner(2)
+    n = 3000
+    guard = LearningGuard(ctrl, n, 1e-3, np.array([0.5, 0.5]), ["a", "b"])
+    wave = np.sin(np.linspace(0, 6 * np.pi, n, endpoint=False))
+    events = []
+    for p in range(3):
+        e = 1e-3 * np.c_[wave, wave]
+        if p == 2:
+            e[1200:, 0] *= 30.0
+            e[1200:, 1] *= 5.0
+        ctrl.w[:] = p + 1
+        guard.keep(ctrl.state())
+        for lo in range(0, n, 500):  # blocks that do not end at the looks
+            events += guard.observe(e[lo : lo + 500], p * n + lo)
+    a, b = [ev for ev in events if ev.joint == "a"], [ev for ev in events if ev.joint == "b"]
+    assert len(a) == 1 and a[0].runaway and a[0].t == pytest.approx(8.0)
+    assert a[0].action == "corner" and a[0].period == 2
+    assert a[0].mate == pytest.approx(0.03, rel=0.01)
+    assert "within period 3" in a[0].describe()
+    assert len(b) == 1 and not b[0].runaway and b[0].t == pytest.approx(9.0)
+    assert ctrl.restored[0] == (1.0, [0])  # the state the best period (1) started from
+
+
 def test_the_guard_leaves_learning_noise_and_the_first_period_alone():
     ctrl = _Learner(1)
     guard = LearningGuard(ctrl, 100, 1e-3, np.array([0.5]), ["a"])

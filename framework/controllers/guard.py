@@ -17,7 +17,12 @@ reference's higher harmonics, and the learning pumps the error up instead of dow
    safer: its learning corner ``lambda`` (the learning error is ``e1' + lambda e1``) to the
    floor of :func:`~rbfnn.defaults.learning_corner_floor`; then lower corners and rates by
    :data:`~rbfnn.defaults.GUARD_STEP`; and as the last resort it stops that joint's learning
-   where its best period left it.
+   where its best period left it;
+3. looks, every :data:`~rbfnn.defaults.GUARD_EARLY` s within a period, for a runaway: a
+   joint whose measured error since the last look exceeds
+   :data:`~rbfnn.defaults.GUARD_RUNAWAY` times its best period's MATE takes the same step of
+   2. at once, without waiting for the period's end (an estimate that drifts on noisy
+   velocity crosses into instability within a second, and diverges before a period ends).
 
 The guard is fed blocks of measured position errors (:meth:`LearningGuard.observe`), off the
 tick path: the simulation engine feeds it at the end of each chunk of ticks, and a wall-clock
@@ -41,6 +46,7 @@ from ..defaults import (
     GUARD_RANGE,
     GUARD_RATE_STEPS,
     GUARD_RISE,
+    GUARD_RUNAWAY,
     GUARD_SHARE,
     GUARD_SIGMAS,
     GUARD_STEP,
@@ -93,6 +99,9 @@ class GuardEvent:
         ``"retune"``: the joint's rotor inertia as the loop's response shows it, kg m^2 (kg).
     gain : float or None
         ``"retune"``: the joint's ``K2`` after it, N m s/rad (N s/m).
+    runaway : bool
+        It acted within the period, on a runaway (``mate`` is then the largest measured error
+        since the guard's last look), not at the period's end.
     """
 
     t: float
@@ -106,6 +115,7 @@ class GuardEvent:
     scale: float
     armature: float | None = None
     gain: float | None = None
+    runaway: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -125,12 +135,18 @@ class GuardEvent:
             f"{self.scale:.3g} of its own",
             "stop": "stopped learning on this joint",
         }[self.action]
-        return (
-            f"t = {self.t:.1f} s, {self.joint}: period {self.period + 1}'s measured MATE "
-            f"{self.mate:.3g} rose above {GUARD_RISE:g} times its best {self.best:.3g}; "
-            + "restored its best period's learning, "
-            + what
-        )
+        if self.runaway:
+            seen = (
+                f"its measured error reached {self.mate:.3g} within period {self.period + 1}, "
+                f"past {GUARD_RUNAWAY:g} times its best period's MATE {self.best:.3g}"
+            )
+        else:
+            seen = (
+                f"period {self.period + 1}'s measured MATE {self.mate:.3g} rose above "
+                f"{GUARD_RISE:g} times its best {self.best:.3g}"
+            )
+        restored = "restored its best period's learning"
+        return f"t = {self.t:.1f} s, {self.joint}: {seen}; {restored}, {what}"
 
 
 class LearningGuard:
@@ -203,6 +219,13 @@ class LearningGuard:
         self.early: int | None = None
         if estimator is not None and self._spacing < period_ticks:
             self.early = self._spacing
+        #: The tick of the next look for a runaway (every ``_spacing`` ticks; the engine ends a
+        #: chunk there), the largest measured error per joint since the last look, and the
+        #: tick before which a joint the guard acted on is not looked at (the window after an
+        #: action holds the transient back to the restored learning).
+        self.look = self._spacing
+        self._window = np.zeros(len(floor))
+        self._quiet = np.zeros(len(floor), dtype=int)
         self.floor = np.asarray(floor, dtype=float)
         self.names = list(names)
         nv = len(self.floor)
@@ -256,12 +279,17 @@ class LearningGuard:
         e = np.asarray(e, dtype=float)
         lo, stop = 0, len(e)
         while lo < stop:
-            hi = min(stop, self._next - k0)
+            hi = min(stop, self._next - k0, max(self.look - k0, lo))
             if self.early is not None:
                 hi = min(hi, max(self.early - k0, lo))
             if hi > lo:
                 self._take(e[lo:hi])
             lo = max(lo, hi)
+            if k0 + lo >= self.look:
+                if self.look < self._next:  # a period's end has its own rule
+                    out.extend(self._runaway())
+                self._window[:] = 0.0
+                self.look += self._spacing
             if self.early is not None and self.early >= self.end:
                 self.early = None  # no tick left to act on
             if self.early is not None and k0 + lo >= self.early:
@@ -279,7 +307,9 @@ class LearningGuard:
     def _take(self, block: np.ndarray) -> None:
         if not np.isfinite(block).all():
             return  # a diverged run: the engine stops it
-        np.maximum(self._max, np.abs(block).max(axis=0), out=self._max)
+        peak = np.abs(block).max(axis=0)
+        np.maximum(self._max, peak, out=self._max)
+        np.maximum(self._window, peak, out=self._window)
         first = block[0] if self._last is None else self._last
         diff = np.diff(block, axis=0, prepend=first[None])
         self._sq += np.einsum("ij,ij->j", diff, diff)
@@ -329,6 +359,22 @@ class LearningGuard:
                     break
             events.append(self._act(i, t, mate[i]))
         return events
+
+    def _runaway(self) -> list[GuardEvent]:
+        """The look at tick :attr:`look`: act at once on each joint whose measured error since
+        the last look exceeds :data:`~rbfnn.defaults.GUARD_RUNAWAY` times its best period's
+        MATE (plus the noise allowance of the period so far)."""
+        noise = GUARD_NOISE * np.sqrt(self._sq / max(self._n, 1))
+        over = (
+            ~self._stopped
+            & np.isfinite(self._best)
+            & (self.look >= self._quiet)
+            & (self._window > GUARD_RUNAWAY * self._best + noise)
+        )
+        return [
+            self._act(int(i), self.look * self.dt, float(self._window[i]), True)
+            for i in np.flatnonzero(over)
+        ]
 
     def _check_response(self, t: float, k0: int, k1: int, mate: np.ndarray) -> list[GuardEvent]:
         """The joints' rotor inertia over ticks ``[k0, k1)`` (whose measured MATE is ``mate``,
@@ -415,7 +461,7 @@ class LearningGuard:
         plan = ctrl.plan_retune(K1, K2, model)
         return broken, armature, extra, model, K1, K2, corner, inertia, floor, plan
 
-    def _act(self, i: int, t: float, mate: float) -> GuardEvent:
+    def _act(self, i: int, t: float, mate: float, runaway: bool = False) -> GuardEvent:
         ctrl = self.ctrl
         state = self._best_state[i]
         if state is not None:
@@ -440,8 +486,10 @@ class LearningGuard:
             self._stopped[i] = True
             action = "stop"
         ctrl.guarded_ = True
-        # The period in which it acted holds the transient back to the restored learning.
+        # The period in which it acted holds the transient back to the restored learning, and
+        # so do the window that holds the action and the next.
         self._hold[i] = 2
+        self._quiet[i] = self.look + 2 * self._spacing
         event = GuardEvent(
             t=float(t),
             joint=self.names[i],
@@ -452,6 +500,7 @@ class LearningGuard:
             period=self._period,
             corner=float(lam[i]),
             scale=float(ctrl.learn_scale_[i]),
+            runaway=runaway,
         )
         self.events_.append(event)
         return event
@@ -460,6 +509,7 @@ class LearningGuard:
         """JSON-able: the rule's constants and every event (``Result.meta["guard"]``)."""
         return {
             "rise": GUARD_RISE,
+            "runaway": GUARD_RUNAWAY,
             "range": GUARD_RANGE,
             "step": GUARD_STEP,
             "events": [ev.to_dict() for ev in self.events_],

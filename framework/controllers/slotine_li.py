@@ -46,6 +46,7 @@ __all__ = [
 ]
 
 FRICTION = (None, "viscous", "coulomb", "both")
+REGRESSORS = ("auto", "measured", "desired")
 
 
 def slotine_li_regressor(
@@ -213,6 +214,20 @@ class SlotineLi(PDController):
     guard : bool
         Let the learning guard act where a joint's measured error rises above its best period
         (:mod:`rbfnn.controllers.guard`).
+    regressor : {"auto", "measured", "desired"}
+        ``"measured"``: Slotine and Li's ``Y(q, v, v_r, a_r)`` of the measured state, in the
+        torque and in the law. ``"desired"``: the desired compensation of Sadegh and Horowitz
+        ("Stability and robustness analysis of a class of adaptive controllers for robotic
+        manipulators", IJRR 9(3), 1990), ``Y_d = Y(q_d, v_d, v_d, a_d)`` of the reference
+        alone, in both, without their nonlinear term (the feedback gains of the PD family keep
+        the loop stable near the reference). On a velocity differenced from encoder counts
+        the measured law drifts: the noise ``n`` of ``v`` enters ``a_r`` (through ``Lambda
+        e'``) and ``s`` alike, so that ``Y^T s`` holds ``-Lambda n^2`` on each joint's
+        inertia, whose mean raises the inertias until the loop goes unstable (Baxter's wrist
+        under ``--profile industrial``: 60 times its inertia in 12 s). ``Y_d`` holds no
+        noise, and the law's mean is that of the tracking error alone. ``"auto"`` (the
+        default): ``"desired"`` where the controller's velocity is not the plant's own (the
+        loop's sensing differences or measures it, :attr:`lag_`), ``"measured"`` otherwise.
 
     Attributes
     ----------
@@ -224,6 +239,8 @@ class SlotineLi(PDController):
     gamma_ : numpy.ndarray, shape (P,)
     bounded_, projected_ : int
         Ticks at which the bound, and the consistency projection, acted.
+    regressor_ : str
+        ``"measured"`` or ``"desired"``: the regressor in use.
     """
 
     name = "slotine-li"
@@ -244,9 +261,11 @@ class SlotineLi(PDController):
         consistent: bool = False,
         normalize: float | None = 10.0,
         guard: bool = True,
+        regressor: str = "auto",
     ) -> None:
         super().__init__(K1, K2)
         owner = "SlotineLi"
+        self.regressor = check_choice(regressor, "regressor", owner, REGRESSORS)
         self.guard = check_flag(guard, "guard", owner)
         self.gamma, self.gamma_rate = check_learning_rate(gamma, gamma_rate, owner)
         self.model = check_model(model, owner)
@@ -276,6 +295,12 @@ class SlotineLi(PDController):
         self._model, self._data = nominal.model, nominal.model.createData()
         self._armature = np.asarray(nominal.model.armature, dtype=float).copy()
         nv = robot.nv
+        measured_velocity = self.lag_ is None or self.lag_.velocity == "true"
+        if self.regressor == "auto":
+            self.regressor_ = "measured" if measured_velocity else "desired"
+        else:
+            self.regressor_ = self.regressor
+        self._desired = self.regressor_ == "desired"
         self._viscous = self.friction in ("viscous", "both")
         self._coulomb = self.friction in ("coulomb", "both")
         body = inertial_parameters(nominal)
@@ -319,9 +344,15 @@ class SlotineLi(PDController):
             A = adaptation_excitation(self, self.trajectory_)
             self._energy_cap = self.normalize * float(self.gamma_ @ np.diag(A))
 
-    def regressor(self, q, v, v_r, a_r) -> np.ndarray:
-        """``Y`` (nv, P) of this controller: the bodies' columns, then the friction columns."""
-        Y = slotine_li_regressor(self._model, self._data, q, v, v_r, a_r)
+    def regressor_of(self, q, v, v_r, a_r) -> np.ndarray:
+        """``Y`` (nv, P) of this controller: the bodies' columns, then the friction columns.
+
+        With ``v is v_r`` (the desired compensation: ``q_d, v_d, v_d, a_d``) it is one call of
+        ``pin.computeJointTorqueRegressor``."""
+        if v is v_r:
+            Y = pin.computeJointTorqueRegressor(self._model, self._data, q, v, a_r)
+        else:
+            Y = slotine_li_regressor(self._model, self._data, q, v, v_r, a_r)
         cols = [Y]
         if self._viscous:
             cols.append(np.diag(v_r))
@@ -335,17 +366,26 @@ class SlotineLi(PDController):
         self.bounded_ = 0
 
     def features(self, t, q_d, v_d, a_d):
-        """``[v_d, a_d]`` of each tick, (K, 2 nv)."""
-        return np.concatenate((v_d, a_d), axis=1)
+        """``[v_d, a_d]`` of each tick, (K, 2 nv); with the desired compensation, the
+        reference's configuration first, ``[q_d (nq), v_d, a_d]``."""
+        if not self._desired:
+            return np.concatenate((v_d, a_d), axis=1)
+        return np.concatenate((self.robot_.configuration(q_d), v_d, a_d), axis=1)
 
     def step(self, e, de, q, v, feat):
         nv = len(e)
         K1 = self.K1_
-        v_r = feat[:nv] + K1 * e
-        a_r = feat[nv:] + K1 * de
         e2 = de + K1 * e  # = -s
-        Y = self.regressor(q, v, v_r, a_r)
-        ff = Y.dot(self.theta_) + self._armature * a_r
+        if self._desired:
+            nq = len(feat) - 2 * nv
+            v_d, a_d = feat[nq : nq + nv], feat[nq + nv :]
+            Y = self.regressor_of(feat[:nq], v_d, v_d, a_d)
+            ff = Y.dot(self.theta_) + self._armature * a_d
+        else:
+            v_r = feat[:nv] + K1 * e
+            a_r = feat[nv:] + K1 * de
+            Y = self.regressor_of(q, v, v_r, a_r)
+            ff = Y.dot(self.theta_) + self._armature * a_r
         # theta' = -Gamma Y^T s at the control rate, after this tick's torque; normalised where
         # the regressor's energy exceeds its cap (far from the reference, e.g. starting at rest).
         step = self._gdt * Y.T.dot(self.learning_error(e2, e, de) if self.guarded_ else e2)

@@ -217,13 +217,17 @@ def execute(run: RunSetup) -> list[Result]:
 
 def _chunks(n: int, chunk: int, guards: list[LearningGuard | None]):
     """``(base, stop)`` of each chunk of ``n`` ticks: ``chunk`` ticks, ended early at a guard's
-    next early check (read as each chunk starts: a check schedules the next)."""
+    next early check or look for a runaway (read as each chunk starts: each schedules the
+    next)."""
     base = 0
     while base < n:
         stop = min(n, base + chunk)
         for g in guards:
-            if g is not None and g.early is not None and base < g.early < stop:
-                stop = g.early
+            if g is None:
+                continue
+            for at in (g.early, g.look):
+                if at is not None and base < at < stop:
+                    stop = at
         yield base, stop
         base = stop
 
