@@ -952,14 +952,14 @@ def tool_path_reference(
 
 def _clear_starts(config: ExperimentConfig, robot: Robot, kw: dict[str, Any]) -> np.ndarray:
     """The tool path's candidate starts, the most manipulable first, that keep both clearances
-    standing still (:data:`~rbfnn.trajectories.toolpath.START_TRIES` of them at most); where
-    none does, the candidates as they are."""
+    standing still (every one of them: each is tried until one's path passes); where none
+    does, the first :data:`~rbfnn.trajectories.toolpath.START_TRIES` candidates as they are."""
     from rbfnn.trajectories.checked import standing_clear
     from rbfnn.trajectories.toolpath import START_TRIES, start_configurations
 
     cands = start_configurations(robot, config.frame, orientation=config.orientation)
     clear = cands[standing_clear(robot, cands, **kw)]
-    return (clear if len(clear) else cands)[:START_TRIES]
+    return clear if len(clear) else cands[:START_TRIES]
 
 
 def reference_of(

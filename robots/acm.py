@@ -99,6 +99,17 @@ class PairDistances:
     bound of the objects' distance. :meth:`least` finds the least distance exactly by
     computing pairs in the order of their gaps until the next gap exceeds the least found;
     :meth:`bounded` is exact where the gap is within a threshold and the gap elsewhere.
+
+    **On the meshes, where the outer polytopes are too coarse.** An outer polytope fills a
+    mesh's concavities: a clevis or a link that wraps around its neighbour comes closer to it
+    as polytopes than as meshes (PR2's forearm and upper arm overlap by 5 cm as polytopes
+    where their meshes keep 1 cm). With ``refine``, :meth:`least` measures a pair whose
+    polytopes are within ``refine`` on the URDF's own collision meshes instead (coal's BVH
+    distance), where one of the two comes from a mesh (the other keeps its own shape). The
+    polytopes contain the meshes,
+    so the polytope distance stays a lower bound of the mesh distance and the search's order
+    holds. The meshes load on the first such pair: an arm whose polytopes keep clear never
+    loads them.
     """
 
     def __init__(self, robot: Robot, geometry: CollisionGeometry, pairs: list[tuple[int, int]]):
@@ -113,9 +124,14 @@ class PairDistances:
         self.I, self.J = p[:, 0], p[:, 1]
         self.r = np.asarray(geometry.radius, dtype=float)[self.I] + np.asarray(
             geometry.radius, dtype=float)[self.J]  # fmt: skip
+        self._meshes: list | None = None  # by object: the URDF's mesh, or None
+        self._known = {}
+        #: Pairs measured on the meshes (:meth:`least` with ``refine``).
+        self.refined = 0
 
     def update(self, q: np.ndarray) -> None:
         """Place the objects at configuration ``q``."""
+        self._known: dict[int, float] = {}  # the distances measured at this configuration
         model, gm = self.robot.model, self.geometry.model
         pin.forwardKinematics(model, self.data, q)
         pin.updateGeometryPlacements(model, self.data, gm, self.gdata)
@@ -128,8 +144,93 @@ class PairDistances:
     def exact(self, k: int) -> float:
         return float(pin.computeDistance(self.geometry.model, self.gdata, int(k)).min_distance)
 
-    def least(self) -> tuple[float, int]:
-        """The least distance over the pairs and its pair's index (inf, -1 with no pair)."""
+    def meshes(self) -> list:
+        """Each object's own collision mesh (a ``coal.BVHModelBase``), or None where the object
+        is no simplified mesh (a primitive, which coal measures exactly, or a stand-in) or
+        the meshes do not load."""
+        if self._meshes is None:
+            import coal
+
+            gm = self.geometry.model
+            self._meshes = [None] * gm.ngeoms
+            try:
+                src = self.robot.geometry("collision")
+            except Exception:  # meshes that do not load: the polytopes stay the check
+                return self._meshes
+            by_name = {o.name: o for o in src.geometryObjects}
+            for k, obj in enumerate(gm.geometryObjects):
+                mine = by_name.get(obj.name)
+                if (
+                    mine is not None
+                    and isinstance(mine.geometry, coal.BVHModelBase)
+                    and isinstance(obj.geometry, coal.ConvexBase)
+                ):
+                    self._meshes[k] = mine.geometry
+        return self._meshes
+
+    def on_meshes(self, k: int) -> float | None:
+        """Pair ``k``'s distance on the URDF's meshes at the last :meth:`update`, m (None where
+        neither of its objects has a mesh)."""
+        import coal
+
+        meshes = self.meshes()
+        i, j = int(self.I[k]), int(self.J[k])
+        if meshes[i] is None and meshes[j] is None:
+            return None
+        # The side without a mesh keeps its own shape: a primitive is exact, a stand-in's
+        # polytope still bounds its link from outside.
+        objs = self.geometry.model.geometryObjects
+        a = objs[i].geometry if meshes[i] is None else meshes[i]
+        b = objs[j].geometry if meshes[j] is None else meshes[j]
+        Mi, Mj = self.gdata.oMg[i], self.gdata.oMg[j]
+        Ti = coal.Transform3s(Mi.rotation, Mi.translation)
+        Tj = coal.Transform3s(Mj.rotation, Mj.translation)
+        self.refined += 1
+        return float(coal.distance(a, Ti, b, Tj, coal.DistanceRequest(), coal.DistanceResult()))
+
+    def time_to(self, clearance: float, speed: np.ndarray, refine: float | None = None,
+                floor: float = 0.0) -> float:  # fmt: skip
+        """A lower bound of the time, s, before any pair comes closer than ``clearance``, m, by
+        ``max(d - clearance, floor)`` at most: ``min_p max(d_p - clearance, floor) / speed_p``
+        at the last :meth:`update`, with ``speed`` (npairs,) each pair's bound of how fast its
+        distance can change, m/s. Pairs are measured in the order of their gaps' bound and
+        only while that bound is below the least found (the gap is a lower bound of the
+        distance); ``refine`` as :meth:`least` takes it."""
+        if not len(self.I):
+            return np.inf
+        g = self.gaps()
+        speed = np.asarray(speed, dtype=float)
+        lower = np.maximum(g - clearance, floor) / speed
+        known = self._known
+        best = np.inf
+        for k in np.argsort(lower):
+            if lower[k] >= best:
+                break
+            d = known.get(int(k))
+            if d is None:
+                d = self._distance(int(k), refine)
+            best = min(best, max(d - clearance, floor) / speed[k])
+        return best
+
+    def _distance(self, k: int, refine: float | None) -> float:
+        """Pair ``k``'s distance: on the polytopes, and on the meshes where the polytopes are
+        within ``refine``."""
+        d = self.exact(k)
+        if refine is not None and d < refine:
+            fine = self.on_meshes(k)
+            d = d if fine is None else max(d, fine)
+        self._known[k] = d
+        return d
+
+    def least(self, refine: float | None = None) -> tuple[float, int]:
+        """The least distance over the pairs and its pair's index (inf, -1 with no pair).
+
+        Parameters
+        ----------
+        refine : float, optional
+            Measure a pair whose polytopes are within this distance, m, on its meshes (the
+            class notes). None: the polytopes only.
+        """
         if not len(self.I):
             return np.inf, -1
         g = self.gaps()
@@ -137,7 +238,7 @@ class PairDistances:
         for k in np.argsort(g):
             if g[k] >= best:
                 break
-            d = self.exact(k)
+            d = self._distance(int(k), refine)
             if d < best:
                 best, at = d, int(k)
         return best, at

@@ -255,3 +255,80 @@ def test_surroundings_are_kept_at_the_floors_clearance(tmp_path):
     bad.write_text('{"cone": []}')
     with pytest.raises(rbfnn.errors.ParameterError, match="only 'box' and 'sphere'"):
         load_surroundings(bad)
+
+
+def _box_faces(lo, hi):
+    """The 12 triangles of an axis-aligned box, as OBJ face lines over 8 new vertices."""
+    (x0, y0, z0), (x1, y1, z1) = lo, hi
+    v = [(x, y, z) for x in (x0, x1) for y in (y0, y1) for z in (z0, z1)]
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    tris = [(a, b, c) for a, b, c, d in quads] + [(a, c, d) for a, b, c, d in quads]
+    return v, tris
+
+
+@pytest.mark.filterwarnings("ignore:fork")  # the placeholder link has no stand-in
+def test_a_pair_whose_hulls_overlap_is_judged_on_its_meshes(tmp_path):
+    """A fork on the base (a U: a plate and two prongs 4 cm apart) and a 2 cm pin between the
+    prongs, two joints away (a placeholder link between them): the fork's outer polytope fills
+    its slot and swallows the pin, but their meshes keep 1 cm, the prongs' distance to the pin
+    in closed form. The check measures the pair on its meshes; the polytopes alone overlap."""
+    from rbfnn.robots.acm import AllowedCollisions, PairDistances
+    from rbfnn.trajectories.clearance import configuration_clearance
+
+    lines, base = [], 1
+    for lo, hi in (((-0.05, -0.05, 0.0), (0.05, 0.05, 0.03)),  # plate
+                   ((-0.05, -0.05, 0.03), (-0.02, 0.05, 0.1)),  # prongs
+                   ((0.02, -0.05, 0.03), (0.05, 0.05, 0.1))):  # fmt: skip
+        v, tris = _box_faces(lo, hi)
+        lines += [f"v {x} {y} {z}" for x, y, z in v]
+        lines += [f"f {a + base} {b + base} {c + base}" for a, b, c in tris]
+        base += len(v)
+    (tmp_path / "fork.obj").write_text("\n".join(lines) + "\n")
+    inertial = ('<inertial><mass value="0.5"/><origin xyz="0 0 0.06"/><inertia ixx="1e-4" '
+                'iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial>')  # fmt: skip
+    urdf = tmp_path / "fork.urdf"
+    urdf.write_text(f"""<robot name="fork">
+  <link name="base"><collision><geometry><mesh filename="fork.obj"/></geometry></collision>
+  </link>
+  <link name="middle"><inertial><mass value="1e-4"/><inertia ixx="1e-5" iyy="1e-5" izz="1e-5"
+    ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="pin">{inertial}
+    <collision><origin xyz="0 0 0.065"/><geometry><box size="0.02 0.02 0.03"/></geometry>
+    </collision></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="middle"/>
+    <axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="10" velocity="2"/></joint>
+  <joint name="j2" type="revolute"><parent link="middle"/><child link="pin"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="10" velocity="2"/></joint>
+</robot>""")
+    robot = rbfnn.robots.load(urdf)
+    geom = collision_geometry(robot)
+    assert isinstance(geom.model.geometryObjects[0].geometry, coal.ConvexBase)  # the fork's
+    dist = PairDistances(robot, geom, [(0, 1)])
+    dist.update(np.zeros(2))
+    assert dist.least()[0] <= 0.0  # the polytopes: the pin inside the fork's hull
+    assert dist.least(refine=0.02)[0] == pytest.approx(0.01, abs=1e-6)
+    nothing = AllowedCollisions({})
+    _, d = configuration_clearance(robot, np.zeros((1, 2)), floor=None, geometry=geom,
+                                   acm=nothing)  # fmt: skip
+    assert d[0] == pytest.approx(0.01, abs=1e-6)
+    # Turned by 0.3 rad about its own axis, the pin's corners come closer to the prongs:
+    # 0.02 - sqrt(2) 0.01 cos(pi / 4 - 0.3), in closed form.
+    _, d = configuration_clearance(robot, np.array([[0.0, 0.3]]), floor=None, geometry=geom,
+                                   acm=nothing)  # fmt: skip
+    assert d[0] == pytest.approx(0.02 - np.sqrt(2) * 0.01 * np.cos(np.pi / 4 - 0.3), abs=1e-6)
+
+
+def test_a_pair_moves_apart_only_by_the_joints_between_its_links():
+    """UR5: wrist 1 and wrist 3 move relative to each other by wrist 2 and wrist 3 only; the
+    base and the tool by every joint. Each pair's speed bound sums those joints alone."""
+    from rbfnn.trajectories.clearance import _pair_paths, _pair_speeds, _reach
+
+    robot = rbfnn.robots.load("ur5")
+    geom = collision_geometry(robot)
+    obj = {link: k for k, link in enumerate(geom.links)}
+    pairs = [(obj["wrist_1_link"], obj["wrist_3_link"]), (obj["base_link"], obj["wrist_3_link"])]
+    paths = _pair_paths(robot, geom, pairs)
+    np.testing.assert_array_equal(paths, [[0, 0, 0, 0, 1, 1], [1, 1, 1, 1, 1, 1]])
+    v = np.array([[1.0, 1.0, 1.0, 1.0, 1.0, 1.0]])
+    R = _reach(robot, geom)
+    np.testing.assert_allclose(_pair_speeds(paths, v, R), [R[4] + R[5], R.sum()])

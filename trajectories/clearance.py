@@ -15,10 +15,22 @@ sum of the joint offsets beyond it plus the farthest shape's radius; 1 for a pri
 ``|q''_j|``. Where the least distance of the checked pairs at a sample is ``d`` and the floor's
 is ``f``, the next sample is ``h = max(min(d - c_self, 2 (f - c_floor)), delta) / V`` later
 (conservative advancement): between the two, no pair comes closer than ``min(c_self,
-d - delta)`` and no shape closer to the floor than ``min(c_floor, f - delta / 2)``. So a
+d - delta)`` and no shape closer to the floor than ``min(c_floor, f - delta / 2)``. Each pair
+has its own bound too, ``V_p``, the same sum over the joints between its two objects and their
+common ancestor only (the distance of two bodies changes only with their relative pose, and in
+that ancestor's frame each point moves by its own chain's joints): the pairs' part of the step
+is ``min_p max(d_p - c_self, delta) / V_p`` (:meth:`~rbfnn.robots.acm.PairDistances.time_to`),
+never shorter than the single bound's. A wrist's parts that keep a few millimetres apart are
+then followed at the wrist's speed, not at the speed of the arm's tip. So a
 reference whose sampled distances clear ``c + delta`` clears ``c`` at every instant. Where a
 sample is past a clearance the step is its depth instead: the check has failed, and the
 reported least distance is within that depth of the least between samples.
+
+**Pairs on their meshes.** The polytopes bound the meshes from outside and fill their
+concavities. A pair whose polytopes come within the self-clearance plus ``delta`` is measured
+on the URDF's own collision meshes instead (:class:`~rbfnn.robots.acm.PairDistances`), so a
+link that wraps around its neighbour is judged by its shape, not by its hull. The bound above
+holds for the distances so measured; an arm whose polytopes keep clear never loads its meshes.
 
 **The floor**: by default the plane the base's own geometry stands on (its lowest point), with
 the base's geometry and that of the first moving links (their joints' parent is the base) left
@@ -137,9 +149,13 @@ class Clearance:
                     f"is {c_floor:g} m")  # fmt: skip
         if self.self_distance < c_self + DELTA:
             a, b = self.self_pair
+            closer = (
+                f"closer than the clearance {c_self:g} m" if self.self_distance < c_self
+                else f"within the sampling's resolution {DELTA:g} m of the clearance {c_self:g} m"
+            )  # fmt: skip
             return (
                 f"at t = {self.self_time:.3f} s the links {a!r} and {b!r} are "
-                f"{self.self_distance:.4f} m apart, closer than the clearance {c_self:g} m"
+                f"{self.self_distance:.4f} m apart, {closer}"
             )
         return None
 
@@ -277,10 +293,17 @@ def _setup(robot, floor, clearance, geometry, acm, owner):
 class _Follower:
     """Distances along a motion: the checked pairs' least and the floor's (module notes)."""
 
-    def __init__(self, robot, geometry, pairs, floor_z, obstacles=()):
+    def __init__(self, robot, geometry, pairs, floor_z, obstacles=(), refine=None,
+                 clearance=None, speeds=None):  # fmt: skip
         from rbfnn.robots.acm import PairDistances
 
         self.robot, self.geometry, self.pairs, self.floor_z = robot, geometry, pairs, floor_z
+        #: Pairs whose polytopes come within this distance are measured on their meshes.
+        self.refine = refine
+        #: With each pair's speed bound (npairs,), m/s, :meth:`at` also gives the time before
+        #: a pair could lose its margin (:func:`_step`).
+        self.clearance, self.speeds = clearance, speeds
+        self.h_self: float | None = None
         self.obstacles = list(obstacles)
         self._cells = [coal.Transform3s(ob.placement.rotation, ob.placement.translation)
                        for ob in self.obstacles]  # fmt: skip
@@ -319,10 +342,12 @@ class _Follower:
         links = self.geometry.links
         self.samples += 1
         self.dist.update(x)
-        d, k = self.dist.least()
+        d, k = self.dist.least(refine=self.refine)
         if k >= 0 and d < self.best_self[0]:
             i, j = self.pairs[k]
             self.best_self = (d, t, (links[i], links[j]))
+        if self.speeds is not None:
+            self.h_self = self.dist.time_to(self.clearance[1], self.speeds, self.refine, DELTA)
         f = math.inf
         if self.watched:
             h = self.heights()
@@ -357,12 +382,54 @@ class _Follower:
         )
 
 
-def _step(d: float, f: float, clearance: tuple[float, float], V: float) -> float:
+def _refine(clearance: tuple[float, float]) -> float:
+    """Pairs whose polytopes come within this distance of each other, m, are measured on their
+    meshes (:class:`~rbfnn.robots.acm.PairDistances`): the self-clearance plus the sampling's
+    resolution, within which a pair's distance sets the step."""
+    return clearance[1] + DELTA
+
+
+def _step(d: float, f: float, clearance: tuple[float, float], V: float,
+          h_self: float | None = None) -> float:  # fmt: skip
     """The time to the next sample (module notes). Past a clearance the step is the depth: the
-    check has failed, and a deeper point between samples is at most that much deeper."""
+    check has failed, and a deeper point between samples is at most that much deeper. With
+    ``h_self``, the pairs' own bound (:meth:`~rbfnn.robots.acm.PairDistances.time_to`), the
+    pairs' part of the step is that bound."""
     c_floor, c_self = clearance
     margin = min(d - c_self, 2.0 * (f - c_floor))
-    return max(abs(margin), DELTA) / V
+    if h_self is None or margin < 0:
+        return max(abs(margin), DELTA) / V
+    return min(h_self, max(2.0 * (f - c_floor), DELTA) / V)
+
+
+def _pair_paths(robot: Robot, geometry: CollisionGeometry, pairs) -> np.ndarray:
+    """(npairs, nv) 0/1: the velocity DOFs whose motion moves a pair's two objects relative to
+    each other, the joints between each object and their common ancestor."""
+    model = robot.model
+    chains = {}
+    out = np.zeros((len(pairs), robot.nv))
+    objs = geometry.model.geometryObjects
+    for p, (i, j) in enumerate(pairs):
+        for o in (i, j):
+            jo = objs[o].parentJoint
+            if jo not in chains:
+                chains[jo] = {int(x) for x in model.supports[jo]} - {0}
+        for jt in chains[objs[i].parentJoint] ^ chains[objs[j].parentJoint]:
+            jm = model.joints[jt]
+            out[p, jm.idx_v : jm.idx_v + jm.nv] = 1.0
+    return out
+
+
+def _pair_speeds(paths: np.ndarray, v: np.ndarray, R: np.ndarray,
+                 a: np.ndarray | None = None, h: float = 0.0) -> np.ndarray:  # fmt: skip
+    """(npairs,) each pair's bound of how fast its distance changes, m/s: ``max_t sum_j |q'_j|
+    R_j`` over its path's DOFs (the two objects' speeds in their common ancestor's frame),
+    plus ``h / 2`` times the same over ``|q''_j|``: (K, nv) samples ``v`` and ``a``."""
+    Vp = (np.abs(v) * R) @ paths.T
+    out = Vp.max(axis=0) if len(Vp) else np.zeros(len(paths))
+    if a is not None:
+        out = out + 0.5 * h * ((np.abs(a) * R) @ paths.T).max(axis=0)
+    return np.maximum(out, 1e-9)
 
 
 def check_clearance(
@@ -412,14 +479,16 @@ def check_clearance(
     K = 4096
     _, v, a = traj.evaluate(np.arange(K) * (span / K))
     V = max(float((np.abs(v) @ R).max() + 0.5 * (span / K) * (np.abs(a) @ R).max()), 1e-9)
-    follow = _Follower(robot, geometry, pairs, floor_z, surroundings or ())
+    speeds = _pair_speeds(_pair_paths(robot, geometry, pairs), v, R, a, span / K)
+    follow = _Follower(robot, geometry, pairs, floor_z, surroundings or (), _refine(clear),
+                       clear, speeds)  # fmt: skip
     t = 0.0
     while t < span:
         q, _, _ = traj.evaluate(np.array([t]))
         d, f = follow.at(t, robot.configuration(q)[0])
         if stop and (d < clear[1] or f < clear[0]):
             break
-        t += _step(d, f, clear, V)
+        t += _step(d, f, clear, V, follow.h_self)
     return follow.report(clear, started)
 
 
@@ -448,9 +517,9 @@ def configuration_clearance(
     floor, self : numpy.ndarray, shape (K,)
         m; inf where there is no floor (nor surroundings), or no pair.
     """
-    geometry, pairs, floor_z, _ = _setup(robot, floor, clearance, geometry, acm,
-                                         "configuration_clearance")  # fmt: skip
-    follow = _Follower(robot, geometry, pairs, floor_z, surroundings or ())
+    geometry, pairs, floor_z, clear = _setup(robot, floor, clearance, geometry, acm,
+                                             "configuration_clearance")  # fmt: skip
+    follow = _Follower(robot, geometry, pairs, floor_z, surroundings or (), _refine(clear))
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     out = np.array([follow.at(0.0, x) for x in Q]).reshape(len(Q), 2)
     return out[:, 1], out[:, 0]
@@ -487,18 +556,22 @@ def path_clearance(
     started = time.perf_counter()
     geometry, pairs, floor_z, clear = _setup(robot, floor, clearance, geometry, acm,
                                               "path_clearance")  # fmt: skip
-    follow = _Follower(robot, geometry, pairs, floor_z, surroundings or ())
     t, q, v = np.asarray(t, float), np.asarray(q, float), np.asarray(v, float)
     ok = np.isfinite(q).all(axis=1) & np.isfinite(v).all(axis=1)
     t, q, v = t[ok], q[ok], v[ok]
+    R = _reach(robot, geometry)
+    speeds = _pair_speeds(_pair_paths(robot, geometry, pairs), v, R) if len(t) else None
+    follow = _Follower(robot, geometry, pairs, floor_z, surroundings or (), _refine(clear),
+                       clear, speeds)  # fmt: skip
     if not len(t):
         return follow.report(clear, started)
-    V = max(float((np.abs(v) @ _reach(robot, geometry)).max()), 1e-9)
+    V = max(float((np.abs(v) @ R).max()), 1e-9)
     k = 0
     while k < len(t):
         d, f = follow.at(float(t[k]), q[k])
         # The next sample is the last record within the step (at least the next record).
-        last = int(np.searchsorted(t, t[k] + _step(d, f, clear, V), side="right")) - 1
+        step = _step(d, f, clear, V, follow.h_self)
+        last = int(np.searchsorted(t, t[k] + step, side="right")) - 1
         k = max(k + 1, last)
     return follow.report(clear, started)
 
@@ -523,7 +596,8 @@ class NearShapes:
         geometry, pairs, floor_z, clear = _setup(robot, floor, clearance, geometry, acm,
                                                  "NearShapes")  # fmt: skip
         self.geometry, self.clearance = geometry, clear
-        self._follow = _Follower(robot, geometry, pairs, floor_z, surroundings or ())
+        self._follow = _Follower(robot, geometry, pairs, floor_z, surroundings or (),
+                                 _refine(clear))  # fmt: skip
         self._I = np.array([i for i, _ in pairs], dtype=int)
         self._J = np.array([j for _, j in pairs], dtype=int)
 
@@ -536,6 +610,9 @@ class NearShapes:
         follow.dist.update(np.asarray(q, dtype=float))
         if len(self._I):
             close = follow.dist.bounded(c_self) < c_self
+            for k in np.flatnonzero(close):  # the polytopes' near pairs, on their meshes
+                fine = follow.dist.on_meshes(int(k))
+                close[k] = fine is None or fine < c_self
             near[self._I[close]] = True
             near[self._J[close]] = True
         if follow.watched:
