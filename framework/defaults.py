@@ -78,7 +78,9 @@ the controller measures and commands, never on the plant's true state:
    stops that joint's learning where its best period left it.
 3. **It looks for a runaway within a period.** Every :data:`GUARD_EARLY` s, a joint whose
    measured error since the last look exceeds :data:`GUARD_RUNAWAY` times its best period's
-   MATE (plus the same noise allowance) takes the next step of 2. at once. A rise of that size
+   MATE (plus the same noise allowance) takes the next step of 2. at once; a joint acted on
+   in the last two periods is not looked at (its error is the transient back to the restored
+   learning). A rise of that size
    is no slow pumping of harmonics: an estimate that drifts, such as Slotine-Li's inertias on a
    velocity differenced from encoder counts (the noise enters both ``a_r`` and ``s``, and their
    product biases the inertias upward), crosses into instability within a second and diverges

@@ -69,17 +69,19 @@ def test_the_guard_acts_on_a_rise_and_climbs_its_ladder():
 def test_a_runaway_within_a_period_gets_the_guard_at_its_next_look():
     """3 s periods, a look every second: a jump to 30 times the best period, 1.2 s into
     period 2, is acted on at the look at 2 s into it; a rise to 5 times waits for the
-    period's end (the rise rule); the window after the action is not looked at again."""
+    period's end (the rise rule); in the next period both are held, as after any action."""
     ctrl = _Learner(2)
     n = 3000
     guard = LearningGuard(ctrl, n, 1e-3, np.array([0.5, 0.5]), ["a", "b"])
     wave = np.sin(np.linspace(0, 6 * np.pi, n, endpoint=False))
     events = []
-    for p in range(3):
+    for p in range(4):
         e = 1e-3 * np.c_[wave, wave]
         if p == 2:
             e[1200:, 0] *= 30.0
             e[1200:, 1] *= 5.0
+        if p == 3:  # the transient back to the restored learning
+            e[:, 0] *= 30.0
         ctrl.w[:] = p + 1
         guard.keep(ctrl.state())
         for lo in range(0, n, 500):  # blocks that do not end at the looks

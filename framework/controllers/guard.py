@@ -22,7 +22,8 @@ reference's higher harmonics, and the learning pumps the error up instead of dow
    joint whose measured error since the last look exceeds
    :data:`~rbfnn.defaults.GUARD_RUNAWAY` times its best period's MATE takes the same step of
    2. at once, without waiting for the period's end (an estimate that drifts on noisy
-   velocity crosses into instability within a second, and diverges before a period ends).
+   velocity crosses into instability within a second, and diverges before a period ends); a
+   joint it acted on in the last two periods is held, as at a period's end.
 
 The guard is fed blocks of measured position errors (:meth:`LearningGuard.observe`), off the
 tick path: the simulation engine feeds it at the end of each chunk of ticks, and a wall-clock
@@ -220,12 +221,9 @@ class LearningGuard:
         if estimator is not None and self._spacing < period_ticks:
             self.early = self._spacing
         #: The tick of the next look for a runaway (every ``_spacing`` ticks; the engine ends a
-        #: chunk there), the largest measured error per joint since the last look, and the
-        #: tick before which a joint the guard acted on is not looked at (the window after an
-        #: action holds the transient back to the restored learning).
+        #: chunk there), and the largest measured error per joint since the last look.
         self.look = self._spacing
         self._window = np.zeros(len(floor))
-        self._quiet = np.zeros(len(floor), dtype=int)
         self.floor = np.asarray(floor, dtype=float)
         self.names = list(names)
         nv = len(self.floor)
@@ -365,10 +363,12 @@ class LearningGuard:
         the last look exceeds :data:`~rbfnn.defaults.GUARD_RUNAWAY` times its best period's
         MATE (plus the noise allowance of the period so far)."""
         noise = GUARD_NOISE * np.sqrt(self._sq / max(self._n, 1))
+        # A joint the guard acted on is held as at a period's end: its error then holds the
+        # transient back to the restored learning, which is no runaway.
         over = (
             ~self._stopped
             & np.isfinite(self._best)
-            & (self.look >= self._quiet)
+            & (self._hold == 0)
             & (self._window > GUARD_RUNAWAY * self._best + noise)
         )
         return [
@@ -486,10 +486,8 @@ class LearningGuard:
             self._stopped[i] = True
             action = "stop"
         ctrl.guarded_ = True
-        # The period in which it acted holds the transient back to the restored learning, and
-        # so do the window that holds the action and the next.
+        # The period in which it acted holds the transient back to the restored learning.
         self._hold[i] = 2
-        self._quiet[i] = self.look + 2 * self._spacing
         event = GuardEvent(
             t=float(t),
             joint=self.names[i],
