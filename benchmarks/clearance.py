@@ -13,7 +13,8 @@ arm after the other (the default reference's check only):
   :mod:`rbfnn.robots.acm`), built with an empty cache;
 - ``check``: the check of one period, with the cache warm (the median of three);
 - the checked default (:func:`rbfnn.trajectories.checked_reference`): its seed, the references
-  it checked and the time of its whole search, with the cache warm;
+  it checked and the time of its whole search, with the geometry's cache warm and the search
+  not read from its own (``cache=False``);
 - ``on the meshes`` (not timed): the default reference and the tool paths at samples twice as
   fine as the check's, on the URDF's own collision meshes: the least height above the floor
   of a mesh the floor check watches, and the least distance of a checked pair of meshes,
@@ -205,7 +206,7 @@ def checked(robot, traj) -> dict:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            ck = checked_reference(robot)
+            ck = checked_reference(robot, cache=False)  # the search itself, not its kept result
     except RbfnnError as exc:
         return {"error": str(exc), "seconds": time.perf_counter() - t0}
     seconds = time.perf_counter() - t0
@@ -318,7 +319,9 @@ def render(rows: list[dict], meta: dict) -> str:
             "It is the default of `rbfnn run` and `ExperimentConfig` with no seed; `run.json`",
             "records its seed. Where no seed passes, the default is seed 0's reference, with a",
             "warning. tries: references checked; seed 0's own: the generator's seed 0 reference",
-            "itself; time: the whole search with the cache warm. It passes on "
+            "itself; time: the whole search with the geometry's cache warm, not read from the",
+            "search's own cache (a later run of the same arm and settings reads the result kept",
+            "on disk, `checked_reference(cache=True)`). It passes on "
             f"{len(good)} of the {len(done)}",
             "arms whose default is the Fourier generator's.",
             "",

@@ -129,3 +129,27 @@ def test_the_default_run_records_the_seed_of_its_checked_reference(tmp_path):
     assert exp.seed == ck.seed
     np.testing.assert_array_equal(exp.trajectory.offset, ck.trajectory.offset)
     np.testing.assert_array_equal(exp.trajectory.sin_coeffs, ck.trajectory.sin_coeffs)
+
+
+def test_the_search_is_kept_on_disk_for_the_same_inputs_only(monkeypatch):
+    """A second search of the same arm and settings reads the first one's result, with no
+    check made; a heavier model or another clearance searches again."""
+    from rbfnn.trajectories import checked
+
+    robot = rbfnn.robots.load("panda")
+    first = checked_reference(robot, cache=False)
+    again = checked_reference(robot)  # searched and kept
+    np.testing.assert_array_equal(again.trajectory.sin_coeffs, first.trajectory.sin_coeffs)
+
+    def no_check(*args, **kwargs):
+        raise AssertionError("a kept search made a check")
+
+    monkeypatch.setattr(checked, "check_clearance", no_check)
+    kept = checked_reference(robot)
+    assert kept.seed == first.seed and kept.clearance.ok
+    np.testing.assert_array_equal(kept.trajectory.offset, first.trajectory.offset)
+    assert kept.clearance.self_distance == first.clearance.self_distance
+    with pytest.raises(AssertionError, match="a kept search"):
+        checked_reference(rbfnn.robots.with_payload(robot, 1.0))
+    with pytest.raises(AssertionError, match="a kept search"):
+        checked_reference(robot, clearance=(0.03, 0.005))

@@ -23,6 +23,14 @@ is below its base plane for most of its period).
 Where the arm has no floor and no pair to check, seed 0 with its best conditioned centre is
 taken, the generator's own default. No seed passing is a :class:`~rbfnn.errors.ParameterError`
 that names the closest approach of seed 0.
+
+**Kept on disk.** A search checks up to hundreds of references (TIAGo's arm: 98, 2.5 minutes,
+its wrist's force sensor keeps 5 to 6 mm from the link before it on every reference), and its
+result depends only on what it is given. The found reference, its seed and its check are kept
+as JSON beside the collision geometry (:func:`~rbfnn.robots.collision_cache.cache_dir`),
+keyed by a hash of the URDF's text, its locked joints, every inertia, armature and limit of
+the model, the allowed-collision matrix, the floor, the clearances, the surroundings and the
+generator's arguments, and written atomically; a file that cannot be read is searched again.
 """
 
 from __future__ import annotations
@@ -57,6 +65,8 @@ __all__ = ["SEEDS", "CheckedReference", "checked_reference", "standing_clear"]
 
 #: The most seeds :func:`checked_reference` draws before it gives up.
 SEEDS = 32
+#: Bumped when the search, or what its cache file holds, changes.
+CACHE_FORMAT = 1
 
 
 @dataclass(frozen=True)
@@ -106,6 +116,7 @@ def checked_reference(
     acm: AllowedCollisions | None = None,
     surroundings: list[Obstacle] | None = None,
     seeds: int = SEEDS,
+    cache: bool = True,
 ) -> CheckedReference:
     """The checked default reference of ``robot`` (module notes).
 
@@ -119,6 +130,9 @@ def checked_reference(
         As :func:`~rbfnn.trajectories.clearance.check_clearance` takes them.
     seeds : int
         Seeds ``0 .. seeds - 1`` are drawn in turn.
+    cache : bool
+        Read the result from the disk cache where these inputs were searched before, and keep
+        it there (module notes). False: search, and keep nothing.
 
     Returns
     -------
@@ -139,6 +153,22 @@ def checked_reference(
     geometry, acm = _model(robot, geometry, acm, c_self)
     kw = {"floor": floor, "clearance": clearance, "geometry": geometry, "acm": acm,
           "surroundings": surroundings}  # fmt: skip
+    args = (robot, period, harmonics, margin, max_amplitude, seeds, kw, (c_floor, c_self))
+    if not cache:
+        return _search(*args)
+    path = _cache_path(robot, acm, surroundings, (period, harmonics, margin, max_amplitude,
+                                                  floor, (c_floor, c_self), seeds))  # fmt: skip
+    found = _load(path)
+    if found is None:
+        found = _search(*args)
+        _save(path, found)
+    return found
+
+
+def _search(robot, period, harmonics, margin, max_amplitude, seeds, kw, clear_pair):
+    """The search of the module's notes (no cache)."""
+    c_floor, c_self = clear_pair
+    clearance = kw["clearance"]
     cands = _center_candidates(robot)
     f, d = configuration_clearance(robot, robot.configuration(cands), **kw)
     clear = _keeps(f, d, (c_floor, c_self))
@@ -170,3 +200,62 @@ def checked_reference(
         f"conditioned: {worst}). Give another --floor or --clearance, --no-floor, or a "
         "reference of your own."
     )
+
+
+def _cache_path(robot: Robot, acm, surroundings, settings: tuple):
+    """Where the search of these inputs is kept (module notes)."""
+    import hashlib
+
+    from rbfnn.robots.collision import DIRECTIONS
+    from rbfnn.robots.collision_cache import cache_dir
+
+    model = robot.model
+    h = hashlib.sha256()
+    h.update(f"{CACHE_FORMAT}|{DIRECTIONS}|{settings!r}|{robot.locked!r}|{robot.no_floor!r}"
+             .encode())  # fmt: skip
+    h.update(np.asarray(model.gravity.linear, dtype=float).tobytes())
+    h.update((robot.xml or robot.name).encode())
+    for i in range(1, model.njoints):
+        h.update(np.asarray(model.inertias[i].toDynamicParameters(), dtype=float).tobytes())
+    for arr in (model.armature, model.lowerPositionLimit, model.upperPositionLimit,
+                model.velocityLimit, model.effortLimit, model.rotorInertia):  # fmt: skip
+        h.update(np.asarray(arr, dtype=float).tobytes())
+    h.update(repr(sorted(acm.reasons.items())).encode())
+    h.update(repr([ob.to_dict() for ob in surroundings or ()]).encode())
+    return cache_dir() / "reference" / f"{h.hexdigest()[:32]}.json"
+
+
+def _save(path, found: CheckedReference) -> None:
+    from rbfnn.io import write_json
+
+    tr = found.trajectory
+    doc = {"format": CACHE_FORMAT, "seed": found.seed, "tried": found.tried,
+           "offset": tr.offset.tolist(), "sin": tr.sin_coeffs.tolist(),
+           "cos": tr.cos_coeffs.tolist(), "period": tr.period,
+           "clearance": found.clearance.to_dict()}  # fmt: skip
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_json(path, doc)
+    except OSError:
+        pass  # a read-only cache only costs the time
+
+
+def _load(path) -> CheckedReference | None:
+    import json
+    import math
+
+    try:
+        doc = json.loads(path.read_text())
+        if doc.get("format") != CACHE_FORMAT:
+            return None
+        traj = FourierTrajectory(doc["offset"], doc["sin"], doc["cos"], doc["period"])
+        c = dict(doc["clearance"])
+        c.pop("ok", None)
+        if c["self_distance"] is None:  # no pair checked (JSON has no inf)
+            c["self_distance"] = math.inf
+        c["self_pair"] = tuple(c["self_pair"])
+        c["surroundings_pair"] = tuple(c["surroundings_pair"])
+        c["clearance"] = tuple(c["clearance"])
+        return CheckedReference(traj, int(doc["seed"]), Clearance(**c), int(doc["tried"]))
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
