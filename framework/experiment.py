@@ -809,16 +809,31 @@ def build_reference(config: ExperimentConfig, robot: Robot) -> Reference:
                                        **kw).trajectory.offset  # fmt: skip
         except ParameterError:
             center = "conditioned"
-        for s in range(SEEDS):
-            traj = reference_of(config, robot, s, kind, center)
-            clear = _check(robot, traj, kw)
-            if clear.ok:
-                return Reference(traj, s, clear)
+        # On the polytopes, and where no member keeps clear, with near pairs on the meshes.
+        for meshes in ("never", "always"):
+            for s in range(SEEDS):
+                traj = reference_of(config, robot, s, kind, center)
+                clear = _check(robot, traj, kw, meshes)
+                if clear.ok:
+                    return Reference(traj, s, clear)
         seed = 0
     if kind in TOOL_PATHS and config.start is None:
-        # The default start: the most manipulable whose path keeps the clearances.
-        traj = tool_path_reference(config, robot, lambda ref: _check(robot, ref, kw).ok,
-                                   _clear_starts(config, robot, kw))  # fmt: skip
+        # The default start: the most manipulable whose path keeps the clearances, on the
+        # polytopes, and where none does, with near pairs on the meshes.
+        passed: list[bool] = []
+
+        def accept(meshes: str):
+            def ok(ref) -> bool:
+                passed.append(_check(robot, ref, kw, meshes).ok)
+                return passed[-1]
+
+            return ok
+
+        traj = tool_path_reference(config, robot, accept("never"),
+                                   _clear_starts(config, robot, kw, "never"))  # fmt: skip
+        if not any(passed):
+            traj = tool_path_reference(config, robot, accept("always"),
+                                       _clear_starts(config, robot, kw, "always"))  # fmt: skip
     else:
         traj = _trajectory(config, robot, kind, seed)
     return Reference(traj, seed, check_reference(config, robot, traj, kw,
@@ -871,10 +886,10 @@ def check_reference(
     return clear
 
 
-def _check(robot: Robot, traj: PeriodicTrajectory, kw: dict[str, Any]):
+def _check(robot: Robot, traj: PeriodicTrajectory, kw: dict[str, Any], meshes: str = "auto"):
     from rbfnn.trajectories.clearance import check_clearance
 
-    return check_clearance(robot, traj, stop=True, **kw)
+    return check_clearance(robot, traj, stop=True, meshes=meshes, **kw)
 
 
 def _describe(config: ExperimentConfig, kind: str, seed: int | None) -> str:
@@ -950,16 +965,22 @@ def tool_path_reference(
                           margin=config.margin, accept=accept, starts=starts)  # fmt: skip
 
 
-def _clear_starts(config: ExperimentConfig, robot: Robot, kw: dict[str, Any]) -> np.ndarray:
+def _clear_starts(
+    config: ExperimentConfig, robot: Robot, kw: dict[str, Any], meshes: str
+) -> np.ndarray:
     """The tool path's candidate starts, the most manipulable first, that keep both clearances
-    standing still (every one of them: each is tried until one's path passes); where none
-    does, the first :data:`~rbfnn.trajectories.toolpath.START_TRIES` candidates as they are."""
+    standing still (the check's ``meshes``): on the polytopes, the first
+    :data:`~rbfnn.trajectories.toolpath.START_TRIES` of them; with the meshes, every one (the
+    second try, where the first found none). Where none does, the first candidates as they
+    are."""
     from rbfnn.trajectories.checked import standing_clear
     from rbfnn.trajectories.toolpath import START_TRIES, start_configurations
 
     cands = start_configurations(robot, config.frame, orientation=config.orientation)
-    clear = cands[standing_clear(robot, cands, **kw)]
-    return clear if len(clear) else cands[:START_TRIES]
+    clear = cands[standing_clear(robot, cands, meshes=meshes, **kw)]
+    if not len(clear):
+        return cands[:START_TRIES]
+    return clear[:START_TRIES] if meshes == "never" else clear
 
 
 def reference_of(

@@ -316,6 +316,18 @@ def test_a_pair_whose_hulls_overlap_is_judged_on_its_meshes(tmp_path):
     _, d = configuration_clearance(robot, np.array([[0.0, 0.3]]), floor=None, geometry=geom,
                                    acm=nothing)  # fmt: skip
     assert d[0] == pytest.approx(0.02 - np.sqrt(2) * 0.01 * np.cos(np.pi / 4 - 0.3), abs=1e-6)
+    # Over a reference that turns the pin by up to 0.05 rad: on the polytopes alone the check
+    # fails; by default ("auto") it is made again on the meshes and passes, its least distance
+    # the closed form's at the largest turn.
+    from rbfnn.trajectories import FourierTrajectory
+
+    traj = FourierTrajectory(np.zeros(2), [[0.0, 0.05]], [[0.0, 0.0]], 2.0)
+    assert not check_clearance(robot, traj, floor=None, geometry=geom, acm=nothing,
+                               meshes="never").ok  # fmt: skip
+    c = check_clearance(robot, traj, floor=None, geometry=geom, acm=nothing)
+    assert c.ok, c.failure()
+    worst = 0.02 - np.sqrt(2) * 0.01 * np.cos(np.pi / 4 - 0.05)
+    assert worst - DELTA <= c.self_distance <= worst + 1e-4
 
 
 def test_a_pair_moves_apart_only_by_the_joints_between_its_links():

@@ -18,7 +18,13 @@ is below its base plane for most of its period).
   conditioned of those above the floor and clear of the arm, and the default gains follow
   from it as from any reference;
 - **the seed**: seeds are drawn from 0 until one has such a centre, at most :data:`SEEDS` of
-  them. The seed used is returned (``rbfnn run`` records it).
+  them. The seed used is returned (``rbfnn run`` records it);
+- **the meshes**: the search is made on the polytopes alone (``meshes="never"`` of
+  :func:`~rbfnn.trajectories.clearance.check_clearance`, for the standing centres and every
+  check). Where it finds nothing, it is made again with near pairs on the URDF's meshes
+  (``"always"``): a wrist whose polytopes overlap where its meshes keep millimetres apart
+  (TIAGo's, PR2's) has a default too, and an arm whose polytopes keep clear keeps the
+  reference the polytopes give.
 
 Where the arm has no floor and no pair to check, seed 0 with its best conditioned centre is
 taken, the generator's own default. No seed passing is a :class:`~rbfnn.errors.ParameterError`
@@ -66,7 +72,7 @@ __all__ = ["SEEDS", "CheckedReference", "checked_reference", "standing_clear"]
 #: The most seeds :func:`checked_reference` draws before it gives up.
 SEEDS = 32
 #: Bumped when the search, or what its cache file holds, changes.
-CACHE_FORMAT = 1
+CACHE_FORMAT = 2
 
 
 @dataclass(frozen=True)
@@ -155,22 +161,30 @@ def checked_reference(
           "surroundings": surroundings}  # fmt: skip
     args = (robot, period, harmonics, margin, max_amplitude, seeds, kw, (c_floor, c_self))
     if not cache:
-        return _search(*args)
+        return _tiers(*args)
     path = _cache_path(robot, acm, surroundings, (period, harmonics, margin, max_amplitude,
                                                   floor, (c_floor, c_self), seeds))  # fmt: skip
     found = _load(path)
     if found is None:
-        found = _search(*args)
+        found = _tiers(*args)
         _save(path, found)
     return found
 
 
-def _search(robot, period, harmonics, margin, max_amplitude, seeds, kw, clear_pair):
-    """The search of the module's notes (no cache)."""
+def _tiers(*args) -> CheckedReference:
+    """The search on the polytopes, and where it finds nothing, on the meshes (module notes)."""
+    try:
+        return _search(*args, meshes="never")
+    except ParameterError:
+        return _search(*args, meshes="always")
+
+
+def _search(robot, period, harmonics, margin, max_amplitude, seeds, kw, clear_pair, meshes):
+    """The search of the module's notes (no cache), with the checks' ``meshes``."""
     c_floor, c_self = clear_pair
     clearance = kw["clearance"]
     cands = _center_candidates(robot)
-    f, d = configuration_clearance(robot, robot.configuration(cands), **kw)
+    f, d = configuration_clearance(robot, robot.configuration(cands), meshes=meshes, **kw)
     clear = _keeps(f, d, (c_floor, c_self))
     if not clear.any():
         k = int(np.argmax(np.minimum(f - c_floor, d - c_self)))
@@ -184,7 +198,7 @@ def _search(robot, period, harmonics, margin, max_amplitude, seeds, kw, clear_pa
     checks: list[Clearance] = []  # every reference checked, in order
 
     def passes(traj: FourierTrajectory) -> bool:
-        checks.append(check_clearance(robot, traj, stop=True, **kw))
+        checks.append(check_clearance(robot, traj, stop=True, meshes=meshes, **kw))
         return checks[-1].ok
 
     for seed in range(seeds):

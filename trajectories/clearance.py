@@ -27,10 +27,13 @@ sample is past a clearance the step is its depth instead: the check has failed, 
 reported least distance is within that depth of the least between samples.
 
 **Pairs on their meshes.** The polytopes bound the meshes from outside and fill their
-concavities. A pair whose polytopes come within the self-clearance plus ``delta`` is measured
-on the URDF's own collision meshes instead (:class:`~rbfnn.robots.acm.PairDistances`), so a
-link that wraps around its neighbour is judged by its shape, not by its hull. The bound above
-holds for the distances so measured; an arm whose polytopes keep clear never loads its meshes.
+concavities. Where the check on the polytopes fails, it is made again with a pair whose
+polytopes come within the self-clearance plus ``delta`` measured on the URDF's own collision
+meshes (:class:`~rbfnn.robots.acm.PairDistances`), each pair at its own speed bound ``V_p``
+(``meshes="auto"``; ``"never"`` and ``"always"`` make one of the two), so a link that wraps
+around its neighbour is judged by its shape, not by its hull. Either passing is a guarantee
+on the meshes; a reference whose polytopes keep clear is judged as before, and its arm never
+loads its meshes.
 
 **The floor**: by default the plane the base's own geometry stands on (its lowest point), with
 the base's geometry and that of the first moving links (their joints' parent is the base) left
@@ -49,6 +52,7 @@ import numpy as np
 import pinocchio as pin
 
 from rbfnn.errors import ParameterError
+from rbfnn.validation import check_choice
 
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
@@ -77,6 +81,8 @@ FLOOR_CLEARANCE = 0.02
 SELF_CLEARANCE = 0.005
 #: The sampling's resolution, m (module notes).
 DELTA = 1e-3
+#: How a check uses the meshes (:func:`check_clearance`).
+MESHES = ("auto", "never", "always")
 
 
 @dataclass(frozen=True)
@@ -442,6 +448,7 @@ def check_clearance(
     acm: AllowedCollisions | None = None,
     surroundings: list[Obstacle] | None = None,
     stop: bool = False,
+    meshes: str = "auto",
 ) -> Clearance:
     """The least distances of the reference to the floor and between the arm's checked pairs.
 
@@ -465,23 +472,35 @@ def check_clearance(
     stop : bool
         Stop at the first sample past a clearance: the result then fails, and its distances
         are those up to that sample (a search that needs only the verdict).
+    meshes : {"auto", "never", "always"}
+        ``"never"``: the polytopes only, every pair at the arm's one speed bound ``V``.
+        ``"always"``: near pairs on their meshes, each pair at its own bound ``V_p`` (module
+        notes). ``"auto"``: the first, and where it fails the second (either passing is a
+        guarantee on the meshes: the polytopes contain them).
 
     Returns
     -------
     Clearance
     """
+    check_choice(meshes, "meshes", "check_clearance", MESHES)
+    if meshes == "auto":
+        kw = {"floor": floor, "clearance": clearance, "geometry": geometry, "acm": acm,
+              "surroundings": surroundings, "stop": stop}  # fmt: skip
+        coarse = check_clearance(robot, traj, meshes="never", **kw)
+        return coarse if coarse.ok else check_clearance(robot, traj, meshes="always", **kw)
     started = time.perf_counter()
     geometry, pairs, floor_z, clear = _setup(robot, floor, clearance, geometry, acm,
                                               "check_clearance")  # fmt: skip
+    fine = meshes == "always"
     span = float(traj.period if traj.repeats else traj.window)
     # The fastest point's speed bound (module notes).
     R = _reach(robot, geometry)
     K = 4096
     _, v, a = traj.evaluate(np.arange(K) * (span / K))
     V = max(float((np.abs(v) @ R).max() + 0.5 * (span / K) * (np.abs(a) @ R).max()), 1e-9)
-    speeds = _pair_speeds(_pair_paths(robot, geometry, pairs), v, R, a, span / K)
-    follow = _Follower(robot, geometry, pairs, floor_z, surroundings or (), _refine(clear),
-                       clear, speeds)  # fmt: skip
+    speeds = _pair_speeds(_pair_paths(robot, geometry, pairs), v, R, a, span / K) if fine else None
+    follow = _Follower(robot, geometry, pairs, floor_z, surroundings or (),
+                       _refine(clear) if fine else None, clear, speeds)  # fmt: skip
     t = 0.0
     while t < span:
         q, _, _ = traj.evaluate(np.array([t]))
@@ -501,6 +520,7 @@ def configuration_clearance(
     geometry: CollisionGeometry | None = None,
     acm: AllowedCollisions | None = None,
     surroundings: list[Obstacle] | None = None,
+    meshes: str = "auto",
 ) -> tuple[np.ndarray, np.ndarray]:
     """Each configuration's least floor (and surroundings) distance and least pair distance.
 
@@ -511,15 +531,21 @@ def configuration_clearance(
         Configurations.
     floor, clearance, geometry, acm, surroundings
         As :func:`check_clearance` takes them.
+    meshes : {"auto", "never", "always"}
+        ``"never"``: the polytopes only; else near pairs on their meshes (at one configuration
+        ``"auto"`` is ``"always"``: a pair's distance on its meshes is never below its
+        polytopes').
 
     Returns
     -------
     floor, self : numpy.ndarray, shape (K,)
         m; inf where there is no floor (nor surroundings), or no pair.
     """
+    check_choice(meshes, "meshes", "configuration_clearance", MESHES)
     geometry, pairs, floor_z, clear = _setup(robot, floor, clearance, geometry, acm,
                                              "configuration_clearance")  # fmt: skip
-    follow = _Follower(robot, geometry, pairs, floor_z, surroundings or (), _refine(clear))
+    follow = _Follower(robot, geometry, pairs, floor_z, surroundings or (),
+                       None if meshes == "never" else _refine(clear))  # fmt: skip
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     out = np.array([follow.at(0.0, x) for x in Q]).reshape(len(Q), 2)
     return out[:, 1], out[:, 0]
@@ -536,6 +562,7 @@ def path_clearance(
     geometry: CollisionGeometry | None = None,
     acm: AllowedCollisions | None = None,
     surroundings: list[Obstacle] | None = None,
+    meshes: str = "auto",
 ) -> Clearance:
     """The least distances along a recorded motion (a run's true state), as
     :func:`check_clearance` follows a reference: ``V`` is the records' own fastest point
@@ -550,9 +577,15 @@ def path_clearance(
         Configurations.
     v : numpy.ndarray, shape (K, nv)
         Velocities.
-    floor, clearance, geometry, acm, surroundings
+    floor, clearance, geometry, acm, surroundings, meshes
         As :func:`check_clearance` takes them.
     """
+    check_choice(meshes, "meshes", "path_clearance", MESHES)
+    if meshes == "auto":
+        kw = {"floor": floor, "clearance": clearance, "geometry": geometry, "acm": acm,
+              "surroundings": surroundings}  # fmt: skip
+        coarse = path_clearance(robot, t, q, v, meshes="never", **kw)
+        return coarse if coarse.ok else path_clearance(robot, t, q, v, meshes="always", **kw)
     started = time.perf_counter()
     geometry, pairs, floor_z, clear = _setup(robot, floor, clearance, geometry, acm,
                                               "path_clearance")  # fmt: skip
@@ -560,9 +593,10 @@ def path_clearance(
     ok = np.isfinite(q).all(axis=1) & np.isfinite(v).all(axis=1)
     t, q, v = t[ok], q[ok], v[ok]
     R = _reach(robot, geometry)
-    speeds = _pair_speeds(_pair_paths(robot, geometry, pairs), v, R) if len(t) else None
-    follow = _Follower(robot, geometry, pairs, floor_z, surroundings or (), _refine(clear),
-                       clear, speeds)  # fmt: skip
+    fine = meshes == "always" and len(t) > 0
+    speeds = _pair_speeds(_pair_paths(robot, geometry, pairs), v, R) if fine else None
+    follow = _Follower(robot, geometry, pairs, floor_z, surroundings or (),
+                       _refine(clear) if fine else None, clear, speeds)  # fmt: skip
     if not len(t):
         return follow.report(clear, started)
     V = max(float((np.abs(v) @ R).max()), 1e-9)
