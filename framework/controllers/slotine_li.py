@@ -226,8 +226,9 @@ class SlotineLi(PDController):
         inertia, whose mean raises the inertias until the loop goes unstable (Baxter's wrist
         under ``--profile industrial``: 60 times its inertia in 12 s). ``Y_d`` holds no
         noise, and the law's mean is that of the tracking error alone. ``"auto"`` (the
-        default): ``"desired"`` where the controller's velocity is not the plant's own (the
-        loop's sensing differences or measures it, :attr:`lag_`), ``"measured"`` otherwise.
+        default): ``"desired"`` where the loop the controller is set up for reads a velocity
+        other than the plant's own (``lag_.velocity`` is ``"diff"``, or ``"sensor"`` in a
+        loop with a delay; a loop with neither gives no ``lag_``), ``"measured"`` otherwise.
 
     Attributes
     ----------
