@@ -48,16 +48,23 @@ PLANTS = (("+1 kg", {"payload": 1.0}), ("+1 kg, friction", {"payload": 1.0, "vis
 #: The non-periodic task: nodes on this many other members, this many of them, and the
 #: learning rate rule scaled by this (the default rule's rate is 2 1/s).
 FAMILY, FAMILY_M, FAMILY_RATE = 10, 300, 8.0
+#: The changed task: the same reference at this share of its excursion.
+TASK, TASK_SCALE = "task: 0.8 of the amplitude", 0.8
 MARK = "<!-- tables -->"
 
 
-def run(cfg: dict, out: str, name: str, progress) -> dict:
+def run(cfg: dict, out: str, name: str, progress, scale: float | None = None) -> dict:
     """One run (in a worker): its per-joint metrics, its error by period and by window, and
-    (for an RBFNN) its knowledge saved as ``out/<name>.npz``."""
+    (for an RBFNN) its knowledge saved as ``out/<name>.npz``. With ``scale``, the reference is
+    the configuration's own at ``scale`` times its excursion about its offset (the same task,
+    smaller: the checked default of a smaller ``amplitude`` may centre elsewhere)."""
     import warnings
 
     warnings.simplefilter("ignore")  # missing meshes: irrelevant here
-    exp = build(ExperimentConfig.from_dict(cfg))
+    config = ExperimentConfig.from_dict(cfg)
+    exp = build(config)
+    if scale is not None:
+        exp = build(config, trajectory=exp.trajectory.scaled(scale), checked=True)
     t0 = time.perf_counter()
     res = exp.run(progress=progress, on_divergence="return")
     wall = time.perf_counter() - t0
@@ -190,14 +197,15 @@ def main(argv: list[str] | None = None) -> int:
         "MBFF": cfg(controller="mbff", trajectory="quasiperiodic"),
         "PD": cfg(controller="pd", trajectory="quasiperiodic"),
     }  # fmt: skip
-    changes = {**dict(PLANTS), "task: 0.8 of the amplitude": {
-        "amplitude": 0.8}}  # fmt: skip
+    changes = {**dict(PLANTS), TASK: {}}
+    scales = {TASK: TASK_SCALE}
     first = {("learn", arm): cfg(robot=arm) for arm in FROZEN_ARMS}
     first.update({("zero", label): cfg(**extra) for label, extra in changes.items()})
     first.update({("quasi", label): c for label, c in quasi.items()})
     t0 = time.perf_counter()
     keys = list(first)
-    tasks = [functools.partial(run, first[k], str(out), _name(k)) for k in keys]
+    tasks = [functools.partial(run, first[k], str(out), _name(k), scale=scales.get(k[1]))
+             for k in keys]  # fmt: skip
     done = run_tasks(tasks, jobs, total=len(keys) * dur, label="knowledge 1/2")
     r: dict = {"learn": {}, "zero": {}, "quasi": {}, "frozen": {}, "warm": {}}
     for (group, name), doc in zip(keys, done, strict=True):
@@ -219,7 +227,10 @@ def main(argv: list[str] | None = None) -> int:
                    for label, extra in changes.items()})  # fmt: skip
     keys = list(second)
     done = run_tasks(
-        [functools.partial(run, second[k], str(out), _name(k)) for k in keys],
+        [
+            functools.partial(run, second[k], str(out), _name(k), scale=scales.get(k[1]))
+            for k in keys
+        ],
         jobs,
         total=sum(second[k]["duration"] for k in keys),
         label="knowledge 2/2",
