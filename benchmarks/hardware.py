@@ -175,7 +175,8 @@ def crash_part(out: Path) -> dict:
                  "--out", str(res_dir))  # fmt: skip
     subprocess.run(resume, check=True, capture_output=True, text=True)
     after = json.loads((res_dir / "metrics.json").read_text())["MATE_by_period"]
-    first = float(max(p[0] for p in after))
+    # A resumed run that faulted before its first full period has no period to compare.
+    first = float(max(after[0])) if after else float("nan")
     row = {"killed_monotonic": killed_at, "brake_t": brake["t"], "brake": brake["detail"],
            "settle_s": settle, "within_limits": inside, "checkpoint_period": ckpt.period,
            "mate_last_checkpointed": last_ckpt, "mate_first_resumed": first,
