@@ -805,7 +805,7 @@ def adaptation_excitation(ctrl, trajectory: PeriodicTrajectory, *, samples: int 
     Parameters
     ----------
     ctrl : SlotineLi
-        Set up up to its gains (its ``regressor`` and ``K2_`` are used).
+        Set up up to its gains (its ``desired_regressor`` and ``K2_`` are used).
     trajectory : PeriodicTrajectory
     samples : int
         Points per period.
@@ -815,7 +815,7 @@ def adaptation_excitation(ctrl, trajectory: PeriodicTrajectory, *, samples: int 
     inv_k = 1.0 / np.asarray(ctrl.K2_, dtype=float)
     A = 0.0
     for qc, vk, ak in zip(configs, v, a, strict=True):
-        Y = ctrl.regressor_of(qc, vk, vk, ak)
+        Y = ctrl.desired_regressor(qc, vk, ak)
         A = A + Y.T @ (Y * inv_k[:, None])
     return A / len(configs)
 

@@ -346,14 +346,19 @@ class SlotineLi(PDController):
             self._energy_cap = self.normalize * float(self.gamma_ @ np.diag(A))
 
     def regressor_of(self, q, v, v_r, a_r) -> np.ndarray:
-        """``Y`` (nv, P) of this controller: the bodies' columns, then the friction columns.
+        """``Y`` (nv, P) of this controller: the bodies' columns, then the friction columns."""
+        return self._with_friction(
+            slotine_li_regressor(self._model, self._data, q, v, v_r, a_r), v_r
+        )
 
-        With ``v is v_r`` (the desired compensation: ``q_d, v_d, v_d, a_d``) it is one call of
+    def desired_regressor(self, q_d, v_d, a_d) -> np.ndarray:
+        """``Y_d = Y(q_d, v_d, v_d, a_d)`` (nv, P), the desired compensation's regressor: with
+        ``v = v_r`` the bilinear Coriolis term is the quadratic one, one call of
         ``pin.computeJointTorqueRegressor``."""
-        if v is v_r:
-            Y = pin.computeJointTorqueRegressor(self._model, self._data, q, v, a_r)
-        else:
-            Y = slotine_li_regressor(self._model, self._data, q, v, v_r, a_r)
+        Y = pin.computeJointTorqueRegressor(self._model, self._data, q_d, v_d, a_d)
+        return self._with_friction(Y, v_d)
+
+    def _with_friction(self, Y: np.ndarray, v_r: np.ndarray) -> np.ndarray:
         cols = [Y]
         if self._viscous:
             cols.append(np.diag(v_r))
@@ -380,7 +385,7 @@ class SlotineLi(PDController):
         if self._desired:
             nq = len(feat) - 2 * nv
             v_d, a_d = feat[nq : nq + nv], feat[nq + nv :]
-            Y = self.regressor_of(feat[:nq], v_d, v_d, a_d)
+            Y = self.desired_regressor(feat[:nq], v_d, a_d)
             ff = Y.dot(self.theta_) + self._armature * a_d
         else:
             v_r = feat[:nv] + K1 * e
