@@ -8,8 +8,9 @@ Parts (``--parts``, comma-separated):
 - ``loop``: ``rbfnn control --robot ur5 --controller rbfnn-o --duration 120`` with the arm
   spawned, beside ``rbfnn run --command-delay 1`` for the same 120 s (the link's one tick);
   then both again under ``--profile industrial`` (whose one-tick command delay is the link's
-  tick). Reported: the share of ticks answered in time, the round trip's p50 and p99.9, and
-  the last period's MATE of each and their ratio;
+  tick). Reported: the share of ticks answered in time, the round trip's p50 and p99.9, the
+  ticks whose state the simulated arm itself sent more than half a period late (and the
+  misses among them), and the last period's MATE of each and their ratio;
 - ``crash``: ``rbfnn arm`` and ``rbfnn control`` started here; the controller killed with
   SIGKILL once the arm's clock passes 60 s. Reported: when the arm braked, how long until every
   joint was below 1 % of its speed limit, and whether any joint left its position limits;
@@ -85,6 +86,8 @@ def loop_part(out: Path, duration: float) -> dict:
         rows[name] = {"success_rate": timing["success_rate"], "ticks": timing["ticks"],
                       "missed": timing["missed"], "round_trip_us": timing["round_trip_us"],
                       "compute_us": timing["compute_us"], "mate_wall": wall, "mate_run": ref,
+                      "arm_late": timing.get("arm_late"),
+                      "arm_send_lag_us": timing.get("arm_send_lag_us"),
                       "ratio": wall / ref, "scheduling": timing["scheduling"],
                       "controller_scheduling": timing["controller_scheduling"]}  # fmt: skip
         print(f"loop {name}: {100 * timing['success_rate']:.3f} % in time, p99.9 round trip "
@@ -297,13 +300,16 @@ def table(doc: dict) -> str:
     loop = doc.get("loop")
     if loop:
         lines += ["", "| loop | ticks in time | round trip p50 / p99.9 (us) | controller p99.9 "
-                  "(us) | MATE, wall clock | MATE, `rbfnn run` | ratio |",
-                  "|---|---|---|---|---|---|---|"]  # fmt: skip
+                  "(us) | arm sent late: ticks (missed) | MATE, wall clock | MATE, `rbfnn run` "
+                  "| ratio |",
+                  "|---|---|---|---|---|---|---|---|"]  # fmt: skip
         for name, r in loop.items():
             rt, c = r["round_trip_us"], r["compute_us"]
+            late = r.get("arm_late")
+            late = "" if late is None else f"{late['ticks']} ({late['missed']})"
             lines.append(
                 f"| {name} | {100 * r['success_rate']:.3f} % of {r['ticks']} | "
-                f"{rt['p50']:.0f} / {rt['p999']:.0f} | {c['p999']:.0f} | "
+                f"{rt['p50']:.0f} / {rt['p999']:.0f} | {c['p999']:.0f} | {late} | "
                 f"{r['mate_wall']:.3e} | {r['mate_run']:.3e} | {r['ratio']:.2f} |"
             )
     crash = doc.get("crash")

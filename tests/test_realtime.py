@@ -13,7 +13,13 @@ import pytest
 
 from rbfnn.errors import ParameterError
 from rbfnn.experiment import ExperimentConfig, build_plant, build_robot
-from rbfnn.realtime.arm import MAX_MISSES, SimulatedArm, bind_socket, brake_torque
+from rbfnn.realtime.arm import (
+    MAX_MISSES,
+    SimulatedArm,
+    TickRecords,
+    bind_socket,
+    brake_torque,
+)
 from rbfnn.realtime.control import ArmLink, parse_address
 from rbfnn.realtime.protocol import (
     BRAKING,
@@ -70,6 +76,28 @@ def test_packets_go_and_come_back_and_bad_ones_are_refused(paper):
     assert ep.refused == {"stale": 1, "arm": 1, "session": 1, "size": 1, "nonfinite": 2,
                           "version": 1, "kind": 1}  # fmt: skip
     assert ep.last_seq == 5  # nothing refused moved it
+
+
+def test_the_arms_records_keep_every_tick_across_their_blocks():
+    """The records grow by blocks, never by copying within a tick: every value added comes
+    back in order past a block's end, with each tick's own round trip."""
+    rec = TickRecords(3, 2)
+    n = TickRecords.BLOCK + 5
+    for k in range(n):
+        rec.add(k * 1e-3, np.full(3, k), np.full(2, -k), np.full(2, 2 * k), k % 4, k, 1e-6 * k)
+        if k % 3:
+            rec.set_round_trip(1e-4 * k)
+    assert len(rec._blocks) == 2
+    k = np.arange(n)
+    np.testing.assert_array_equal(rec.column("seq"), k)
+    np.testing.assert_array_equal(rec.column("q")[:, 1], k)
+    np.testing.assert_array_equal(rec.column("tau")[:, 0], 2 * k)
+    np.testing.assert_array_equal(rec.column("mode"), k % 4)
+    rt = rec.column("round_trip")
+    np.testing.assert_array_equal(np.isnan(rt), k % 3 == 0)
+    np.testing.assert_allclose(rt[k % 3 > 0], 1e-4 * k[k % 3 > 0])
+    assert rec.column("send_lag")[-1] == pytest.approx(1e-6 * (n - 1))
+    assert TickRecords(1, 1).column("q").shape == (0, 1)
 
 
 def test_an_arm_of_other_limits_has_another_identity(paper):

@@ -167,6 +167,10 @@ class ArmLog:
         The state packet's sequence number of each tick.
     round_trip : numpy.ndarray, shape (N,)
         From the state's send to its command's arrival, s (NaN where none arrived in time).
+    send_lag : numpy.ndarray, shape (N,)
+        How late the arm itself sent each tick's state after that tick's time on its clock, s:
+        the simulated arm's own scheduling, which a hardware arm's clock does not have. A
+        tick the arm sent late leaves its controller less than a period to answer.
     events : list of dict
         Every hold, brake, fault, recovery and refused packet: ``t`` (arm time, s),
         ``wall`` (s since the arm started), ``event`` and ``detail``.
@@ -183,6 +187,7 @@ class ArmLog:
     mode: np.ndarray
     seq: np.ndarray
     round_trip: np.ndarray
+    send_lag: np.ndarray
     events: list[dict[str, Any]] = field(default_factory=list)
     counters: dict[str, Any] = field(default_factory=dict)
     scheduling: dict[str, Any] = field(default_factory=dict)
@@ -207,6 +212,56 @@ def realtime_scheduling(priority: int = 80, cpu: int | None = None) -> dict[str,
         except (OSError, PermissionError):
             pass
     return out
+
+
+class TickRecords:
+    """The arm's per-tick records, kept in blocks of :attr:`BLOCK` ticks that are never copied
+    while it runs.
+
+    Growing one array by doubling copies megabytes within a single tick (at 65,536 ticks, 65.5 s
+    at 1 kHz): the arm itself then misses its deadlines, and the burst of states it sends to
+    catch up faults the loop.
+
+    Parameters
+    ----------
+    nq, nv : int
+        The configuration's and the velocity's sizes.
+    """
+
+    #: Ticks per block (16 s at 1 kHz); a new block is allocated zeroed, which the OS does
+    #: lazily, in microseconds.
+    BLOCK = 1 << 14
+
+    def __init__(self, nq: int, nv: int) -> None:
+        self._shapes = {"t": ((), float), "q": ((nq,), float), "v": ((nv,), float),
+                        "tau": ((nv,), float), "mode": ((), np.uint8), "seq": ((), np.int64),
+                        "round_trip": ((), float), "send_lag": ((), float)}  # fmt: skip
+        self._blocks: list[dict[str, np.ndarray]] = []
+        self.n = 0
+
+    def add(self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, mode: int, seq: int,
+            send_lag: float) -> None:  # fmt: skip
+        """One stepped tick (its round trip NaN until :meth:`set_round_trip`)."""
+        i = self.n % self.BLOCK
+        if i == 0:
+            self._blocks.append({k: np.zeros((self.BLOCK, *shape), dtype=dtype)
+                                 for k, (shape, dtype) in self._shapes.items()})  # fmt: skip
+        b = self._blocks[-1]
+        b["t"][i], b["q"][i], b["v"][i], b["tau"][i] = t, q, v, tau
+        b["mode"][i], b["seq"][i], b["send_lag"][i] = mode, seq, send_lag
+        b["round_trip"][i] = math.nan
+        self.n += 1
+
+    def set_round_trip(self, rt: float) -> None:
+        """The round trip of the last tick added, s."""
+        self._blocks[-1]["round_trip"][(self.n - 1) % self.BLOCK] = rt
+
+    def column(self, key: str) -> np.ndarray:
+        """One record over every tick added, (N, ...)."""
+        shape, dtype = self._shapes[key]
+        if not self._blocks:
+            return np.zeros((0, *shape), dtype=dtype)
+        return np.concatenate([b[key] for b in self._blocks])[: self.n]
 
 
 class SimulatedArm:
@@ -345,13 +400,7 @@ class SimulatedArm:
         advance = plant_step([self.plant], False).hold(self.integrator, dt, self.substeps, q, v)
         lim = self.limit
 
-        cap = 1 << 16
-        T, Q, V = np.zeros(cap), np.zeros((cap, robot.nq)), np.zeros((cap, robot.nv))
-        TAU = np.zeros((cap, robot.nv))
-        MODE = np.zeros(cap, dtype=np.uint8)
-        SEQ = np.zeros(cap, dtype=np.int64)
-        RT = np.full(cap, np.nan)
-        n = 0
+        rec = TickRecords(robot.nq, robot.nv)
 
         mode = HOLDING
         last_cmd = np.zeros(robot.nv)  # what was applied, for a miss
@@ -431,6 +480,8 @@ class SimulatedArm:
                 state_rec["v"] = vs
                 sent_at = time.perf_counter()
                 sock.sendto(state_rec.tobytes(), peer)
+                # next_tick: this tick's time on the arm's clock (none in lockstep)
+                send_lag = math.nan if self.clock == "virtual" else sent_at - next_tick
                 # --- the plant over this tick, before the wait: its next state is ready to go
                 stepped = mode != HOLDING  # the brakes hold it: no time passes for the arm
                 if stepped:
@@ -444,14 +495,7 @@ class SimulatedArm:
                             tau = np.minimum(np.maximum(tau, -lim), lim)
                         if act is not None:
                             tau = act.envelope(tau, v)
-                    if n == len(T):  # grow the records
-                        T, Q, V, TAU, MODE, SEQ, RT = (
-                            np.concatenate([a, np.zeros_like(a)])
-                            for a in (T, Q, V, TAU, MODE, SEQ, RT)
-                        )
-                        RT[n:] = np.nan
-                    T[n], Q[n], V[n], TAU[n], MODE[n], SEQ[n] = t_arm, q, v, tau, mode, seq
-                    n += 1
+                    rec.add(t_arm, q, v, tau, mode, seq, send_lag)
                     q, v = advance(q, v, tau)
                 # --- wait for the answer to this state until the next tick's deadline
                 next_tick += dt
@@ -469,7 +513,7 @@ class SimulatedArm:
                                         **self.welcome_fields()), peer)  # fmt: skip
                     event("reattach", "a new controller said hello; faulted until it recovers")
                 if stepped:
-                    RT[n - 1] = rt
+                    rec.set_round_trip(rt)
                     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
                         stop_reason = "the plant diverged"
                         event("diverged")
@@ -482,10 +526,10 @@ class SimulatedArm:
         except KeyboardInterrupt:
             stop_reason = "interrupted"
             event("interrupted")
-        counters = {"ticks": n, "missed": missed, "late": self._late,
+        counters = {"ticks": rec.n, "missed": missed, "late": self._late,
                     "refused": dict(ep.refused), "stop": stop_reason}  # fmt: skip
-        return ArmLog(T[:n].copy(), Q[:n].copy(), V[:n].copy(), TAU[:n].copy(),
-                      MODE[:n].copy(), SEQ[:n].copy(), RT[:n].copy(), events, counters)  # fmt: skip
+        cols = ("t", "q", "v", "tau", "mode", "seq", "round_trip", "send_lag")
+        return ArmLog(*(rec.column(k) for k in cols), events, counters)
 
     # ------------------------------------------------------------------------------------
 

@@ -107,7 +107,8 @@ def serve_arm(
 
 def save_arm_log(log: ArmLog, robot, config: ExperimentConfig, out: Path) -> None:
     """``out/result.npz`` (the true state as a :class:`~rbfnn.Result`, with no reference),
-    ``out/link.npz`` (sequence numbers, modes, round trips) and ``out/events.json``."""
+    ``out/link.npz`` (sequence numbers, modes, round trips, the arm's own send lag) and
+    ``out/events.json``."""
     from ..io import atomic_writer
     from ..result import Result
 
@@ -123,7 +124,7 @@ def save_arm_log(log: ArmLog, robot, config: ExperimentConfig, out: Path) -> Non
     res.save(out / "result.npz")
     with atomic_writer(out / "link.npz") as f:
         np.savez(f, t=log.t, q=log.q, v=log.v, tau=log.tau, mode=log.mode, seq=log.seq,
-                 round_trip=log.round_trip)  # fmt: skip
+                 round_trip=log.round_trip, send_lag=log.send_lag)  # fmt: skip
     write_json(out / "events.json", {"events": log.events, "counters": log.counters,
                                      "scheduling": log.scheduling})  # fmt: skip
 
@@ -134,7 +135,9 @@ def load_arm_log(folder: Path) -> ArmLog:
         arrays = {k: z[k] for k in z.files}
     doc = json.loads((folder / "events.json").read_text())
     return ArmLog(arrays["t"], arrays["q"], arrays["v"], arrays["tau"], arrays["mode"],
-                  arrays["seq"], arrays["round_trip"], doc["events"], doc["counters"],
+                  arrays["seq"], arrays["round_trip"],
+                  arrays.get("send_lag", np.full(len(arrays["t"]), np.nan)),
+                  doc["events"], doc["counters"],
                   doc.get("scheduling", {}))  # fmt: skip
 
 
@@ -352,7 +355,10 @@ def quantiles_us(x: np.ndarray) -> dict[str, float]:
 
 def timing_report(log: ControlLog, arm_log: ArmLog | None) -> dict[str, Any]:
     """``success_rate`` (the running ticks whose command arrived in time), ``round_trip_us``,
-    ``compute_us``, and the missed, late and refused counts of both ends."""
+    ``compute_us``, the missed, late and refused counts of both ends, and the simulated arm's
+    own lateness: ``arm_send_lag_us`` (how late it sent its states after their ticks) and
+    ``arm_late`` (its states sent more than half a period late, and the misses among them,
+    which its controller had less than half a period to answer)."""
     out: dict[str, Any] = {"compute_us": quantiles_us(log.compute), "stop": log.counters["stop"],
                            "controller_scheduling": log.counters.get("scheduling", {}),
                            "controller_refused": dict(log.counters.get("refused", {})),
@@ -365,7 +371,12 @@ def timing_report(log: ControlLog, arm_log: ArmLog | None) -> dict[str, Any]:
         running = (arm_log.mode == RUNNING) & (arm_log.seq <= last)
         rt = arm_log.round_trip[running]
         ticks = int(running.sum())
+        lag = arm_log.send_lag[running]
+        dt = float(np.median(np.diff(arm_log.t))) if len(arm_log.t) > 1 else float("nan")
+        late = lag > 0.5 * dt
         out.update({
+            "arm_send_lag_us": quantiles_us(lag[np.isfinite(lag)]),
+            "arm_late": {"ticks": int(late.sum()), "missed": int((late & ~np.isfinite(rt)).sum())},
             "ticks": ticks,
             "success_rate": float(np.isfinite(rt).mean()) if ticks else float("nan"),
             "round_trip_us": quantiles_us(rt),
