@@ -172,9 +172,13 @@ def update_latency(robot, *, calls: int = 20000, dt: float = 1e-3, warmup_s: flo
 
     The controller first learns for ``warmup_s`` s in :func:`rbfnn.simulate`; a
     :class:`~rbfnn.realtime.driver.Driver` then takes its learned state and is called every
-    ``dt`` of a semi-implicit Euler plant, the call alone timed. With ``fifo`` the calls run
-    under ``SCHED_FIFO`` where the OS grants it (the policy used is returned beside the
-    times), with the collector off, as ``rbfnn control`` runs them.
+    ``dt`` of a semi-implicit Euler plant, the call alone timed. The calls are paced at
+    ``dt`` on the wall clock, sleeping to each deadline, as an arm's callback comes: the
+    driver's helper threads (the features of the ticks ahead, the guard's blocks) then have
+    the time between calls that they have in a real loop, not a stream of calls that leaves
+    them none. With ``fifo`` the calls run under ``SCHED_FIFO`` where the OS grants it (the
+    policy used is returned beside the times), with the collector off, as ``rbfnn control``
+    runs them.
     """
     import gc
     import os
@@ -202,12 +206,18 @@ def update_latency(robot, *, calls: int = 20000, dt: float = 1e-3, warmup_s: flo
     lat = np.empty(calls)
     clock = time.perf_counter_ns
     gc.disable()
+    step_ns = int(round(dt * 1e9))
     try:
+        deadline = clock()
         for k in range(calls):
             t0 = clock()
             tau = driver.update(k * dt, q, v)
             lat[k] = clock() - t0
             q, v = plant_step(q, v, tau)
+            deadline += step_ns
+            wait = deadline - clock()
+            if wait > 0:
+                time.sleep(wait * 1e-9)
     finally:
         gc.enable()
         driver.close()
@@ -497,7 +507,10 @@ def measure_speed(
     out["controller_p50_us"], out["controller_p99_us"] = lat["p50_us"], lat["p99_us"]
     details["controller"] = lat["details"]
 
-    log(f"{step_robot}: Driver.update (RBFNN-O) in a closed loop, default and SCHED_FIFO")
+    log(
+        f"{step_robot}: Driver.update (RBFNN-O) in a closed loop paced at 1 kHz, default and "
+        "SCHED_FIFO (20 s each)"
+    )
     upd = update_figures(robots[step_robot])
     out["update_p50_us"] = upd["default"]["p50_us"]
     out["update_p999_us"] = upd["default"]["p999_us"]
@@ -559,8 +572,8 @@ def format_speed(fig: dict[str, Any]) -> str:
         shown = (f"p50 {fifo['p50_us']:.1f} us, p99.9 {fifo['p999_us']:.1f} us"
                  if fifo["p50_us"] is not None else "not granted")  # fmt: skip
         lines.append(
-            f"Driver.update ({u['robot']}, RBFNN-O, {u['calls']} calls in a closed loop): "
-            f"default scheduling p50 {u['default']['p50_us']:.1f} us, p99.9 "
+            f"Driver.update ({u['robot']}, RBFNN-O, {u['calls']} calls of a closed loop paced "
+            f"at 1 kHz): default scheduling p50 {u['default']['p50_us']:.1f} us, p99.9 "
             f"{u['default']['p999_us']:.1f} us; SCHED_FIFO {shown}"
         )
     b = d["batch"]
