@@ -5,6 +5,10 @@
 
 Parts (``--parts``, comma-separated):
 
+- ``bare``: the machine's own floor, ``benchmarks/bare_link.py --fifo`` (two bare Python
+  processes exchanging a packet every millisecond, no rbfnn in them) for 20 s, before the
+  ``loop`` part and again after it: the share of ticks this machine answers in time on the
+  day, beside rbfnn's;
 - ``loop``: ``rbfnn control --robot ur5 --controller rbfnn-o --duration 120`` with the arm
   spawned, beside ``rbfnn run --command-delay 1`` for the same 120 s (the link's one tick);
   then both again under ``--profile industrial`` (whose one-tick command delay is the link's
@@ -55,7 +59,7 @@ import rbfnn
 from rbfnn.bench.pages import rewrite_tables
 from rbfnn.io import write_json
 
-PARTS = ("loop", "crash", "stall", "guard", "runaway")
+PARTS = ("bare", "loop", "crash", "stall", "guard", "runaway")
 MARK = "<!-- hardware -->"
 PERIOD = 2 * np.pi
 
@@ -94,6 +98,17 @@ def loop_part(out: Path, duration: float) -> dict:
               f"{timing['round_trip_us']['p999']:.0f} us, MATE {wall:.3e} against "
               f"{ref:.3e} ({wall / ref:.2f} x)", flush=True)  # fmt: skip
     return rows
+
+
+def bare_part(ticks: int = 20000) -> dict:
+    """One run of ``benchmarks/bare_link.py --fifo``: its JSON figures."""
+    script = Path(__file__).with_name("bare_link.py")
+    done = subprocess.run([sys.executable, str(script), "--fifo", "--ticks", str(ticks)],
+                          check=True, capture_output=True, text=True)  # fmt: skip
+    row = json.loads(done.stdout.strip().splitlines()[-1])
+    print(f"bare link: {100 * row['in_time']:.3f} % in time, p99.9 round trip "
+          f"{row['round_trip_us']['p999']:.0f} us ({row['policy']})", flush=True)  # fmt: skip
+    return row
 
 
 def _stop(*procs: subprocess.Popen) -> None:
@@ -297,6 +312,16 @@ def _events(events: list[dict]) -> str:
 def table(doc: dict) -> str:
     """The page's section."""
     lines = [f"Measured by `python benchmarks/hardware.py` on {doc['date']}, {doc['machine']}."]
+    bare = doc.get("bare")
+    if bare:
+        shown = "; ".join(f"{100 * b['in_time']:.3f} % in time, round trip p50 / p99.9 "
+                          f"{b['round_trip_us']['p50']:.0f} / {b['round_trip_us']['p999']:.0f} us, "
+                          f"its own send lag p99.9 {b['arm_send_lag_us']['p999']:.0f} us"
+                          for b in bare)  # fmt: skip
+        lines += ["", f"The machine's own floor (`benchmarks/bare_link.py --fifo`, two bare "
+                  f"processes, {bare[0]['ticks']} ticks, {bare[0]['policy']}"
+                  + (", before and after the loop part" if len(bare) > 1 else "")
+                  + f"): {shown}."]  # fmt: skip
     loop = doc.get("loop")
     if loop:
         lines += ["", "| loop | ticks in time | round trip p50 / p99.9 (us) | controller p99.9 "
@@ -373,8 +398,12 @@ def main(argv: list[str] | None = None) -> int:
         "rbfnn": rbfnn.__version__,
         "machine": f"{os.cpu_count()} cores ({platform.machine()}, {platform.system()})",
     }
+    if "bare" in parts:
+        doc["bare"] = [bare_part()]
     if "loop" in parts:
         doc["loop"] = loop_part(out, args.duration)
+        if "bare" in parts:
+            doc["bare"].append(bare_part())
     if "crash" in parts:
         doc["crash"] = crash_part(out)
     if "stall" in parts:

@@ -28,6 +28,14 @@ or none heard for :data:`EXIT_AFTER` s) the arm exits.
 **Clocks.** ``clock="real"`` paces by sleeping on the socket to each tick's deadline (a
 spinning loop would starve the controller on a 2-core machine); ``clock="virtual"`` waits for
 each command instead, so a test of the state machines does not depend on jitter.
+
+**Its own lateness.** A hardware arm's clock is its own; this arm's is a process that the OS
+may not run on time. Where it sends a state more than half a period after that tick's time, its
+clock slips to the moment it sends (:data:`SLIP`): the tick still gets a whole period for its
+answer, and the states behind it are not sent back to back, which no controller could answer
+and which would fault the loop for the arm's own stall. The ticks it slipped and the wall time
+they lost are counted (``slips``, ``slipped_s``) and each tick's lag is kept (``send_lag``),
+so that a report tells the controller's misses from the arm's own.
 """
 
 from __future__ import annotations
@@ -79,6 +87,10 @@ __all__ = [
     "brake_torque",
     "bind_socket",
 ]
+
+#: The share of a period by which the simulated arm may send a state late before its clock
+#: slips to the moment it sends (the module's notes, "Its own lateness").
+SLIP = 0.5
 
 #: Misses in a row that the arm bridges by applying the last command again; one more brakes.
 MAX_MISSES = 20
@@ -175,7 +187,9 @@ class ArmLog:
         Every hold, brake, fault, recovery and refused packet: ``t`` (arm time, s),
         ``wall`` (s since the arm started), ``event`` and ``detail``.
     counters : dict
-        ``missed``, ``late``, ``refused`` (by reason) and ``ticks``.
+        ``missed``, ``late``, ``refused`` (by reason), ``ticks``, and ``slips`` and
+        ``slipped_s``: the ticks the arm itself sent late enough for its clock to slip
+        (:data:`SLIP`), and the wall time they lost, s.
     scheduling : dict
         What the OS granted: ``policy``, ``priority``, ``cpu``.
     """
@@ -406,6 +420,7 @@ class SimulatedArm:
         last_cmd = np.zeros(robot.nv)  # what was applied, for a miss
         hold_at: np.ndarray | None = None
         misses = missed = 0
+        slips, slipped = 0, 0.0  # ticks the arm itself sent late, and the time they lost
         k_run = 0  # ticks of arm time
         seq = 0
         chunk_left = 0
@@ -482,6 +497,12 @@ class SimulatedArm:
                 sock.sendto(state_rec.tobytes(), peer)
                 # next_tick: this tick's time on the arm's clock (none in lockstep)
                 send_lag = math.nan if self.clock == "virtual" else sent_at - next_tick
+                if send_lag > SLIP * dt:
+                    # The arm's own process ran late: its clock slips, and the answer to this
+                    # state has a whole period from now.
+                    next_tick = sent_at
+                    slips += 1
+                    slipped += send_lag
                 # --- the plant over this tick, before the wait: its next state is ready to go
                 stepped = mode != HOLDING  # the brakes hold it: no time passes for the arm
                 if stepped:
@@ -527,6 +548,7 @@ class SimulatedArm:
             stop_reason = "interrupted"
             event("interrupted")
         counters = {"ticks": rec.n, "missed": missed, "late": self._late,
+                    "slips": slips, "slipped_s": slipped,
                     "refused": dict(ep.refused), "stop": stop_reason}  # fmt: skip
         cols = ("t", "q", "v", "tau", "mode", "seq", "round_trip", "send_lag")
         return ArmLog(*(rec.column(k) for k in cols), events, counters)

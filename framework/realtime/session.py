@@ -357,8 +357,8 @@ def timing_report(log: ControlLog, arm_log: ArmLog | None) -> dict[str, Any]:
     """``success_rate`` (the running ticks whose command arrived in time), ``round_trip_us``,
     ``compute_us``, the missed, late and refused counts of both ends, and the simulated arm's
     own lateness: ``arm_send_lag_us`` (how late it sent its states after their ticks) and
-    ``arm_late`` (its states sent more than half a period late, and the misses among them,
-    which its controller had less than half a period to answer)."""
+    ``arm_late`` (its states sent more than half a period late, at each of which its clock
+    slipped, the misses among them, and the wall time they lost in ms)."""
     out: dict[str, Any] = {"compute_us": quantiles_us(log.compute), "stop": log.counters["stop"],
                            "controller_scheduling": log.counters.get("scheduling", {}),
                            "controller_refused": dict(log.counters.get("refused", {})),
@@ -376,7 +376,8 @@ def timing_report(log: ControlLog, arm_log: ArmLog | None) -> dict[str, Any]:
         late = lag > 0.5 * dt
         out.update({
             "arm_send_lag_us": quantiles_us(lag[np.isfinite(lag)]),
-            "arm_late": {"ticks": int(late.sum()), "missed": int((late & ~np.isfinite(rt)).sum())},
+            "arm_late": {"ticks": int(late.sum()), "missed": int((late & ~np.isfinite(rt)).sum()),
+                         "lost_ms": 1e3 * float(np.nansum(np.where(late, lag, 0.0)))},
             "ticks": ticks,
             "success_rate": float(np.isfinite(rt).mean()) if ticks else float("nan"),
             "round_trip_us": quantiles_us(rt),
