@@ -40,7 +40,7 @@ def test_the_regressor_is_m_a_r_plus_c_v_r_plus_g(name):
         np.testing.assert_allclose(Y @ theta, expected, rtol=0, atol=1e-10)
 
 
-@pytest.mark.parametrize("regressor", ["measured", "desired"])
+@pytest.mark.parametrize("regressor", ["measured", "desired", "mixed"])
 def test_with_the_true_parameters_the_feedforward_is_rnea_at_zero_error(regressor):
     """A chain with armature: Y theta plus the armature term is RNEA at the desired state."""
     from rbfnn.experiment import ExperimentConfig, build_trajectory
@@ -62,17 +62,18 @@ def test_with_the_true_parameters_the_feedforward_is_rnea_at_zero_error(regresso
 
 def test_the_desired_compensation_is_rnea_of_the_reference_whatever_the_measurement():
     """``regressor="desired"``: the feedforward is the model's RNEA along the reference,
-    however far the measured state is from it; ``"auto"`` takes it where the loop's velocity
-    is differenced from positions, the measured regressor on the ideal loop."""
+    however far the measured state is from it. ``"auto"`` takes the mixed law (the measured
+    regressor in the torque, the desired one in the law) where the loop's velocity is
+    differenced from positions, the measured regressor on the ideal loop."""
     from rbfnn.experiment import ExperimentConfig, build_trajectory
     from rbfnn.sampled_loop import LoopLag
 
     robot = rbfnn.robots.load("kinova")  # continuous joints: nq != nv
     traj = build_trajectory(ExperimentConfig(robot="kinova"), robot)
     diff = LoopLag(velocity="diff")
-    ctrl = rbfnn.SlotineLi().setup(robot, traj, 1e-3, lag=diff)
-    assert ctrl.regressor_ == "desired"
+    assert rbfnn.SlotineLi().setup(robot, traj, 1e-3, lag=diff).regressor_ == "mixed"
     assert rbfnn.SlotineLi().setup(robot, traj, 1e-3).regressor_ == "measured"
+    ctrl = rbfnn.SlotineLi(regressor="desired").setup(robot, traj, 1e-3, lag=diff)
     rng = np.random.default_rng(3)
     t = np.array([0.4, 2.2])
     qd, vd, ad = traj.evaluate(t)
@@ -87,15 +88,44 @@ def test_the_desired_compensation_is_rnea_of_the_reference_whatever_the_measurem
         np.testing.assert_allclose(ff, want, rtol=0, atol=1e-9)
 
 
+@pytest.mark.parametrize("regressor", ["measured", "mixed"])
+def test_a_retune_to_the_rotor_the_guard_found_puts_it_in_the_torque(regressor):
+    """The learning guard retunes the gains to the arm the loop's response shows (its rotor
+    beyond the model's); Slotine-Li's torque then carries that rotor: at zero error its
+    feedforward is the RNEA of the model with the rotor."""
+    from rbfnn.experiment import ExperimentConfig, build_trajectory
+    from rbfnn.robots import with_armature
+    from rbfnn.sampled_loop import LoopLag
+
+    robot = rbfnn.robots.load("ur5")
+    traj = build_trajectory(ExperimentConfig(robot="ur5"), robot)
+    lag = LoopLag(velocity="diff") if regressor == "mixed" else None
+    ctrl = rbfnn.SlotineLi().setup(robot, traj, 1e-3, lag=lag)
+    assert ctrl.regressor_ == regressor
+    extra = np.array([0.0, 0.05, 0.0, 0.02, 0.0, 0.1])
+    ctrl.retune(ctrl.K1_ * 0.5, ctrl.K2_ * 2.0, with_armature(robot, extra))
+    truth = with_armature(robot, extra)
+    t = np.array([0.7])
+    qd, vd, ad = traj.evaluate(t)
+    feat = ctrl.features(t, qd, vd, ad)[0]
+    q = robot.configuration(qd[0])
+    _, ff = ctrl.step(np.zeros(6), np.zeros(6), q, vd[0], feat)
+    np.testing.assert_allclose(ff, truth.rnea(q, vd[0], ad[0]), rtol=0, atol=1e-9)
+    ctrl.retune(ctrl.K1_, ctrl.K2_, robot)  # a later retune that shows no rotor
+    _, ff = ctrl.step(np.zeros(6), np.zeros(6), q, vd[0], feat)
+    np.testing.assert_allclose(ff, robot.rnea(q, vd[0], ad[0]), rtol=0, atol=1e-9)
+
+
 @pytest.mark.filterwarnings("ignore:baxter_left")  # its stand-in collision geometry
 def test_on_differenced_encoder_velocity_the_measured_law_inflates_the_inertias():
     """Baxter's wrist on a velocity differenced from 2^17 counts: the measured regressor's law
-    raises the wrist's inertia estimate steadily (the velocity noise in both a_r and s), the
-    desired compensation's does not."""
+    raises the wrist's inertia estimate steadily (the velocity noise in both a_r and s); the
+    laws on the desired regressor (the desired compensation, and the mixed law whose torque
+    keeps the measured regressor) do not."""
     from rbfnn.experiment import ExperimentConfig, build
 
     drift = {}
-    for regressor in ("measured", "desired"):
+    for regressor in ("measured", "desired", "mixed"):
         cfg = ExperimentConfig(robot="baxter_left", controller="slotine-li", duration=4.0,
                                encoder_counts=2**17, velocity="diff",
                                params={"regressor": regressor})  # fmt: skip
@@ -107,6 +137,7 @@ def test_on_differenced_encoder_velocity_the_measured_law_inflates_the_inertias(
         drift[regressor] = float((theta[I_zz] - theta0[I_zz])[0] / theta0[I_zz][0])
     assert drift["measured"] > 1.0  # more than doubled in 4 s
     assert abs(drift["desired"]) < 0.1 * drift["measured"]
+    assert abs(drift["mixed"]) < 0.1 * drift["measured"]
 
 
 def test_the_projection_keeps_every_body_physically_consistent():

@@ -46,7 +46,7 @@ __all__ = [
 ]
 
 FRICTION = (None, "viscous", "coulomb", "both")
-REGRESSORS = ("auto", "measured", "desired")
+REGRESSORS = ("auto", "measured", "desired", "mixed")
 
 
 def slotine_li_regressor(
@@ -213,22 +213,31 @@ class SlotineLi(PDController):
         law everywhere.
     guard : bool
         Let the learning guard act where a joint's measured error rises above its best period
-        (:mod:`rbfnn.controllers.guard`).
+        (:mod:`rbfnn.controllers.guard`). Where its check of the loop's response finds a
+        rotor inertia beyond the model's and retunes the gains to it, that rotor also goes
+        into the torque's armature term (``armature * a_r``): the law adapts the links'
+        parameters, and a link's inertia about a joint's axis is not that joint's alone (on
+        SO-101 under ``--profile industrial``, 5.6e-3 rad without it, 1.6e-3 with it).
     regressor : {"auto", "measured", "desired"}
         ``"measured"``: Slotine and Li's ``Y(q, v, v_r, a_r)`` of the measured state, in the
         torque and in the law. ``"desired"``: the desired compensation of Sadegh and Horowitz
         ("Stability and robustness analysis of a class of adaptive controllers for robotic
         manipulators", IJRR 9(3), 1990), ``Y_d = Y(q_d, v_d, v_d, a_d)`` of the reference
         alone, in both, without their nonlinear term (the feedback gains of the PD family keep
-        the loop stable near the reference). On a velocity differenced from encoder counts
-        the measured law drifts: the noise ``n`` of ``v`` enters ``a_r`` (through ``Lambda
-        e'``) and ``s`` alike, so that ``Y^T s`` holds ``-Lambda n^2`` on each joint's
-        inertia, whose mean raises the inertias until the loop goes unstable (Baxter's wrist
-        under ``--profile industrial``: 60 times its inertia in 12 s). ``Y_d`` holds no
-        noise, and the law's mean is that of the tracking error alone. ``"auto"`` (the
-        default): ``"desired"`` where the loop the controller is set up for reads a velocity
-        other than the plant's own (``lag_.velocity`` is ``"diff"``, or ``"sensor"`` in a
-        loop with a delay; a loop with neither gives no ``lag_``), ``"measured"`` otherwise.
+        the loop stable near the reference). ``"mixed"``: ``Y`` of the measured state in the
+        torque, ``Y_d`` in the law. On a velocity differenced from encoder counts the
+        measured law drifts: the noise ``n`` of ``v`` enters ``a_r`` (through ``Lambda e'``)
+        and ``s`` alike, so that ``Y^T s`` holds ``-Lambda n^2`` on each joint's inertia,
+        whose mean raises the inertias until the loop goes unstable (Baxter's wrist under
+        ``--profile industrial``: 60 times its inertia in 12 s). ``Y_d`` holds no noise, and
+        the law's mean is that of the tracking error alone. The measured torque keeps the
+        model's ``M(q) Lambda e'``, a derivative feedback shaped by the arm's inertia, which
+        ``"desired"`` drops; with the law on ``Y_d`` the Lyapunov function's derivative holds
+        ``s^T (Y - Y_d) theta_tilde``, of the order of the tracking error, as in Sadegh and
+        Horowitz's own analysis. ``"auto"`` (the default): ``"mixed"`` where the loop the
+        controller is set up for reads a velocity other than the plant's own
+        (``lag_.velocity`` is ``"diff"``, or ``"sensor"`` in a loop with a delay; a loop with
+        neither gives no ``lag_``), ``"measured"`` otherwise.
 
     Attributes
     ----------
@@ -241,7 +250,7 @@ class SlotineLi(PDController):
     bounded_, projected_ : int
         Ticks at which the bound, and the consistency projection, acted.
     regressor_ : str
-        ``"measured"`` or ``"desired"``: the regressor in use.
+        ``"measured"``, ``"desired"`` or ``"mixed"``: the regressor in use.
     """
 
     name = "slotine-li"
@@ -294,14 +303,16 @@ class SlotineLi(PDController):
                 f"(nq={robot.nq}, nv={robot.nv}). Got nq={nominal.nq}, nv={nominal.nv} instead."
             )
         self._model, self._data = nominal.model, nominal.model.createData()
-        self._armature = np.asarray(nominal.model.armature, dtype=float).copy()
+        self._armature0 = np.asarray(nominal.model.armature, dtype=float).copy()
+        self._armature = self._armature0.copy()
         nv = robot.nv
         measured_velocity = self.lag_ is None or self.lag_.velocity == "true"
         if self.regressor == "auto":
-            self.regressor_ = "measured" if measured_velocity else "desired"
+            self.regressor_ = "measured" if measured_velocity else "mixed"
         else:
             self.regressor_ = self.regressor
         self._desired = self.regressor_ == "desired"
+        self._mixed = self.regressor_ == "mixed"
         self._viscous = self.friction in ("viscous", "both")
         self._coulomb = self.friction in ("coulomb", "both")
         body = inertial_parameters(nominal)
@@ -340,6 +351,13 @@ class SlotineLi(PDController):
     def _retuned(self, old_K2, model, plan):
         from ..defaults import adaptation_excitation
 
+        # The rotor inertia the loop's response showed beyond the arm's model (the learning
+        # guard's check) goes into the torque's armature term: the law adapts the links'
+        # parameters, whose inertia about a joint's axis is not that joint's alone.
+        extra = np.asarray(model.model.armature, dtype=float) - np.asarray(
+            self.robot_.model.armature, dtype=float
+        )
+        self._armature = self._armature0 + np.maximum(extra, 0.0)
         self._inv_k2 = 1.0 / self.K2_
         if self.normalize is not None:  # the cap of the law's gain under the new K_D
             A = adaptation_excitation(self, self.trajectory_)
@@ -372,9 +390,9 @@ class SlotineLi(PDController):
         self.bounded_ = 0
 
     def features(self, t, q_d, v_d, a_d):
-        """``[v_d, a_d]`` of each tick, (K, 2 nv); with the desired compensation, the
-        reference's configuration first, ``[q_d (nq), v_d, a_d]``."""
-        if not self._desired:
+        """``[v_d, a_d]`` of each tick, (K, 2 nv); where the law or the torque uses the desired
+        compensation, the reference's configuration first, ``[q_d (nq), v_d, a_d]``."""
+        if not (self._desired or self._mixed):
             return np.concatenate((v_d, a_d), axis=1)
         return np.concatenate((self.robot_.configuration(q_d), v_d, a_d), axis=1)
 
@@ -388,10 +406,14 @@ class SlotineLi(PDController):
             Y = self.desired_regressor(feat[:nq], v_d, a_d)
             ff = Y.dot(self.theta_) + self._armature * a_d
         else:
-            v_r = feat[:nv] + K1 * e
-            a_r = feat[nv:] + K1 * de
+            nq = len(feat) - 2 * nv if self._mixed else 0
+            v_d, a_d = feat[nq : nq + nv], feat[nq + nv :]
+            v_r = v_d + K1 * e
+            a_r = a_d + K1 * de
             Y = self.regressor_of(q, v, v_r, a_r)
             ff = Y.dot(self.theta_) + self._armature * a_r
+            if self._mixed:  # the law's regressor: the reference's, which holds no noise
+                Y = self.desired_regressor(feat[:nq], v_d, a_d)
         # theta' = -Gamma Y^T s at the control rate, after this tick's torque; normalised where
         # the regressor's energy exceeds its cap (far from the reference, e.g. starting at rest).
         step = self._gdt * Y.T.dot(self.learning_error(e2, e, de) if self.guarded_ else e2)
