@@ -226,12 +226,20 @@ def stall_part(out: Path) -> dict:
             ctl.send_signal(signal.SIGCONT)
             time.sleep(5.0)
         ctl.send_signal(signal.SIGINT)
-        ctl.wait(timeout=30)
+        stopped_at = time.monotonic()
+        try:
+            ctl.wait(timeout=60)
+            stopped = True
+        except subprocess.TimeoutExpired:  # a finding, not the end of the benchmark
+            stopped = False
+            _stop(ctl)
+        took = time.monotonic() - stopped_at
         arm.wait(timeout=30)
     finally:
         _stop(ctl, arm)
     log = load_arm_log(arm_dir)
-    row = {}
+    row = {"sigint": {"stopped": stopped, "s": took}}
+    print(f"stall: SIGINT stopped the controller: {stopped}, in {took:.1f} s", flush=True)
     for name, t0 in marks.items():
         near = [e for e in log.events if t0 - 0.001 <= e["monotonic"] <= t0 + 1.0]
         kinds = [e["event"] for e in near]
@@ -349,6 +357,14 @@ def table(doc: dict) -> str:
                   f"({crash['resume_ratio']:.2f} x)."]  # fmt: skip
     stall = doc.get("stall")
     if stall:
+        stall = dict(stall)
+        sigint = stall.pop("sigint", None)
+        if sigint is not None:
+            lines.append(
+                "- SIGINT after the stalls: the controller "
+                + (f"stopped and wrote its run in {sigint['s']:.1f} s." if sigint["stopped"]
+                   else f"had not stopped {sigint['s']:.0f} s later and was killed.")
+            )  # fmt: skip
         for name, r in stall.items():
             lines.append(
                 f"- Stall of {name}: {r['misses']} misses; braked: {r['braked']}; "

@@ -188,6 +188,60 @@ def test_the_arm_applies_no_bad_packet_and_counts_each(paper):
     assert log.counters["missed"] == 0
 
 
+def test_an_arm_that_runs_late_itself_slips_its_clock_and_does_not_fault(paper, monkeypatch):
+    """The arm's own process stalls for 40 ms (its plant step sleeps once): its clock slips,
+    so that its controller gets a whole period for each state after the stall, and the loop
+    goes on without the 40 back-to-back states that would brake it (MAX_MISSES is 20)."""
+    import time
+
+    import rbfnn.engine.plant as plant_module
+
+    real = plant_module.plant_step
+
+    class Stalling:
+        def __init__(self, step):
+            self.step = step
+
+        def hold(self, *args):
+            advance = self.step.hold(*args)
+            calls = [0]
+
+            def stalled(q, v, tau):
+                calls[0] += 1
+                if calls[0] == 300:
+                    time.sleep(0.040)
+                return advance(q, v, tau)
+
+            return stalled
+
+    monkeypatch.setattr(plant_module, "plant_step", lambda *a, **k: Stalling(real(*a, **k)))
+    cfg, robot = paper
+    sock = bind_socket("127.0.0.1", 0)
+    arm = SimulatedArm(robot, build_plant(cfg, robot), cfg.control_dt, sock, clock="real",
+                       duration=0.6, exit_after=3.0)  # fmt: skip
+    out = {}
+    th = threading.Thread(target=lambda: out.setdefault("log", arm.serve()), daemon=True)
+    th.start()
+    link = ArmLink(robot, arm.address)
+    q0 = np.array([0.0, 1.0])
+    link.hello(q0)
+    q0 = robot.configuration(q0[None])[0]
+    braked = False
+    while (rec := link.receive(1.0)) is not None:
+        if int(rec["mode"]) in (BRAKING, FAULTED):  # the stall faulted the loop: done
+            braked = True
+            link.bye(int(rec["seq"]) + 1)
+            break
+        link.command(int(rec["seq"]), float(rec["t"]),
+                     brake_torque(robot, rec["q"], rec["v"], q0, None))  # fmt: skip
+    th.join(timeout=10.0)
+    sock.close()
+    assert not braked
+    log = out["log"]
+    assert log.counters["slips"] >= 1 and log.counters["slipped_s"] >= 0.035
+    assert np.nanmax(log.send_lag) >= 0.035
+
+
 def test_missed_commands_are_bridged_then_the_arm_brakes_and_stays_faulted(paper):
     cfg, robot = paper
     sock = bind_socket("127.0.0.1", 0)
