@@ -166,19 +166,20 @@ def controller_latency(
 
 
 def update_latency(robot, *, calls: int = 20000, dt: float = 1e-3, warmup_s: float = 10.0,
-                   fifo: bool = False) -> tuple[np.ndarray, str]:  # fmt: skip
+                   fifo: bool = False, paced: bool = True) -> tuple[np.ndarray, str]:  # fmt: skip
     """Latencies of :meth:`rbfnn.realtime.driver.Driver.update` with RBFNN-O in a closed loop,
     as a user's own driver loop (a libfranka callback) makes them, microseconds (calls,).
 
     The controller first learns for ``warmup_s`` s in :func:`rbfnn.simulate`; a
     :class:`~rbfnn.realtime.driver.Driver` then takes its learned state and is called every
-    ``dt`` of a semi-implicit Euler plant, the call alone timed. The calls are paced at
-    ``dt`` on the wall clock, sleeping to each deadline, as an arm's callback comes: the
-    driver's helper threads (the features of the ticks ahead, the guard's blocks) then have
-    the time between calls that they have in a real loop, not a stream of calls that leaves
-    them none. With ``fifo`` the calls run under ``SCHED_FIFO`` where the OS grants it (the
-    policy used is returned beside the times), with the collector off, as ``rbfnn control``
-    runs them.
+    ``dt`` of a semi-implicit Euler plant, the call alone timed. With ``paced`` the calls are
+    paced at ``dt`` on the wall clock, sleeping to each deadline, as an arm's callback comes:
+    each call then also pays for waking up (a core back from idle, caches gone cold), and the
+    driver's helper threads (the features of the ticks ahead, the guard's blocks) have the
+    time between calls that they have in a real loop. Without, the calls follow each other,
+    and the figures are the code's own cost. With ``fifo`` the calls run under ``SCHED_FIFO``
+    where the OS grants it (the policy used is returned beside the times), with the collector
+    off, as ``rbfnn control`` runs them.
     """
     import gc
     import os
@@ -216,7 +217,7 @@ def update_latency(robot, *, calls: int = 20000, dt: float = 1e-3, warmup_s: flo
             q, v = plant_step(q, v, tau)
             deadline += step_ns
             wait = deadline - clock()
-            if wait > 0:
+            if paced and wait > 0:
                 time.sleep(wait * 1e-9)
     finally:
         gc.enable()
@@ -228,10 +229,14 @@ def update_latency(robot, *, calls: int = 20000, dt: float = 1e-3, warmup_s: flo
 
 def update_figures(robot: Robot, calls: int = 20000) -> dict[str, Any]:
     """p50 and p99.9 of ``Driver.update`` (RBFNN-O) under the default scheduling and under
-    ``SCHED_FIFO`` (None where the OS refuses it), microseconds, one pass each."""
+    ``SCHED_FIFO`` (None where the OS refuses it), microseconds, one pass each, paced at the
+    control rate (``default``, ``fifo``) and unpaced (``default_unpaced``, ``fifo_unpaced``;
+    see :func:`update_latency`)."""
     out: dict[str, Any] = {"robot": robot.name, "calls": calls}
-    for key, fifo in (("default", False), ("fifo", True)):
-        lat, policy = update_latency(robot, calls=calls, fifo=fifo)
+    cases = (("default", False, True), ("fifo", True, True),
+             ("default_unpaced", False, False), ("fifo_unpaced", True, False))  # fmt: skip
+    for key, fifo, paced in cases:
+        lat, policy = update_latency(robot, calls=calls, fifo=fifo, paced=paced)
         granted = (policy != "default") == fifo
         out[key] = {
             "policy": policy,
@@ -474,7 +479,8 @@ def measure_speed(
         The JSON figures (``aba_us``, ``step_rk4_us``, ``step_ratio_rk4``, ``step_euler_us``,
         ``controller_p50_us``, ``controller_p99_us``, ``update_p50_us``, ``update_p999_us``,
         ``update_fifo_p50_us``, ``update_fifo_p999_us`` (None where ``SCHED_FIFO`` is not
-        granted), ``batch_speedup_64``, ``paper_s``) and a ``details`` dict with the rest.
+        granted; paced at the control rate), ``update_unpaced_fifo_p999_us``,
+        ``batch_speedup_64``, ``paper_s``) and a ``details`` dict with the rest.
     """
     from rbfnn.robots import load
 
@@ -516,6 +522,7 @@ def measure_speed(
     out["update_p999_us"] = upd["default"]["p999_us"]
     out["update_fifo_p50_us"] = upd["fifo"]["p50_us"]
     out["update_fifo_p999_us"] = upd["fifo"]["p999_us"]
+    out["update_unpaced_fifo_p999_us"] = upd["fifo_unpaced"]["p999_us"]
     details["update"] = upd
 
     log(f"{step_robot}: batched simulation, B = {batch}, against one run at a time")
@@ -568,14 +575,18 @@ def format_speed(fig: dict[str, Any]) -> str:
     )
     u = d.get("update")
     if u:
-        fifo = u["fifo"]
-        shown = (f"p50 {fifo['p50_us']:.1f} us, p99.9 {fifo['p999_us']:.1f} us"
-                 if fifo["p50_us"] is not None else "not granted")  # fmt: skip
-        lines.append(
-            f"Driver.update ({u['robot']}, RBFNN-O, {u['calls']} calls of a closed loop paced "
-            f"at 1 kHz): default scheduling p50 {u['default']['p50_us']:.1f} us, p99.9 "
-            f"{u['default']['p999_us']:.1f} us; SCHED_FIFO {shown}"
-        )
+
+        def shown(case: dict) -> str:
+            if case["p50_us"] is None:
+                return "not granted"
+            return f"p50 {case['p50_us']:.1f} us, p99.9 {case['p999_us']:.1f} us"
+
+        for how, suffix in (("paced at 1 kHz", ""), ("unpaced", "_unpaced")):
+            lines.append(
+                f"Driver.update ({u['robot']}, RBFNN-O, {u['calls']} calls of a closed loop "
+                f"{how}): default scheduling {shown(u['default' + suffix])}; SCHED_FIFO "
+                f"{shown(u['fifo' + suffix])}"
+            )
     b = d["batch"]
     key = f"batch_speedup_{b['B']}"
     lines.append(
