@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import signal
 import socket
 import subprocess
 import sys
@@ -514,3 +515,28 @@ def test_a_controller_reattaches_to_the_arm_its_crash_left_braked(tmp_path):
     assert [e["event"] for e in doc["events"]][:2] == ["fault", "recover"]
     t_run = next(e["t"] for e in log.events[i:] if e["event"] == "run")
     assert log.t[-1] - t_run >= 1.0  # the run-in, then a second of the reference
+
+
+def test_rbfnn_arm_stops_on_ctrl_c_also_started_with_it_ignored(tmp_path):
+    """A shell's background job starts with SIGINT ignored; ``rbfnn arm`` runs until Ctrl-C,
+    so it takes SIGINT back: waiting for a controller, it stops at once, in one line."""
+    out = tmp_path / "arm"
+    argv = [sys.executable, "-m", "rbfnn.cli", "arm", "--robot", "paper_2dof", "--listen",
+            "127.0.0.1:0", "--quiet", "--out", str(out)]  # fmt: skip
+    # `trap "" INT` then exec: the arm starts with SIGINT ignored, as a background job does.
+    proc = subprocess.Popen(
+        ["sh", "-c", 'trap "" INT; exec "$@"', "sh", *argv],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        line = proc.stdout.readline()
+        assert line.startswith("rbfnn arm: listening on "), line + proc.stderr.read()
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+        assert proc.returncode == 130 and err.strip() == "rbfnn: interrupted", err
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait()

@@ -127,7 +127,9 @@ def _config(args: argparse.Namespace):
 
 def arm(args: argparse.Namespace) -> int:
     from ..realtime.session import serve_arm
+    from .signals import honour_ctrl_c
 
+    honour_ctrl_c()  # it runs for --duration or until Ctrl-C
     config = _config(args)
 
     def announce(host: str, port: int) -> None:
@@ -160,7 +162,9 @@ def _live(bar: Any):
 def control(args: argparse.Namespace) -> int:
     from ..realtime.control import parse_address
     from ..realtime.session import control as run_control
+    from .signals import honour_ctrl_c
 
+    honour_ctrl_c()  # Ctrl-C ends the run, which is then written
     if args.check:
         return _check(args)
     config = _config(args)

@@ -156,7 +156,8 @@ def run(args: argparse.Namespace) -> int:
     from ..io import prepare_output_options
     from ..result import Result
     from ..viz.replay import as_results, resolve_robot
-    from .viewer import cli_warnings, honour_ctrl_c, replay_note
+    from .signals import honour_ctrl_c
+    from .viewer import cli_warnings, replay_note
 
     prepare_output_options(args, "html", "report")  # before the replay is built (slow)
     files = result_files(args.results)

@@ -37,6 +37,7 @@ from typing import Any
 from ..viz.packages import require_viewer
 from ..viz.server import DEFAULT_HOST, DEFAULT_PORT, ViewerWarning, tunnel_command
 from .args import positive_float
+from .signals import honour_ctrl_c
 
 __all__ = [
     "add_arguments",
@@ -158,19 +159,6 @@ def replay_note(note: str, *, window: str = "--view-window", speed: str = "--vie
     return note.replace("window=(t0, t1) / --window", window).replace(
         "a faster speed", f"a faster {speed}"
     )
-
-
-def honour_ctrl_c() -> None:
-    """Make SIGINT raise KeyboardInterrupt while a command serves "until Ctrl-C".
-
-    A shell without job control starts background commands with SIGINT ignored, and Python
-    leaves it ignored, so without this ``rbfnn view DIR &`` in a script would not stop on
-    ``kill -INT``. The serving commands ask for Ctrl-C, so they take it back.
-    """
-    import signal
-
-    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @contextmanager
