@@ -217,6 +217,11 @@ def print_timing(timing: dict[str, Any]) -> None:
         print(f"  round trip (us): p50 {rt['p50']:.0f}, p99 {rt['p99']:.0f}, p99.9 "
               f"{rt['p999']:.0f}, max {rt['max']:.0f}; arm scheduling "
               f"{timing['scheduling'].get('policy', 'default')}")  # fmt: skip
+        late = timing.get("arm_late")
+        if late and late["ticks"]:
+            # The simulated arm's own lateness, which a hardware arm's clock does not have.
+            print(f"  the arm itself sent {late['ticks']} states over half a period late "
+                  f"({late['missed']} of them missed; its clock slipped)")  # fmt: skip
     print(f"  stopped: {timing.get('stop', '')}")
     c = timing["compute_us"]
     print(
