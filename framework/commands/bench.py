@@ -21,8 +21,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Measures, side by side in one process and as medians over interleaved "
         "rounds: Pinocchio's ABA alone, one closed-loop 1 kHz control step (RK4 and "
         "semi-implicit Euler) on UR5 and Panda, the RBFNN-O controller call alone (p50, p99 "
-        "of each round's 20,000 calls of one closed loop), a B-run batch against one of its "
-        "runs alone in the same round, and the paper experiment end to end. Prints ratios. If "
+        "of each round's 20,000 calls of one closed loop), Driver.update paced at the control "
+        "rate and unpaced, a B-run batch against one of its runs alone in the same round, and "
+        "the paper experiment end to end. Prints ratios. If "
         "mujoco or drake is installed (the peers extra), their Python stepping loops with the "
         "same PD controller on the same arm too, in the same rounds.",
     )
