@@ -111,11 +111,6 @@ def bare_part(ticks: int = 20000) -> dict:
     return row
 
 
-def _default_sigint() -> None:
-    """In a child before it starts: SIGINT at its default action."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def _stop(*procs: subprocess.Popen) -> None:
     """Kill those of ``procs`` still running, by their id, and reap them."""
     for p in procs:
@@ -217,13 +212,10 @@ def stall_part(out: Path) -> dict:
 
     arm_dir, ctl_dir = out / "stall-arm", out / "stall-control"
     arm, address = _arm(arm_dir, 60.0, exit_after=2.0)
-    # SIGINT at its default in the controller: a shell's background job (this script run
-    # with `&`) starts its children with SIGINT ignored, and Python then installs no handler.
     ctl = subprocess.Popen(cli("control", "--robot", "ur5", "--controller", "rbfnn-o", "--arm",
                                address, "--duration", "60", "--recover", "--quiet", "--out",
                                str(ctl_dir)),
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                           preexec_fn=_default_sigint)  # fmt: skip
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
     marks = {}
     try:
         time.sleep(15.0)

@@ -189,6 +189,18 @@ def test_the_arm_applies_no_bad_packet_and_counts_each(paper):
     assert log.counters["missed"] == 0
 
 
+def _arm_in_a_thread(cfg, robot, duration: float):
+    """A real-clock arm of ``duration`` s serving in a thread, and a link to it: ``(socket,
+    thread, out, link)``, the arm's log in ``out["log"]`` once the thread ends."""
+    sock = bind_socket("127.0.0.1", 0)
+    arm = SimulatedArm(robot, build_plant(cfg, robot), cfg.control_dt, sock, clock="real",
+                       duration=duration, exit_after=3.0)  # fmt: skip
+    out = {}
+    th = threading.Thread(target=lambda: out.setdefault("log", arm.serve()), daemon=True)
+    th.start()
+    return sock, th, out, ArmLink(robot, arm.address)
+
+
 def test_an_arm_that_runs_late_itself_slips_its_clock_and_does_not_fault(paper, monkeypatch):
     """The arm's own process stalls for 40 ms (its plant step sleeps once): its clock slips,
     so that its controller gets a whole period for each state after the stall, and the loop
@@ -217,13 +229,7 @@ def test_an_arm_that_runs_late_itself_slips_its_clock_and_does_not_fault(paper, 
 
     monkeypatch.setattr(plant_module, "plant_step", lambda *a, **k: Stalling(real(*a, **k)))
     cfg, robot = paper
-    sock = bind_socket("127.0.0.1", 0)
-    arm = SimulatedArm(robot, build_plant(cfg, robot), cfg.control_dt, sock, clock="real",
-                       duration=0.6, exit_after=3.0)  # fmt: skip
-    out = {}
-    th = threading.Thread(target=lambda: out.setdefault("log", arm.serve()), daemon=True)
-    th.start()
-    link = ArmLink(robot, arm.address)
+    sock, th, out, link = _arm_in_a_thread(cfg, robot, 0.6)
     q0 = np.array([0.0, 1.0])
     link.hello(q0)
     q0 = robot.configuration(q0[None])[0]
@@ -245,13 +251,7 @@ def test_an_arm_that_runs_late_itself_slips_its_clock_and_does_not_fault(paper, 
 
 def test_missed_commands_are_bridged_then_the_arm_brakes_and_stays_faulted(paper):
     cfg, robot = paper
-    sock = bind_socket("127.0.0.1", 0)
-    arm = SimulatedArm(robot, build_plant(cfg, robot), cfg.control_dt, sock, clock="real",
-                       duration=1.5, exit_after=3.0)  # fmt: skip
-    out = {}
-    th = threading.Thread(target=lambda: out.setdefault("log", arm.serve()), daemon=True)
-    th.start()
-    link = ArmLink(robot, arm.address)
+    sock, th, out, link = _arm_in_a_thread(cfg, robot, 1.5)
     link.hello(np.array([0.0, 1.0]))
     # Answer 100 states with a push on the first joint, then fall silent: the arm re-applies
     # the last command MAX_MISSES times, brakes, comes to rest and is faulted.

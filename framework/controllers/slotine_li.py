@@ -218,7 +218,7 @@ class SlotineLi(PDController):
         into the torque's armature term (``armature * a_r``): the law adapts the links'
         parameters, and a link's inertia about a joint's axis is not that joint's alone (on
         SO-101 under ``--profile industrial``, 5.6e-3 rad without it, 1.6e-3 with it).
-    regressor : {"auto", "measured", "desired"}
+    regressor : {"auto", "measured", "desired", "mixed"}
         ``"measured"``: Slotine and Li's ``Y(q, v, v_r, a_r)`` of the measured state, in the
         torque and in the law. ``"desired"``: the desired compensation of Sadegh and Horowitz
         ("Stability and robustness analysis of a class of adaptive controllers for robotic
@@ -400,14 +400,12 @@ class SlotineLi(PDController):
         nv = len(e)
         K1 = self.K1_
         e2 = de + K1 * e  # = -s
+        nq = len(feat) - 2 * nv  # 0 where the features hold no configuration (features)
+        v_d, a_d = feat[nq : nq + nv], feat[nq + nv :]
         if self._desired:
-            nq = len(feat) - 2 * nv
-            v_d, a_d = feat[nq : nq + nv], feat[nq + nv :]
             Y = self.desired_regressor(feat[:nq], v_d, a_d)
             ff = Y.dot(self.theta_) + self._armature * a_d
         else:
-            nq = len(feat) - 2 * nv if self._mixed else 0
-            v_d, a_d = feat[nq : nq + nv], feat[nq + nv :]
             v_r = v_d + K1 * e
             a_r = a_d + K1 * de
             Y = self.regressor_of(q, v, v_r, a_r)

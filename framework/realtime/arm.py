@@ -270,6 +270,11 @@ class TickRecords:
         """The round trip of the last tick added, s."""
         self._blocks[-1]["round_trip"][(self.n - 1) % self.BLOCK] = rt
 
+    def columns(self) -> list[np.ndarray]:
+        """Every record, in :class:`ArmLog`'s order (``t, q, v, tau, mode, seq, round_trip,
+        send_lag``)."""
+        return [self.column(k) for k in self._shapes]
+
     def column(self, key: str) -> np.ndarray:
         """One record over every tick added, (N, ...)."""
         shape, dtype = self._shapes[key]
@@ -550,8 +555,7 @@ class SimulatedArm:
         counters = {"ticks": rec.n, "missed": missed, "late": self._late,
                     "slips": slips, "slipped_s": slipped,
                     "refused": dict(ep.refused), "stop": stop_reason}  # fmt: skip
-        cols = ("t", "q", "v", "tau", "mode", "seq", "round_trip", "send_lag")
-        return ArmLog(*(rec.column(k) for k in cols), events, counters)
+        return ArmLog(*rec.columns(), events, counters)
 
     # ------------------------------------------------------------------------------------
 
