@@ -399,11 +399,19 @@ def test_a_stalled_controller_is_bridged_then_braked_and_recovered(tmp_path):
     ctl = _start_control(tmp_path, address, "--recover")
     try:
         _wait_running(arm, ctl, 4.0)
-        short = time.monotonic()
-        ctl.send_signal(signal.SIGSTOP)
-        time.sleep(0.01)
-        ctl.send_signal(signal.SIGCONT)
-        time.sleep(1.0)
+        for _ in range(3):
+            # The test's own sleep can overshoot on a busy machine: a stall that came out
+            # longer than 15 ms is no 10 ms stall, and is made again (the arm, braked by it,
+            # is recovered meanwhile).
+            short = time.monotonic()
+            ctl.send_signal(signal.SIGSTOP)
+            time.sleep(0.01)
+            ctl.send_signal(signal.SIGCONT)
+            stalled = time.monotonic() - short
+            time.sleep(1.0 if stalled <= 0.015 else 3.0)
+            if stalled <= 0.015:
+                break
+        assert stalled <= 0.015, f"no stall of 10 ms could be made ({stalled * 1e3:.1f} ms)"
         long = time.monotonic()
         ctl.send_signal(signal.SIGSTOP)
         time.sleep(0.3)

@@ -9,6 +9,7 @@ its clock starts, braking or faulted), the controller neither learns nor advance
 from __future__ import annotations
 
 import math
+import select
 import socket
 import time
 from dataclasses import dataclass, field
@@ -103,6 +104,11 @@ class ArmLink:
         self.endpoint = Endpoint(self.packets, self.identity)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.connect(address)
+        # Non-blocking, waited on by poll(): a tick then costs one poll and the reads, where a
+        # socket timeout costs a mode switch per call.
+        self.sock.setblocking(False)
+        self._poll = select.poll()
+        self._poll.register(self.sock, select.POLLIN)
         self._cmd = self.packets.record(COMMAND)
         self._cmd["arm"] = self.identity
         #: States read past because a newer one had already arrived.
@@ -156,35 +162,33 @@ class ArmLink:
         """
         end = time.perf_counter() + timeout
         rec = None
+        sock, check = self.sock, self.endpoint.check
         while rec is None:
             left = end - time.perf_counter()
             if left <= 0:
                 return None
-            self.sock.settimeout(left)
-            try:
-                data = self.sock.recv(65536)
-            except (TimeoutError, ConnectionRefusedError):
+            if not self._poll.poll(math.ceil(left * 1e3)):
                 continue
             try:
-                rec = self.endpoint.check(data, kinds, newer=newer)
+                data = sock.recv(65536)
+            except (BlockingIOError, ConnectionRefusedError):
+                continue
+            try:
+                rec = check(data, kinds, newer=newer)
             except Refused:
                 continue
         if kinds != (STATE,):
             return rec  # the handshake: what follows the WELCOME is the tick's to read
-        self.sock.setblocking(False)
-        try:
-            while True:
-                try:
-                    data = self.sock.recv(65536)
-                except (BlockingIOError, ConnectionRefusedError):
-                    break
-                try:
-                    rec = self.endpoint.check(data, kinds, newer=newer)
-                    self.skipped += 1
-                except Refused:
-                    continue
-        finally:
-            self.sock.setblocking(True)
+        while True:
+            try:
+                data = sock.recv(65536)
+            except (BlockingIOError, ConnectionRefusedError):
+                break
+            try:
+                rec = check(data, kinds, newer=newer)
+                self.skipped += 1
+            except Refused:
+                continue
         return rec
 
     def command(self, seq: int, t: float, tau: np.ndarray) -> None:

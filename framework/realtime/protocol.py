@@ -37,6 +37,8 @@ counted by its reason in :attr:`Endpoint.refused`, and never handed on.
 from __future__ import annotations
 
 import hashlib
+import math
+import struct
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -88,6 +90,9 @@ _HEADER = [
     ("seq", "<u8"),
     ("t", "<f8"),
 ]
+#: The header alone, for the checks on the tick path (a struct reads it in well under a
+#: microsecond; a numpy record's fields cost that each).
+_HEAD = struct.Struct("<4sHHQIQd")
 
 
 def arm_identity(robot: Robot) -> int:
@@ -154,6 +159,21 @@ class Packets:
             rec["version"] = VERSION
         for k, rec in self._out.items():
             rec["kind"] = k
+        #: Per kind, the ``(offset, count)`` byte spans of its payload's float fields, adjacent
+        #: fields merged: the finiteness check reads each span in one call.
+        self.float_spans: dict[int, list[tuple[int, int]]] = {}
+        for k, d in self.dtypes.items():
+            spans: list[tuple[int, int]] = []
+            for name in d.names[len(_HEADER) :]:
+                sub, off = d.fields[name][:2]
+                if sub.base.kind != "f":
+                    continue
+                n = int(np.prod(sub.shape)) if sub.shape else 1
+                if spans and spans[-1][0] + 8 * spans[-1][1] == off:
+                    spans[-1] = (spans[-1][0], spans[-1][1] + n)
+                else:
+                    spans.append((off, n))
+            self.float_spans[k] = spans
 
     def record(self, kind: int) -> np.ndarray:
         """The preallocated record of ``kind`` (shape (1,)): fill it, then :meth:`pack` it."""
@@ -179,18 +199,22 @@ class Packets:
             ``size`` (no kind has that size), ``magic``, ``version`` or ``kind`` (a kind
             whose size is another).
         """
+        return np.frombuffer(data, dtype=self.dtypes[self.head(data)[2]], count=1)[0]
+
+    def head(self, data: bytes) -> tuple:
+        """The header of ``data`` as ``(magic, version, kind, arm, session, seq, t)``, after
+        the checks of its size, magic, version and kind (as :meth:`unpack` makes them)."""
         kinds = self._by_size.get(len(data))
         if not kinds:
             raise Refused("size", f"{len(data)} bytes")
-        head = np.frombuffer(data, dtype=np.dtype(_HEADER), count=1)[0]
-        if bytes(head["magic"]) != MAGIC:
+        head = _HEAD.unpack_from(data)
+        if head[0] != MAGIC:
             raise Refused("magic")
-        if int(head["version"]) != VERSION:
-            raise Refused("version", f"{int(head['version'])}, not {VERSION}")
-        kind = int(head["kind"])
-        if kind not in kinds:
-            raise Refused("kind", f"{kind} in a packet of {len(data)} bytes")
-        return np.frombuffer(data, dtype=self.dtypes[kind], count=1)[0]
+        if head[1] != VERSION:
+            raise Refused("version", f"{head[1]}, not {VERSION}")
+        if head[2] not in kinds:
+            raise Refused("kind", f"{head[2]} in a packet of {len(data)} bytes")
+        return head
 
 
 @dataclass
@@ -231,27 +255,40 @@ class Endpoint:
             Refuse a sequence number not newer than :attr:`last_seq`; a taken packet moves it.
         """
         try:
-            rec = self.packets.unpack(data)
-            kind = int(rec["kind"])
+            _, _, kind, arm, session, seq, t = self.packets.head(data)
             if kind not in kinds:
                 raise Refused("kind", f"{KINDS.get(kind, kind)} not expected now")
-            if int(rec["arm"]) != self.arm:
-                raise Refused("arm", f"{int(rec['arm']):#018x}, not {self.arm:#018x}")
-            if kind != HELLO and self.session is not None and int(rec["session"]) != self.session:
-                raise Refused("session", f"{int(rec['session'])}, not {self.session}")
-            seq = int(rec["seq"])
+            if arm != self.arm:
+                raise Refused("arm", f"{arm:#018x}, not {self.arm:#018x}")
+            if kind != HELLO and self.session is not None and session != self.session:
+                raise Refused("session", f"{session}, not {self.session}")
             if newer and seq <= self.last_seq:
                 raise Refused("stale", f"sequence {seq} after {self.last_seq}")
-            for name in rec.dtype.names:
-                value = rec[name]
-                if rec.dtype[name].base.kind == "f" and not np.all(np.isfinite(value)):
-                    raise Refused("nonfinite", name)
+            if not math.isfinite(t):
+                raise Refused("nonfinite", "t")
+            for off, n in self.packets.float_spans[kind]:
+                if not np.isfinite(np.frombuffer(data, dtype="<f8", count=n, offset=off)).all():
+                    raise Refused("nonfinite", self._field_at(kind, data, off, n))
         except Refused as exc:
             self.refused[exc.reason] = self.refused.get(exc.reason, 0) + 1
             raise
         if newer:
             self.last_seq = seq
-        return rec
+        return np.frombuffer(data, dtype=self.packets.dtypes[kind], count=1)[0]
+
+    def _field_at(self, kind: int, data: bytes, off: int, n: int) -> str:
+        """The name of the first float field of the span at ``off`` that is not finite."""
+        rec = np.frombuffer(data, dtype=self.packets.dtypes[kind], count=1)[0]
+        d = self.packets.dtypes[kind]
+        for name in d.names:
+            sub, at = d.fields[name][:2]
+            if (
+                sub.base.kind == "f"
+                and off <= at < off + 8 * n
+                and not np.all(np.isfinite(rec[name]))
+            ):
+                return name
+        return "?"
 
     @property
     def refused_total(self) -> int:
