@@ -21,6 +21,9 @@ def test_bench_speed_json(tmp_path, monkeypatch):
     monkeypatch.setattr(
         speed, "update_latency", lambda robot, fifo=False, **kw: (np.array([5.0, 9.0]), "default")
     )
+    monkeypatch.setattr(
+        speed, "floor_latency", lambda length, **kw: np.array([length, length + 2.0])
+    )
     out = tmp_path / "speed.json"
     assert (
         main(
@@ -55,12 +58,22 @@ def test_bench_speed_json(tmp_path, monkeypatch):
     # where the OS did not grant it (as the stub says), never a made-up figure.
     assert fig["update_p50_us"] == 7.0 and fig["update_fifo_p50_us"] is None
     assert fig["details"]["update"]["fifo"]["policy"] == "default"
+    # The machine's floor beside the default case: a spin of its p50, none where not granted.
+    assert fig["details"]["update"]["default"]["floor_p999_us"] == pytest.approx(8.998)
+    assert fig["update_fifo_floor_p999_us"] is None
     from rbfnn.bench.peers import installed_peers
 
     peers = fig["details"].get("peers", {})
     assert sorted(peers) == sorted(installed_peers())
     for v in peers.values():
         assert v["step_us"] > 0 and v["rbfnn_ratio"] > 0 and v["four_aba_ratio"] > 0
+
+
+def test_the_floor_spins_at_least_its_length():
+    from rbfnn.bench.speed import floor_latency
+
+    lat = floor_latency(200.0, calls=20, paced=False)
+    assert lat.shape == (20,) and np.all(lat >= 200.0)
 
 
 def _random_state(r):

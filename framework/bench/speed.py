@@ -33,6 +33,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..controllers import Controller
+from ..realtime.arm import CONTROL_PRIORITY, HELPER_PRIORITY
 from .peers import PEERS, installed_peers, peer_run
 from .reference import reference_for
 
@@ -166,7 +167,8 @@ def controller_latency(
 
 
 def update_latency(robot, *, calls: int = 20000, dt: float = 1e-3, warmup_s: float = 10.0,
-                   fifo: bool = False, paced: bool = True) -> tuple[np.ndarray, str]:  # fmt: skip
+                   fifo: bool = False, paced: bool = True, helpers: int | None = HELPER_PRIORITY,
+                   ) -> tuple[np.ndarray, str]:  # fmt: skip
     """Latencies of :meth:`rbfnn.realtime.driver.Driver.update` with RBFNN-O in a closed loop,
     as a user's own driver loop (a libfranka callback) makes them, microseconds (calls,).
 
@@ -179,7 +181,8 @@ def update_latency(robot, *, calls: int = 20000, dt: float = 1e-3, warmup_s: flo
     time between calls that they have in a real loop. Without, the calls follow each other,
     and the figures are the code's own cost. With ``fifo`` the calls run under ``SCHED_FIFO``
     where the OS grants it (the policy used is returned beside the times), with the collector
-    off, as ``rbfnn control`` runs them.
+    off, as ``rbfnn control`` runs them, and the driver's helper threads at the FIFO priority
+    ``helpers`` (None: left at the default scheduling).
     """
     import gc
     import os
@@ -203,7 +206,10 @@ def update_latency(robot, *, calls: int = 20000, dt: float = 1e-3, warmup_s: flo
     policy = "default"
     before = os.sched_getscheduler(0) if hasattr(os, "sched_getscheduler") else None
     if fifo:
-        policy = realtime_scheduling(priority=70)["policy"]
+        policy = realtime_scheduling(priority=CONTROL_PRIORITY)["policy"]
+        if policy != "default" and helpers is not None:
+            for th in driver.helpers():
+                realtime_scheduling(priority=helpers, tid=th.native_id)
     lat = np.empty(calls)
     clock = time.perf_counter_ns
     gc.disable()
@@ -227,22 +233,67 @@ def update_latency(robot, *, calls: int = 20000, dt: float = 1e-3, warmup_s: flo
     return lat / 1e3, policy
 
 
+def floor_latency(length_us: float, *, calls: int = 20000, dt: float = 1e-3,
+                  fifo: bool = False, paced: bool = True) -> np.ndarray:  # fmt: skip
+    """The machine's own stretch of a call: ``calls`` calls that each spin ``length_us`` us on
+    the wall clock, with no rbfnn and no memory traffic in them, paced (or not) and scheduled as
+    :func:`update_latency` runs ``Driver.update``; their wall times, microseconds (calls,).
+
+    What is above ``length_us`` is time the OS and the machine took from a call of that length
+    (interrupts, another task, a virtual CPU descheduled by its host): the floor under the
+    p99.9 of any call of that median on the same machine and day.
+    """
+    import gc
+    import os
+
+    from ..realtime.arm import realtime_scheduling
+
+    before = os.sched_getscheduler(0) if hasattr(os, "sched_getscheduler") else None
+    policy = realtime_scheduling(priority=CONTROL_PRIORITY)["policy"] if fifo else "default"
+    clock = time.perf_counter_ns
+    spin = int(round(length_us * 1e3))
+    step_ns = int(round(dt * 1e9))
+    lat = np.empty(calls)
+    gc.disable()
+    try:
+        deadline = clock()
+        for k in range(calls):
+            t0 = clock()
+            while clock() - t0 < spin:
+                pass
+            lat[k] = clock() - t0
+            deadline += step_ns
+            wait = deadline - clock()
+            if paced and wait > 0:
+                time.sleep(wait * 1e-9)
+    finally:
+        gc.enable()
+        if fifo and before is not None and policy != "default":
+            os.sched_setscheduler(0, before, os.sched_param(0))
+    return lat / 1e3
+
+
 def update_figures(robot: Robot, calls: int = 20000) -> dict[str, Any]:
     """p50 and p99.9 of ``Driver.update`` (RBFNN-O) under the default scheduling and under
     ``SCHED_FIFO`` (None where the OS refuses it), microseconds, one pass each, paced at the
     control rate (``default``, ``fifo``) and unpaced (``default_unpaced``, ``fifo_unpaced``;
-    see :func:`update_latency`)."""
+    see :func:`update_latency`). Beside each, ``floor_p999_us``: the p99.9 of a call that
+    only spins for that case's p50, run right after it the same way (:func:`floor_latency`),
+    the machine's own floor for such a call."""
     out: dict[str, Any] = {"robot": robot.name, "calls": calls}
     cases = (("default", False, True), ("fifo", True, True),
              ("default_unpaced", False, False), ("fifo_unpaced", True, False))  # fmt: skip
     for key, fifo, paced in cases:
         lat, policy = update_latency(robot, calls=calls, fifo=fifo, paced=paced)
         granted = (policy != "default") == fifo
+        p50 = float(np.percentile(lat, 50))
+        floor = floor_latency(p50, calls=calls, fifo=fifo, paced=paced) if granted else None
         out[key] = {
             "policy": policy,
-            "p50_us": float(np.percentile(lat, 50)) if granted else None,
+            "p50_us": p50 if granted else None,
             "p999_us": float(np.percentile(lat, 99.9)) if granted else None,
             "max_us": float(lat.max()) if granted else None,
+            "floor_p999_us": None if floor is None else float(np.percentile(floor, 99.9)),
         }
     return out
 
@@ -480,6 +531,8 @@ def measure_speed(
         ``controller_p50_us``, ``controller_p99_us``, ``update_p50_us``, ``update_p999_us``,
         ``update_fifo_p50_us``, ``update_fifo_p999_us`` (None where ``SCHED_FIFO`` is not
         granted; paced at the control rate), ``update_unpaced_fifo_p999_us``,
+        ``update_fifo_floor_p999_us`` (the machine's p99.9 for a bare spin of the paced FIFO
+        p50, :func:`floor_latency`),
         ``batch_speedup_64``, ``paper_s``) and a ``details`` dict with the rest.
     """
     from rbfnn.robots import load
@@ -515,7 +568,7 @@ def measure_speed(
 
     log(
         f"{step_robot}: Driver.update (RBFNN-O) in a closed loop paced at 1 kHz, default and "
-        "SCHED_FIFO (20 s each)"
+        "SCHED_FIFO (20 s each, each followed by 20 s of a bare spin of its p50)"
     )
     upd = update_figures(robots[step_robot])
     out["update_p50_us"] = upd["default"]["p50_us"]
@@ -523,6 +576,7 @@ def measure_speed(
     out["update_fifo_p50_us"] = upd["fifo"]["p50_us"]
     out["update_fifo_p999_us"] = upd["fifo"]["p999_us"]
     out["update_unpaced_fifo_p999_us"] = upd["fifo_unpaced"]["p999_us"]
+    out["update_fifo_floor_p999_us"] = upd["fifo"]["floor_p999_us"]
     details["update"] = upd
 
     log(f"{step_robot}: batched simulation, B = {batch}, against one run at a time")
@@ -579,7 +633,9 @@ def format_speed(fig: dict[str, Any]) -> str:
         def shown(case: dict) -> str:
             if case["p50_us"] is None:
                 return "not granted"
-            return f"p50 {case['p50_us']:.1f} us, p99.9 {case['p999_us']:.1f} us"
+            floor = case.get("floor_p999_us")
+            beside = "" if floor is None else f" (a bare spin of that p50: p99.9 {floor:.1f} us)"
+            return f"p50 {case['p50_us']:.1f} us, p99.9 {case['p999_us']:.1f} us{beside}"
 
         for how, suffix in (("paced at 1 kHz", ""), ("unpaced", "_unpaced")):
             lines.append(

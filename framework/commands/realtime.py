@@ -248,9 +248,9 @@ def _check(args: argparse.Namespace) -> int:
         where = parse_address(args.arm)
     import gc
 
-    from ..realtime.arm import realtime_scheduling
+    from ..realtime.arm import CONTROL_PRIORITY, realtime_scheduling
 
-    sched = realtime_scheduling(priority=70)
+    sched = realtime_scheduling(priority=CONTROL_PRIORITY)
     gc.disable()
     link = ArmLink(robot, where)
     start = robot.neutral()

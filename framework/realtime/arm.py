@@ -207,21 +207,31 @@ class ArmLog:
     scheduling: dict[str, Any] = field(default_factory=dict)
 
 
-def realtime_scheduling(priority: int = 80, cpu: int | None = None) -> dict[str, Any]:
+#: The ``SCHED_FIFO`` priorities of the loop's threads: the arm's tick, the controller's tick,
+#: and the controller's helper threads (:meth:`~.driver.Driver.helpers`), which must not
+#: preempt its tick but must not wait behind an ordinary process while they hold its lock.
+ARM_PRIORITY, CONTROL_PRIORITY, HELPER_PRIORITY = 80, 70, 60
+
+
+def realtime_scheduling(priority: int = ARM_PRIORITY, cpu: int | None = None, *, tid: int = 0,
+                        ) -> dict[str, Any]:  # fmt: skip
     """Ask the OS for ``SCHED_FIFO`` at ``priority`` and, given ``cpu``, one core; what was
-    granted (a user without the right keeps the default scheduling, and it says so)."""
+    granted (a user without the right keeps the default scheduling, and it says so).
+
+    ``tid`` is the thread (its ``native_id``; 0: the calling one). Linux schedules threads,
+    not processes: each thread of a real-time process asks for its own policy."""
     import os
 
     out: dict[str, Any] = {"policy": "default", "priority": 0, "cpu": None}
     if cpu is not None and hasattr(os, "sched_setaffinity"):
         try:
-            os.sched_setaffinity(0, {int(cpu)})
+            os.sched_setaffinity(tid, {int(cpu)})
             out["cpu"] = int(cpu)
         except OSError:
             pass
     if hasattr(os, "sched_setscheduler"):
         try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(int(priority)))
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(int(priority)))
             out["policy"], out["priority"] = "SCHED_FIFO", int(priority)
         except (OSError, PermissionError):
             pass

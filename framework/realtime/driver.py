@@ -267,6 +267,19 @@ class Driver:
         self.ctrl.set_state(state)
         return out
 
+    def helpers(self) -> list[threading.Thread]:
+        """The driver's threads besides the caller's: the features' worker, the guard's and
+        the checkpoint writer's (those it runs). A loop under ``SCHED_FIFO`` gives them a
+        real-time priority below its own tick's (:func:`~.arm.realtime_scheduling` with their
+        ``native_id``): they hold the interpreter and the controller's lock while they work,
+        and an ordinary process that preempts them there holds the tick up too."""
+        out = [self._worker]
+        if self.watch._thread is not None:
+            out.append(self.watch._thread)
+        if self.writer is not None:
+            out.append(self.writer._thread)
+        return out
+
     def close(self) -> None:
         """Stop the worker thread, the guard's and the checkpoint writer's after what they have
         queued."""

@@ -24,7 +24,15 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..io import jsonable, write_json
-from .arm import EXIT_AFTER, ArmLog, SimulatedArm, bind_socket, realtime_scheduling
+from .arm import (
+    CONTROL_PRIORITY,
+    EXIT_AFTER,
+    HELPER_PRIORITY,
+    ArmLog,
+    SimulatedArm,
+    bind_socket,
+    realtime_scheduling,
+)
 from .control import ArmLink, ControlLog, run_control
 from .driver import Driver
 
@@ -282,7 +290,13 @@ def control(
 
         # The field's real-time practice where the OS grants it: a FIFO priority, and no
         # garbage collection on the tick path.
-        sched = realtime_scheduling(priority=70) if clock == "real" else {"policy": "default"}
+        sched = {"policy": "default"}
+        if clock == "real":
+            sched = realtime_scheduling(priority=CONTROL_PRIORITY)
+            if sched["policy"] != "default":
+                for th in driver.helpers():
+                    realtime_scheduling(priority=HELPER_PRIORITY, tid=th.native_id)
+                sched["helpers"] = HELPER_PRIORITY
         gc.disable()
         try:
             log = run_control(link, driver, config.duration, recover=recover, live=live)
