@@ -79,6 +79,52 @@ def test_packets_go_and_come_back_and_bad_ones_are_refused(paper):
     assert ep.last_seq == 5  # nothing refused moved it
 
 
+def test_a_number_that_is_not_finite_is_refused_wherever_it_sits(paper):
+    """In the header's time, in the first and the last float field of a state, and a magic
+    that is not rbfnn's: each refused by its reason, the field named."""
+    _, robot = paper
+    ident = arm_identity(robot)
+    pk = Packets(robot.nq, robot.nv)
+    assert pk.float_spans[STATE] == [(pk.dtypes[STATE].fields["q"][1], robot.nq + robot.nv)]
+    ep = Endpoint(pk, ident, session=3)
+    cases = {
+        "t": pk.pack(STATE, ident, 3, 1, np.nan, mode=RUNNING, q=[0, 0], v=[0, 0]),
+        "q": pk.pack(STATE, ident, 3, 2, 0.0, mode=RUNNING, q=[np.inf, 0], v=[0, 0]),
+        "v": pk.pack(STATE, ident, 3, 3, 0.0, mode=RUNNING, q=[0, 0], v=[0, -np.inf]),
+    }
+    for name, data in cases.items():
+        with pytest.raises(Refused, match=f"nonfinite: {name}$"):
+            ep.check(data, (STATE,))
+    other = bytearray(pk.pack(STATE, ident, 3, 4, 0.0, mode=RUNNING, q=[0, 0], v=[0, 0]))
+    other[:4] = b"XXXX"
+    with pytest.raises(Refused, match="magic"):
+        ep.check(bytes(other), (STATE,))
+    assert ep.refused == {"nonfinite": 3, "magic": 1} and ep.last_seq == -1
+    rec = ep.check(pk.pack(STATE, ident, 3, 5, 0.005, mode=RUNNING, q=[1, 2], v=[3, 4]), (STATE,))
+    assert list(rec["q"]) == [1, 2] and list(rec["v"]) == [3, 4] and rec["t"] == 0.005
+
+
+def test_a_drivers_helper_threads_take_their_own_priority(paper_robot, paper_traj):
+    """``realtime_scheduling(tid=...)`` sets one thread's policy, not its caller's (Linux
+    schedules threads): the driver's helpers can run below the tick's priority."""
+    import os
+
+    from rbfnn.controllers import RBFNN
+    from rbfnn.realtime.arm import HELPER_PRIORITY, realtime_scheduling
+    from rbfnn.realtime.driver import Driver
+
+    with Driver(paper_robot, RBFNN(centers="kmeans", m=10), paper_traj, 1e-3) as driver:
+        helpers = driver.helpers()
+        assert helpers and all(th.is_alive() for th in helpers)
+        before = os.sched_getscheduler(0)
+        got = realtime_scheduling(priority=HELPER_PRIORITY, tid=helpers[0].native_id)
+        if got["policy"] == "default":
+            pytest.skip("the OS grants no SCHED_FIFO here")
+        assert os.sched_getscheduler(helpers[0].native_id) == os.SCHED_FIFO
+        assert os.sched_getparam(helpers[0].native_id).sched_priority == HELPER_PRIORITY
+        assert os.sched_getscheduler(0) == before  # the caller's own policy is unchanged
+
+
 def test_the_arms_records_keep_every_tick_across_their_blocks():
     """The records grow by blocks, never by copying within a tick: every value added comes
     back in order past a block's end, with each tick's own round trip."""

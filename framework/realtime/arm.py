@@ -209,7 +209,8 @@ class ArmLog:
 
 #: The ``SCHED_FIFO`` priorities of the loop's threads: the arm's tick, the controller's tick,
 #: and the controller's helper threads (:meth:`~.driver.Driver.helpers`), which must not
-#: preempt its tick but must not wait behind an ordinary process while they hold its lock.
+#: preempt its tick but must not wait behind an ordinary process while they hold the
+#: interpreter.
 ARM_PRIORITY, CONTROL_PRIORITY, HELPER_PRIORITY = 80, 70, 60
 
 

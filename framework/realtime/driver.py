@@ -268,14 +268,14 @@ class Driver:
         return out
 
     def helpers(self) -> list[threading.Thread]:
-        """The driver's threads besides the caller's: the features' worker, the guard's and
-        the checkpoint writer's (those it runs). A loop under ``SCHED_FIFO`` gives them a
+        """The driver's short-working threads besides the caller's: the features' worker and
+        the checkpoint writer's (where it has one). A loop under ``SCHED_FIFO`` gives them a
         real-time priority below its own tick's (:func:`~.arm.realtime_scheduling` with their
-        ``native_id``): they hold the interpreter and the controller's lock while they work,
-        and an ordinary process that preempts them there holds the tick up too."""
+        ``native_id``): an ordinary process that preempts them while they hold the interpreter
+        holds the tick up too. The guard's thread is not among them: a retune's planning
+        works for tenths of a second, which at a real-time priority would keep every ordinary
+        task off its core for as long."""
         out = [self._worker]
-        if self.watch._thread is not None:
-            out.append(self.watch._thread)
         if self.writer is not None:
             out.append(self.writer._thread)
         return out
