@@ -8,7 +8,8 @@ deadline with ``select()``; a "controller" answers each state after a small NumP
 Gaussian layer of 50 nodes on 18 inputs). Both keep the garbage collector off; with ``--fifo``
 both ask for ``SCHED_FIFO`` (the arm at 80, the controller at 70, as rbfnn's ends do). It
 prints one JSON line: the share of ticks answered in time, the round trip's p50 and p99.9, and
-how late the arm itself sent its states (p50, p99, p99.9, max), microseconds.
+how late the arm itself sent its states (p50, p99, p99.9, max), microseconds, and the CPU time
+the machine's host took from it meanwhile (``host_steal_s``, from ``/proc/stat``).
 
 ``benchmarks/hardware.py`` runs it beside the whole loop, so that the share of ticks the
 machine itself answers in time on the same day is next to rbfnn's.
@@ -57,6 +58,15 @@ def controller(port: int, fifo: bool) -> None:
         pass
 
 
+def _steal() -> float | None:
+    """The host's steal since boot, s (``/proc/stat``), or None where the OS does not say."""
+    try:
+        with open("/proc/stat") as f:
+            return int(f.readline().split()[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
+
+
 def arm(ticks: int, fifo: bool, dt: float = 1e-3) -> dict:
     """Start the controller, pace ``ticks`` states at ``dt``, and measure."""
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -71,6 +81,7 @@ def arm(ticks: int, fifo: bool, dt: float = 1e-3) -> dict:
         policy = _fifo(80) if fifo else "default"
         gc.disable()
         rt, lag = np.full(ticks, np.nan), np.zeros(ticks)
+        steal0 = _steal()
         payload = bytes(100)
         deadline = time.perf_counter() + 0.1
         for k in range(ticks):
@@ -88,6 +99,7 @@ def arm(ticks: int, fifo: bool, dt: float = 1e-3) -> dict:
                 if int.from_bytes(data[:8], "little") == k:
                     rt[k] = time.perf_counter() - sent
         gc.enable()
+        steal1 = _steal()
     finally:
         proc.wait(timeout=30)
     us = 1e6
@@ -95,6 +107,7 @@ def arm(ticks: int, fifo: bool, dt: float = 1e-3) -> dict:
         "ticks": ticks,
         "policy": policy,
         "in_time": float(np.isfinite(rt).mean()),
+        "host_steal_s": None if steal0 is None or steal1 is None else steal1 - steal0,
         "round_trip_us": {"p50": float(np.nanpercentile(rt, 50) * us),
                           "p999": float(np.nanpercentile(rt, 99.9) * us)},
         "arm_send_lag_us": {"p50": float(np.percentile(lag, 50) * us),

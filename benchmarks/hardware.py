@@ -93,6 +93,7 @@ def loop_part(out: Path, duration: float) -> dict:
                       "arm_late": timing.get("arm_late"),
                       "arm_send_lag_us": timing.get("arm_send_lag_us"),
                       "ratio": wall / ref, "scheduling": timing["scheduling"],
+                      "host_steal": timing.get("host_steal"),
                       "controller_scheduling": timing["controller_scheduling"]}  # fmt: skip
         print(f"loop {name}: {100 * timing['success_rate']:.3f} % in time, p99.9 round trip "
               f"{timing['round_trip_us']['p999']:.0f} us, MATE {wall:.3e} against "
@@ -325,6 +326,8 @@ def table(doc: dict) -> str:
         shown = "; ".join(f"{100 * b['in_time']:.3f} % in time, round trip p50 / p99.9 "
                           f"{b['round_trip_us']['p50']:.0f} / {b['round_trip_us']['p999']:.0f} us, "
                           f"its own send lag p99.9 {b['arm_send_lag_us']['p999']:.0f} us"
+                          + ("" if b.get("host_steal_s") is None
+                             else f", host steal {b['host_steal_s']:.2f} s")
                           for b in bare)  # fmt: skip
         lines += ["", f"The machine's own floor (`benchmarks/bare_link.py --fifo`, two bare "
                   f"processes, {bare[0]['ticks']} ticks, {bare[0]['policy']}"
@@ -333,16 +336,18 @@ def table(doc: dict) -> str:
     loop = doc.get("loop")
     if loop:
         lines += ["", "| loop | ticks in time | round trip p50 / p99.9 (us) | controller p99.9 "
-                  "(us) | arm sent late: ticks (missed) | MATE, wall clock | MATE, `rbfnn run` "
-                  "| ratio |",
-                  "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+                  "(us) | arm sent late: ticks (missed) | host steal | MATE, wall clock | "
+                  "MATE, `rbfnn run` | ratio |",
+                  "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
         for name, r in loop.items():
             rt, c = r["round_trip_us"], r["compute_us"]
             late = r.get("arm_late")
             late = "" if late is None else f"{late['ticks']} ({late['missed']})"
+            steal = r.get("host_steal")
+            steal = "" if steal is None else f"{steal['s']:.2f} s ({100 * steal['share']:.2f} %)"
             lines.append(
                 f"| {name} | {100 * r['success_rate']:.3f} % of {r['ticks']} | "
-                f"{rt['p50']:.0f} / {rt['p999']:.0f} | {c['p999']:.0f} | {late} | "
+                f"{rt['p50']:.0f} / {rt['p999']:.0f} | {c['p999']:.0f} | {late} | {steal} | "
                 f"{r['mate_wall']:.3e} | {r['mate_run']:.3e} | {r['ratio']:.2f} |"
             )
     crash = doc.get("crash")

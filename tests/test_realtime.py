@@ -594,3 +594,20 @@ def test_rbfnn_arm_stops_on_ctrl_c_also_started_with_it_ignored(tmp_path):
         if proc.poll() is None:
             proc.kill()
         proc.wait()
+
+
+def test_the_timing_report_carries_the_hosts_steal():
+    """``steal_seconds`` reads /proc/stat (None elsewhere) and never goes back; the report
+    gives the steal of the run and its share of the machine's CPU time."""
+    from rbfnn.realtime.control import ControlLog
+    from rbfnn.realtime.session import steal_seconds, timing_report
+
+    a = steal_seconds()
+    if a is None:
+        pytest.skip("no /proc/stat here")
+    assert a >= 0.0 and steal_seconds() >= a
+    z = np.zeros((0, 2))
+    log = ControlLog(np.zeros(0, dtype=np.int64), np.zeros(0), z, z, z, z, z, z, np.zeros(0),
+                     counters={"stop": "duration",
+                               "host_steal": {"s": 0.5, "wall_s": 10.0, "cpus": 2}})  # fmt: skip
+    assert timing_report(log, None)["host_steal"] == {"s": 0.5, "share": 0.025}

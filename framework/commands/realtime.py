@@ -222,6 +222,13 @@ def print_timing(timing: dict[str, Any]) -> None:
             # The simulated arm's own lateness, which a hardware arm's clock does not have.
             print(f"  the arm itself sent {late['ticks']} states over half a period late "
                   f"({late['missed']} of them missed; its clock slipped)")  # fmt: skip
+    steal = timing.get("host_steal")
+    if steal is not None and steal["s"] > 0:
+        print(
+            f"  the machine's host took {steal['s']:.2f} s of its CPU time meanwhile "
+            f"({100 * steal['share']:.2f} %; a virtual CPU that does not run answers no "
+            "state)"
+        )
     print(f"  stopped: {timing.get('stop', '')}")
     c = timing["compute_us"]
     print(

@@ -50,6 +50,7 @@ __all__ = [
     "merge",
     "timing_report",
     "quantiles_us",
+    "steal_seconds",
 ]
 
 #: Seconds a controller waits for a spawned arm to say where it listens.
@@ -298,12 +299,17 @@ def control(
                     realtime_scheduling(priority=HELPER_PRIORITY, tid=th.native_id)
                 sched["helpers"] = HELPER_PRIORITY
         gc.disable()
+        steal0, wall0 = steal_seconds(), time.perf_counter()
         try:
             log = run_control(link, driver, config.duration, recover=recover, live=live)
         finally:
             gc.enable()
             driver.close()
+        steal1, wall = steal_seconds(), time.perf_counter() - wall0
         log.counters["scheduling"] = sched
+        if steal0 is not None and steal1 is not None:
+            log.counters["host_steal"] = {"s": steal1 - steal0, "wall_s": wall,
+                                          "cpus": os.cpu_count() or 1}  # fmt: skip
     finally:
         link.close()
     arm_log = None
@@ -357,6 +363,20 @@ def merge(arm_log: ArmLog, log: ControlLog, exp) -> Result:
                   tau_applied=arm_log.tau[a])  # fmt: skip
 
 
+def steal_seconds() -> float | None:
+    """CPU time the hypervisor has taken from this machine's virtual CPUs since boot, s
+    (summed over the CPUs; the ``steal`` column of ``/proc/stat``), or None where the OS does
+    not say. Read before and after a run, it tells a loop that missed because its machine was
+    not running from one that missed on its own: a virtual CPU that is not running answers no
+    packet, whatever its scheduling."""
+    try:
+        with open("/proc/stat") as f:
+            fields = f.readline().split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
+
+
 def quantiles_us(x: np.ndarray) -> dict[str, float]:
     """``p50``, ``p99``, ``p999`` and ``max`` of the finite values of ``x`` (s), in us."""
     x = np.asarray(x, dtype=float)
@@ -369,7 +389,9 @@ def quantiles_us(x: np.ndarray) -> dict[str, float]:
 
 def timing_report(log: ControlLog, arm_log: ArmLog | None) -> dict[str, Any]:
     """``success_rate`` (the running ticks whose command arrived in time), ``round_trip_us``,
-    ``compute_us``, the missed, late and refused counts of both ends, and the simulated arm's
+    ``compute_us``, the missed, late and refused counts of both ends, ``host_steal`` (where
+    the OS says: the CPU time the hypervisor took from this machine while the controller ran,
+    s, and its share of the machine's CPU time, :func:`steal_seconds`), and the simulated arm's
     own lateness: ``arm_send_lag_us`` (how late it sent its states after their ticks) and
     ``arm_late`` (its states sent more than half a period late, at each of which its clock
     slipped, the misses among them, and the wall time they lost in ms)."""
@@ -377,6 +399,11 @@ def timing_report(log: ControlLog, arm_log: ArmLog | None) -> dict[str, Any]:
                            "controller_scheduling": log.counters.get("scheduling", {}),
                            "controller_refused": dict(log.counters.get("refused", {})),
                            "late_chunks": log.counters.get("late_chunks", 0)}  # fmt: skip
+    steal = log.counters.get("host_steal")
+    if steal is not None:
+        # The share of the machine's CPU time its host took while the controller ran.
+        share = steal["s"] / max(steal["wall_s"] * steal["cpus"], 1e-9)
+        out["host_steal"] = {"s": steal["s"], "share": share}
     if arm_log is not None:
         from .protocol import RUNNING
 
