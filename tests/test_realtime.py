@@ -611,3 +611,18 @@ def test_the_timing_report_carries_the_hosts_steal():
                      counters={"stop": "duration",
                                "host_steal": {"s": 0.5, "wall_s": 10.0, "cpus": 2}})  # fmt: skip
     assert timing_report(log, None)["host_steal"] == {"s": 0.5, "share": 0.025}
+
+
+def test_the_link_check_reports_the_share_in_time_and_the_hosts_steal(tmp_path):
+    """``rbfnn control --check``: 10 s of exchanges with a spawned arm, no controller; its
+    report names the ticks, the share answered in time and, where the OS says, the steal."""
+    from rbfnn.realtime.session import steal_seconds
+
+    cmd = [sys.executable, "-m", "rbfnn.cli", "control", "--robot", "paper_2dof", "--check",
+           "--out", str(tmp_path)]  # fmt: skip
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "rbfnn control --check: 10000 ticks" in done.stdout
+    assert "% answered in time" in done.stdout and "p99.9" in done.stdout
+    assert ("the machine's host took" in done.stdout) == (steal_seconds() is not None)
+    assert (tmp_path / "arm" / "link.npz").exists()

@@ -243,7 +243,7 @@ def _check(args: argparse.Namespace) -> int:
     from ..realtime.arm import brake_torque
     from ..realtime.control import ArmLink, parse_address
     from ..realtime.protocol import RUNNING
-    from ..realtime.session import load_arm_log, quantiles_us, spawn_arm
+    from ..realtime.session import load_arm_log, quantiles_us, spawn_arm, steal_seconds
 
     config = _config(args).replace(duration=10.0)
     robot = build_robot(config)
@@ -254,6 +254,7 @@ def _check(args: argparse.Namespace) -> int:
     else:
         where = parse_address(args.arm)
     import gc
+    import os
 
     from ..realtime.arm import CONTROL_PRIORITY, realtime_scheduling
 
@@ -264,6 +265,7 @@ def _check(args: argparse.Namespace) -> int:
     link.hello(robot.angles(start[None])[0])
     lim = robot.effort_limit
     n = 0
+    steal0, wall0 = steal_seconds(), time.perf_counter()
     while True:
         rec = link.receive(2.0)
         if rec is None:
@@ -272,6 +274,7 @@ def _check(args: argparse.Namespace) -> int:
         link.command(int(rec["seq"]), float(rec["t"]), brake_torque(robot, q, v, start, lim))
         n += int(rec["mode"]) == RUNNING
     link.close()
+    steal1, wall = steal_seconds(), time.perf_counter() - wall0
     if proc is None:
         print(f"  {n} states answered")
         return 0
@@ -289,4 +292,10 @@ def _check(args: argparse.Namespace) -> int:
         f"max {q['max']:.0f}; scheduling: arm {log.scheduling.get('policy', 'default')}, "
         f"this end {sched['policy']}"
     )
+    if steal0 is not None and steal1 is not None:
+        share = (steal1 - steal0) / max(wall * (os.cpu_count() or 1), 1e-9)
+        print(
+            f"  the machine's host took {steal1 - steal0:.2f} s of its CPU time meanwhile "
+            f"({100 * share:.2f} %): a virtual CPU that does not run answers no state"
+        )
     return 0
