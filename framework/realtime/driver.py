@@ -273,8 +273,8 @@ class Driver:
         real-time priority below its own tick's (:func:`~.arm.realtime_scheduling` with their
         ``native_id``): an ordinary process that preempts them while they hold the interpreter
         holds the tick up too. The guard's thread is not among them: a retune's planning
-        works for tenths of a second, which at a real-time priority would keep every ordinary
-        task off its core for as long."""
+        works for tens of milliseconds on end (40 ms on UR5 with the link's tick of lag),
+        which at a real-time priority would keep every ordinary task off its core as long."""
         out = [self._worker]
         if self.writer is not None:
             out.append(self.writer._thread)
