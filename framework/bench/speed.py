@@ -184,13 +184,9 @@ def update_latency(robot, *, calls: int = 20000, dt: float = 1e-3, warmup_s: flo
     off, as ``rbfnn control`` runs them, and the driver's helper threads at the FIFO priority
     ``helpers`` (None: left at the default scheduling).
     """
-    import gc
-    import os
-
     from ..controllers import RBFNN
     from ..engine.integrators import hold_step
     from ..engine.plant import Plant, PlantStep
-    from ..realtime.arm import realtime_scheduling
     from ..realtime.driver import Driver
     from ..simulator import simulate
 
@@ -200,35 +196,66 @@ def update_latency(robot, *, calls: int = 20000, dt: float = 1e-3, warmup_s: flo
     learned = ctrl.state()
     driver = Driver(robot, RBFNN(centers="kmeans"), traj, dt)
     driver.ctrl.set_state(learned)
-    q, v = res.q[-1].copy(), res.v[-1].copy()
     plant = PlantStep([Plant(robot)], batched=False)
-    plant_step = hold_step("euler", plant.accel, plant.add, dt, 1, v.shape)
-    policy = "default"
+    plant_step = hold_step("euler", plant.accel, plant.add, dt, 1, (robot.nv,))
+    loop = {"q": res.q[-1].copy(), "v": res.v[-1].copy(), "tau": None}
+
+    def timed(k: int) -> None:
+        loop["tau"] = driver.update(k * dt, loop["q"], loop["v"])
+
+    def between(k: int) -> None:
+        loop["q"], loop["v"] = plant_step(loop["q"], loop["v"], loop["tau"])
+
+    def on_fifo() -> None:
+        if helpers is not None:
+            driver.schedule_helpers(helpers)
+
+    try:
+        return paced_calls(timed, between, calls=calls, dt=dt, fifo=fifo, paced=paced,
+                           on_fifo=on_fifo)  # fmt: skip
+    finally:
+        driver.close()
+
+
+def paced_calls(timed: Callable[[int], Any], between: Callable[[int], Any] | None = None, *,
+                calls: int, dt: float, fifo: bool, paced: bool,
+                on_fifo: Callable[[], Any] | None = None) -> tuple[np.ndarray, str]:  # fmt: skip
+    """The wall times of ``timed(k)`` for ``k`` in ``range(calls)``, microseconds (calls,), and
+    the scheduling policy they ran under.
+
+    ``between(k)`` runs after each timed call, untimed. With ``paced`` each call starts at its
+    deadline, ``dt`` after the last, the loop sleeping to it; with ``fifo`` the calls run under
+    ``SCHED_FIFO`` where the OS grants it (``on_fifo()`` is called once it is granted, and the
+    caller's policy comes back at the end), and always with the collector off.
+    """
+    import gc
+    import os
+
+    from ..realtime.arm import realtime_scheduling
+
     before = os.sched_getscheduler(0) if hasattr(os, "sched_getscheduler") else None
-    if fifo:
-        policy = realtime_scheduling(priority=CONTROL_PRIORITY)["policy"]
-        if policy != "default" and helpers is not None:
-            for th in driver.helpers():
-                realtime_scheduling(priority=helpers, tid=th.native_id)
+    policy = realtime_scheduling(priority=CONTROL_PRIORITY)["policy"] if fifo else "default"
+    if policy != "default" and on_fifo is not None:
+        on_fifo()
     lat = np.empty(calls)
     clock = time.perf_counter_ns
-    gc.disable()
     step_ns = int(round(dt * 1e9))
+    gc.disable()
     try:
         deadline = clock()
         for k in range(calls):
             t0 = clock()
-            tau = driver.update(k * dt, q, v)
+            timed(k)
             lat[k] = clock() - t0
-            q, v = plant_step(q, v, tau)
+            if between is not None:
+                between(k)
             deadline += step_ns
             wait = deadline - clock()
             if paced and wait > 0:
                 time.sleep(wait * 1e-9)
     finally:
         gc.enable()
-        driver.close()
-        if fifo and before is not None and policy != "default":
+        if before is not None and policy != "default":
             os.sched_setscheduler(0, before, os.sched_param(0))
     return lat / 1e3, policy
 
@@ -243,34 +270,15 @@ def floor_latency(length_us: float, *, calls: int = 20000, dt: float = 1e-3,
     (interrupts, another task, a virtual CPU descheduled by its host): the floor under the
     p99.9 of any call of that median on the same machine and day.
     """
-    import gc
-    import os
-
-    from ..realtime.arm import realtime_scheduling
-
-    before = os.sched_getscheduler(0) if hasattr(os, "sched_getscheduler") else None
-    policy = realtime_scheduling(priority=CONTROL_PRIORITY)["policy"] if fifo else "default"
     clock = time.perf_counter_ns
     spin = int(round(length_us * 1e3))
-    step_ns = int(round(dt * 1e9))
-    lat = np.empty(calls)
-    gc.disable()
-    try:
-        deadline = clock()
-        for k in range(calls):
-            t0 = clock()
-            while clock() - t0 < spin:
-                pass
-            lat[k] = clock() - t0
-            deadline += step_ns
-            wait = deadline - clock()
-            if paced and wait > 0:
-                time.sleep(wait * 1e-9)
-    finally:
-        gc.enable()
-        if fifo and before is not None and policy != "default":
-            os.sched_setscheduler(0, before, os.sched_param(0))
-    return lat / 1e3
+
+    def timed(k: int) -> None:
+        t0 = clock()
+        while clock() - t0 < spin:
+            pass
+
+    return paced_calls(timed, calls=calls, dt=dt, fifo=fifo, paced=paced)[0]
 
 
 def update_figures(robot: Robot, calls: int = 20000) -> dict[str, Any]:

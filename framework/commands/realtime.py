@@ -224,11 +224,7 @@ def print_timing(timing: dict[str, Any]) -> None:
                   f"({late['missed']} of them missed; its clock slipped)")  # fmt: skip
     steal = timing.get("host_steal")
     if steal is not None and steal["s"] > 0:
-        print(
-            f"  the machine's host took {steal['s']:.2f} s of its CPU time meanwhile "
-            f"({100 * steal['share']:.2f} %; a virtual CPU that does not run answers no "
-            "state)"
-        )
+        print(steal_line(steal["s"], steal["share"]))
     print(f"  stopped: {timing.get('stop', '')}")
     c = timing["compute_us"]
     print(
@@ -237,13 +233,26 @@ def print_timing(timing: dict[str, Any]) -> None:
     )
 
 
+def steal_line(s: float, share: float) -> str:
+    """The report's line on the CPU time ``s`` (its ``share``) the machine's host took."""
+    return (f"  the machine's host took {s:.2f} s of its CPU time meanwhile "
+            f"({100 * share:.2f} %; a virtual CPU that does not run answers no state)")  # fmt: skip
+
+
 def _check(args: argparse.Namespace) -> int:
     """10 s of exchanges against an arm, answered with its braking law (no controller)."""
     from ..experiment import build_robot
     from ..realtime.arm import brake_torque
     from ..realtime.control import ArmLink, parse_address
     from ..realtime.protocol import RUNNING
-    from ..realtime.session import load_arm_log, quantiles_us, spawn_arm, steal_seconds
+    from ..realtime.session import (
+        load_arm_log,
+        quantiles_us,
+        spawn_arm,
+        steal_seconds,
+        steal_share,
+        steal_since,
+    )
 
     config = _config(args).replace(duration=10.0)
     robot = build_robot(config)
@@ -254,7 +263,6 @@ def _check(args: argparse.Namespace) -> int:
     else:
         where = parse_address(args.arm)
     import gc
-    import os
 
     from ..realtime.arm import CONTROL_PRIORITY, realtime_scheduling
 
@@ -274,7 +282,7 @@ def _check(args: argparse.Namespace) -> int:
         link.command(int(rec["seq"]), float(rec["t"]), brake_torque(robot, q, v, start, lim))
         n += int(rec["mode"]) == RUNNING
     link.close()
-    steal1, wall = steal_seconds(), time.perf_counter() - wall0
+    steal = steal_since(steal0, wall0)
     if proc is None:
         print(f"  {n} states answered")
         return 0
@@ -292,10 +300,6 @@ def _check(args: argparse.Namespace) -> int:
         f"max {q['max']:.0f}; scheduling: arm {log.scheduling.get('policy', 'default')}, "
         f"this end {sched['policy']}"
     )
-    if steal0 is not None and steal1 is not None:
-        share = (steal1 - steal0) / max(wall * (os.cpu_count() or 1), 1e-9)
-        print(
-            f"  the machine's host took {steal1 - steal0:.2f} s of its CPU time meanwhile "
-            f"({100 * share:.2f} %): a virtual CPU that does not run answers no state"
-        )
+    if steal is not None:
+        print(steal_line(steal["s"], steal_share(steal)))
     return 0

@@ -161,35 +161,37 @@ class ArmLink:
         standing queue that a loop answering one state per state never drains).
         """
         end = time.perf_counter() + timeout
-        rec = None
-        sock, check = self.sock, self.endpoint.check
-        while rec is None:
+        # The handshake takes the first packet that passes: what follows the WELCOME is the
+        # tick's to read.
+        through = kinds == (STATE,)
+        while True:
             left = end - time.perf_counter()
             if left <= 0:
                 return None
-            if not self._poll.poll(math.ceil(left * 1e3)):
-                continue
-            try:
-                data = sock.recv(65536)
-            except (BlockingIOError, ConnectionRefusedError):
-                continue
-            try:
-                rec = check(data, kinds, newer=newer)
-            except Refused:
-                continue
-        if kinds != (STATE,):
-            return rec  # the handshake: what follows the WELCOME is the tick's to read
+            if self._poll.poll(math.ceil(left * 1e3)):
+                rec = self._read(kinds, newer, through)
+                if rec is not None:
+                    return rec
+
+    def _read(self, kinds, newer: bool, through: bool):
+        """The first packet waiting that passes the checks, or (``through``) the newest: None
+        where none waiting passes. Each one read past counts in :attr:`skipped`."""
+        sock, check = self.sock, self.endpoint.check
+        rec = None
         while True:
             try:
                 data = sock.recv(65536)
             except (BlockingIOError, ConnectionRefusedError):
-                break
+                return rec
             try:
-                rec = check(data, kinds, newer=newer)
-                self.skipped += 1
+                taken = check(data, kinds, newer=newer)
             except Refused:
                 continue
-        return rec
+            if rec is not None:
+                self.skipped += 1
+            rec = taken
+            if not through:
+                return rec
 
     def command(self, seq: int, t: float, tau: np.ndarray) -> None:
         """Send the torque ``tau`` (nv,) that answers state ``seq`` (at arm time ``t``)."""

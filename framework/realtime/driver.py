@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import ParameterError
-from .arm import MAX_MISSES
+from .arm import HELPER_PRIORITY, MAX_MISSES, realtime_scheduling
 
 if TYPE_CHECKING:
     from rbfnn.robots import Robot
@@ -279,6 +279,12 @@ class Driver:
         if self.writer is not None:
             out.append(self.writer._thread)
         return out
+
+    def schedule_helpers(self, priority: int = HELPER_PRIORITY) -> None:
+        """Ask for ``SCHED_FIFO`` at ``priority`` for each of :meth:`helpers` (a loop whose
+        own tick the OS granted it calls this)."""
+        for th in self.helpers():
+            realtime_scheduling(priority=priority, tid=th.native_id)
 
     def close(self) -> None:
         """Stop the worker thread, the guard's and the checkpoint writer's after what they have

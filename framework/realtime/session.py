@@ -51,6 +51,8 @@ __all__ = [
     "timing_report",
     "quantiles_us",
     "steal_seconds",
+    "steal_since",
+    "steal_share",
 ]
 
 #: Seconds a controller waits for a spawned arm to say where it listens.
@@ -295,8 +297,7 @@ def control(
         if clock == "real":
             sched = realtime_scheduling(priority=CONTROL_PRIORITY)
             if sched["policy"] != "default":
-                for th in driver.helpers():
-                    realtime_scheduling(priority=HELPER_PRIORITY, tid=th.native_id)
+                driver.schedule_helpers(HELPER_PRIORITY)
                 sched["helpers"] = HELPER_PRIORITY
         gc.disable()
         steal0, wall0 = steal_seconds(), time.perf_counter()
@@ -305,11 +306,10 @@ def control(
         finally:
             gc.enable()
             driver.close()
-        steal1, wall = steal_seconds(), time.perf_counter() - wall0
+        steal = steal_since(steal0, wall0)
         log.counters["scheduling"] = sched
-        if steal0 is not None and steal1 is not None:
-            log.counters["host_steal"] = {"s": steal1 - steal0, "wall_s": wall,
-                                          "cpus": os.cpu_count() or 1}  # fmt: skip
+        if steal is not None:
+            log.counters["host_steal"] = steal
     finally:
         link.close()
     arm_log = None
@@ -377,6 +377,22 @@ def steal_seconds() -> float | None:
         return None
 
 
+def steal_since(steal0: float | None, wall0: float) -> dict[str, Any] | None:
+    """The host's steal since :func:`steal_seconds` gave ``steal0`` at ``time.perf_counter()``
+    ``wall0``: ``s`` (CPU time taken), ``wall_s`` (wall time since) and ``cpus``; None where the
+    OS does not say."""
+    steal1 = steal_seconds()
+    if steal0 is None or steal1 is None:
+        return None
+    return {"s": steal1 - steal0, "wall_s": time.perf_counter() - wall0,
+            "cpus": os.cpu_count() or 1}  # fmt: skip
+
+
+def steal_share(steal: dict[str, Any]) -> float:
+    """The share of the machine's CPU time its host took (:func:`steal_since`'s)."""
+    return steal["s"] / max(steal["wall_s"] * steal["cpus"], 1e-9)
+
+
 def quantiles_us(x: np.ndarray) -> dict[str, float]:
     """``p50``, ``p99``, ``p999`` and ``max`` of the finite values of ``x`` (s), in us."""
     x = np.asarray(x, dtype=float)
@@ -401,9 +417,7 @@ def timing_report(log: ControlLog, arm_log: ArmLog | None) -> dict[str, Any]:
                            "late_chunks": log.counters.get("late_chunks", 0)}  # fmt: skip
     steal = log.counters.get("host_steal")
     if steal is not None:
-        # The share of the machine's CPU time its host took while the controller ran.
-        share = steal["s"] / max(steal["wall_s"] * steal["cpus"], 1e-9)
-        out["host_steal"] = {"s": steal["s"], "share": share}
+        out["host_steal"] = {"s": steal["s"], "share": steal_share(steal)}
     if arm_log is not None:
         from .protocol import RUNNING
 
